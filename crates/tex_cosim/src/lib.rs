@@ -1,0 +1,318 @@
+//! Lock-step co-simulation: the Rust model and the Verilated RTL are driven with the same
+//! inputs every cycle and every output port is compared every cycle, data included
+//! whether or not it is valid (docs/ARCHITECTURE.md section 3 defines all of it).
+//!
+//! On the first mismatch the run stops with the cycle, the port, the expected and the
+//! actual value in hex, and a VCD of the cycles around it holding both sides
+//! (`TOP.model.<module>.*` with the model's registers, `TOP.rtl.<module>.*`).
+
+pub mod build;
+pub mod junit;
+
+pub use build::{build, verilator_version, BuildSpec};
+
+use std::collections::VecDeque;
+use std::ffi::c_void;
+use std::fs;
+use std::path::{Path, PathBuf};
+use tex_sim::trace::{VcdRecorder, CYCLE_NS};
+use tex_sim::{Bits, Dir, PortDef};
+use tex_vectors::DynUnit;
+
+#[derive(Debug, thiserror::Error)]
+pub enum CosimError {
+    #[error("{0}")]
+    MissingTool(String),
+    #[error("{0}")]
+    Tool(String),
+    #[error("RTL build failed: {0}")]
+    Build(String),
+    #[error("{0}")]
+    Mismatch(Box<Mismatch>),
+}
+
+/// The first difference between model and RTL.
+#[derive(Debug, Clone)]
+pub struct Mismatch {
+    pub module: String,
+    pub cycle: u64,
+    pub port: String,
+    pub expected: Bits,
+    pub got: Bits,
+    pub vcd: Option<PathBuf>,
+}
+
+impl std::fmt::Display for Mismatch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{}: mismatch at cycle {} on {}: expected {} got {}",
+            self.module,
+            self.cycle,
+            self.port,
+            self.expected.to_hex(),
+            self.got.to_hex()
+        )?;
+        if let Some(v) = &self.vcd {
+            write!(f, " (VCD window: {})", v.display())?;
+        }
+        Ok(())
+    }
+}
+
+/// Repository root (for RTL sources), from this crate's location in the workspace.
+pub fn repo_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().unwrap_or_else(|_| PathBuf::from("."))
+}
+
+/// Where built RTL libraries are cached: `$CARGO_TARGET_DIR/cosim` or `target/cosim`.
+pub fn cache_dir() -> PathBuf {
+    match std::env::var_os("CARGO_TARGET_DIR") {
+        Some(t) => PathBuf::from(t).join("cosim"),
+        None => repo_root().join("target/cosim"),
+    }
+}
+
+type NewFn = unsafe extern "C" fn() -> *mut c_void;
+type FreeFn = unsafe extern "C" fn(*mut c_void);
+type EvalFn = unsafe extern "C" fn(*mut c_void);
+type BitFn = unsafe extern "C" fn(*mut c_void, u32);
+type SetFn = unsafe extern "C" fn(*mut c_void, u32, *const u32) -> i32;
+type GetFn = unsafe extern "C" fn(*mut c_void, u32, *mut u32) -> i32;
+
+/// A Verilated RTL module loaded from its shared library.
+pub struct RtlModel {
+    handle: *mut c_void,
+    free: FreeFn,
+    eval: EvalFn,
+    clk: BitFn,
+    rst_n: BitFn,
+    set: SetFn,
+    get: GetFn,
+    ports: Vec<PortDef>,
+    _lib: libloading::Library,
+}
+
+impl RtlModel {
+    /// Builds (cached) and loads the RTL of `unit` from the sources under `rtl_root`.
+    pub fn for_unit(unit: &dyn DynUnit, rtl_root: &Path) -> Result<RtlModel, CosimError> {
+        let spec = BuildSpec {
+            module: unit.module().to_string(),
+            files: unit.rtl_files().iter().map(|f| rtl_root.join(f)).collect(),
+            params: unit.rtl_params(),
+            ports: unit.port_defs(),
+        };
+        let lib = build(&spec, &cache_dir())?;
+        Self::load(&lib, spec.ports)
+    }
+
+    pub fn load(lib_path: &Path, ports: Vec<PortDef>) -> Result<RtlModel, CosimError> {
+        let err = |e: libloading::Error| CosimError::Tool(format!("{}: {e}", lib_path.display()));
+        // SAFETY: the library is one we built from a generated shim whose symbols have
+        // exactly these signatures; the function pointers stay valid while `_lib` lives,
+        // which is as long as the model.
+        unsafe {
+            let lib = libloading::Library::new(lib_path).map_err(err)?;
+            let new: NewFn = *lib.get::<NewFn>(b"tmu_new").map_err(err)?;
+            let free: FreeFn = *lib.get::<FreeFn>(b"tmu_free").map_err(err)?;
+            let eval: EvalFn = *lib.get::<EvalFn>(b"tmu_eval").map_err(err)?;
+            let clk: BitFn = *lib.get::<BitFn>(b"tmu_clk").map_err(err)?;
+            let rst_n: BitFn = *lib.get::<BitFn>(b"tmu_rst_n").map_err(err)?;
+            let set: SetFn = *lib.get::<SetFn>(b"tmu_set").map_err(err)?;
+            let get: GetFn = *lib.get::<GetFn>(b"tmu_get").map_err(err)?;
+            let handle = new();
+            Ok(RtlModel { handle, free, eval, clk, rst_n, set, get, ports, _lib: lib })
+        }
+    }
+
+    pub fn set_port(&mut self, idx: usize, v: &Bits) {
+        debug_assert_eq!(self.ports[idx].dir, Dir::In);
+        // SAFETY: `idx` is an input of the shim's port table; `v` holds ceil(width/32) words.
+        let rc = unsafe { (self.set)(self.handle, idx as u32, v.words().as_ptr()) };
+        assert_eq!(rc, 0, "shim has no input port {idx}");
+    }
+
+    pub fn get_port(&self, idx: usize) -> Bits {
+        let w = self.ports[idx].width;
+        let mut words = vec![0u32; Bits::nwords(w)];
+        // SAFETY: the shim writes at most ceil(width/32) words for this port.
+        let rc = unsafe { (self.get)(self.handle, idx as u32, words.as_mut_ptr()) };
+        assert_eq!(rc, 0, "shim has no output port {idx}");
+        Bits::from_words(w, &words)
+    }
+
+    pub fn eval(&mut self) {
+        // SAFETY: a live handle.
+        unsafe { (self.eval)(self.handle) }
+    }
+
+    pub fn set_clk(&mut self, v: bool) {
+        // SAFETY: a live handle.
+        unsafe { (self.clk)(self.handle, v as u32) }
+    }
+
+    pub fn set_rst_n(&mut self, v: bool) {
+        // SAFETY: a live handle.
+        unsafe { (self.rst_n)(self.handle, v as u32) }
+    }
+
+    /// Asynchronous reset with all inputs zero, then `cycles` clocks, then release.
+    pub fn reset(&mut self, cycles: u32) {
+        for i in 0..self.ports.len() {
+            if self.ports[i].dir == Dir::In {
+                let z = Bits::zero(self.ports[i].width);
+                self.set_port(i, &z);
+            }
+        }
+        self.set_clk(false);
+        self.set_rst_n(false);
+        self.eval();
+        for _ in 0..cycles {
+            self.set_clk(true);
+            self.eval();
+            self.set_clk(false);
+            self.eval();
+        }
+        self.set_rst_n(true);
+        self.eval();
+    }
+
+    /// One rising and falling edge.
+    pub fn clock(&mut self) {
+        self.set_clk(true);
+        self.eval();
+        self.set_clk(false);
+        self.eval();
+    }
+}
+
+impl Drop for RtlModel {
+    fn drop(&mut self) {
+        // SAFETY: the handle came from tmu_new and is freed once.
+        unsafe { (self.free)(self.handle) }
+    }
+}
+
+/// What a passing run did.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct LockstepReport {
+    pub module: String,
+    pub cycles: u64,
+    pub accepted: u64,
+    pub delivered: u64,
+    pub compared_bits: u64,
+}
+
+/// Options of a lock-step run.
+#[derive(Debug, Clone)]
+pub struct LockstepOptions {
+    pub cycles: u64,
+    /// Cycles kept before a mismatch for the VCD window.
+    pub window: usize,
+    /// Where the VCD window is written on a mismatch (none: no VCD).
+    pub vcd_path: Option<PathBuf>,
+}
+
+struct Row {
+    inputs: Vec<Bits>,
+    model_out: Vec<Bits>,
+    rtl_out: Vec<Bits>,
+    regs: Vec<Bits>,
+}
+
+/// Drives `unit` (model and its stimulus) and `rtl` in lock step from reset.
+pub fn lockstep(unit: &mut dyn DynUnit, rtl: &mut RtlModel, opts: &LockstepOptions) -> Result<LockstepReport, CosimError> {
+    let ports = unit.port_defs();
+    let in_idx: Vec<usize> = (0..ports.len()).filter(|&i| ports[i].dir == Dir::In).collect();
+    let out_idx: Vec<usize> = (0..ports.len()).filter(|&i| ports[i].dir == Dir::Out).collect();
+    let pos = |name: &str, list: &[usize]| list.iter().position(|&i| ports[i].name == name);
+    let (iv, or) = (pos("in_valid_i", &in_idx), pos("out_ready_i", &in_idx));
+    let (ir, ov) = (pos("in_ready_o", &out_idx), pos("out_valid_o", &out_idx));
+    unit.reset();
+    rtl.reset(tex_vectors::RESET_CYCLES);
+    let mut ring: VecDeque<Row> = VecDeque::with_capacity(opts.window + 1);
+    let mut report = LockstepReport { module: unit.module().into(), cycles: 0, accepted: 0, delivered: 0, compared_bits: 0 };
+    for cycle in 0..opts.cycles {
+        let rec = unit.step(opts.vcd_path.is_some());
+        for (k, &i) in in_idx.iter().enumerate() {
+            rtl.set_port(i, &rec.inputs[k]);
+        }
+        rtl.eval();
+        let rtl_out: Vec<Bits> = out_idx.iter().map(|&i| rtl.get_port(i)).collect();
+        let bad = (0..out_idx.len()).find(|&k| rtl_out[k] != rec.outputs[k]);
+        let hs = |ii: Option<usize>, oi: Option<usize>| match (ii, oi) {
+            (Some(a), Some(b)) => rec.inputs[a].bit(0) && rec.outputs[b].bit(0),
+            _ => false,
+        };
+        report.accepted += hs(iv, ir) as u64;
+        report.delivered += hs(or, ov) as u64;
+        report.compared_bits += rtl_out.iter().map(|b| b.width() as u64).sum::<u64>();
+        if opts.vcd_path.is_some() {
+            if ring.len() == opts.window {
+                ring.pop_front();
+            }
+            ring.push_back(Row {
+                inputs: rec.inputs.clone(),
+                model_out: rec.outputs.clone(),
+                rtl_out: rtl_out.clone(),
+                regs: rec.registers.into_iter().map(|(_, b)| b).collect(),
+            });
+        }
+        if let Some(k) = bad {
+            let vcd = match &opts.vcd_path {
+                Some(p) => Some(write_window(unit, &ports, &ring, cycle, p)?),
+                None => None,
+            };
+            return Err(CosimError::Mismatch(Box::new(Mismatch {
+                module: unit.module().into(),
+                cycle,
+                port: ports[out_idx[k]].name.clone(),
+                expected: rec.outputs[k].clone(),
+                got: rtl_out[k].clone(),
+                vcd,
+            })));
+        }
+        rtl.clock();
+        report.cycles += 1;
+    }
+    Ok(report)
+}
+
+fn write_window(unit: &dyn DynUnit, ports: &[PortDef], ring: &VecDeque<Row>, last: u64, path: &Path) -> Result<PathBuf, CosimError> {
+    let io = |e: std::io::Error| CosimError::Tool(format!("{}: {e}", path.display()));
+    if let Some(d) = path.parent() {
+        fs::create_dir_all(d).map_err(io)?;
+    }
+    let module = unit.module();
+    let mut model_sigs: Vec<(String, u32)> = ports.iter().map(|p| (p.name.clone(), p.width)).collect();
+    model_sigs.extend(unit.register_defs());
+    let rtl_sigs: Vec<(String, u32)> = ports.iter().map(|p| (p.name.clone(), p.width)).collect();
+    let f = fs::File::create(path).map_err(io)?;
+    let mut rec = VcdRecorder::new(
+        std::io::BufWriter::new(f),
+        &[(format!("TOP.model.{module}"), model_sigs), (format!("TOP.rtl.{module}"), rtl_sigs)],
+    )
+    .map_err(io)?;
+    let first = last + 1 - ring.len() as u64;
+    for (n, row) in ring.iter().enumerate() {
+        let t = (first + n as u64) * CYCLE_NS;
+        let assemble = |outs: &[Bits]| {
+            let (mut i, mut o) = (row.inputs.iter(), outs.iter());
+            ports
+                .iter()
+                .map(|p| match p.dir {
+                    Dir::In => i.next().expect("input").clone(),
+                    Dir::Out => o.next().expect("output").clone(),
+                })
+                .collect::<Vec<Bits>>()
+        };
+        let mut vals = assemble(&row.model_out);
+        vals.extend(row.regs.iter().cloned());
+        vals.extend(assemble(&row.rtl_out));
+        rec.clock(t, false).map_err(io)?;
+        rec.sample(t, &vals).map_err(io)?;
+        rec.clock(t + CYCLE_NS / 2, true).map_err(io)?;
+    }
+    rec.finish().map_err(io)?;
+    Ok(path.to_path_buf())
+}

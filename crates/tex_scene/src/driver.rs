@@ -1,0 +1,245 @@
+//! The driver: what software computes once per plane before the hardware runs.
+//!
+//! # Eq. 1: the plane matrix
+//!
+//! Pixel `(i, j)` (integers, column `i` from the left, row `j` from the top) has the centre
+//! ray `d(i, j) = (i + cx, cy - j, f)` with `cx = 0.5 - width/2`, `cy = height/2 - 0.5`
+//! and `f` the focal length in pixels ([`crate::Camera::focal`]). So
+//! `d = i*ex + j*ey + c` with `ex = (1, 0, 0)`, `ey = (0, -1, 0)`, `c = (cx, cy, f)`.
+//!
+//! A plane has unit, orthogonal texture axes `U`, `V`, anchor `A` and `s` level-0 texels
+//! per unit length; `N = U x V`. The ray point `P = t*d` lies on the plane when
+//! `N.(t*d - A) = 0`, i.e. `t = (N.A)/(N.d)`. Define `W = 1/t = (N.d)/(N.A)`: linear in
+//! `(i, j)`, and because `P_z = t*f`, `W = f/Z` with `Z` the depth of the hit point.
+//!
+//! The texture coordinate is `u = s * U.(P - A) = s*(t*U.d - U.A)`, so
+//! `u*W = u/t = s*(U.d - (U.A)*W) = s * (U - (U.A)/(N.A) * N) . d`, also linear in
+//! `(i, j)`. With `gu = s*(U - (U.A)/(N.A)*N)`, `gv = s*(V - (V.A)/(N.A)*N)`,
+//! `gw = N/(N.A)`, the matrix of eq. 1 for `[UW, VW, W] = [i, j, 1] * m` is
+//!
+//! ```text
+//! m = | gu.ex  gv.ex  gw.ex |   =  |  gu_x   gv_x   gw_x |
+//!     | gu.ey  gv.ey  gw.ey |      | -gu_y  -gv_y  -gw_y |
+//!     | gu.c   gv.c   gw.c  |      |  gu.c   gv.c   gw.c |
+//! ```
+//!
+//! and eq. 2 gives `u = UW/W`, `v = VW/W` in level-0 texels. The result does not depend on
+//! the sign of `N` (flipping `N` flips both `N` and `N.A`). `W <= 0` means the ray meets
+//! the plane behind the eye (or never): no fragment.
+//!
+//! A plane through the eye (`N.A = 0`) is seen edge-on: every ray either misses it or lies
+//! in it, it covers no pixel area, and it produces no fragments. **Decision**: a plane is
+//! treated as edge-on when `|N.A| <= 1e-12 * max(|A|, 1)`; its matrix is all zeros.
+//!
+//! # Eq. 3: the LOD constants
+//!
+//! `d_plane = |N.A|` is the distance from the eye to the plane. With the sampling interval
+//! `delta = 1/f` (one pixel spacing at unit distance from the eye), the major axis of a
+//! pixel's footprint (eq. 3) is `2*delta*D^2/d_plane` world units, `D = |P|`, i.e.
+//! `2*s*D^2/(f*d_plane)` level-0 texels.
+//!
+//! **Decision**: `LOD = log2(major axis in texels / 2)`: the log2 of the footprint of one
+//! pixel spacing, so that LOD 0 means one texel per pixel (the texel spacing of level
+//! `lambda` is `2^lambda`). Hence
+//!
+//! - exact form: `lod_exact = log2(s * D^2 / (f * d_plane))`;
+//! - the paper's form replaces `D` by `Z = f/W`:
+//!   `lod_z2 = log2(s * Z^2 / (f * d_plane)) = log2(s*f/d_plane) - 2*log2(W) = L0 - 2*log2(W)`
+//!   with the per-plane constant `L0 = log2(s * f / d_plane)`;
+//! - `D = t*|d|` and `Z = t*f`, so `D^2 = Z^2 * |d|^2/f^2` and
+//!   `lod_exact = lod_z2 + log2(|d(i,j)|^2 / f^2)`: a correction that depends on the pixel
+//!   position only (0 at the principal point, growing towards the corners), not on the
+//!   plane.
+//!
+//! The scene's `lod_bias` is added to either form. Check: a fronto-parallel plane at depth
+//! `Z` seen at the screen centre has `W = f/Z` and `lod = log2(s*Z/f)`: one pixel spans
+//! `Z/f` units there, i.e. `s*Z/f` texels.
+
+use crate::format::{Camera, LodMode, PlaneSpec};
+
+/// 3-vector helpers (f64).
+pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+pub(crate) fn norm(a: [f64; 3]) -> f64 {
+    dot(a, a).sqrt()
+}
+
+/// Per-plane constants the driver computes (eq. 1 matrix, eq. 3 constants) plus the
+/// polygon in texture coordinates for the coverage test.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlaneSetup {
+    /// Eq. 1: `[UW, VW, W] = [i, j, 1] * m` for integer pixel indices; rows i, j, 1;
+    /// columns UW, VW, W. u, v in level-0 texels, `W = f/Z`.
+    pub m: [[f64; 3]; 3],
+    /// `|N.A|`, distance from the eye to the plane.
+    pub d_plane: f64,
+    /// `log2(texels_per_unit * f / d_plane)`; `lod_z2 = l0 - 2*log2(W)`.
+    pub l0: f64,
+    /// Focal length in pixels.
+    pub focal: f64,
+    /// `0.5 - width/2`: x of the centre ray of column 0.
+    pub cx: f64,
+    /// `height/2 - 0.5`: y of the centre ray of row 0.
+    pub cy: f64,
+    pub lod_mode: LodMode,
+    pub lod_bias: f64,
+    /// The plane passes through the eye: no fragments.
+    pub edge_on: bool,
+    /// The polygon's vertices in level-0 texel coordinates (u, v), as given.
+    pub polygon_uv: Vec<[f64; 2]>,
+    /// +1 if `polygon_uv` winds counter-clockwise in (u, v), -1 otherwise.
+    pub winding: f64,
+}
+
+impl PlaneSetup {
+    /// Computes the setup of one plane. The inputs must have passed validation (unit,
+    /// orthogonal axes; finite values); the function itself never panics.
+    pub fn new(camera: &Camera, lod_mode: LodMode, lod_bias: f64, plane: &PlaneSpec) -> PlaneSetup {
+        let (u_axis, v_axis, anchor) = (plane.u_axis, plane.v_axis, plane.anchor);
+        let texels_per_unit = plane.texels_per_unit;
+        let polygon = &plane.polygon;
+        let focal = camera.focal();
+        let cx = 0.5 - camera.width as f64 / 2.0;
+        let cy = camera.height as f64 / 2.0 - 0.5;
+        let s = texels_per_unit;
+        let n = cross(u_axis, v_axis);
+        let na = dot(n, anchor);
+        let d_plane = na.abs();
+        let edge_on = !(d_plane > 1e-12 * norm(anchor).max(1.0));
+        let polygon_uv: Vec<[f64; 2]> = polygon
+            .iter()
+            .map(|&p| {
+                let r = sub(p, anchor);
+                [s * dot(u_axis, r), s * dot(v_axis, r)]
+            })
+            .collect();
+        let area2 = signed_area2(&polygon_uv);
+        let winding = if area2 < 0.0 { -1.0 } else { 1.0 };
+        let (m, l0) = if edge_on {
+            ([[0.0; 3]; 3], f64::INFINITY)
+        } else {
+            let ua = dot(u_axis, anchor) / na;
+            let va = dot(v_axis, anchor) / na;
+            let mut gu = [0.0; 3];
+            let mut gv = [0.0; 3];
+            let mut gw = [0.0; 3];
+            for k in 0..3 {
+                gu[k] = s * (u_axis[k] - ua * n[k]);
+                gv[k] = s * (v_axis[k] - va * n[k]);
+                gw[k] = n[k] / na;
+            }
+            let c = [cx, cy, focal];
+            let m = [
+                [gu[0], gv[0], gw[0]],
+                [-gu[1], -gv[1], -gw[1]],
+                [dot(gu, c), dot(gv, c), dot(gw, c)],
+            ];
+            (m, (s * focal / d_plane).log2())
+        };
+        PlaneSetup {
+            m,
+            d_plane,
+            l0,
+            focal,
+            cx,
+            cy,
+            lod_mode,
+            lod_bias,
+            edge_on,
+            polygon_uv,
+            winding,
+        }
+    }
+
+    /// Eq. 1: `[UW, VW, W]` at pixel `(i, j)` (pixel indices; fractional values address
+    /// points inside the pixel, `(i, j)` itself is the pixel centre).
+    #[inline]
+    pub fn uvw(&self, i: f64, j: f64) -> [f64; 3] {
+        let m = &self.m;
+        [
+            i * m[0][0] + j * m[1][0] + m[2][0],
+            i * m[0][1] + j * m[1][1] + m[2][1],
+            i * m[0][2] + j * m[1][2] + m[2][2],
+        ]
+    }
+
+    /// The centre ray `d(i, j) = (i + cx, cy - j, f)` (not normalised).
+    #[inline]
+    pub fn ray(&self, i: f64, j: f64) -> [f64; 3] {
+        [i + self.cx, self.cy - j, self.focal]
+    }
+
+    /// `log2(|d(i,j)|^2 / f^2)`: `lod_exact - lod_z2` at pixel `(i, j)`.
+    #[inline]
+    pub fn lod_correction(&self, i: f64, j: f64) -> f64 {
+        let d = self.ray(i, j);
+        (dot(d, d) / (self.focal * self.focal)).log2()
+    }
+
+    /// The paper's form `L0 - 2*log2(W)`, without bias.
+    #[inline]
+    pub fn lod_z2(&self, w: f64) -> f64 {
+        self.l0 - 2.0 * w.log2()
+    }
+
+    /// The exact (D^2) form at pixel (i, j) with `W` from [`Self::uvw`], without bias.
+    #[inline]
+    pub fn lod_exact(&self, i: f64, j: f64, w: f64) -> f64 {
+        self.lod_z2(w) + self.lod_correction(i, j)
+    }
+
+    /// The LOD the scene selects (`lod_mode`) plus `lod_bias`.
+    #[inline]
+    pub fn lod(&self, i: f64, j: f64, w: f64) -> f64 {
+        let base = match self.lod_mode {
+            LodMode::Exact => self.lod_exact(i, j, w),
+            LodMode::Z2 => self.lod_z2(w),
+        };
+        base + self.lod_bias
+    }
+
+    /// Point-in-convex-polygon test in level-0 texel coordinates; points on an edge are
+    /// inside.
+    pub fn contains(&self, u: f64, v: f64) -> bool {
+        let p = &self.polygon_uv;
+        let n = p.len();
+        if n < 3 {
+            return false;
+        }
+        for k in 0..n {
+            let a = p[k];
+            let b = p[(k + 1) % n];
+            let c = (b[0] - a[0]) * (v - a[1]) - (b[1] - a[1]) * (u - a[0]);
+            if c * self.winding < 0.0 {
+                return false;
+            }
+        }
+        true
+    }
+}
+
+/// Twice the signed area of a 2-D polygon (positive when counter-clockwise).
+pub(crate) fn signed_area2(p: &[[f64; 2]]) -> f64 {
+    let n = p.len();
+    let mut a = 0.0;
+    for k in 0..n {
+        let p0 = p[k];
+        let p1 = p[(k + 1) % n];
+        a += p0[0] * p1[1] - p1[0] * p0[1];
+    }
+    a
+}

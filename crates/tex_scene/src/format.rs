@@ -1,0 +1,206 @@
+//! Scene format v0: the JSON a scene file holds, as serde types.
+//!
+//! Every struct rejects unknown fields (`#[serde(deny_unknown_fields)]`), so a typo in a
+//! field name is an error that names the field, never a silently ignored setting. The
+//! semantic checks (finite numbers, unit vectors, polygons on their plane, ...) are in
+//! [`crate::load`]. See the crate documentation for a complete example.
+
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// The only version this build reads.
+pub const FORMAT_VERSION: u32 = 0;
+
+/// Largest accepted `camera.width` / `camera.height`.
+pub const MAX_RESOLUTION: u32 = 16384;
+
+/// Largest accepted log2 of a procedural texture side (4096 texels).
+pub const MAX_LOG2_SIZE: u32 = 12;
+
+/// A whole scene file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Must be [`FORMAT_VERSION`] (0).
+    pub version: u32,
+    pub camera: Camera,
+    /// Which form of eq. 3 selects the MIP level. Default `"exact"`.
+    #[serde(default)]
+    pub lod_mode: LodMode,
+    /// Added to every pixel's LOD (levels). Default 0.
+    #[serde(default)]
+    pub lod_bias: f64,
+    /// RGBT codes of pixels no opaque plane covers. Default `[0, 0, 0, 255]`.
+    #[serde(default = "default_background")]
+    pub background: [u8; 4],
+    /// Named texture sources; planes refer to them by name. Sorted by name: a texture's
+    /// index (as used by [`crate::LoadedScene::pyramids`]) is its rank in this map.
+    pub textures: BTreeMap<String, TextureSpec>,
+    /// Textured convex planar polygons, in viewer coordinates.
+    pub planes: Vec<PlaneSpec>,
+}
+
+fn default_background() -> [u8; 4] {
+    [0, 0, 0, 255]
+}
+
+/// Pinhole camera at the origin looking along +Z, X right, Y up.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Camera {
+    /// Pixels, 1..=16384.
+    pub width: u32,
+    /// Pixels, 1..=16384.
+    pub height: u32,
+    /// Full vertical field of view in degrees, in the open interval (0, 180).
+    pub fov_y_deg: f64,
+}
+
+impl Camera {
+    /// Focal length in pixels: `f = (height/2) / tan(fov_y/2)`.
+    pub fn focal(&self) -> f64 {
+        (self.height as f64 / 2.0) / (self.fov_y_deg.to_radians() / 2.0).tan()
+    }
+}
+
+/// Form of the LOD of eq. 3.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LodMode {
+    /// `D^2` with D the distance from the eye to the hit point.
+    #[default]
+    Exact,
+    /// The paper's `Z^2` approximation (Z the depth of the hit point).
+    Z2,
+}
+
+/// Wrap mode of one texture axis, applied to integer texel indices.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Wrap {
+    /// `i mod size` (Euclidean).
+    #[default]
+    Repeat,
+    /// Mirrored repeat with period `2*size`: ..., 1, 0, 0, 1, ..., size-1, size-1, ...
+    Mirror,
+    /// `clamp(i, 0, size-1)`.
+    Clamp,
+}
+
+fn default_wrap() -> [Wrap; 2] {
+    [Wrap::Repeat, Wrap::Repeat]
+}
+
+/// One textured plane.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlaneSpec {
+    /// Free text for reports. Default empty.
+    #[serde(default)]
+    pub name: String,
+    /// Convex polygon, at least 3 vertices, either winding, all on the plane through
+    /// `anchor` spanned by `u_axis`, `v_axis`.
+    pub polygon: Vec<[f64; 3]>,
+    /// Unit vector of increasing u.
+    pub u_axis: [f64; 3],
+    /// Unit vector of increasing v, orthogonal to `u_axis`.
+    pub v_axis: [f64; 3],
+    /// Point of the plane where (u, v) = (0, 0): the corner of texel (0, 0) of level 0.
+    pub anchor: [f64; 3],
+    /// Level-0 texels per unit of length along U and V, > 0.
+    pub texels_per_unit: f64,
+    /// Name of an entry of `textures`.
+    pub texture: String,
+    /// Wrap mode along u, then v. Default `["repeat", "repeat"]`.
+    #[serde(default = "default_wrap")]
+    pub wrap: [Wrap; 2],
+    /// Contour texture: the T channel is a distance field sharpened by eq. 5-7 when the
+    /// LOD is negative. Default false.
+    #[serde(default)]
+    pub contour: bool,
+    /// Blend plane: its T is coverage over what lies behind it. Default false (opaque).
+    #[serde(default)]
+    pub blend: bool,
+}
+
+/// Where a texture's texels come from. Exactly one key.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum TextureSpec {
+    /// A PNG file, path relative to the scene file's directory. Both sides must be powers
+    /// of two.
+    Png(String),
+    Checkerboard(CheckerboardSpec),
+    LabelledGrid(LabelledGridSpec),
+    Solid(SolidSpec),
+    ContourText(ContourTextSpec),
+    ContourPng(ContourPngSpec),
+}
+
+/// Two-colour checkerboard of `cell x cell` texel squares, `a` at texel (0, 0).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CheckerboardSpec {
+    pub log2_width: u32,
+    pub log2_height: u32,
+    /// Side of one square in texels, >= 1.
+    pub cell: u32,
+    pub a: [u8; 4],
+    pub b: [u8; 4],
+}
+
+/// A grid of lines with each cell labelled by its coordinates (tex_texture's
+/// `procedural::labelled_grid`): shows where texels land and which way u, v run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LabelledGridSpec {
+    pub log2_width: u32,
+    pub log2_height: u32,
+    /// Side of one cell in texels, >= 1.
+    pub cell: u32,
+    /// Cell background.
+    pub background: [u8; 4],
+    /// Grid lines.
+    pub line: [u8; 4],
+    /// Cell labels ("column,row").
+    pub text: [u8; 4],
+}
+
+/// One colour everywhere.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolidSpec {
+    pub log2_width: u32,
+    pub log2_height: u32,
+    pub color: [u8; 4],
+}
+
+/// A contour texture of a text string drawn with the built-in bitmap font.
+///
+/// The mask is `font::text_mask(text, scale)`, padded with empty texels (text centred) to
+/// the next power of two in each dimension (at least `downsample`), then turned into a
+/// distance field downsampled by `downsample` (a power of two >= 1) with the given
+/// `spread` (in output texels) and RGB `fill`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContourTextSpec {
+    pub text: String,
+    /// Mask pixels per font pixel, >= 1.
+    pub scale: u32,
+    pub downsample: u32,
+    pub spread: f64,
+    pub fill: [u8; 3],
+}
+
+/// A contour texture from a PNG mask (texel inside when its luminance >= `threshold`),
+/// padded and downsampled as [`ContourTextSpec`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContourPngSpec {
+    /// Relative to the scene file's directory.
+    pub path: String,
+    pub threshold: u8,
+    pub downsample: u32,
+    pub spread: f64,
+    pub fill: [u8; 3],
+}

@@ -1,0 +1,557 @@
+//! Parsing, validation and texture building.
+
+use crate::driver::{cross, dot, norm, signed_area2, sub, PlaneSetup};
+use crate::error::{ErrorKind, SceneError};
+use crate::format::*;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use tex_texture::{MipPyramid, Texture};
+
+/// Relative tolerance of the unit-length and orthogonality checks of `u_axis`, `v_axis`.
+pub const AXIS_TOLERANCE: f64 = 1e-6;
+
+/// Relative tolerance of the polygon-on-plane check: a vertex may be at most
+/// `PLANE_TOLERANCE * scale` from the plane, `scale` the largest distance from the eye of
+/// the anchor or any vertex.
+pub const PLANE_TOLERANCE: f64 = 1e-6;
+
+/// Largest accepted absolute value of a coordinate (anchor, polygon vertices) and of
+/// `texels_per_unit`: keeps every texel coordinate well inside i64 and f64's integers.
+pub const MAX_COORD: f64 = 1e6;
+
+/// Largest number of planes (plane indices are `u16`).
+pub const MAX_PLANES: usize = u16::MAX as usize;
+
+/// Largest `downsample` factor of a contour texture.
+pub const MAX_DOWNSAMPLE: u32 = 64;
+
+/// A validated scene with its textures built into MIP pyramids and each plane's driver
+/// setup computed.
+#[derive(Clone, Debug)]
+pub struct LoadedScene {
+    /// The scene file (used in messages; relative texture paths were resolved against its
+    /// directory).
+    pub file: PathBuf,
+    pub scene: Scene,
+    /// Texture names, index = texture index.
+    pub texture_names: Vec<String>,
+    /// One pyramid per texture, same index as `texture_names`.
+    pub pyramids: Vec<MipPyramid>,
+    /// Texture index of each plane.
+    pub plane_texture: Vec<usize>,
+    /// Driver setup of each plane.
+    pub setups: Vec<PlaneSetup>,
+}
+
+impl LoadedScene {
+    pub fn width(&self) -> u32 {
+        self.scene.camera.width
+    }
+
+    pub fn height(&self) -> u32 {
+        self.scene.camera.height
+    }
+
+    /// The spec of plane `k`.
+    pub fn plane(&self, k: usize) -> &PlaneSpec {
+        &self.scene.planes[k]
+    }
+
+    /// The MIP pyramid plane `k` samples.
+    pub fn pyramid_of(&self, k: usize) -> &MipPyramid {
+        &self.pyramids[self.plane_texture[k]]
+    }
+
+    /// `blend` flag of every plane, for [`crate::compose`].
+    pub fn blend_flags(&self) -> Vec<bool> {
+        self.scene.planes.iter().map(|p| p.blend).collect()
+    }
+
+    /// Builds from an already parsed scene: validates it, builds its textures (relative
+    /// paths against `file`'s directory) and the plane setups. `extra` supplies
+    /// ready-made pyramids by name (tests, generated data); a name in `extra` need not be
+    /// in `scene.textures`, and wins over it if it is.
+    pub fn from_scene(
+        scene: Scene,
+        file: &Path,
+        extra: BTreeMap<String, MipPyramid>,
+    ) -> Result<LoadedScene, SceneError> {
+        validate(&scene, file, &extra)?;
+        let base_dir = file.parent().unwrap_or(Path::new("")).to_path_buf();
+        let mut texture_names = Vec::new();
+        let mut pyramids = Vec::new();
+        let mut extra = extra;
+        for (name, spec) in &scene.textures {
+            if extra.contains_key(name) {
+                continue;
+            }
+            let path = format!("textures.{name}");
+            let tex = build_texture(spec, &base_dir)
+                .map_err(|(sub, msg)| SceneError::new(file, path.clone() + sub, ErrorKind::Texture, msg))?;
+            let pyr = MipPyramid::build(tex)
+                .map_err(|e| SceneError::new(file, path.clone(), ErrorKind::Texture, e.to_string()))?;
+            texture_names.push(name.clone());
+            pyramids.push(pyr);
+        }
+        for (name, pyr) in std::mem::take(&mut extra) {
+            texture_names.push(name);
+            pyramids.push(pyr);
+        }
+        let plane_texture = scene
+            .planes
+            .iter()
+            .map(|p| {
+                texture_names
+                    .iter()
+                    .position(|n| *n == p.texture)
+                    .expect("validated texture name")
+            })
+            .collect();
+        let setups = scene
+            .planes
+            .iter()
+            .map(|p| PlaneSetup::new(&scene.camera, scene.lod_mode, scene.lod_bias, p))
+            .collect();
+        Ok(LoadedScene {
+            file: file.to_path_buf(),
+            scene,
+            texture_names,
+            pyramids,
+            plane_texture,
+            setups,
+        })
+    }
+}
+
+impl Scene {
+    /// Reads, parses, validates a scene file and builds its textures.
+    pub fn load(path: impl AsRef<Path>) -> Result<LoadedScene, SceneError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| SceneError::new(path, "", ErrorKind::Read, format!("cannot read scene file: {e}")))?;
+        let scene = Scene::from_json_str(&text, path)?;
+        LoadedScene::from_scene(scene, path, BTreeMap::new())
+    }
+
+    /// Parses and validates scene JSON (textures are not built: see
+    /// [`LoadedScene::from_scene`]). `file` is used in messages only.
+    pub fn from_json_str(text: &str, file: &Path) -> Result<Scene, SceneError> {
+        let scene = Scene::parse_json(text, file)?;
+        validate(&scene, file, &BTreeMap::new())?;
+        Ok(scene)
+    }
+
+    /// Parses scene JSON: syntax, version and schema only, no semantic checks (those run
+    /// in [`Scene::from_json_str`] and [`LoadedScene::from_scene`]).
+    pub fn parse_json(text: &str, file: &Path) -> Result<Scene, SceneError> {
+        // Step 1: well-formedness and version, before the schema, so that a file of
+        // another version gets "unknown version" rather than a confusing field error.
+        let value: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| json_error(file, "", e))?;
+        let Some(obj) = value.as_object() else {
+            return Err(SceneError::new(
+                file,
+                "",
+                ErrorKind::Schema,
+                "a scene must be a JSON object",
+            ));
+        };
+        match obj.get("version") {
+            None => {
+                return Err(SceneError::new(
+                    file,
+                    "version",
+                    ErrorKind::Version,
+                    format!("missing (this build reads version {FORMAT_VERSION})"),
+                ))
+            }
+            Some(v) if v.as_u64() == Some(FORMAT_VERSION as u64) => {}
+            Some(v) => {
+                return Err(SceneError::new(
+                    file,
+                    "version",
+                    ErrorKind::Version,
+                    format!("unknown version {v} (this build reads version {FORMAT_VERSION})"),
+                ))
+            }
+        }
+        // Step 2: the schema, with the JSON path of any error.
+        let mut de = serde_json::Deserializer::from_str(text);
+        let scene: Scene = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+            let path = e.path().to_string();
+            let path = if path == "." { String::new() } else { path };
+            json_error(file, &path, e.into_inner())
+        })?;
+        de.end().map_err(|e| json_error(file, "", e))?;
+        Ok(scene)
+    }
+}
+
+fn json_error(file: &Path, path: &str, e: serde_json::Error) -> SceneError {
+    use serde_json::error::Category;
+    let (kind, prefix) = match e.classify() {
+        Category::Io => (ErrorKind::Read, ""),
+        Category::Syntax => (ErrorKind::Syntax, "malformed JSON: "),
+        Category::Eof => (ErrorKind::Syntax, "truncated JSON: "),
+        Category::Data => (ErrorKind::Schema, ""),
+    };
+    SceneError::new(file, path, kind, format!("{prefix}{e}"))
+}
+
+/// Collects the first validation error.
+struct Checker<'a> {
+    file: &'a Path,
+}
+
+impl Checker<'_> {
+    fn err(&self, path: impl Into<String>, msg: impl Into<String>) -> SceneError {
+        SceneError::new(self.file, path, ErrorKind::Invalid, msg)
+    }
+
+    fn finite(&self, path: &str, x: f64) -> Result<f64, SceneError> {
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(self.err(path, format!("not a finite number ({x})")))
+        }
+    }
+
+    fn vec3(&self, path: &str, v: [f64; 3]) -> Result<[f64; 3], SceneError> {
+        for (k, &x) in v.iter().enumerate() {
+            self.finite(&format!("{path}[{k}]"), x)?;
+        }
+        Ok(v)
+    }
+
+    fn coord3(&self, path: &str, v: [f64; 3]) -> Result<[f64; 3], SceneError> {
+        self.vec3(path, v)?;
+        for (k, &x) in v.iter().enumerate() {
+            if x.abs() > MAX_COORD {
+                return Err(self.err(
+                    format!("{path}[{k}]"),
+                    format!("coordinate {x} out of range (|x| <= {MAX_COORD:e})"),
+                ));
+            }
+        }
+        Ok(v)
+    }
+
+    fn log2_size(&self, path: &str, x: u32) -> Result<(), SceneError> {
+        if x > MAX_LOG2_SIZE {
+            return Err(self.err(
+                path,
+                format!("{x} too large (a side of at most 2^{MAX_LOG2_SIZE} texels)"),
+            ));
+        }
+        Ok(())
+    }
+
+    fn cell(&self, path: &str, x: u32) -> Result<(), SceneError> {
+        if x == 0 {
+            return Err(self.err(path, "must be at least 1"));
+        }
+        Ok(())
+    }
+
+    fn contour_common(&self, path: &str, downsample: u32, spread: f64) -> Result<(), SceneError> {
+        if !downsample.is_power_of_two() || downsample > MAX_DOWNSAMPLE {
+            return Err(self.err(
+                format!("{path}.downsample"),
+                format!("{downsample} is not a power of two in 1..={MAX_DOWNSAMPLE}"),
+            ));
+        }
+        let spread = self.finite(&format!("{path}.spread"), spread)?;
+        if spread <= 0.0 {
+            return Err(self.err(format!("{path}.spread"), format!("{spread} must be > 0")));
+        }
+        Ok(())
+    }
+}
+
+fn validate(
+    scene: &Scene,
+    file: &Path,
+    extra: &BTreeMap<String, MipPyramid>,
+) -> Result<(), SceneError> {
+    let c = Checker { file };
+    if scene.version != FORMAT_VERSION {
+        return Err(SceneError::new(
+            file,
+            "version",
+            ErrorKind::Version,
+            format!(
+                "unknown version {} (this build reads version {FORMAT_VERSION})",
+                scene.version
+            ),
+        ));
+    }
+    let cam = &scene.camera;
+    for (name, v) in [("width", cam.width), ("height", cam.height)] {
+        if v == 0 || v > MAX_RESOLUTION {
+            return Err(c.err(
+                format!("camera.{name}"),
+                format!("{v} out of range 1..={MAX_RESOLUTION}"),
+            ));
+        }
+    }
+    let fov = c.finite("camera.fov_y_deg", cam.fov_y_deg)?;
+    if !(fov > 0.0 && fov < 180.0) {
+        return Err(c.err(
+            "camera.fov_y_deg",
+            format!("{fov} outside the open interval (0, 180) degrees"),
+        ));
+    }
+    c.finite("lod_bias", scene.lod_bias)?;
+
+    for (name, spec) in &scene.textures {
+        let p = format!("textures.{name}");
+        match spec {
+            TextureSpec::Png(path) => {
+                if path.is_empty() {
+                    return Err(c.err(format!("{p}.png"), "empty path"));
+                }
+            }
+            TextureSpec::Checkerboard(s) => {
+                c.log2_size(&format!("{p}.checkerboard.log2_width"), s.log2_width)?;
+                c.log2_size(&format!("{p}.checkerboard.log2_height"), s.log2_height)?;
+                c.cell(&format!("{p}.checkerboard.cell"), s.cell)?;
+            }
+            TextureSpec::LabelledGrid(s) => {
+                c.log2_size(&format!("{p}.labelled_grid.log2_width"), s.log2_width)?;
+                c.log2_size(&format!("{p}.labelled_grid.log2_height"), s.log2_height)?;
+                c.cell(&format!("{p}.labelled_grid.cell"), s.cell)?;
+            }
+            TextureSpec::Solid(s) => {
+                c.log2_size(&format!("{p}.solid.log2_width"), s.log2_width)?;
+                c.log2_size(&format!("{p}.solid.log2_height"), s.log2_height)?;
+            }
+            TextureSpec::ContourText(s) => {
+                let q = format!("{p}.contour_text");
+                if s.scale == 0 || s.scale > 64 {
+                    return Err(c.err(format!("{q}.scale"), format!("{} out of range 1..=64", s.scale)));
+                }
+                if s.text.chars().count() > 256 {
+                    return Err(c.err(format!("{q}.text"), "longer than 256 characters"));
+                }
+                c.contour_common(&q, s.downsample, s.spread)?;
+            }
+            TextureSpec::ContourPng(s) => {
+                let q = format!("{p}.contour_png");
+                if s.path.is_empty() {
+                    return Err(c.err(format!("{q}.path"), "empty path"));
+                }
+                c.contour_common(&q, s.downsample, s.spread)?;
+            }
+        }
+    }
+
+    if scene.planes.len() > MAX_PLANES {
+        return Err(c.err(
+            "planes",
+            format!("{} planes, at most {MAX_PLANES}", scene.planes.len()),
+        ));
+    }
+    for (k, pl) in scene.planes.iter().enumerate() {
+        validate_plane(&c, &format!("planes[{k}]"), pl, scene, extra)?;
+    }
+    Ok(())
+}
+
+fn validate_plane(
+    c: &Checker,
+    p: &str,
+    pl: &PlaneSpec,
+    scene: &Scene,
+    extra: &BTreeMap<String, MipPyramid>,
+) -> Result<(), SceneError> {
+    let u = c.vec3(&format!("{p}.u_axis"), pl.u_axis)?;
+    let v = c.vec3(&format!("{p}.v_axis"), pl.v_axis)?;
+    let a = c.coord3(&format!("{p}.anchor"), pl.anchor)?;
+    for (name, ax) in [("u_axis", u), ("v_axis", v)] {
+        let len = norm(ax);
+        if (len - 1.0).abs() > AXIS_TOLERANCE {
+            return Err(c.err(
+                format!("{p}.{name}"),
+                format!("not a unit vector (length {len}; tolerance {AXIS_TOLERANCE:e} relative)"),
+            ));
+        }
+    }
+    let uv = dot(u, v);
+    if uv.abs() > AXIS_TOLERANCE {
+        return Err(c.err(
+            format!("{p}.v_axis"),
+            format!(
+                "not orthogonal to u_axis (u_axis . v_axis = {uv}; tolerance {AXIS_TOLERANCE:e} relative)"
+            ),
+        ));
+    }
+    let s = c.finite(&format!("{p}.texels_per_unit"), pl.texels_per_unit)?;
+    if !(s > 0.0 && s <= MAX_COORD) {
+        return Err(c.err(
+            format!("{p}.texels_per_unit"),
+            format!("{s} must be > 0 and <= {MAX_COORD:e}"),
+        ));
+    }
+    if !scene.textures.contains_key(&pl.texture) && !extra.contains_key(&pl.texture) {
+        let known: Vec<&str> = scene
+            .textures
+            .keys()
+            .chain(extra.keys())
+            .map(String::as_str)
+            .collect();
+        return Err(c.err(
+            format!("{p}.texture"),
+            format!("unknown texture {:?} (defined: {})", pl.texture, known.join(", ")),
+        ));
+    }
+    let poly = &pl.polygon;
+    if poly.len() < 3 {
+        return Err(c.err(
+            format!("{p}.polygon"),
+            format!("{} vertices, a polygon needs at least 3", poly.len()),
+        ));
+    }
+    for (k, &q) in poly.iter().enumerate() {
+        c.coord3(&format!("{p}.polygon[{k}]"), q)?;
+    }
+    let n = cross(u, v);
+    let scale = poly.iter().map(|&q| norm(q)).fold(norm(a), f64::max);
+    let tol = PLANE_TOLERANCE * scale;
+    for (k, &q) in poly.iter().enumerate() {
+        let dist = dot(n, sub(q, a)).abs();
+        if dist > tol {
+            return Err(c.err(
+                format!("{p}.polygon[{k}]"),
+                format!(
+                    "vertex is {dist:e} from the plane through anchor spanned by u_axis, v_axis \
+                     (tolerance {PLANE_TOLERANCE:e} * {scale} = {tol:e})"
+                ),
+            ));
+        }
+    }
+    // Convexity and non-degeneracy in the plane's own 2-D coordinates (world units).
+    let p2: Vec<[f64; 2]> = poly
+        .iter()
+        .map(|&q| {
+            let r = sub(q, a);
+            [dot(u, r), dot(v, r)]
+        })
+        .collect();
+    let area2 = signed_area2(&p2);
+    let extent = p2
+        .iter()
+        .flat_map(|q| q.iter())
+        .fold(0.0f64, |m, &x| m.max(x.abs()))
+        .max(f64::MIN_POSITIVE);
+    if !(area2.abs() > 1e-12 * extent * extent) {
+        return Err(c.err(format!("{p}.polygon"), "degenerate polygon (zero area)"));
+    }
+    let sign = area2.signum();
+    let nv = p2.len();
+    let mut turning = 0.0;
+    for k in 0..nv {
+        let p0 = p2[k];
+        let p1 = p2[(k + 1) % nv];
+        let p2k = p2[(k + 2) % nv];
+        let e0 = [p1[0] - p0[0], p1[1] - p0[1]];
+        let e1 = [p2k[0] - p1[0], p2k[1] - p1[1]];
+        let cr = e0[0] * e1[1] - e0[1] * e1[0];
+        let len = (e0[0].hypot(e0[1])) * (e1[0].hypot(e1[1]));
+        if cr * sign < -1e-12 * len {
+            return Err(c.err(
+                format!("{p}.polygon"),
+                format!("not convex (turns the other way at vertex {})", (k + 1) % nv),
+            ));
+        }
+        if len > 0.0 {
+            turning += cr.atan2(e0[0] * e1[0] + e0[1] * e1[1]);
+        }
+    }
+    if (turning.abs() - std::f64::consts::TAU).abs() > 1e-6 {
+        return Err(c.err(
+            format!("{p}.polygon"),
+            "not convex (self-intersecting: winds more than once)",
+        ));
+    }
+    Ok(())
+}
+
+/// Builds the level-0 texture of a spec. Errors: (path suffix after `textures.<name>`,
+/// message).
+fn build_texture(spec: &TextureSpec, base_dir: &Path) -> Result<Texture, (&'static str, String)> {
+    use tex_texture::{contour, font, procedural};
+    let check_pow2 = |t: &Texture, what: &str| -> Result<(), String> {
+        if t.is_pow2() {
+            Ok(())
+        } else {
+            Err(format!(
+                "{what}texture is {}x{}, not a power of two in each dimension",
+                t.width, t.height
+            ))
+        }
+    };
+    match spec {
+        TextureSpec::Png(rel) => {
+            let path = base_dir.join(rel);
+            let t = Texture::from_png(&path).map_err(|e| (".png", e.to_string()))?;
+            check_pow2(&t, &format!("{}: ", path.display())).map_err(|m| (".png", m))?;
+            Ok(t)
+        }
+        TextureSpec::Checkerboard(s) => {
+            procedural::try_checkerboard(s.log2_width, s.log2_height, s.cell, s.a, s.b)
+                .map_err(|e| (".checkerboard", e.to_string()))
+        }
+        TextureSpec::LabelledGrid(s) => {
+            procedural::try_labelled_grid(
+                s.log2_width,
+                s.log2_height,
+                s.cell,
+                s.background,
+                s.line,
+                s.text,
+            )
+                .map_err(|e| (".labelled_grid", e.to_string()))
+        }
+        TextureSpec::Solid(s) => procedural::solid(1 << s.log2_width, 1 << s.log2_height, s.color)
+            .map_err(|e| (".solid", e.to_string())),
+        TextureSpec::ContourText(s) => {
+            let mask = font::try_text_mask(&s.text, s.scale)
+                .map_err(|e| (".contour_text", e.to_string()))?;
+            let mask = pad_pow2(&mask, s.downsample).map_err(|e| (".contour_text", e))?;
+            contour::distance_field_downsampled(&mask, s.downsample, s.spread, rgb(s.fill))
+                .map_err(|e| (".contour_text", e.to_string()))
+        }
+        TextureSpec::ContourPng(s) => {
+            let path = base_dir.join(&s.path);
+            let mask = contour::Mask::from_png(&path, s.threshold)
+                .map_err(|e| (".contour_png.path", e.to_string()))?;
+            let mask = pad_pow2(&mask, s.downsample).map_err(|e| (".contour_png", e))?;
+            contour::distance_field_downsampled(&mask, s.downsample, s.spread, rgb(s.fill))
+                .map_err(|e| (".contour_png", e.to_string()))
+        }
+    }
+}
+
+/// Pads a mask with empty texels, content centred, to the next power of two in each
+/// dimension and at least `min` (so the downsampled texture is a power of two too).
+fn pad_pow2(mask: &tex_texture::contour::Mask, min: u32) -> Result<tex_texture::contour::Mask, String> {
+    let w = mask.width.max(min).next_power_of_two();
+    let h = mask.height.max(min).next_power_of_two();
+    if w == mask.width && h == mask.height {
+        return Ok(mask.clone());
+    }
+    let mut out = tex_texture::contour::Mask::new(w, h).map_err(|e| e.to_string())?;
+    let ox = ((w - mask.width) / 2) as usize;
+    let oy = ((h - mask.height) / 2) as usize;
+    let (mw, ow) = (mask.width as usize, w as usize);
+    for y in 0..mask.height as usize {
+        for x in 0..mw {
+            out.bits[(y + oy) * ow + x + ox] = mask.bits[y * mw + x];
+        }
+    }
+    Ok(out)
+}
+
+fn rgb(c: [u8; 3]) -> tex_texture::Rgbt {
+    [c[0], c[1], c[2], 255]
+}

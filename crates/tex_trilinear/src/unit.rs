@@ -1,0 +1,323 @@
+//! Cycle-stepped model of `rtl/tex_trilinear.v`: three register stages with the
+//! handshake of docs/ARCHITECTURE.md section 3. Register names follow the RTL.
+
+use crate::{stage1_rows, stage2_level, stage3_out, AluConfig, Quads, Weights};
+use tex_sim::{stage_enables, Bits, PortDef, Unit};
+
+/// One transaction: what the fetch unit hands the ALU for a fragment.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TrilinearTxn {
+    pub texels: Quads,
+    pub weights: Weights,
+    pub tag: u32,
+}
+
+/// The input ports in one cycle.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TrilinearIn {
+    pub in_valid: bool,
+    pub txn: TrilinearTxn,
+    pub out_ready: bool,
+}
+
+/// The output ports in one cycle.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TrilinearOut {
+    pub in_ready: bool,
+    pub out_valid: bool,
+    pub rgbt: [u32; 4],
+    pub t_ext: u32,
+    pub tag: u32,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct S1 {
+    valid: bool,
+    row: [u64; 16],
+    beta_f: u32,
+    beta_c: u32,
+    gamma: u32,
+    tag: u32,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct S2 {
+    valid: bool,
+    lev: [u64; 8],
+    gamma: u32,
+    tag: u32,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct S3 {
+    valid: bool,
+    rgbt: [u32; 4],
+    t_ext: u32,
+    tag: u32,
+}
+
+#[derive(Clone, Debug)]
+pub struct TrilinearUnit {
+    cfg: AluConfig,
+    s1: S1,
+    s2: S2,
+    s3: S3,
+}
+
+/// Latency in cycles from acceptance to output (the number of stages).
+pub const LATENCY: u64 = 3;
+
+impl TrilinearUnit {
+    pub fn new(cfg: AluConfig) -> Self {
+        TrilinearUnit { cfg, s1: S1::default(), s2: S2::default(), s3: S3::default() }
+    }
+
+    pub fn config(&self) -> &AluConfig {
+        &self.cfg
+    }
+
+    fn next_s1(&self, t: &TrilinearTxn, valid: bool) -> S1 {
+        let mut row = [0u64; 16];
+        for lvl in 0..2 {
+            let alpha = if lvl == 0 { t.weights.alpha_f } else { t.weights.alpha_c };
+            for c in 0..4 {
+                let r = stage1_rows(&self.cfg, &t.texels[lvl], alpha, c);
+                row[lvl * 8 + c] = r[0];
+                row[(lvl * 2 + 1) * 4 + c] = r[1];
+            }
+        }
+        S1 {
+            valid,
+            row,
+            beta_f: t.weights.beta_f,
+            beta_c: t.weights.beta_c,
+            gamma: t.weights.gamma,
+            tag: t.tag,
+        }
+    }
+
+    fn next_s2(&self) -> S2 {
+        let s1 = &self.s1;
+        let mut lev = [0u64; 8];
+        for lvl in 0..2 {
+            let beta = if lvl == 0 { s1.beta_f } else { s1.beta_c };
+            for c in 0..4 {
+                let rows = [s1.row[lvl * 8 + c], s1.row[(lvl * 2 + 1) * 4 + c]];
+                lev[lvl * 4 + c] = stage2_level(&self.cfg, rows, beta);
+            }
+        }
+        S2 { valid: s1.valid, lev, gamma: s1.gamma, tag: s1.tag }
+    }
+
+    fn next_s3(&self) -> S3 {
+        let s2 = &self.s2;
+        let mut rgbt = [0u32; 4];
+        let mut t_ext = 0;
+        for (c, out) in rgbt.iter_mut().enumerate() {
+            let (code, ext) = stage3_out(&self.cfg, s2.lev[c], s2.lev[4 + c], s2.gamma);
+            *out = code;
+            if c == 3 {
+                t_ext = ext;
+            }
+        }
+        S3 { valid: s2.valid, rgbt, t_ext, tag: s2.tag }
+    }
+
+    fn enables(&self, out_ready: bool) -> [bool; 3] {
+        stage_enables([self.s1.valid, self.s2.valid, self.s3.valid], out_ready)
+    }
+
+    /// Texels packed as `texels_i` (section 2 order).
+    pub fn pack_texels(&self, texels: &Quads) -> Bits {
+        let t = self.cfg.texel_bits;
+        let mut b = Bits::zero(32 * t);
+        for (lvl, quad) in texels.iter().enumerate() {
+            for (q, texel) in quad.iter().enumerate() {
+                for (c, &ch) in texel.iter().enumerate() {
+                    b.set_field(((lvl * 4 + q) * 4 + c) as u32 * t, t, ch as u64);
+                }
+            }
+        }
+        b
+    }
+
+    fn pack_values(values: &[u64], width: u32) -> Bits {
+        let mut b = Bits::zero(values.len() as u32 * width);
+        for (i, &v) in values.iter().enumerate() {
+            b.set_field(i as u32 * width, width, v);
+        }
+        b
+    }
+}
+
+impl Unit for TrilinearUnit {
+    type Inputs = TrilinearIn;
+    type Outputs = TrilinearOut;
+
+    fn module_name(&self) -> &'static str {
+        "tex_trilinear"
+    }
+
+    fn port_defs(&self) -> Vec<PortDef> {
+        let c = &self.cfg;
+        vec![
+            PortDef::input("in_valid_i", 1, "a fragment's eight texels and weights are offered"),
+            PortDef::output("in_ready_o", 1, "the ALU accepts this cycle"),
+            PortDef::input("texels_i", 32 * c.texel_bits, "fine quad t00,t10,t01,t11 then coarse quad; RGBT, R low"),
+            PortDef::input("alpha_f_i", c.weight_bits, "fine-level u fraction"),
+            PortDef::input("beta_f_i", c.weight_bits, "fine-level v fraction"),
+            PortDef::input("alpha_c_i", c.weight_bits, "coarse-level u fraction"),
+            PortDef::input("beta_c_i", c.weight_bits, "coarse-level v fraction"),
+            PortDef::input("gamma_i", c.lod_frac_bits, "LOD fraction: weight of the coarse level"),
+            PortDef::input("tag_i", c.tag_bits, "side band carried to tag_o"),
+            PortDef::output("out_valid_o", 1, "a result is offered"),
+            PortDef::input("out_ready_i", 1, "the consumer accepts this cycle"),
+            PortDef::output("rgbt_o", 4 * c.texel_bits, "filtered RGBT, R low"),
+            PortDef::output("t_ext_o", c.ext_bits(), "filtered T with guard bits, for the contour unit"),
+            PortDef::output("tag_o", c.tag_bits, "tag of the result"),
+        ]
+    }
+
+    fn reset(&mut self) {
+        self.s1 = S1::default();
+        self.s2 = S2::default();
+        self.s3 = S3::default();
+    }
+
+    fn eval(&self, inputs: &TrilinearIn) -> TrilinearOut {
+        let en = self.enables(inputs.out_ready);
+        TrilinearOut {
+            in_ready: en[0],
+            out_valid: self.s3.valid,
+            rgbt: self.s3.rgbt,
+            t_ext: self.s3.t_ext,
+            tag: self.s3.tag,
+        }
+    }
+
+    fn tick(&mut self, inputs: &TrilinearIn) {
+        let en = self.enables(inputs.out_ready);
+        // Back to front, so each stage reads its predecessor's old value.
+        if en[2] {
+            self.s3 = self.next_s3();
+        }
+        if en[1] {
+            self.s2 = self.next_s2();
+        }
+        if en[0] {
+            self.s1 = self.next_s1(&inputs.txn, inputs.in_valid);
+        }
+    }
+
+    fn input_ports(&self, i: &TrilinearIn) -> Vec<Bits> {
+        let c = &self.cfg;
+        let w = &i.txn.weights;
+        vec![
+            Bits::from_bool(i.in_valid),
+            self.pack_texels(&i.txn.texels),
+            Bits::from_u64(c.weight_bits, w.alpha_f as u64),
+            Bits::from_u64(c.weight_bits, w.beta_f as u64),
+            Bits::from_u64(c.weight_bits, w.alpha_c as u64),
+            Bits::from_u64(c.weight_bits, w.beta_c as u64),
+            Bits::from_u64(c.lod_frac_bits, w.gamma as u64),
+            Bits::from_u64(c.tag_bits, i.txn.tag as u64),
+            Bits::from_bool(i.out_ready),
+        ]
+    }
+
+    fn output_ports(&self, o: &TrilinearOut) -> Vec<Bits> {
+        let c = &self.cfg;
+        let rgbt: Vec<u64> = o.rgbt.iter().map(|&v| v as u64).collect();
+        vec![
+            Bits::from_bool(o.in_ready),
+            Bits::from_bool(o.out_valid),
+            Self::pack_values(&rgbt, c.texel_bits),
+            Bits::from_u64(c.ext_bits(), o.t_ext as u64),
+            Bits::from_u64(c.tag_bits, o.tag as u64),
+        ]
+    }
+
+    fn registers(&self) -> Vec<(String, Bits)> {
+        let c = &self.cfg;
+        let e = c.ext_bits();
+        let rgbt: Vec<u64> = self.s3.rgbt.iter().map(|&v| v as u64).collect();
+        vec![
+            ("s1_valid_q".into(), Bits::from_bool(self.s1.valid)),
+            ("s1_row_q".into(), Self::pack_values(&self.s1.row, e)),
+            ("s1_beta_f_q".into(), Bits::from_u64(c.weight_bits, self.s1.beta_f as u64)),
+            ("s1_beta_c_q".into(), Bits::from_u64(c.weight_bits, self.s1.beta_c as u64)),
+            ("s1_gamma_q".into(), Bits::from_u64(c.lod_frac_bits, self.s1.gamma as u64)),
+            ("s1_tag_q".into(), Bits::from_u64(c.tag_bits, self.s1.tag as u64)),
+            ("s2_valid_q".into(), Bits::from_bool(self.s2.valid)),
+            ("s2_lev_q".into(), Self::pack_values(&self.s2.lev, e)),
+            ("s2_gamma_q".into(), Bits::from_u64(c.lod_frac_bits, self.s2.gamma as u64)),
+            ("s2_tag_q".into(), Bits::from_u64(c.tag_bits, self.s2.tag as u64)),
+            ("s3_valid_q".into(), Bits::from_bool(self.s3.valid)),
+            ("s3_rgbt_q".into(), Self::pack_values(&rgbt, c.texel_bits)),
+            ("s3_t_ext_q".into(), Bits::from_u64(e, self.s3.t_ext as u64)),
+            ("s3_tag_q".into(), Bits::from_u64(c.tag_bits, self.s3.tag as u64)),
+        ]
+    }
+}
+
+/// A random transaction for co-simulation and vectors: mostly uniform, with a share of
+/// corner cases (extreme weights, constant and saturated quads) that uniform sampling
+/// would almost never hit.
+pub fn random_txn(cfg: &AluConfig, rng: &mut tex_sim::SplitMix64) -> TrilinearTxn {
+    let (mut texels, mut weights) = crate::random_input(cfg, rng);
+    let tmax = (1u32 << cfg.texel_bits) - 1;
+    let wmax = (1u32 << cfg.weight_bits) - 1;
+    match rng.below(8) {
+        0 => {
+            let v = rng.bits(cfg.texel_bits) as u32;
+            texels = [[[v; 4]; 4]; 2];
+        }
+        1 => {
+            for lvl in texels.iter_mut() {
+                for q in lvl.iter_mut() {
+                    for ch in q.iter_mut() {
+                        *ch = if rng.chance(50) { tmax } else { 0 };
+                    }
+                }
+            }
+        }
+        2 => {
+            let pick = |r: &mut tex_sim::SplitMix64, max: u32| match r.below(3) {
+                0 => 0,
+                1 => max,
+                _ => 1u32 << (r.below(16) as u32 % 16).min(31) & max,
+            };
+            weights.alpha_f = pick(rng, wmax);
+            weights.beta_f = pick(rng, wmax);
+            weights.alpha_c = pick(rng, wmax);
+            weights.beta_c = pick(rng, wmax);
+            weights.gamma = pick(rng, (1u32 << cfg.lod_frac_bits) - 1);
+        }
+        _ => {}
+    }
+    TrilinearTxn { texels, weights, tag: rng.bits(cfg.tag_bits) as u32 }
+}
+
+/// Random traffic for the ALU: handshake phases of [`tex_sim::stim::PHASES`], random and
+/// corner-case transactions.
+pub struct RandomStimulus {
+    cfg: AluConfig,
+    drv: tex_sim::stim::Driver<TrilinearTxn>,
+}
+
+impl RandomStimulus {
+    pub fn new(cfg: AluConfig, seed: u64) -> Self {
+        RandomStimulus { cfg, drv: tex_sim::stim::Driver::new(seed, 1000) }
+    }
+}
+
+impl tex_sim::Stimulus<TrilinearUnit> for RandomStimulus {
+    fn next(&mut self) -> TrilinearIn {
+        let cfg = self.cfg;
+        let d = self.drv.next(|r| random_txn(&cfg, r));
+        TrilinearIn { in_valid: d.in_valid, txn: d.txn, out_ready: d.out_ready }
+    }
+    fn observe(&mut self, o: &TrilinearOut) {
+        self.drv.observe(o.in_ready);
+    }
+}

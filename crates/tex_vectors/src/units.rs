@@ -1,0 +1,147 @@
+//! The registry of units that can be simulated, co-simulated and turned into vectors:
+//! one place that maps a unit's short name (`vectors/<name>/`) to its model, stimulus,
+//! RTL files and Verilog parameters.
+
+use tex_sim::{Bits, PortDef, Stimulus, Unit};
+
+/// One cycle of a unit: packed inputs, outputs, and (on request) the registers during it.
+#[derive(Clone, Debug)]
+pub struct CycleRecord {
+    pub inputs: Vec<Bits>,
+    pub outputs: Vec<Bits>,
+    pub registers: Vec<(String, Bits)>,
+}
+
+/// A unit model bundled with its stimulus, seen through packed ports only.
+pub trait DynUnit {
+    fn name(&self) -> &'static str;
+    fn module(&self) -> &'static str;
+    fn port_defs(&self) -> Vec<PortDef>;
+    fn register_defs(&self) -> Vec<(String, u32)>;
+    /// Module parameters in the RTL's names, from the config.
+    fn rtl_params(&self) -> Vec<(String, u64)>;
+    /// RTL source files, relative to the repository root.
+    fn rtl_files(&self) -> Vec<&'static str>;
+    fn config_json(&self) -> serde_json::Value;
+    fn seed(&self) -> u64;
+    fn reset(&mut self);
+    /// Drives one cycle from the unit's own stimulus and clocks the model.
+    fn step(&mut self, with_registers: bool) -> CycleRecord;
+}
+
+pub struct Session<U: Unit, S: Stimulus<U>> {
+    name: &'static str,
+    unit: U,
+    stim: S,
+    seed: u64,
+    params: Vec<(String, u64)>,
+    files: Vec<&'static str>,
+    config: serde_json::Value,
+}
+
+impl<U: Unit, S: Stimulus<U>> DynUnit for Session<U, S> {
+    fn name(&self) -> &'static str {
+        self.name
+    }
+    fn module(&self) -> &'static str {
+        self.unit.module_name()
+    }
+    fn port_defs(&self) -> Vec<PortDef> {
+        self.unit.port_defs()
+    }
+    fn register_defs(&self) -> Vec<(String, u32)> {
+        self.unit.registers().into_iter().map(|(n, b)| (n, b.width())).collect()
+    }
+    fn rtl_params(&self) -> Vec<(String, u64)> {
+        self.params.clone()
+    }
+    fn rtl_files(&self) -> Vec<&'static str> {
+        self.files.clone()
+    }
+    fn config_json(&self) -> serde_json::Value {
+        self.config.clone()
+    }
+    fn seed(&self) -> u64 {
+        self.seed
+    }
+    fn reset(&mut self) {
+        self.unit.reset();
+    }
+    fn step(&mut self, with_registers: bool) -> CycleRecord {
+        let i = self.stim.next();
+        let o = self.unit.eval(&i);
+        self.stim.observe(&o);
+        let registers = if with_registers { self.unit.registers() } else { Vec::new() };
+        let rec = CycleRecord { inputs: self.unit.input_ports(&i), outputs: self.unit.output_ports(&o), registers };
+        self.unit.tick(&i);
+        rec
+    }
+}
+
+/// Short names of every unit, in pipeline order.
+pub const UNITS: &[&str] = &["trilinear", "contour"];
+
+#[derive(Debug, thiserror::Error)]
+pub enum UnitError {
+    #[error("unknown unit '{0}' (known: {known})", known = UNITS.join(", "))]
+    Unknown(String),
+    #[error("bad config for unit '{unit}': {msg}")]
+    Config { unit: String, msg: String },
+}
+
+/// Builds a unit at its default configuration with random stimulus from `seed`.
+pub fn make_unit(name: &str, seed: u64) -> Result<Box<dyn DynUnit>, UnitError> {
+    make_unit_with(name, seed, None)
+}
+
+/// As [`make_unit`], with an optional config as JSON (the unit's config struct).
+pub fn make_unit_with(name: &str, seed: u64, config: Option<&serde_json::Value>) -> Result<Box<dyn DynUnit>, UnitError> {
+    let cfg_err = |e: String| UnitError::Config { unit: name.to_string(), msg: e };
+    match name {
+        "trilinear" => {
+            let cfg: tex_trilinear::AluConfig = match config {
+                Some(v) => serde_json::from_value(v.clone()).map_err(|e| cfg_err(e.to_string()))?,
+                None => Default::default(),
+            };
+            cfg.validate().map_err(|e| cfg_err(e.to_string()))?;
+            Ok(Box::new(Session {
+                name: "trilinear",
+                unit: tex_trilinear::TrilinearUnit::new(cfg),
+                stim: tex_trilinear::unit::RandomStimulus::new(cfg, seed),
+                seed,
+                params: vec![
+                    ("TEXEL_BITS".into(), cfg.texel_bits as u64),
+                    ("WEIGHT_BITS".into(), cfg.weight_bits as u64),
+                    ("LOD_FRAC_BITS".into(), cfg.lod_frac_bits as u64),
+                    ("GUARD_BITS".into(), cfg.guard_bits as u64),
+                    ("TAG_BITS".into(), cfg.tag_bits as u64),
+                ],
+                files: vec!["rtl/tex_trilinear.v"],
+                config: serde_json::to_value(cfg).expect("config serialises"),
+            }))
+        }
+        "contour" => {
+            let cfg: tex_contour::ContourConfig = match config {
+                Some(v) => serde_json::from_value(v.clone()).map_err(|e| cfg_err(e.to_string()))?,
+                None => Default::default(),
+            };
+            cfg.validate().map_err(|e| cfg_err(e.to_string()))?;
+            Ok(Box::new(Session {
+                name: "contour",
+                unit: tex_contour::ContourUnit::new(cfg),
+                stim: tex_contour::unit::RandomStimulus::new(cfg, seed),
+                seed,
+                params: vec![
+                    ("TEXEL_BITS".into(), cfg.texel_bits as u64),
+                    ("GUARD_BITS".into(), cfg.guard_bits as u64),
+                    ("LOD_INT_BITS".into(), cfg.lod_int_bits as u64),
+                    ("LOD_FRAC_BITS".into(), cfg.lod_frac_bits as u64),
+                    ("TAG_BITS".into(), cfg.tag_bits as u64),
+                ],
+                files: vec!["rtl/tex_contour.v"],
+                config: serde_json::to_value(cfg).expect("config serialises"),
+            }))
+        }
+        other => Err(UnitError::Unknown(other.to_string())),
+    }
+}

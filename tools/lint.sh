@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Lint every rtl/*.v with Verilator -Wall, each file with its own --top-module (the
+# module is named after the file). Exits non-zero on any warning or error.
+#
+# usage: tools/lint.sh [module ...]     (default: every rtl/*.v; runs from any directory)
+set -euo pipefail
+
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+if [ "$#" -gt 0 ]; then
+  files=()
+  for m in "$@"; do files+=("rtl/$m.v"); done
+else
+  shopt -s nullglob
+  files=(rtl/*.v)
+  shopt -u nullglob
+fi
+if [ "${#files[@]}" -eq 0 ]; then
+  echo "lint: no rtl/*.v files" >&2
+  exit 1
+fi
+
+status=0
+for f in "${files[@]}"; do
+  top="$(basename "$f" .v)"
+  if out="$(verilator --lint-only -Wall --top-module "$top" "$f" 2>&1)" && [ -z "$out" ]; then
+    echo "$top lint clean"
+  else
+    echo "$top lint FAILED"
+    printf '%s\n' "$out"
+    status=1
+  fi
+done
+exit "$status"
