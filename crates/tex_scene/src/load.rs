@@ -146,8 +146,7 @@ impl Scene {
     pub fn parse_json(text: &str, file: &Path) -> Result<Scene, SceneError> {
         // Step 1: well-formedness and version, before the schema, so that a file of
         // another version gets "unknown version" rather than a confusing field error.
-        let value: serde_json::Value =
-            serde_json::from_str(text).map_err(|e| json_error(file, "", e))?;
+        let value: serde_json::Value = parse_tracked(text, file)?;
         let Some(obj) = value.as_object() else {
             return Err(SceneError::new(
                 file,
@@ -176,15 +175,20 @@ impl Scene {
             }
         }
         // Step 2: the schema, with the JSON path of any error.
-        let mut de = serde_json::Deserializer::from_str(text);
-        let scene: Scene = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-            let path = e.path().to_string();
-            let path = if path == "." { String::new() } else { path };
-            json_error(file, &path, e.into_inner())
-        })?;
-        de.end().map_err(|e| json_error(file, "", e))?;
-        Ok(scene)
+        parse_tracked(text, file)
     }
+}
+
+/// Deserialises `text` recording the JSON path of an error.
+fn parse_tracked<T: serde::de::DeserializeOwned>(text: &str, file: &Path) -> Result<T, SceneError> {
+    let mut de = serde_json::Deserializer::from_str(text);
+    let value: T = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let path = e.path().to_string();
+        let path = if path == "." { String::new() } else { path };
+        json_error(file, &path, e.into_inner())
+    })?;
+    de.end().map_err(|e| json_error(file, "", e))?;
+    Ok(value)
 }
 
 fn json_error(file: &Path, path: &str, e: serde_json::Error) -> SceneError {
