@@ -216,8 +216,11 @@ pub struct LockstepOptions {
 struct Row {
     inputs: Vec<Bits>,
     model_out: Vec<Bits>,
+    model_regs: Vec<Bits>,
+    /// Model outputs and registers just after the rising edge.
+    model_after: (Vec<Bits>, Vec<Bits>),
     rtl_out: Vec<Bits>,
-    regs: Vec<Bits>,
+    rtl_after: Vec<Bits>,
 }
 
 /// Drives `unit` (model and its stimulus) and `rtl` in lock step from reset.
@@ -247,15 +250,19 @@ pub fn lockstep(unit: &mut dyn DynUnit, rtl: &mut RtlModel, opts: &LockstepOptio
         report.accepted += hs(iv, ir) as u64;
         report.delivered += hs(or, ov) as u64;
         report.compared_bits += rtl_out.iter().map(|b| b.width() as u64).sum::<u64>();
+        rtl.clock();
         if opts.vcd_path.is_some() {
             if ring.len() == opts.window {
                 ring.pop_front();
             }
+            let rtl_after = out_idx.iter().map(|&i| rtl.get_port(i)).collect();
             ring.push_back(Row {
                 inputs: rec.inputs.clone(),
                 model_out: rec.outputs.clone(),
+                model_regs: rec.registers.into_iter().map(|(_, b)| b).collect(),
+                model_after: rec.after_edge.clone().expect("registers requested"),
                 rtl_out: rtl_out.clone(),
-                regs: rec.registers.into_iter().map(|(_, b)| b).collect(),
+                rtl_after,
             });
         }
         if let Some(k) = bad {
@@ -272,7 +279,6 @@ pub fn lockstep(unit: &mut dyn DynUnit, rtl: &mut RtlModel, opts: &LockstepOptio
                 vcd,
             })));
         }
-        rtl.clock();
         report.cycles += 1;
     }
     Ok(report)
@@ -307,11 +313,15 @@ fn write_window(unit: &dyn DynUnit, ports: &[PortDef], ring: &VecDeque<Row>, las
                 .collect::<Vec<Bits>>()
         };
         let mut vals = assemble(&row.model_out);
-        vals.extend(row.regs.iter().cloned());
+        vals.extend(row.model_regs.iter().cloned());
         vals.extend(assemble(&row.rtl_out));
         rec.clock(t, false).map_err(io)?;
         rec.sample(t, &vals).map_err(io)?;
+        let mut after = assemble(&row.model_after.0);
+        after.extend(row.model_after.1.iter().cloned());
+        after.extend(assemble(&row.rtl_after));
         rec.clock(t + CYCLE_NS / 2, true).map_err(io)?;
+        rec.sample(t + CYCLE_NS / 2, &after).map_err(io)?;
     }
     rec.finish().map_err(io)?;
     Ok(path.to_path_buf())

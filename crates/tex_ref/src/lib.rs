@@ -234,8 +234,12 @@ pub fn contour_eq7(t_code: f64, lod: f64) -> f64 {
 }
 
 fn contour_with_slope(t_code: f64, slope: f64) -> f64 {
-    let t = t_code / 255.0;
-    255.0 * ((t - 0.5) * slope + 0.5).clamp(0.0, 1.0)
+    let x = t_code / 255.0 - 0.5;
+    if x == 0.0 {
+        // Exactly on the contour: one half at any slope (also an infinite one).
+        return 127.5;
+    }
+    255.0 * (x * slope + 0.5).clamp(0.0, 1.0)
 }
 
 /// The reference for one fragment: `setup`, `pyramid` and `plane` of `frag.plane`.
@@ -327,7 +331,13 @@ pub fn render(scene: &LoadedScene, opts: &RefOptions) -> RefImage {
         .iter()
         .map(|f| {
             let k = f.plane as usize;
-            sample(&scene.setups[k], scene.pyramid_of(k), scene.plane(k), f, opts)
+            sample(
+                &scene.setups[k],
+                scene.pyramid_of(k),
+                scene.plane(k),
+                f,
+                opts,
+            )
         })
         .collect();
     let rgbt: Vec<[f64; 4]> = samples.iter().map(|s| s.rgbt).collect();
@@ -366,7 +376,13 @@ pub fn contour_form_error(scene: &LoadedScene, lod_mode: Option<LodMode>) -> Con
             contour: ContourForm::Eq5,
             lod_mode,
         };
-        let s = sample(&scene.setups[k], scene.pyramid_of(k), scene.plane(k), f, &opts);
+        let s = sample(
+            &scene.setups[k],
+            scene.pyramid_of(k),
+            scene.plane(k),
+            f,
+            &opts,
+        );
         if !s.contour_active {
             continue;
         }

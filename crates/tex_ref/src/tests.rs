@@ -85,10 +85,17 @@ fn eq2_tilted_plane_matches_ray_plane_intersection() {
     for (k, p) in planes.iter().enumerate() {
         let st = PlaneSetup::new(&cam, LodMode::Exact, 0.0, p);
         let mut checked = 0;
-        for &(i, j) in &[(0, 479), (639, 479), (320, 300), (5, 250), (600, 470), (200, 0)] {
+        for &(i, j) in &[
+            (0, 479),
+            (639, 479),
+            (320, 300),
+            (5, 250),
+            (600, 470),
+            (200, 0),
+        ] {
             let (du, dv, dw) = uv_direct(&cam, p, i as f64, j as f64);
             let (mu, mv, mw) = uv_matrix(&st, i as f64, j as f64);
-            if !(dw > 0.0) {
+            if dw.is_nan() || dw <= 0.0 {
                 continue;
             }
             checked += 1;
@@ -96,7 +103,10 @@ fn eq2_tilted_plane_matches_ray_plane_intersection() {
             assert!(rel(mu, du, 1e-9), "plane {k} ({i},{j}): u {mu} vs {du}");
             assert!(rel(mv, dv, 1e-9), "plane {k} ({i},{j}): v {mv} vs {dv}");
         }
-        assert!(checked >= 3, "plane {k}: too few pixels in front of the eye");
+        assert!(
+            checked >= 3,
+            "plane {k}: too few pixels in front of the eye"
+        );
     }
 }
 
@@ -122,7 +132,11 @@ fn eq3_fronto_parallel_lod() {
     let (_, _, wc) = uv_matrix(&st, 0.0, 0.0);
     let want = (2120.5f64 / 576.0).log2();
     assert!(close(st.lod_z2(wc), 0.0, 1e-12));
-    assert!(close(st.lod_exact(0.0, 0.0, wc) - st.lod_z2(wc), want, 1e-12));
+    assert!(close(
+        st.lod_exact(0.0, 0.0, wc) - st.lod_z2(wc),
+        want,
+        1e-12
+    ));
     assert!(close(want, 1.880_263_766, 1e-9));
 }
 
@@ -184,7 +198,10 @@ fn wrap_modes_at_the_edges() {
     assert_eq!(wrap_index(4, 4, Mirror), 3);
     assert_eq!(wrap_index(4, 4, Clamp), 3);
     let mirror: Vec<u32> = (-9..=9).map(|i| wrap_index(i, 4, Mirror)).collect();
-    assert_eq!(mirror, [0, 0, 1, 2, 3, 3, 2, 1, 0, 0, 1, 2, 3, 3, 2, 1, 0, 0, 1]);
+    assert_eq!(
+        mirror,
+        [0, 0, 1, 2, 3, 3, 2, 1, 0, 0, 1, 2, 3, 3, 2, 1, 0, 0, 1]
+    );
     let repeat: Vec<u32> = (-5..=5).map(|i| wrap_index(i, 4, Repeat)).collect();
     assert_eq!(repeat, [3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1]);
     assert_eq!(wrap_index(i64::MIN, 4, Clamp), 0);
@@ -216,7 +233,12 @@ fn texel_coordinates() {
 #[test]
 fn bilinear_and_trilinear_by_hand() {
     // One channel carries the example, the others check the channel independence.
-    let q = [[0, 10, 255, 1], [100, 10, 0, 1], [200, 10, 255, 1], [40, 10, 0, 1]];
+    let q = [
+        [0, 10, 255, 1],
+        [100, 10, 0, 1],
+        [200, 10, 255, 1],
+        [40, 10, 0, 1],
+    ];
     let r = bilinear(&q, 0.25, 0.5);
     // F_bottom = 0 + 0.25*100 = 25; F_top = 200 + 0.25*(40-200) = 160;
     // F = 25 + 0.5*(160-25) = 92.5.
@@ -238,7 +260,12 @@ fn trilinear_through_sample_on_a_2x2_texture() {
     // Texture 2x2: t00 = 0, t10 = 100, t01 = 200, t11 = 40 in R. Level 1 is the 1x1
     // mean, (0 + 100 + 200 + 40 + 2) >> 2 = 85.
     let mut tex = tex_texture::procedural::solid(2, 2, [0, 0, 0, 255]).unwrap();
-    tex.texels = vec![[0, 0, 0, 255], [100, 0, 0, 255], [200, 0, 0, 255], [40, 0, 0, 255]];
+    tex.texels = vec![
+        [0, 0, 0, 255],
+        [100, 0, 0, 255],
+        [200, 0, 0, 255],
+        [40, 0, 0, 255],
+    ];
     let pyr = MipPyramid::build(tex).unwrap();
     assert_eq!(pyr.levels[1].texels[0][0], 85);
     // A hand-made setup: W = 1, u = i + 0.75, v = j + 1.0, lod = L0 = 0.2 (z2).
@@ -277,7 +304,11 @@ fn paper_literal_4d_is_not_a_convex_blend() {
     // alpha near 1: 2*t11 - t01 = 400, above every texel.
     let top = paper_literal_f_top(t01, t11, 0.999);
     assert!(top > hi, "{top}");
-    assert!(close(paper_literal_f_top(t01, t11, 1.0), 2.0 * t11 - t01, 0.0));
+    assert!(close(
+        paper_literal_f_top(t01, t11, 1.0),
+        2.0 * t11 - t01,
+        0.0
+    ));
     // With beta near 1 the whole bilinear result leaves [min, max] too (and leaves the
     // 8-bit code range), while the corrected form stays inside.
     let (alpha, beta) = (0.99, 0.99);
@@ -357,6 +388,10 @@ fn contour_eq5_at_hand_points() {
     // Eq. 6 clamps: lod = -3, t = 0.6 -> 1.3 -> 1; t = 0.4 -> -0.3 -> 0.
     assert_eq!(contour_eq5(0.6 * 255.0, -3.0), 255.0);
     assert_eq!(contour_eq5(0.4 * 255.0, -3.0), 0.0);
+    // Extreme magnification: a step, one half exactly on the contour.
+    assert_eq!(contour_eq5(127.5, -2000.0), 127.5);
+    assert_eq!(contour_eq5(127.6, -2000.0), 255.0);
+    assert_eq!(contour_eq7(127.4, -2000.0), 0.0);
     // lod = 0 is the identity (no seam with the ordinary texture at lod >= 0).
     assert!(close(contour_eq5(200.0, 0.0), 200.0, 1e-12));
     assert!(close(contour_eq7(200.0, -0.0), 200.0, 1e-12));
@@ -367,7 +402,11 @@ fn contour_eq7_slope() {
     // Integer -lod: eq. 7 is exactly eq. 5.
     for lod in [-1.0, -2.0, -3.0, -5.0] {
         assert_eq!(eq7_slope(lod), (-lod).exp2());
-        assert!(close(contour_eq7(140.0, lod), contour_eq5(140.0, lod), 1e-12));
+        assert!(close(
+            contour_eq7(140.0, lod),
+            contour_eq5(140.0, lod),
+            1e-12
+        ));
     }
     // lod = -2.5: k = 2, g = 0.5: 4 * 1.5 = 6 instead of 2^2.5 = 5.657.
     assert!(close(eq7_slope(-2.5), 6.0, 1e-15));
@@ -443,7 +482,12 @@ fn lod0_scene_reproduces_the_texture() {
         let want = tex.texels[ty * tex.width as usize + tx].map(f64::from);
         let got = img.pixels[(f.y * 64 + f.x) as usize];
         for c in 0..3 {
-            assert!(close(got[c], want[c], 1e-6), "({}, {}): {got:?} vs {want:?}", f.x, f.y);
+            assert!(
+                close(got[c], want[c], 1e-6),
+                "({}, {}): {got:?} vs {want:?}",
+                f.x,
+                f.y
+            );
         }
     }
     let bytes = img.to_rgba8();
@@ -489,7 +533,8 @@ fn extra_pyramids_render() {
     s.textures.clear();
     s.planes[0].texture = "mem".into();
     let mut extra = BTreeMap::new();
-    let pyr = MipPyramid::build(tex_texture::procedural::solid(4, 4, [1, 2, 3, 4]).unwrap()).unwrap();
+    let pyr =
+        MipPyramid::build(tex_texture::procedural::solid(4, 4, [1, 2, 3, 4]).unwrap()).unwrap();
     extra.insert("mem".to_string(), pyr);
     let ls = LoadedScene::from_scene(s, Path::new("test_lod0.json"), extra).unwrap();
     let img = render(&ls, &RefOptions::default());

@@ -119,7 +119,7 @@ impl PlaneSetup {
         let n = cross(u_axis, v_axis);
         let na = dot(n, anchor);
         let d_plane = na.abs();
-        let edge_on = !(d_plane > 1e-12 * norm(anchor).max(1.0));
+        let edge_on = d_plane.is_nan() || d_plane <= 1e-12 * norm(anchor).max(1.0);
         let polygon_uv: Vec<[f64; 2]> = polygon
             .iter()
             .map(|&p| {

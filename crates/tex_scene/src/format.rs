@@ -33,8 +33,8 @@ pub struct Scene {
     /// RGBT codes of pixels no opaque plane covers. Default `[0, 0, 0, 255]`.
     #[serde(default = "default_background")]
     pub background: [u8; 4],
-    /// Named texture sources; planes refer to them by name. Sorted by name: a texture's
-    /// index (as used by [`crate::LoadedScene::pyramids`]) is its rank in this map.
+    /// Named texture sources; planes refer to them by name. Built in name order (see
+    /// [`crate::LoadedScene::texture_names`] for the resulting indices).
     pub textures: BTreeMap<String, TextureSpec>,
     /// Textured convex planar polygons, in viewer coordinates.
     pub planes: Vec<PlaneSpec>,

@@ -44,7 +44,7 @@
 //!   of view in the open interval (0, 180).
 //! - `lod_mode` (optional, default `"exact"`): `"exact"` (D^2) or `"z2"` (the paper's
 //!   Z^2 form) of eq. 3; see [`driver`].
-//! - `lod_bias` (optional, default 0): added to every LOD, in levels.
+//! - `lod_bias` (optional, default 0): added to every LOD, in levels, within +-32.
 //! - `background` (optional, default `[0, 0, 0, 255]`): RGBT codes where no opaque plane
 //!   is hit; its T is its coverage.
 //! - `textures`: name -> source, each exactly one of
@@ -63,6 +63,7 @@
 //!     `fill`;
 //!   - `{"contour_png": {path, threshold, downsample, spread, fill}}`: the same from a PNG
 //!     mask (inside where luminance * alpha >= threshold).
+//!
 //!   `log2_*` are at most 12 for procedural textures.
 //! - `planes`: each a convex polygon in viewer coordinates:
 //!   - `name` (optional): free text;

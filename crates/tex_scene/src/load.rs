@@ -19,6 +19,9 @@ pub const PLANE_TOLERANCE: f64 = 1e-6;
 /// `texels_per_unit`: keeps every texel coordinate well inside i64 and f64's integers.
 pub const MAX_COORD: f64 = 1e6;
 
+/// Largest accepted `|lod_bias|`, in levels (the hardware LOD has 5 integer bits).
+pub const MAX_LOD_BIAS: f64 = 32.0;
+
 /// Largest number of planes (plane indices are `u16`).
 pub const MAX_PLANES: usize = u16::MAX as usize;
 
@@ -86,10 +89,12 @@ impl LoadedScene {
                 continue;
             }
             let path = format!("textures.{name}");
-            let tex = build_texture(spec, &base_dir)
-                .map_err(|(sub, msg)| SceneError::new(file, path.clone() + sub, ErrorKind::Texture, msg))?;
-            let pyr = MipPyramid::build(tex)
-                .map_err(|e| SceneError::new(file, path.clone(), ErrorKind::Texture, e.to_string()))?;
+            let tex = build_texture(spec, &base_dir).map_err(|(sub, msg)| {
+                SceneError::new(file, path.clone() + sub, ErrorKind::Texture, msg)
+            })?;
+            let pyr = MipPyramid::build(tex).map_err(|e| {
+                SceneError::new(file, path.clone(), ErrorKind::Texture, e.to_string())
+            })?;
             texture_names.push(name.clone());
             pyramids.push(pyr);
         }
@@ -127,8 +132,14 @@ impl Scene {
     /// Reads, parses, validates a scene file and builds its textures.
     pub fn load(path: impl AsRef<Path>) -> Result<LoadedScene, SceneError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| SceneError::new(path, "", ErrorKind::Read, format!("cannot read scene file: {e}")))?;
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            SceneError::new(
+                path,
+                "",
+                ErrorKind::Read,
+                format!("cannot read scene file: {e}"),
+            )
+        })?;
         let scene = Scene::from_json_str(&text, path)?;
         LoadedScene::from_scene(scene, path, BTreeMap::new())
     }
@@ -305,7 +316,13 @@ fn validate(
             format!("{fov} outside the open interval (0, 180) degrees"),
         ));
     }
-    c.finite("lod_bias", scene.lod_bias)?;
+    let bias = c.finite("lod_bias", scene.lod_bias)?;
+    if bias.abs() > MAX_LOD_BIAS {
+        return Err(c.err(
+            "lod_bias",
+            format!("{bias} out of range (at most {MAX_LOD_BIAS} levels either way)"),
+        ));
+    }
 
     for (name, spec) in &scene.textures {
         let p = format!("textures.{name}");
@@ -332,7 +349,10 @@ fn validate(
             TextureSpec::ContourText(s) => {
                 let q = format!("{p}.contour_text");
                 if s.scale == 0 || s.scale > 64 {
-                    return Err(c.err(format!("{q}.scale"), format!("{} out of range 1..=64", s.scale)));
+                    return Err(c.err(
+                        format!("{q}.scale"),
+                        format!("{} out of range 1..=64", s.scale),
+                    ));
                 }
                 if s.text.chars().count() > 256 {
                     return Err(c.err(format!("{q}.text"), "longer than 256 characters"));
@@ -405,7 +425,11 @@ fn validate_plane(
             .collect();
         return Err(c.err(
             format!("{p}.texture"),
-            format!("unknown texture {:?} (defined: {})", pl.texture, known.join(", ")),
+            format!(
+                "unknown texture {:?} (defined: {})",
+                pl.texture,
+                known.join(", ")
+            ),
         ));
     }
     let poly = &pl.polygon;
@@ -447,7 +471,7 @@ fn validate_plane(
         .flat_map(|q| q.iter())
         .fold(0.0f64, |m, &x| m.max(x.abs()))
         .max(f64::MIN_POSITIVE);
-    if !(area2.abs() > 1e-12 * extent * extent) {
+    if area2.is_nan() || area2.abs() <= 1e-12 * extent * extent {
         return Err(c.err(format!("{p}.polygon"), "degenerate polygon (zero area)"));
     }
     let sign = area2.signum();
@@ -464,7 +488,10 @@ fn validate_plane(
         if cr * sign < -1e-12 * len {
             return Err(c.err(
                 format!("{p}.polygon"),
-                format!("not convex (turns the other way at vertex {})", (k + 1) % nv),
+                format!(
+                    "not convex (turns the other way at vertex {})",
+                    (k + 1) % nv
+                ),
             ));
         }
         if len > 0.0 {
@@ -505,17 +532,15 @@ fn build_texture(spec: &TextureSpec, base_dir: &Path) -> Result<Texture, (&'stat
             procedural::try_checkerboard(s.log2_width, s.log2_height, s.cell, s.a, s.b)
                 .map_err(|e| (".checkerboard", e.to_string()))
         }
-        TextureSpec::LabelledGrid(s) => {
-            procedural::try_labelled_grid(
-                s.log2_width,
-                s.log2_height,
-                s.cell,
-                s.background,
-                s.line,
-                s.text,
-            )
-                .map_err(|e| (".labelled_grid", e.to_string()))
-        }
+        TextureSpec::LabelledGrid(s) => procedural::try_labelled_grid(
+            s.log2_width,
+            s.log2_height,
+            s.cell,
+            s.background,
+            s.line,
+            s.text,
+        )
+        .map_err(|e| (".labelled_grid", e.to_string())),
         TextureSpec::Solid(s) => procedural::solid(1 << s.log2_width, 1 << s.log2_height, s.color)
             .map_err(|e| (".solid", e.to_string())),
         TextureSpec::ContourText(s) => {
@@ -538,7 +563,10 @@ fn build_texture(spec: &TextureSpec, base_dir: &Path) -> Result<Texture, (&'stat
 
 /// Pads a mask with empty texels, content centred, to the next power of two in each
 /// dimension and at least `min` (so the downsampled texture is a power of two too).
-fn pad_pow2(mask: &tex_texture::contour::Mask, min: u32) -> Result<tex_texture::contour::Mask, String> {
+fn pad_pow2(
+    mask: &tex_texture::contour::Mask,
+    min: u32,
+) -> Result<tex_texture::contour::Mask, String> {
     let w = mask.width.max(min).next_power_of_two();
     let h = mask.height.max(min).next_power_of_two();
     if w == mask.width && h == mask.height {

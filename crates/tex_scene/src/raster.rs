@@ -64,7 +64,7 @@ pub fn fragments(scene: &LoadedScene) -> Vec<Fragment> {
             for &k in &live {
                 let s = &scene.setups[k];
                 let [uw, vw, ww] = s.uvw(x as f64, y as f64);
-                if !(ww > 0.0) {
+                if ww.is_nan() || ww <= 0.0 {
                     continue;
                 }
                 let (u, v) = (uw / ww, vw / ww);
@@ -121,7 +121,10 @@ pub fn compose(
         while b < fragments.len() && fragments[b].x == x && fragments[b].y == y {
             b += 1;
         }
-        assert!(x < width && y < height, "compose: fragment outside the image");
+        assert!(
+            x < width && y < height,
+            "compose: fragment outside the image"
+        );
         let mut c = background;
         for k in (a..b).rev() {
             let s = samples[k];
@@ -193,8 +196,14 @@ pub fn encode_png(width: u32, height: u32, rgba: &[u8]) -> Result<Vec<u8>, Strin
 }
 
 /// Quantises an f64 image and writes it as a PNG; errors name the path.
-pub fn write_png(path: impl AsRef<Path>, width: u32, height: u32, img: &[[f64; 4]]) -> Result<(), String> {
+pub fn write_png(
+    path: impl AsRef<Path>,
+    width: u32,
+    height: u32,
+    img: &[[f64; 4]],
+) -> Result<(), String> {
     let path = path.as_ref();
-    let bytes = encode_png(width, height, &quantize(img)).map_err(|e| format!("{}: {e}", path.display()))?;
+    let bytes = encode_png(width, height, &quantize(img))
+        .map_err(|e| format!("{}: {e}", path.display()))?;
     std::fs::write(path, bytes).map_err(|e| format!("{}: cannot write file: {e}", path.display()))
 }

@@ -6,7 +6,7 @@
 //! their new values there. Outputs are sampled at both instants, because a combinational
 //! output (e.g. `in_ready_o`) sees the new state before the next inputs arrive.
 
-use crate::{Bits, Dir, Unit};
+use crate::Bits;
 use std::io::{self, Write};
 use vcd::{IdCode, TimescaleUnit, Value};
 
@@ -91,46 +91,4 @@ impl<W: Write> VcdRecorder<W> {
     pub fn finish(mut self) -> io::Result<()> {
         self.w.flush()
     }
-}
-
-/// Steps a unit through one cycle and records it: inputs and settled outputs at `10c`,
-/// the clock edge and the new state at `10c + 5`. Returns the outputs of cycle `c`.
-pub fn traced_cycle<U: Unit, W: Write>(
-    unit: &mut U,
-    rec: &mut VcdRecorder<W>,
-    cycle: u64,
-    inputs: &U::Inputs,
-) -> io::Result<U::Outputs> {
-    let t = cycle * CYCLE_NS;
-    rec.clock(t, false)?;
-    let out = unit.eval(inputs);
-    rec.sample(t, &unit_values(unit, inputs, &out))?;
-    unit.tick(inputs);
-    rec.clock(t + CYCLE_NS / 2, true)?;
-    let after = unit.eval(inputs);
-    rec.sample(t + CYCLE_NS / 2, &unit_values(unit, inputs, &after))?;
-    Ok(out)
-}
-
-/// Signals of a unit in VCD order: its ports (spec order) then its registers.
-pub fn unit_signals<U: Unit>(unit: &U) -> Vec<(String, u32)> {
-    let mut sigs: Vec<(String, u32)> = unit.port_defs().into_iter().map(|p| (p.name, p.width)).collect();
-    sigs.extend(unit.registers().into_iter().map(|(n, b)| (n, b.width())));
-    sigs
-}
-
-/// Port and register values of a unit in [`unit_signals`] order.
-pub fn unit_values<U: Unit>(unit: &U, inputs: &U::Inputs, outputs: &U::Outputs) -> Vec<Bits> {
-    let defs = unit.port_defs();
-    let mut ins = unit.input_ports(inputs).into_iter();
-    let mut outs = unit.output_ports(outputs).into_iter();
-    let mut v: Vec<Bits> = defs
-        .iter()
-        .map(|d| match d.dir {
-            Dir::In => ins.next().expect("input port"),
-            Dir::Out => outs.next().expect("output port"),
-        })
-        .collect();
-    v.extend(unit.registers().into_iter().map(|(_, b)| b));
-    v
 }

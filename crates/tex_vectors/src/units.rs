@@ -10,6 +10,9 @@ pub struct CycleRecord {
     pub inputs: Vec<Bits>,
     pub outputs: Vec<Bits>,
     pub registers: Vec<(String, Bits)>,
+    /// With registers requested: outputs and registers just after the rising edge (the
+    /// cycle's inputs still applied), for traces that show registers changing at the edge.
+    pub after_edge: Option<(Vec<Bits>, Vec<Bits>)>,
 }
 
 /// A unit model bundled with its stimulus, seen through packed ports only.
@@ -72,8 +75,13 @@ impl<U: Unit, S: Stimulus<U>> DynUnit for Session<U, S> {
         let o = self.unit.eval(&i);
         self.stim.observe(&o);
         let registers = if with_registers { self.unit.registers() } else { Vec::new() };
-        let rec = CycleRecord { inputs: self.unit.input_ports(&i), outputs: self.unit.output_ports(&o), registers };
+        let mut rec = CycleRecord { inputs: self.unit.input_ports(&i), outputs: self.unit.output_ports(&o), registers, after_edge: None };
         self.unit.tick(&i);
+        if with_registers {
+            let o2 = self.unit.eval(&i);
+            let regs2 = self.unit.registers().into_iter().map(|(_, b)| b).collect();
+            rec.after_edge = Some((self.unit.output_ports(&o2), regs2));
+        }
         rec
     }
 }

@@ -1,0 +1,143 @@
+//! Unit-level commands: vectors, co-simulation, traces, arithmetic error.
+
+use anyhow::{bail, Context, Result};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use tex_cosim::{junit, lockstep, LockstepOptions, RtlModel};
+use tex_vectors::{generate, make_unit, VectorSet, UNITS};
+
+pub const DEFAULT_VECTOR_SEED: u64 = 2002;
+pub const DEFAULT_VECTOR_CYCLES: u64 = 4096;
+
+fn unit_list(unit: &str) -> Result<Vec<&'static str>> {
+    if unit == "all" {
+        return Ok(UNITS.to_vec());
+    }
+    match UNITS.iter().find(|u| **u == unit) {
+        Some(u) => Ok(vec![*u]),
+        None => bail!("unknown unit '{unit}' (known: {}, all)", UNITS.join(", ")),
+    }
+}
+
+pub fn vectors(unit: &str, seed: u64, cycles: u64, out: &Path, check: bool) -> Result<()> {
+    if cycles == 0 {
+        bail!("--cycles must be at least 1");
+    }
+    for u in unit_list(unit)? {
+        let dir = out.join(u);
+        if check {
+            let committed = VectorSet::load(&dir)?;
+            let fresh = committed.regenerate()?;
+            if fresh != committed {
+                bail!("{}: regenerating from the manifest gives different bytes", dir.display());
+            }
+            println!("{}: {} cycles regenerate byte for byte", dir.display(), committed.manifest.cycles);
+        } else {
+            let mut m = make_unit(u, seed)?;
+            let set = generate(m.as_mut(), cycles);
+            set.write(&dir)?;
+            println!("{}: {} cycles, stimulus {} bits, expected {} bits", dir.display(), cycles, set.manifest.stimulus.width, set.manifest.expected.width);
+        }
+    }
+    Ok(())
+}
+
+pub fn cosim(unit: &str, cycles: u64, seed: u64, rtl_root: Option<PathBuf>, vcd: &Path, junit_path: Option<&Path>) -> Result<()> {
+    let root = rtl_root.unwrap_or_else(tex_cosim::repo_root);
+    let mut cases = Vec::new();
+    let mut failed = None;
+    for u in unit_list(unit)? {
+        let t0 = Instant::now();
+        let mut m = make_unit(u, seed)?;
+        let mut rtl = RtlModel::for_unit(m.as_ref(), &root)?;
+        let build_s = t0.elapsed().as_secs_f64();
+        let t1 = Instant::now();
+        let opts = LockstepOptions { cycles, window: 32, vcd_path: Some(vcd.to_path_buf()) };
+        let r = lockstep(m.as_mut(), &mut rtl, &opts);
+        let run_s = t1.elapsed().as_secs_f64();
+        match r {
+            Ok(rep) => {
+                println!(
+                    "{u}: PASS {} cycles, {} accepted, {} delivered, {} output bits compared (build {build_s:.1} s, run {run_s:.2} s)",
+                    rep.cycles, rep.accepted, rep.delivered, rep.compared_bits
+                );
+                cases.push(junit::Case { name: u.into(), seconds: run_s, failure: None });
+            }
+            Err(e) => {
+                println!("{u}: FAIL {e}");
+                cases.push(junit::Case { name: u.into(), seconds: run_s, failure: Some(e.to_string()) });
+                failed.get_or_insert(e);
+            }
+        }
+    }
+    if let Some(p) = junit_path {
+        std::fs::write(p, junit::to_xml("cosim", &cases)).with_context(|| format!("{}: cannot write JUnit XML", p.display()))?;
+    }
+    if let Some(e) = failed {
+        return Err(e.into());
+    }
+    Ok(())
+}
+
+pub fn trace(unit: &str, cycles: u64, seed: u64, out: &Path) -> Result<()> {
+    let list = unit_list(unit)?;
+    if list.len() != 1 {
+        bail!("trace takes one unit, not 'all'");
+    }
+    let mut m = make_unit(list[0], seed)?;
+    let module = m.module();
+    let ports = m.port_defs();
+    let mut sigs: Vec<(String, u32)> = ports.iter().map(|p| (p.name.clone(), p.width)).collect();
+    sigs.extend(m.register_defs());
+    if let Some(d) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(d).with_context(|| format!("{}: cannot create directory", d.display()))?;
+    }
+    let f = std::fs::File::create(out).with_context(|| format!("{}: cannot create", out.display()))?;
+    let io = |e: std::io::Error| anyhow::anyhow!("{}: {e}", out.display());
+    let mut rec = tex_sim::trace::VcdRecorder::new(std::io::BufWriter::new(f), &[(format!("TOP.{module}"), sigs)]).map_err(io)?;
+    m.reset();
+    // Inputs change at 10c with the clock low; registers (and the outputs that follow
+    // them) change at the rising edge 10c + 5, as in an event-driven RTL simulation.
+    let assemble = |ins: &[tex_sim::Bits], outs: &[tex_sim::Bits], regs: Vec<tex_sim::Bits>| {
+        let (mut i, mut o) = (ins.iter(), outs.iter());
+        let mut v: Vec<tex_sim::Bits> = ports
+            .iter()
+            .map(|p| match p.dir {
+                tex_sim::Dir::In => i.next().expect("input").clone(),
+                tex_sim::Dir::Out => o.next().expect("output").clone(),
+            })
+            .collect();
+        v.extend(regs);
+        v
+    };
+    for c in 0..cycles {
+        let r = m.step(true);
+        let t = c * tex_sim::trace::CYCLE_NS;
+        let regs: Vec<tex_sim::Bits> = r.registers.iter().map(|(_, b)| b.clone()).collect();
+        rec.clock(t, false).map_err(io)?;
+        rec.sample(t, &assemble(&r.inputs, &r.outputs, regs)).map_err(io)?;
+        let (outs2, regs2) = r.after_edge.expect("registers requested");
+        rec.clock(t + tex_sim::trace::CYCLE_NS / 2, true).map_err(io)?;
+        rec.sample(t + tex_sim::trace::CYCLE_NS / 2, &assemble(&r.inputs, &outs2, regs2)).map_err(io)?;
+    }
+    rec.finish().map_err(io)?;
+    println!("{}: {cycles} cycles of {module}", out.display());
+    Ok(())
+}
+
+pub fn error(samples: u64, seed: u64) -> Result<()> {
+    if samples == 0 {
+        bail!("--samples must be at least 1");
+    }
+    let base = tex_trilinear::AluConfig::default();
+    println!("trilinear ALU vs f64 on the same quantised weights, {samples} random inputs x 4 channels (seed {seed:#x})");
+    println!("{:>11} {:>12} {:>12} {:>16}", "guard_bits", "max_LSB", "mean_LSB", "bound_LSB");
+    for g in 0..=base.weight_bits {
+        let cfg = tex_trilinear::AluConfig { guard_bits: g, ..base };
+        let (max, mean) = tex_trilinear::measure_error(&cfg, samples, seed);
+        let bound = 0.5 + 2.0 * 0.5f64.powi(g as i32 + 1);
+        let mark = if g == base.guard_bits { "  <- default" } else { "" };
+        println!("{g:>11} {max:>12.4} {mean:>12.4} {bound:>16.4}{mark}");
+    }
+    Ok(())
+}
