@@ -16,7 +16,10 @@ fn yosys_synthesises_every_unit() {
     let t = text(&o);
     assert!(o.status.success(), "{t}");
     for m in ["tex_trilinear", "tex_contour"] {
-        let line = t.lines().find(|l| l.starts_with(&format!("{m} cells "))).unwrap_or_else(|| panic!("no cell count for {m}: {t}"));
+        let line = t
+            .lines()
+            .find(|l| l.starts_with(&format!("{m} cells ")))
+            .unwrap_or_else(|| panic!("no cell count for {m}: {t}"));
         let n: u64 = line.rsplit(' ').next().unwrap().parse().unwrap();
         assert!(n > 100, "{m}: implausible cell count {n}");
     }

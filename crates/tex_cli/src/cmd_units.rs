@@ -29,20 +29,40 @@ pub fn vectors(unit: &str, seed: u64, cycles: u64, out: &Path, check: bool) -> R
             let committed = VectorSet::load(&dir)?;
             let fresh = committed.regenerate()?;
             if fresh != committed {
-                bail!("{}: regenerating from the manifest gives different bytes", dir.display());
+                bail!(
+                    "{}: regenerating from the manifest gives different bytes",
+                    dir.display()
+                );
             }
-            println!("{}: {} cycles regenerate byte for byte", dir.display(), committed.manifest.cycles);
+            println!(
+                "{}: {} cycles regenerate byte for byte",
+                dir.display(),
+                committed.manifest.cycles
+            );
         } else {
             let mut m = make_unit(u, seed)?;
             let set = generate(m.as_mut(), cycles);
             set.write(&dir)?;
-            println!("{}: {} cycles, stimulus {} bits, expected {} bits", dir.display(), cycles, set.manifest.stimulus.width, set.manifest.expected.width);
+            println!(
+                "{}: {} cycles, stimulus {} bits, expected {} bits",
+                dir.display(),
+                cycles,
+                set.manifest.stimulus.width,
+                set.manifest.expected.width
+            );
         }
     }
     Ok(())
 }
 
-pub fn cosim(unit: &str, cycles: u64, seed: u64, rtl_root: Option<PathBuf>, vcd: &Path, junit_path: Option<&Path>) -> Result<()> {
+pub fn cosim(
+    unit: &str,
+    cycles: u64,
+    seed: u64,
+    rtl_root: Option<PathBuf>,
+    vcd: &Path,
+    junit_path: Option<&Path>,
+) -> Result<()> {
     let root = rtl_root.unwrap_or_else(tex_cosim::repo_root);
     let mut cases = Vec::new();
     let mut failed = None;
@@ -52,7 +72,11 @@ pub fn cosim(unit: &str, cycles: u64, seed: u64, rtl_root: Option<PathBuf>, vcd:
         let mut rtl = RtlModel::for_unit(m.as_ref(), &root)?;
         let build_s = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
-        let opts = LockstepOptions { cycles, window: 32, vcd_path: Some(vcd.to_path_buf()) };
+        let opts = LockstepOptions {
+            cycles,
+            window: 32,
+            vcd_path: Some(vcd.to_path_buf()),
+        };
         let r = lockstep(m.as_mut(), &mut rtl, &opts);
         let run_s = t1.elapsed().as_secs_f64();
         match r {
@@ -61,17 +85,26 @@ pub fn cosim(unit: &str, cycles: u64, seed: u64, rtl_root: Option<PathBuf>, vcd:
                     "{u}: PASS {} cycles, {} accepted, {} delivered, {} output bits compared (build {build_s:.1} s, run {run_s:.2} s)",
                     rep.cycles, rep.accepted, rep.delivered, rep.compared_bits
                 );
-                cases.push(junit::Case { name: u.into(), seconds: run_s, failure: None });
+                cases.push(junit::Case {
+                    name: u.into(),
+                    seconds: run_s,
+                    failure: None,
+                });
             }
             Err(e) => {
                 println!("{u}: FAIL {e}");
-                cases.push(junit::Case { name: u.into(), seconds: run_s, failure: Some(e.to_string()) });
+                cases.push(junit::Case {
+                    name: u.into(),
+                    seconds: run_s,
+                    failure: Some(e.to_string()),
+                });
                 failed.get_or_insert(e);
             }
         }
     }
     if let Some(p) = junit_path {
-        std::fs::write(p, junit::to_xml("cosim", &cases)).with_context(|| format!("{}: cannot write JUnit XML", p.display()))?;
+        std::fs::write(p, junit::to_xml("cosim", &cases))
+            .with_context(|| format!("{}: cannot write JUnit XML", p.display()))?;
     }
     if let Some(e) = failed {
         return Err(e.into());
@@ -90,11 +123,17 @@ pub fn trace(unit: &str, cycles: u64, seed: u64, out: &Path) -> Result<()> {
     let mut sigs: Vec<(String, u32)> = ports.iter().map(|p| (p.name.clone(), p.width)).collect();
     sigs.extend(m.register_defs());
     if let Some(d) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(d).with_context(|| format!("{}: cannot create directory", d.display()))?;
+        std::fs::create_dir_all(d)
+            .with_context(|| format!("{}: cannot create directory", d.display()))?;
     }
-    let f = std::fs::File::create(out).with_context(|| format!("{}: cannot create", out.display()))?;
+    let f =
+        std::fs::File::create(out).with_context(|| format!("{}: cannot create", out.display()))?;
     let io = |e: std::io::Error| anyhow::anyhow!("{}: {e}", out.display());
-    let mut rec = tex_sim::trace::VcdRecorder::new(std::io::BufWriter::new(f), &[(format!("TOP.{module}"), sigs)]).map_err(io)?;
+    let mut rec = tex_sim::trace::VcdRecorder::new(
+        std::io::BufWriter::new(f),
+        &[(format!("TOP.{module}"), sigs)],
+    )
+    .map_err(io)?;
     m.reset();
     // Inputs change at 10c with the clock low; registers (and the outputs that follow
     // them) change at the rising edge 10c + 5, as in an event-driven RTL simulation.
@@ -115,10 +154,16 @@ pub fn trace(unit: &str, cycles: u64, seed: u64, out: &Path) -> Result<()> {
         let t = c * tex_sim::trace::CYCLE_NS;
         let regs: Vec<tex_sim::Bits> = r.registers.iter().map(|(_, b)| b.clone()).collect();
         rec.clock(t, false).map_err(io)?;
-        rec.sample(t, &assemble(&r.inputs, &r.outputs, regs)).map_err(io)?;
+        rec.sample(t, &assemble(&r.inputs, &r.outputs, regs))
+            .map_err(io)?;
         let (outs2, regs2) = r.after_edge.expect("registers requested");
-        rec.clock(t + tex_sim::trace::CYCLE_NS / 2, true).map_err(io)?;
-        rec.sample(t + tex_sim::trace::CYCLE_NS / 2, &assemble(&r.inputs, &outs2, regs2)).map_err(io)?;
+        rec.clock(t + tex_sim::trace::CYCLE_NS / 2, true)
+            .map_err(io)?;
+        rec.sample(
+            t + tex_sim::trace::CYCLE_NS / 2,
+            &assemble(&r.inputs, &outs2, regs2),
+        )
+        .map_err(io)?;
     }
     rec.finish().map_err(io)?;
     println!("{}: {cycles} cycles of {module}", out.display());
@@ -131,12 +176,22 @@ pub fn error(samples: u64, seed: u64) -> Result<()> {
     }
     let base = tex_trilinear::AluConfig::default();
     println!("trilinear ALU vs f64 on the same quantised weights, {samples} random inputs x 4 channels (seed {seed:#x})");
-    println!("{:>11} {:>12} {:>12} {:>16}", "guard_bits", "max_LSB", "mean_LSB", "bound_LSB");
+    println!(
+        "{:>11} {:>12} {:>12} {:>16}",
+        "guard_bits", "max_LSB", "mean_LSB", "bound_LSB"
+    );
     for g in 0..=base.weight_bits {
-        let cfg = tex_trilinear::AluConfig { guard_bits: g, ..base };
+        let cfg = tex_trilinear::AluConfig {
+            guard_bits: g,
+            ..base
+        };
         let (max, mean) = tex_trilinear::measure_error(&cfg, samples, seed);
         let bound = 0.5 + 2.0 * 0.5f64.powi(g as i32 + 1);
-        let mark = if g == base.guard_bits { "  <- default" } else { "" };
+        let mark = if g == base.guard_bits {
+            "  <- default"
+        } else {
+            ""
+        };
         println!("{g:>11} {max:>12.4} {mean:>12.4} {bound:>16.4}{mark}");
     }
     Ok(())

@@ -1,13 +1,18 @@
 //! `tmu`: a thin front end over the crates. Every failure is one line on stderr naming the
 //! file and the problem, and a non-zero exit.
 
+mod cmd_scene;
 mod cmd_units;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
 #[derive(Parser)]
-#[command(name = "tmu", version, about = "Texture-mapping unit: model, reference, vectors, co-simulation")]
+#[command(
+    name = "tmu",
+    version,
+    about = "Texture-mapping unit: model, reference, vectors, co-simulation"
+)]
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
@@ -15,6 +20,50 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Cmd {
+    /// The main job: a scene through the reference and the bit-exact units, with images
+    /// and an error report (text and JSON) in --out.
+    Run {
+        scene: PathBuf,
+        #[arg(long, default_value = "out/default")]
+        out: PathBuf,
+    },
+    /// The f64 reference image of a scene.
+    Render {
+        scene: PathBuf,
+        #[arg(short, long, default_value = "out/reference.png")]
+        out: PathBuf,
+        /// LOD form of eq. 3: exact (D^2) or z2 (the paper's Z^2); default: the scene's.
+        #[arg(long)]
+        lod: Option<String>,
+        /// Contour form: eq5 (exact) or eq7 (the hardware's shift form).
+        #[arg(long, default_value = "eq5")]
+        contour: String,
+    },
+    /// Make a contour texture (T = clamped signed distance field) from a mask PNG or text.
+    Contour {
+        /// Text in the built-in 5x7 font.
+        #[arg(long)]
+        text: Option<String>,
+        /// A PNG mask: inside where luma x alpha >= --threshold.
+        #[arg(long)]
+        mask: Option<PathBuf>,
+        #[arg(long, default_value_t = 128)]
+        threshold: u8,
+        /// Mask pixels per font pixel (text only).
+        #[arg(long, default_value_t = 8)]
+        scale: u32,
+        /// Power-of-two factor from mask resolution to texels.
+        #[arg(long, default_value_t = 8)]
+        downsample: u32,
+        /// Distance (texels) over which T ramps from one half to 0 or 1.
+        #[arg(long, default_value_t = 2.0)]
+        spread: f64,
+        /// RGB fill, as R,G,B.
+        #[arg(long, default_value = "255,255,255", value_parser = parse_rgb)]
+        fill: [u8; 3],
+        #[arg(short, long)]
+        out: PathBuf,
+    },
     /// Write test vectors ($readmemh + manifest) for one unit or all, or check the
     /// committed ones regenerate byte for byte.
     Vectors {
@@ -73,11 +122,53 @@ enum Cmd {
 fn main() {
     let cli = Cli::parse();
     let r = match cli.cmd {
-        Cmd::Vectors { unit, seed, cycles, out, check } => cmd_units::vectors(&unit, seed, cycles, &out, check),
-        Cmd::Cosim { unit, cycles, seed, rtl_root, vcd, junit } => {
-            cmd_units::cosim(&unit, cycles, seed, rtl_root, &vcd, junit.as_deref())
-        }
-        Cmd::Trace { unit, cycles, seed, out } => cmd_units::trace(&unit, cycles, seed, &out),
+        Cmd::Run { scene, out } => cmd_scene::run(&scene, &out),
+        Cmd::Render {
+            scene,
+            out,
+            lod,
+            contour,
+        } => cmd_scene::render(&scene, &out, lod.as_deref(), &contour),
+        Cmd::Contour {
+            text,
+            mask,
+            threshold,
+            scale,
+            downsample,
+            spread,
+            fill,
+            out,
+        } => cmd_scene::contour(
+            text,
+            mask.as_deref(),
+            threshold,
+            scale,
+            downsample,
+            spread,
+            fill,
+            &out,
+        ),
+        Cmd::Vectors {
+            unit,
+            seed,
+            cycles,
+            out,
+            check,
+        } => cmd_units::vectors(&unit, seed, cycles, &out, check),
+        Cmd::Cosim {
+            unit,
+            cycles,
+            seed,
+            rtl_root,
+            vcd,
+            junit,
+        } => cmd_units::cosim(&unit, cycles, seed, rtl_root, &vcd, junit.as_deref()),
+        Cmd::Trace {
+            unit,
+            cycles,
+            seed,
+            out,
+        } => cmd_units::trace(&unit, cycles, seed, &out),
         Cmd::Error { samples, seed } => cmd_units::error(samples, seed),
     };
     if let Err(e) = r {
@@ -85,4 +176,19 @@ fn main() {
         eprintln!("tmu: error: {msg}");
         std::process::exit(1);
     }
+}
+
+fn parse_rgb(s: &str) -> Result<[u8; 3], String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != 3 {
+        return Err(format!("'{s}': expected R,G,B"));
+    }
+    let mut out = [0u8; 3];
+    for (o, p) in out.iter_mut().zip(parts) {
+        *o = p
+            .trim()
+            .parse()
+            .map_err(|_| format!("'{p}' is not a value 0..255"))?;
+    }
+    Ok(out)
 }

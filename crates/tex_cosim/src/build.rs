@@ -23,12 +23,22 @@ pub struct BuildSpec {
 }
 
 fn run(cmd: &mut Command, what: &str) -> Result<String, CosimError> {
-    let out = cmd.output().map_err(|e| CosimError::Tool(format!("{what}: cannot run {:?}: {e}", cmd.get_program())))?;
+    let out = cmd.output().map_err(|e| {
+        CosimError::Tool(format!("{what}: cannot run {:?}: {e}", cmd.get_program()))
+    })?;
     if !out.status.success() {
         let mut log = String::from_utf8_lossy(&out.stdout).into_owned();
         log.push_str(&String::from_utf8_lossy(&out.stderr));
-        let first: Vec<&str> = log.lines().filter(|l| !l.trim().is_empty()).take(12).collect();
-        return Err(CosimError::Build(format!("{what} failed ({}):\n{}", out.status, first.join("\n"))));
+        let first: Vec<&str> = log
+            .lines()
+            .filter(|l| !l.trim().is_empty())
+            .take(12)
+            .collect();
+        return Err(CosimError::Build(format!(
+            "{what} failed ({}):\n{}",
+            out.status,
+            first.join("\n")
+        )));
     }
     Ok(String::from_utf8_lossy(&out.stdout).into_owned())
 }
@@ -45,7 +55,12 @@ pub fn verilator_version() -> Result<String, CosimError> {
 }
 
 fn verilator_root() -> Result<PathBuf, CosimError> {
-    let out = run(Command::new("verilator").arg("--getenv").arg("VERILATOR_ROOT"), "verilator --getenv")?;
+    let out = run(
+        Command::new("verilator")
+            .arg("--getenv")
+            .arg("VERILATOR_ROOT"),
+        "verilator --getenv",
+    )?;
     Ok(PathBuf::from(out.trim()))
 }
 
@@ -68,12 +83,18 @@ pub fn shim_source(module: &str, ports: &[PortDef]) -> String {
         let n = &p.name;
         let code_set = match c_type(p.width) {
             "QData" => format!("m->{n} = ((QData)w[1] << 32) | (QData)w[0];"),
-            "wide" => format!("for (int k = 0; k < {}; ++k) m->{n}[k] = w[k];", p.width.div_ceil(32)),
+            "wide" => format!(
+                "for (int k = 0; k < {}; ++k) m->{n}[k] = w[k];",
+                p.width.div_ceil(32)
+            ),
             t => format!("m->{n} = ({t})w[0];"),
         };
         let code_get = match c_type(p.width) {
             "QData" => format!("w[0] = (uint32_t)m->{n}; w[1] = (uint32_t)(m->{n} >> 32);"),
-            "wide" => format!("for (int k = 0; k < {}; ++k) w[k] = m->{n}[k];", p.width.div_ceil(32)),
+            "wide" => format!(
+                "for (int k = 0; k < {}; ++k) w[k] = m->{n}[k];",
+                p.width.div_ceil(32)
+            ),
             _ => format!("w[0] = (uint32_t)m->{n};"),
         };
         match p.dir {
@@ -137,7 +158,10 @@ fn runtime_objects(cache: &Path, version: &str, root: &Path) -> Result<Vec<PathB
     let key = hex(&Sha256::digest(version.as_bytes()))[..12].to_string();
     let dir = cache.join(format!("verilated-{key}"));
     let srcs = ["verilated.cpp", "verilated_threads.cpp"];
-    let objs: Vec<PathBuf> = srcs.iter().map(|s| dir.join(s.replace(".cpp", ".o"))).collect();
+    let objs: Vec<PathBuf> = srcs
+        .iter()
+        .map(|s| dir.join(s.replace(".cpp", ".o")))
+        .collect();
     if objs.iter().all(|o| o.exists()) {
         return Ok(objs);
     }
@@ -182,8 +206,14 @@ pub fn build(spec: &BuildSpec, cache: &Path) -> Result<PathBuf, CosimError> {
     h.update(version.as_bytes());
     h.update(spec.module.as_bytes());
     for f in &spec.files {
-        let body = fs::read(f).map_err(|e| CosimError::Tool(format!("{}: cannot read RTL source: {e}", f.display())))?;
-        h.update(f.file_name().map(|n| n.as_encoded_bytes()).unwrap_or_default());
+        let body = fs::read(f).map_err(|e| {
+            CosimError::Tool(format!("{}: cannot read RTL source: {e}", f.display()))
+        })?;
+        h.update(
+            f.file_name()
+                .map(|n| n.as_encoded_bytes())
+                .unwrap_or_default(),
+        );
         h.update(&body);
     }
     for (k, v) in &spec.params {
@@ -201,19 +231,35 @@ pub fn build(spec: &BuildSpec, cache: &Path) -> Result<PathBuf, CosimError> {
     let runtime = runtime_objects(cache, &version, &root)?;
     static SEQ: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let n = SEQ.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let tmp = cache.join(format!("{}-{key}.tmp-{}-{n}", spec.module, std::process::id()));
+    let tmp = cache.join(format!(
+        "{}-{key}.tmp-{}-{n}",
+        spec.module,
+        std::process::id()
+    ));
     let _ = fs::remove_dir_all(&tmp);
     let obj = tmp.join("obj");
     fs::create_dir_all(&obj).map_err(|e| CosimError::Tool(format!("{}: {e}", obj.display())))?;
     let mut v = Command::new("verilator");
-    v.args(["--cc", "-O3", "--x-assign", "0", "--x-initial", "0", "--top-module"]).arg(&spec.module).arg("--Mdir").arg(&obj);
+    v.args([
+        "--cc",
+        "-O3",
+        "--x-assign",
+        "0",
+        "--x-initial",
+        "0",
+        "--top-module",
+    ])
+    .arg(&spec.module)
+    .arg("--Mdir")
+    .arg(&obj);
     for (k, val) in &spec.params {
         v.arg(format!("-G{k}={val}"));
     }
     v.args(&spec.files);
     run(&mut v, &format!("verilator --cc {}", spec.module))?;
     let shim_path = tmp.join("tmu_shim.cpp");
-    fs::write(&shim_path, &shim).map_err(|e| CosimError::Tool(format!("{}: {e}", shim_path.display())))?;
+    fs::write(&shim_path, &shim)
+        .map_err(|e| CosimError::Tool(format!("{}: {e}", shim_path.display())))?;
     let mut cpp: Vec<PathBuf> = fs::read_dir(&obj)
         .map_err(|e| CosimError::Tool(format!("{}: {e}", obj.display())))?
         .filter_map(|e| e.ok().map(|e| e.path()))

@@ -8,7 +8,10 @@ pub struct Case {
 }
 
 fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }
 
 pub fn to_xml(suite: &str, cases: &[Case]) -> String {
@@ -20,9 +23,17 @@ pub fn to_xml(suite: &str, cases: &[Case]) -> String {
         cases.len()
     );
     for c in cases {
-        s.push_str(&format!("  <testcase classname=\"{}\" name=\"{}\" time=\"{:.3}\"", esc(suite), esc(&c.name), c.seconds));
+        s.push_str(&format!(
+            "  <testcase classname=\"{}\" name=\"{}\" time=\"{:.3}\"",
+            esc(suite),
+            esc(&c.name),
+            c.seconds
+        ));
         match &c.failure {
-            Some(m) => s.push_str(&format!(">\n    <failure message=\"{}\"/>\n  </testcase>\n", esc(m))),
+            Some(m) => s.push_str(&format!(
+                ">\n    <failure message=\"{}\"/>\n  </testcase>\n",
+                esc(m)
+            )),
             None => s.push_str("/>\n"),
         }
     }
@@ -37,8 +48,16 @@ mod tests {
         let x = super::to_xml(
             "cosim",
             &[
-                super::Case { name: "a".into(), seconds: 1.0, failure: None },
-                super::Case { name: "b<".into(), seconds: 0.5, failure: Some("x & y".into()) },
+                super::Case {
+                    name: "a".into(),
+                    seconds: 1.0,
+                    failure: None,
+                },
+                super::Case {
+                    name: "b<".into(),
+                    seconds: 0.5,
+                    failure: Some("x & y".into()),
+                },
             ],
         );
         assert!(x.contains("tests=\"2\" failures=\"1\""));

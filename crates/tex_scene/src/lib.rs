@@ -108,7 +108,7 @@ pub use format::{
     Camera, CheckerboardSpec, ContourPngSpec, ContourTextSpec, LabelledGridSpec, LodMode,
     PlaneSpec, Scene, SolidSpec, TextureSpec, Wrap, FORMAT_VERSION, MAX_RESOLUTION,
 };
-pub use load::LoadedScene;
+pub use load::{texture_from_spec, LoadedScene};
 pub use raster::{compose, encode_png, fragments, quantize, quantize_code, write_png, Fragment};
 
 #[cfg(test)]

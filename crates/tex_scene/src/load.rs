@@ -587,3 +587,9 @@ fn pad_pow2(
 fn rgb(c: [u8; 3]) -> tex_texture::Rgbt {
     [c[0], c[1], c[2], 255]
 }
+
+/// Builds one texture from its spec, outside a scene (the `tmu contour` tool uses it so
+/// the tool and scenes make identical contour textures). `base_dir` resolves PNG paths.
+pub fn texture_from_spec(spec: &TextureSpec, base_dir: &Path) -> Result<Texture, String> {
+    build_texture(spec, base_dir).map_err(|(_, msg)| msg)
+}

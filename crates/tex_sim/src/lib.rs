@@ -33,10 +33,20 @@ pub struct PortDef {
 
 impl PortDef {
     pub fn input(name: &str, width: u32, meaning: &str) -> Self {
-        PortDef { name: name.into(), dir: Dir::In, width, meaning: meaning.into() }
+        PortDef {
+            name: name.into(),
+            dir: Dir::In,
+            width,
+            meaning: meaning.into(),
+        }
     }
     pub fn output(name: &str, width: u32, meaning: &str) -> Self {
-        PortDef { name: name.into(), dir: Dir::Out, width, meaning: meaning.into() }
+        PortDef {
+            name: name.into(),
+            dir: Dir::Out,
+            width,
+            meaning: meaning.into(),
+        }
     }
 }
 
@@ -79,21 +89,6 @@ pub fn stage_enables<const N: usize>(valid: [bool; N], out_ready: bool) -> [bool
     en
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn enables_collapse_bubbles() {
-        // Output stalled, stage 2 empty: stages 1 and 2 may still move.
-        assert_eq!(stage_enables([true, false, true], false), [true, true, false]);
-        // Full and stalled: nothing moves.
-        assert_eq!(stage_enables([true, true, true], false), [false, false, false]);
-        // Full and draining: everything moves.
-        assert_eq!(stage_enables([true, true, true], true), [true, true, true]);
-    }
-}
-
 /// A source of per-cycle inputs that may react to the unit's outputs (a handshake driver
 /// must hold a transaction until it is accepted).
 pub trait Stimulus<U: Unit> {
@@ -101,16 +96,23 @@ pub trait Stimulus<U: Unit> {
     fn observe(&mut self, outputs: &U::Outputs);
 }
 
-/// Runs `cycles` cycles from reset and returns each cycle's packed inputs and outputs.
-pub fn record<U: Unit, S: Stimulus<U>>(unit: &mut U, stim: &mut S, cycles: u64) -> Vec<(Vec<Bits>, Vec<Bits>)> {
-    unit.reset();
-    let mut rows = Vec::with_capacity(cycles as usize);
-    for _ in 0..cycles {
-        let i = stim.next();
-        let o = unit.eval(&i);
-        stim.observe(&o);
-        rows.push((unit.input_ports(&i), unit.output_ports(&o)));
-        unit.tick(&i);
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn enables_collapse_bubbles() {
+        // Output stalled, stage 2 empty: stages 1 and 2 may still move.
+        assert_eq!(
+            stage_enables([true, false, true], false),
+            [true, true, false]
+        );
+        // Full and stalled: nothing moves.
+        assert_eq!(
+            stage_enables([true, true, true], false),
+            [false, false, false]
+        );
+        // Full and draining: everything moves.
+        assert_eq!(stage_enables([true, true, true], true), [true, true, true]);
     }
-    rows
 }

@@ -21,7 +21,13 @@ pub struct AluConfig {
 
 impl Default for AluConfig {
     fn default() -> Self {
-        AluConfig { texel_bits: 8, weight_bits: 8, lod_frac_bits: 8, guard_bits: 4, tag_bits: 16 }
+        AluConfig {
+            texel_bits: 8,
+            weight_bits: 8,
+            lod_frac_bits: 8,
+            guard_bits: 4,
+            tag_bits: 16,
+        }
     }
 }
 
@@ -39,10 +45,16 @@ impl AluConfig {
             return bad(format!("texel_bits = {}: must be 1..=16", self.texel_bits));
         }
         if !(1..=16).contains(&self.weight_bits) {
-            return bad(format!("weight_bits = {}: must be 1..=16", self.weight_bits));
+            return bad(format!(
+                "weight_bits = {}: must be 1..=16",
+                self.weight_bits
+            ));
         }
         if !(1..=16).contains(&self.lod_frac_bits) {
-            return bad(format!("lod_frac_bits = {}: must be 1..=16", self.lod_frac_bits));
+            return bad(format!(
+                "lod_frac_bits = {}: must be 1..=16",
+                self.lod_frac_bits
+            ));
         }
         if self.guard_bits > self.weight_bits {
             return bad(format!(
@@ -99,15 +111,24 @@ pub fn stage1_rows(cfg: &AluConfig, quad: &[[u32; 4]; 4], alpha: u32, c: usize) 
     let s = cfg.weight_bits - cfg.guard_bits;
     let w = alpha as u64;
     [
-        round_shift(lerp_exact(quad[0][c] as u64, quad[1][c] as u64, w, cfg.weight_bits), s),
-        round_shift(lerp_exact(quad[2][c] as u64, quad[3][c] as u64, w, cfg.weight_bits), s),
+        round_shift(
+            lerp_exact(quad[0][c] as u64, quad[1][c] as u64, w, cfg.weight_bits),
+            s,
+        ),
+        round_shift(
+            lerp_exact(quad[2][c] as u64, quad[3][c] as u64, w, cfg.weight_bits),
+            s,
+        ),
     ]
 }
 
 /// Stage 2: the column lerp of one level, G fraction bits in and out.
 #[inline]
 pub fn stage2_level(cfg: &AluConfig, rows: [u64; 2], beta: u32) -> u64 {
-    round_shift(lerp_exact(rows[0], rows[1], beta as u64, cfg.weight_bits), cfg.weight_bits)
+    round_shift(
+        lerp_exact(rows[0], rows[1], beta as u64, cfg.weight_bits),
+        cfg.weight_bits,
+    )
 }
 
 /// Stage 3: the level lerp, exact, then the two roundings of the outputs: the texel code
@@ -124,11 +145,11 @@ pub fn stage3_out(cfg: &AluConfig, fine: u64, coarse: u64, gamma: u32) -> (u32, 
 pub fn trilinear(cfg: &AluConfig, texels: &Quads, w: &Weights) -> ([u32; 4], u32) {
     let mut rgbt = [0u32; 4];
     let mut t_ext = 0;
-    for c in 0..4 {
+    for (c, out) in rgbt.iter_mut().enumerate() {
         let fine = stage2_level(cfg, stage1_rows(cfg, &texels[0], w.alpha_f, c), w.beta_f);
         let coarse = stage2_level(cfg, stage1_rows(cfg, &texels[1], w.alpha_c, c), w.beta_c);
         let (code, ext) = stage3_out(cfg, fine, coarse, w.gamma);
-        rgbt[c] = code;
+        *out = code;
         if c == 3 {
             t_ext = ext;
         }

@@ -53,7 +53,11 @@ impl<U: Unit, S: Stimulus<U>> DynUnit for Session<U, S> {
         self.unit.port_defs()
     }
     fn register_defs(&self) -> Vec<(String, u32)> {
-        self.unit.registers().into_iter().map(|(n, b)| (n, b.width())).collect()
+        self.unit
+            .registers()
+            .into_iter()
+            .map(|(n, b)| (n, b.width()))
+            .collect()
     }
     fn rtl_params(&self) -> Vec<(String, u64)> {
         self.params.clone()
@@ -74,8 +78,17 @@ impl<U: Unit, S: Stimulus<U>> DynUnit for Session<U, S> {
         let i = self.stim.next();
         let o = self.unit.eval(&i);
         self.stim.observe(&o);
-        let registers = if with_registers { self.unit.registers() } else { Vec::new() };
-        let mut rec = CycleRecord { inputs: self.unit.input_ports(&i), outputs: self.unit.output_ports(&o), registers, after_edge: None };
+        let registers = if with_registers {
+            self.unit.registers()
+        } else {
+            Vec::new()
+        };
+        let mut rec = CycleRecord {
+            inputs: self.unit.input_ports(&i),
+            outputs: self.unit.output_ports(&o),
+            registers,
+            after_edge: None,
+        };
         self.unit.tick(&i);
         if with_registers {
             let o2 = self.unit.eval(&i);
@@ -103,8 +116,15 @@ pub fn make_unit(name: &str, seed: u64) -> Result<Box<dyn DynUnit>, UnitError> {
 }
 
 /// As [`make_unit`], with an optional config as JSON (the unit's config struct).
-pub fn make_unit_with(name: &str, seed: u64, config: Option<&serde_json::Value>) -> Result<Box<dyn DynUnit>, UnitError> {
-    let cfg_err = |e: String| UnitError::Config { unit: name.to_string(), msg: e };
+pub fn make_unit_with(
+    name: &str,
+    seed: u64,
+    config: Option<&serde_json::Value>,
+) -> Result<Box<dyn DynUnit>, UnitError> {
+    let cfg_err = |e: String| UnitError::Config {
+        unit: name.to_string(),
+        msg: e,
+    };
     match name {
         "trilinear" => {
             let cfg: tex_trilinear::AluConfig = match config {

@@ -1,0 +1,210 @@
+//! Scene commands: the reference renderer, the main job, and the contour-texture tool.
+
+use anyhow::{anyhow, bail, Context, Result};
+use serde::Serialize;
+use std::path::Path;
+use std::time::Instant;
+use tex_ref::{ContourForm, RefOptions};
+use tex_scene::format::{ContourPngSpec, ContourTextSpec, LodMode, TextureSpec};
+use tex_scene::Scene;
+
+fn opts(lod: Option<&str>, contour: &str) -> Result<RefOptions> {
+    let lod_mode = match lod {
+        None => None,
+        Some("exact") => Some(LodMode::Exact),
+        Some("z2") => Some(LodMode::Z2),
+        Some(o) => bail!("--lod {o}: expected exact or z2"),
+    };
+    let contour = match contour {
+        "eq5" => ContourForm::Eq5,
+        "eq7" => ContourForm::Eq7,
+        o => bail!("--contour {o}: expected eq5 or eq7"),
+    };
+    Ok(RefOptions { contour, lod_mode })
+}
+
+fn mkdir(d: &Path) -> Result<()> {
+    std::fs::create_dir_all(d).with_context(|| format!("{}: cannot create directory", d.display()))
+}
+
+/// `tmu render`: the f64 reference image.
+pub fn render(scene: &Path, out: &Path, lod: Option<&str>, contour: &str) -> Result<()> {
+    let o = opts(lod, contour)?;
+    let s = Scene::load(scene)?;
+    let img = tex_ref::render(&s, &o);
+    if let Some(d) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        mkdir(d)?;
+    }
+    img.save_png(out)
+        .map_err(|e| anyhow!("{}: {e}", out.display()))?;
+    println!(
+        "{}: {}x{}, {} fragments",
+        out.display(),
+        img.width,
+        img.height,
+        img.fragments.len()
+    );
+    Ok(())
+}
+
+#[derive(Serialize)]
+struct RunReport {
+    scene: String,
+    width: u32,
+    height: u32,
+    planes: usize,
+    fragments: usize,
+    fixed_units: tex_func::ErrorReport,
+    eq7_vs_eq5: Eq7VsEq5,
+    outputs: Vec<String>,
+}
+
+#[derive(Serialize)]
+struct Eq7VsEq5 {
+    contour_fragments: usize,
+    max_abs_codes: f64,
+    mean_abs_codes: f64,
+}
+
+/// `tmu run`: the main job. Today (issue 2) it renders the f64 reference, runs every
+/// fragment through the bit-exact trilinear ALU and contour unit, and reports the error;
+/// the address generator and the cycle model join it in later issues.
+pub fn run(scene: &Path, out_dir: &Path) -> Result<()> {
+    let s = Scene::load(scene)?;
+    mkdir(out_dir)?;
+    let t0 = Instant::now();
+    let reference = tex_ref::render(
+        &s,
+        &RefOptions {
+            contour: ContourForm::Eq5,
+            lod_mode: None,
+        },
+    );
+    let ref_s = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+    let alu = tex_trilinear::AluConfig::default();
+    let con = tex_contour::ContourConfig::default();
+    let fixed = tex_func::render_fixed_units(&s, &reference, &alu, &con);
+    let fixed_s = t1.elapsed().as_secs_f64();
+    let err = tex_func::error_report(&reference, &fixed);
+    let cf = tex_ref::contour_form_error(&s, None);
+    let ref_png = out_dir.join("reference.png");
+    let fix_png = out_dir.join("fixed.png");
+    reference
+        .save_png(&ref_png)
+        .map_err(|e| anyhow!("{}: {e}", ref_png.display()))?;
+    tex_scene::write_png(&fix_png, fixed.width, fixed.height, &fixed.pixels)
+        .map_err(|e| anyhow!("{}: {e}", fix_png.display()))?;
+    let report = RunReport {
+        scene: scene.display().to_string(),
+        width: s.width(),
+        height: s.height(),
+        planes: s.scene.planes.len(),
+        fragments: reference.fragments.len(),
+        fixed_units: err,
+        eq7_vs_eq5: Eq7VsEq5 {
+            contour_fragments: cf.fragments,
+            max_abs_codes: cf.max_abs,
+            mean_abs_codes: cf.mean_abs,
+        },
+        outputs: vec![
+            "reference.png".into(),
+            "fixed.png".into(),
+            "report.txt".into(),
+            "report.json".into(),
+        ],
+    };
+    let text = report_text(&report);
+    print!("{text}");
+    println!("written to   {}", out_dir.display());
+    // Timings go to the terminal only: the report files are byte-identical run to run.
+    println!("time         reference {ref_s:.3} s, fixed-point units {fixed_s:.3} s");
+    let rt = out_dir.join("report.txt");
+    std::fs::write(&rt, &text).with_context(|| format!("{}: cannot write", rt.display()))?;
+    let rj = out_dir.join("report.json");
+    let mut json = serde_json::to_string_pretty(&report)?;
+    json.push('\n');
+    std::fs::write(&rj, json).with_context(|| format!("{}: cannot write", rj.display()))?;
+    Ok(())
+}
+
+fn report_text(r: &RunReport) -> String {
+    let e = &r.fixed_units;
+    let ch = ["R", "G", "B", "T"];
+    let mut s = String::new();
+    s.push_str(&format!(
+        "scene        {} ({}x{}, {} planes)\n",
+        r.scene, r.width, r.height, r.planes
+    ));
+    s.push_str(&format!("fragments    {}\n", r.fragments));
+    s.push_str("reference    f64, exact eq. 5 contour\n");
+    s.push_str("fixed units  bit-exact trilinear ALU + contour unit, addresses from f64 (weights truncated to 8 bits)\n");
+    s.push_str("error of the fixed-point units against the f64 reference, per fragment (LSB):\n");
+    for (c, name) in ch.iter().enumerate() {
+        s.push_str(&format!(
+            "  {name}  max {:.3}  mean {:.4}\n",
+            e.max_lsb[c], e.mean_lsb[c]
+        ));
+    }
+    s.push_str(&format!(
+        "  worst-channel histogram [0,1) [1,2) ... [8,inf): {:?}\n",
+        e.histogram
+    ));
+    s.push_str(&format!(
+        "  composed image PSNR {:.2} dB\n",
+        e.image_psnr_db
+    ));
+    s.push_str(&format!(
+        "  contour fragments {}: max T error {:.3} (eq. 7 hardware vs eq. 5)\n",
+        e.contour_fragments, e.contour_max_lsb
+    ));
+    s.push_str(&format!(
+        "eq. 7 vs eq. 5 in f64: {} contour fragments, max {:.3} codes, mean {:.4}\n",
+        r.eq7_vs_eq5.contour_fragments, r.eq7_vs_eq5.max_abs_codes, r.eq7_vs_eq5.mean_abs_codes
+    ));
+    s.push_str(&format!("outputs      {}\n", r.outputs.join(", ")));
+    s
+}
+
+/// `tmu contour`: a binary mask (PNG or text in the built-in font) to a contour texture.
+#[allow(clippy::too_many_arguments)]
+pub fn contour(
+    text: Option<String>,
+    mask: Option<&Path>,
+    threshold: u8,
+    scale: u32,
+    downsample: u32,
+    spread: f64,
+    fill: [u8; 3],
+    out: &Path,
+) -> Result<()> {
+    let spec = match (text, mask) {
+        (Some(t), None) => TextureSpec::ContourText(ContourTextSpec {
+            text: t,
+            scale,
+            downsample,
+            spread,
+            fill,
+        }),
+        (None, Some(m)) => TextureSpec::ContourPng(ContourPngSpec {
+            path: m.display().to_string(),
+            threshold,
+            downsample,
+            spread,
+            fill,
+        }),
+        _ => bail!("give exactly one of --text or --mask"),
+    };
+    let tex = tex_scene::texture_from_spec(&spec, Path::new(".")).map_err(|e| anyhow!("{e}"))?;
+    if let Some(d) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        mkdir(d)?;
+    }
+    tex.save_png(out)?;
+    println!(
+        "{}: {}x{} contour texture (T = distance field, spread {spread} texels)",
+        out.display(),
+        tex.width,
+        tex.height
+    );
+    Ok(())
+}

@@ -1,0 +1,285 @@
+//! End-to-end tests of the `tmu` binary: the main job, determinism, and bad input. Every
+//! bad input must give one line on stderr naming the file and the problem, a non-zero
+//! exit, and no panic.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .canonicalize()
+        .unwrap()
+}
+
+fn tmu(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tmu"))
+        .args(args)
+        .current_dir(repo())
+        .output()
+        .expect("run tmu")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = repo().join("target/e2e-cli").join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Asserts a clean failure: non-zero exit, a single stderr line containing every needle.
+fn fails_with(o: &Output, needles: &[&str]) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success(),
+        "expected failure, got success; stderr: {err}"
+    );
+    assert!(!err.contains("panicked"), "panic: {err}");
+    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "expected one error line, got: {err}");
+    for n in needles {
+        assert!(lines[0].contains(n), "'{n}' not in: {}", lines[0]);
+    }
+}
+
+#[test]
+fn main_job_writes_images_and_reports_deterministically() {
+    let a = scratch("run_a");
+    let b = scratch("run_b");
+    for d in [&a, &b] {
+        let o = tmu(&["run", "scenes/default.json", "--out", d.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    for f in ["reference.png", "fixed.png", "report.txt", "report.json"] {
+        let x = std::fs::read(a.join(f)).unwrap();
+        assert!(!x.is_empty());
+        assert!(
+            x == std::fs::read(b.join(f)).unwrap(),
+            "{f} differs between runs"
+        );
+    }
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(a.join("report.json")).unwrap()).unwrap();
+    assert!(report["fragments"].as_u64().unwrap() > 200_000);
+    assert!(report["fixed_units"]["contour_fragments"].as_u64().unwrap() > 1000);
+}
+
+#[test]
+fn contour_tool_makes_a_distance_field() {
+    let d = scratch("contour");
+    let out = d.join("tmu.png");
+    let o = tmu(&[
+        "contour",
+        "--text",
+        "A",
+        "--scale",
+        "8",
+        "--downsample",
+        "4",
+        "--spread",
+        "2",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let t = tex_texture::Texture::from_png(&out).unwrap();
+    let ts: Vec<u8> = t.texels.iter().map(|p| p[3]).collect();
+    // Both sides of the contour are present, and the field has intermediate values.
+    assert!(ts.iter().any(|&x| x >= 160) && ts.contains(&0));
+    assert!(ts.iter().any(|&x| (100..155).contains(&x)));
+    fails_with(
+        &tmu(&[
+            "contour",
+            "--text",
+            "A",
+            "--spread",
+            "0",
+            "-o",
+            out.to_str().unwrap(),
+        ]),
+        &["spread"],
+    );
+    fails_with(
+        &tmu(&[
+            "contour",
+            "--text",
+            "A",
+            "--spread",
+            "NaN",
+            "-o",
+            out.to_str().unwrap(),
+        ]),
+        &["spread"],
+    );
+    fails_with(
+        &tmu(&[
+            "contour",
+            "--mask",
+            "no/such/mask.png",
+            "-o",
+            out.to_str().unwrap(),
+        ]),
+        &["no/such/mask.png"],
+    );
+}
+
+fn bad_scene(name: &str, body: &str) -> (PathBuf, Output) {
+    let d = scratch(&format!("scene_{name}"));
+    let p = d.join(format!("{name}.json"));
+    std::fs::write(&p, body).unwrap();
+    let o = tmu(&[
+        "run",
+        p.to_str().unwrap(),
+        "--out",
+        d.join("out").to_str().unwrap(),
+    ]);
+    (p, o)
+}
+
+fn default_scene() -> String {
+    std::fs::read_to_string(repo().join("scenes/default.json")).unwrap()
+}
+
+#[test]
+fn malformed_and_truncated_scenes_are_rejected() {
+    let full = default_scene();
+    let (p, o) = bad_scene("truncated", &full[..full.len() / 2]);
+    fails_with(&o, &[p.to_str().unwrap()]);
+    let (p, o) = bad_scene("garbage", "this is not json");
+    fails_with(&o, &[p.to_str().unwrap()]);
+    let (p, o) = bad_scene("empty", "");
+    fails_with(&o, &[p.to_str().unwrap()]);
+    fails_with(
+        &tmu(&["run", "no/such/scene.json"]),
+        &["no/such/scene.json"],
+    );
+}
+
+#[test]
+fn infinite_zero_and_missing_inputs_in_a_scene_are_rejected() {
+    let full = default_scene();
+    let inf = full.replacen("\"fov_y_deg\": 60", "\"fov_y_deg\": 1e999", 1);
+    assert_ne!(inf, full, "default.json changed its camera line");
+    let (p, o) = bad_scene("inf", &inf);
+    fails_with(&o, &[p.to_str().unwrap(), "fov_y_deg"]);
+    let zero = full.replacen("\"width\": 640", "\"width\": 0", 1);
+    assert_ne!(zero, full);
+    let (p, o) = bad_scene("zero", &zero);
+    fails_with(&o, &[p.to_str().unwrap(), "width"]);
+    let missing = r#"{"version": 0, "camera": {"width": 8, "height": 8, "fov_y_deg": 60},
+      "textures": {"t": {"png": "missing_texture.png"}},
+      "planes": [{"polygon": [[-1,-1,2],[1,-1,2],[1,1,2]], "u_axis": [1,0,0], "v_axis": [0,1,0],
+                  "anchor": [0,0,2], "texels_per_unit": 4.0, "texture": "t"}]}"#;
+    let (_, o) = bad_scene("missing_png", missing);
+    fails_with(&o, &["missing_texture.png"]);
+}
+
+fn copy_vectors(name: &str) -> PathBuf {
+    let d = scratch(name);
+    for u in ["trilinear", "contour"] {
+        std::fs::create_dir_all(d.join(u)).unwrap();
+        for f in ["manifest.json", "stimulus.hex", "expected.hex"] {
+            std::fs::copy(repo().join("vectors").join(u).join(f), d.join(u).join(f)).unwrap();
+        }
+    }
+    d
+}
+
+#[test]
+fn committed_vectors_check_and_bad_vector_files_are_rejected() {
+    let o = tmu(&["vectors", "--check"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Truncated.
+    let d = copy_vectors("vec_truncated");
+    let f = d.join("trilinear/stimulus.hex");
+    let body = std::fs::read_to_string(&f).unwrap();
+    std::fs::write(&f, &body[..body.len() / 3]).unwrap();
+    fails_with(
+        &tmu(&[
+            "vectors",
+            "--check",
+            "--unit",
+            "trilinear",
+            "--out",
+            d.to_str().unwrap(),
+        ]),
+        &["stimulus.hex"],
+    );
+    // One digit changed.
+    let d = copy_vectors("vec_corrupt");
+    let f = d.join("contour/expected.hex");
+    let mut b = std::fs::read(&f).unwrap();
+    b[5] = if b[5] == b'0' { b'1' } else { b'0' };
+    std::fs::write(&f, b).unwrap();
+    fails_with(
+        &tmu(&[
+            "vectors",
+            "--check",
+            "--unit",
+            "contour",
+            "--out",
+            d.to_str().unwrap(),
+        ]),
+        &["expected.hex", "SHA-256"],
+    );
+    // Manifest edited to claim another seed: files are intact but do not regenerate.
+    let d = copy_vectors("vec_seed");
+    let m = d.join("contour/manifest.json");
+    let text = std::fs::read_to_string(&m)
+        .unwrap()
+        .replacen("\"seed\": 2002", "\"seed\": 2003", 1);
+    std::fs::write(&m, text).unwrap();
+    fails_with(
+        &tmu(&[
+            "vectors",
+            "--check",
+            "--unit",
+            "contour",
+            "--out",
+            d.to_str().unwrap(),
+        ]),
+        &["contour", "different bytes"],
+    );
+    fails_with(&tmu(&["vectors", "--unit", "nosuch"]), &["nosuch"]);
+}
+
+#[test]
+fn missing_verilator_is_a_clear_error() {
+    // A PATH with no verilator on it (the shell tools the binary needs are not used
+    // before the Verilator check).
+    let empty = scratch("empty_path");
+    let o = Command::new(env!("CARGO_BIN_EXE_tmu"))
+        .args(["cosim", "--unit", "trilinear", "--cycles", "10"])
+        .current_dir(repo())
+        .env("PATH", &empty)
+        .output()
+        .unwrap();
+    fails_with(&o, &["verilator not found", "apt-get install"]);
+}
+
+#[test]
+fn trace_writes_a_vcd_with_rtl_names() {
+    let d = scratch("trace");
+    let p = d.join("t.vcd");
+    let o = tmu(&[
+        "trace",
+        "--unit",
+        "contour",
+        "--cycles",
+        "40",
+        "-o",
+        p.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v = std::fs::read_to_string(&p).unwrap();
+    for name in [
+        "$scope module TOP",
+        "$scope module tex_contour",
+        " in_valid_i ",
+        " s1_p_q ",
+        " s2_rgbt_q ",
+        "#395",
+    ] {
+        assert!(v.contains(name), "VCD lacks {name}");
+    }
+}

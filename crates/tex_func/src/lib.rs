@@ -1,0 +1,166 @@
+//! The functional bit-exact pipeline, untimed: every fragment goes through the same
+//! fixed-point functions as the cycle models and the RTL.
+//!
+//! Until the address generator exists (issue 3) the texel addresses, weights and LOD come
+//! from the f64 reference and are quantised here the way the fixed-point datapath
+//! delivers them (docs/ARCHITECTURE.md section 8): fractions truncated to `WEIGHT_BITS`,
+//! gamma truncated to `LOD_FRAC_BITS`, the LOD floored to `LOD_FRAC_BITS` and saturated
+//! to its `LOD_INT_BITS`. The error report then isolates what the ALU and contour unit
+//! lose against f64.
+
+use serde::Serialize;
+use tex_contour::ContourConfig;
+use tex_ref::RefImage;
+use tex_scene::LoadedScene;
+use tex_trilinear::{AluConfig, Quads, Weights};
+
+/// Truncates a fraction in [0, 1) to `bits` fraction bits.
+pub fn quantise_frac(f: f64, bits: u32) -> u32 {
+    let max = (1u64 << bits) - 1;
+    ((f * (1u64 << bits) as f64).floor().max(0.0) as u64).min(max) as u32
+}
+
+/// The raw `lod_i` code: `floor(lod * 2^L)`, saturated to the signed `LI+L`-bit range.
+pub fn quantise_lod(lod: f64, cfg: &ContourConfig) -> u32 {
+    let b = cfg.lod_bits();
+    let lo = -(1i64 << (b - 1));
+    let hi = (1i64 << (b - 1)) - 1;
+    let v = (lod * (1u64 << cfg.lod_frac_bits) as f64).floor();
+    let v = if v.is_nan() {
+        0
+    } else {
+        (v.max(lo as f64).min(hi as f64)) as i64
+    };
+    (v as u64 & ((1u64 << b) - 1)) as u32
+}
+
+/// Per-fragment output of the fixed-point units.
+#[derive(Clone, Debug)]
+pub struct FixedImage {
+    pub width: u32,
+    pub height: u32,
+    /// `rgbt[k]` belongs to the reference's `fragments[k]`.
+    pub rgbt: Vec<[u32; 4]>,
+    /// Composed like the reference, from the fixed-point fragment colours.
+    pub pixels: Vec<[f64; 4]>,
+}
+
+/// Runs every fragment of a reference rendering through the bit-exact ALU and contour
+/// unit.
+pub fn render_fixed_units(
+    scene: &LoadedScene,
+    reference: &RefImage,
+    alu: &AluConfig,
+    con: &ContourConfig,
+) -> FixedImage {
+    let mut rgbt = Vec::with_capacity(reference.samples.len());
+    for (frag, s) in reference.fragments.iter().zip(&reference.samples) {
+        let texels: Quads = s
+            .texels
+            .map(|level| level.map(|texel| texel.map(u32::from)));
+        let w = Weights {
+            alpha_f: quantise_frac(s.alpha_f, alu.weight_bits),
+            beta_f: quantise_frac(s.beta_f, alu.weight_bits),
+            alpha_c: quantise_frac(s.alpha_c, alu.weight_bits),
+            beta_c: quantise_frac(s.beta_c, alu.weight_bits),
+            gamma: quantise_frac(s.gamma, alu.lod_frac_bits),
+        };
+        let (filtered, t_ext) = tex_trilinear::trilinear(alu, &texels, &w);
+        let plane = scene.plane(frag.plane as usize);
+        let out = tex_contour::contour(
+            con,
+            filtered,
+            t_ext,
+            quantise_lod(s.lod, con),
+            plane.contour,
+        );
+        rgbt.push(out);
+    }
+    let samples: Vec<[f64; 4]> = rgbt.iter().map(|p| p.map(|c| c as f64)).collect();
+    let pixels = scene.compose(&reference.fragments, &samples);
+    FixedImage {
+        width: reference.width,
+        height: reference.height,
+        rgbt,
+        pixels,
+    }
+}
+
+/// Error of fixed-point fragments against the f64 reference, in LSB (codes).
+#[derive(Clone, Debug, Serialize)]
+pub struct ErrorReport {
+    pub fragments: usize,
+    /// Per channel R, G, B, T.
+    pub max_lsb: [f64; 4],
+    pub mean_lsb: [f64; 4],
+    /// Fragments whose worst channel error falls in [k, k+1) LSB, k = 0..7, last bin 8+.
+    pub histogram: [u64; 9],
+    /// PSNR of the composed 8-bit image against the composed f64 reference (dB; RGB).
+    pub image_psnr_db: f64,
+    /// Same, counting only contour fragments (the eq. 7 part), when there are any.
+    pub contour_fragments: usize,
+    pub contour_max_lsb: f64,
+}
+
+pub fn error_report(reference: &RefImage, fixed: &FixedImage) -> ErrorReport {
+    let mut max = [0.0f64; 4];
+    let mut sum = [0.0f64; 4];
+    let mut hist = [0u64; 9];
+    let mut cmax = 0.0f64;
+    let mut cn = 0;
+    for (s, f) in reference.samples.iter().zip(&fixed.rgbt) {
+        let mut worst = 0.0f64;
+        for (c, (m, acc)) in max.iter_mut().zip(sum.iter_mut()).enumerate() {
+            let e = (f[c] as f64 - s.rgbt[c]).abs();
+            *m = m.max(e);
+            *acc += e;
+            worst = worst.max(e);
+        }
+        hist[(worst.floor() as usize).min(8)] += 1;
+        if s.contour_active {
+            cn += 1;
+            cmax = cmax.max((f[3] as f64 - s.rgbt[3]).abs());
+        }
+    }
+    let n = reference.samples.len().max(1) as f64;
+    let mut se = 0.0;
+    for (a, b) in reference.pixels.iter().zip(&fixed.pixels) {
+        for c in 0..3 {
+            let d = tex_scene::quantize_code(a[c]) as f64 - tex_scene::quantize_code(b[c]) as f64;
+            se += d * d;
+        }
+    }
+    let mse = se / (reference.pixels.len().max(1) * 3) as f64;
+    let psnr = if mse == 0.0 {
+        f64::INFINITY
+    } else {
+        10.0 * (255.0 * 255.0 / mse).log10()
+    };
+    ErrorReport {
+        fragments: reference.samples.len(),
+        max_lsb: max,
+        mean_lsb: sum.map(|s| s / n),
+        histogram: hist,
+        image_psnr_db: psnr,
+        contour_fragments: cn,
+        contour_max_lsb: cmax,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quantisers_truncate_and_saturate() {
+        assert_eq!(quantise_frac(0.0, 8), 0);
+        assert_eq!(quantise_frac(0.999_999, 8), 255);
+        assert_eq!(quantise_frac(0.5, 8), 128);
+        let c = ContourConfig::default();
+        assert_eq!(c.lod_value(quantise_lod(-2.5, &c)), -640);
+        assert_eq!(c.lod_value(quantise_lod(-0.001, &c)), -1);
+        assert_eq!(c.lod_value(quantise_lod(-1e9, &c)), -4096);
+        assert_eq!(c.lod_value(quantise_lod(1e9, &c)), 4095);
+        assert_eq!(c.lod_value(quantise_lod(f64::NAN, &c)), 0);
+    }
+}

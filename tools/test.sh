@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# The whole test suite, on a fresh machine: installs the HDL tools when they are missing
+# (as root, from Debian's packages), then formatting, clippy, RTL lint and every test,
+# co-simulation, testbenches under Icarus and Verilator, synthesis and mutation included.
+# Nothing is skipped: a tool that cannot be had fails the run and says which.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+missing=()
+for tool in verilator iverilog yosys g++; do
+  command -v "$tool" >/dev/null 2>&1 || missing+=("$tool")
+done
+if [ "${#missing[@]}" -gt 0 ]; then
+  pkgs=()
+  for t in "${missing[@]}"; do
+    case "$t" in g++) pkgs+=(g++) ;; *) pkgs+=("$t") ;; esac
+  done
+  if [ "$(id -u)" -eq 0 ] && command -v apt-get >/dev/null 2>&1; then
+    echo "test.sh: installing ${pkgs[*]}"
+    apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${pkgs[@]}" >/dev/null
+  else
+    echo "test.sh: missing ${missing[*]}: install them (Debian: apt-get install -y ${pkgs[*]}) or run as root" >&2
+    exit 1
+  fi
+fi
+echo "test.sh: $(verilator --version | head -1); $(iverilog -V 2>&1 | head -1); $(yosys -V)"
+
+cargo fmt --all -- --check
+cargo clippy --workspace --all-targets --quiet -- -D warnings
+bash tools/lint.sh
+log="$(mktemp)"
+trap 'rm -f "$log"' EXIT
+set +e
+cargo test --workspace 2>&1 | tee "$log"
+status=${PIPESTATUS[0]}
+set -e
+# One closing line for the whole suite, summed over every test binary.
+awk '/^test result:/ { for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i } }
+     END { printf "TOTAL: %d passed, %d failed\n", p, f }' "$log"
+exit "$status"
