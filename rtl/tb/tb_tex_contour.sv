@@ -94,6 +94,17 @@ module tb_tex_contour;
 
   assign got = {tag, rgbt, out_valid, in_ready};
 
+  // Optional waveform: +vcd=<path> dumps the DUT; its signal names are the model's
+  // (`tmu trace --unit <unit>`), so the two open side by side in GTKWave. A
+  // testbench built with Verilator needs its --trace option for this.
+  string vcd_path;
+  initial begin
+    if ($value$plusargs("vcd=%s", vcd_path)) begin
+      $dumpfile(vcd_path);
+      $dumpvars(0, dut);
+    end
+  end
+
   initial begin
     clk = 1'b0;
     forever #5 clk = !clk;
