@@ -54,7 +54,12 @@ struct RunReport {
     height: u32,
     planes: usize,
     fragments: usize,
-    fixed_units: tex_func::ErrorReport,
+    config: tex_func::pipeline::PipeConfig,
+    /// The whole fixed-point pipeline (address generator, memory, ALU, contour unit).
+    pipeline: tex_func::ErrorReport,
+    coordinates: tex_func::pipeline::CoordReport,
+    /// The ALU and contour unit alone, fed with the reference's addresses and weights.
+    units_only: tex_func::ErrorReport,
     eq7_vs_eq5: Eq7VsEq5,
     outputs: Vec<String>,
 }
@@ -66,59 +71,48 @@ struct Eq7VsEq5 {
     mean_abs_codes: f64,
 }
 
-/// `tmu run`: the main job. Today (issue 2) it renders the f64 reference, runs every
-/// fragment through the bit-exact trilinear ALU and contour unit, and reports the error;
-/// the address generator and the cycle model join it in later issues.
+/// `tmu run`: the main job. The scene through the f64 reference and through the
+/// bit-exact fixed-point pipeline, with images, a heat map of the difference and the
+/// error report. The cycle model joins it with issue 4.
 pub fn run(scene: &Path, out_dir: &Path) -> Result<()> {
     let s = Scene::load(scene)?;
     mkdir(out_dir)?;
     let t0 = Instant::now();
-    let reference = tex_ref::render(
-        &s,
-        &RefOptions {
-            contour: ContourForm::Eq5,
-            lod_mode: None,
-        },
-    );
+    let reference = tex_ref::render(&s, &RefOptions { contour: ContourForm::Eq5, lod_mode: None });
     let ref_s = t0.elapsed().as_secs_f64();
+    let cfg = tex_func::pipeline::PipeConfig::default();
     let t1 = Instant::now();
-    let alu = tex_trilinear::AluConfig::default();
-    let con = tex_contour::ContourConfig::default();
-    let fixed = tex_func::render_fixed_units(&s, &reference, &alu, &con);
-    let fixed_s = t1.elapsed().as_secs_f64();
-    let err = tex_func::error_report(&reference, &fixed);
+    let pipe = tex_func::pipeline::render(&s, &cfg).map_err(|e| anyhow!("{}: {e}", scene.display()))?;
+    let pipe_s = t1.elapsed().as_secs_f64();
+    let units = tex_func::render_fixed_units(&s, &reference, &cfg.alu, &cfg.contour);
     let cf = tex_ref::contour_form_error(&s, None);
-    let ref_png = out_dir.join("reference.png");
-    let fix_png = out_dir.join("fixed.png");
-    reference
-        .save_png(&ref_png)
-        .map_err(|e| anyhow!("{}: {e}", ref_png.display()))?;
-    tex_scene::write_png(&fix_png, fixed.width, fixed.height, &fixed.pixels)
-        .map_err(|e| anyhow!("{}: {e}", fix_png.display()))?;
+    let files = [
+        ("reference.png", reference.pixels.clone()),
+        ("fixed.png", pipe.pixels.clone()),
+        ("heatmap.png", tex_func::pipeline::heat_map(&reference.pixels, &pipe.pixels)),
+    ];
+    for (name, px) in &files {
+        let p = out_dir.join(name);
+        tex_scene::write_png(&p, s.width(), s.height(), px).map_err(|e| anyhow!("{}: {e}", p.display()))?;
+    }
     let report = RunReport {
         scene: scene.display().to_string(),
         width: s.width(),
         height: s.height(),
         planes: s.scene.planes.len(),
         fragments: reference.fragments.len(),
-        fixed_units: err,
-        eq7_vs_eq5: Eq7VsEq5 {
-            contour_fragments: cf.fragments,
-            max_abs_codes: cf.max_abs,
-            mean_abs_codes: cf.mean_abs,
-        },
-        outputs: vec![
-            "reference.png".into(),
-            "fixed.png".into(),
-            "report.txt".into(),
-            "report.json".into(),
-        ],
+        config: cfg,
+        pipeline: tex_func::error_report_of(&reference, &pipe.rgbt, &pipe.pixels),
+        coordinates: tex_func::pipeline::coord_report(&cfg, &reference, &pipe),
+        units_only: tex_func::error_report(&reference, &units),
+        eq7_vs_eq5: Eq7VsEq5 { contour_fragments: cf.fragments, max_abs_codes: cf.max_abs, mean_abs_codes: cf.mean_abs },
+        outputs: ["reference.png", "fixed.png", "heatmap.png", "report.txt", "report.json"].map(String::from).to_vec(),
     };
     let text = report_text(&report);
     print!("{text}");
     println!("written to   {}", out_dir.display());
     // Timings go to the terminal only: the report files are byte-identical run to run.
-    println!("time         reference {ref_s:.3} s, fixed-point units {fixed_s:.3} s");
+    println!("time         reference {ref_s:.3} s, fixed-point pipeline {pipe_s:.3} s");
     let rt = out_dir.join("report.txt");
     std::fs::write(&rt, &text).with_context(|| format!("{}: cannot write", rt.display()))?;
     let rj = out_dir.join("report.json");
@@ -128,36 +122,34 @@ pub fn run(scene: &Path, out_dir: &Path) -> Result<()> {
     Ok(())
 }
 
+fn colour_lines(s: &mut String, e: &tex_func::ErrorReport) {
+    for (c, name) in ["R", "G", "B", "T"].iter().enumerate() {
+        s.push_str(&format!("  {name}  max {:.3}  mean {:.4}\n", e.max_lsb[c], e.mean_lsb[c]));
+    }
+    s.push_str(&format!("  worst-channel histogram [0,1) [1,2) ... [8,inf): {:?}\n", e.histogram));
+    s.push_str(&format!("  composed image PSNR {:.2} dB\n", e.image_psnr_db));
+    s.push_str(&format!("  contour fragments {}: max T error {:.3}\n", e.contour_fragments, e.contour_max_lsb));
+}
+
 fn report_text(r: &RunReport) -> String {
-    let e = &r.fixed_units;
-    let ch = ["R", "G", "B", "T"];
     let mut s = String::new();
-    s.push_str(&format!(
-        "scene        {} ({}x{}, {} planes)\n",
-        r.scene, r.width, r.height, r.planes
-    ));
+    s.push_str(&format!("scene        {} ({}x{}, {} planes)\n", r.scene, r.width, r.height, r.planes));
     s.push_str(&format!("fragments    {}\n", r.fragments));
     s.push_str("reference    f64, exact eq. 5 contour\n");
-    s.push_str("fixed units  bit-exact trilinear ALU + contour unit, addresses from f64 (weights truncated to 8 bits)\n");
-    s.push_str("error of the fixed-point units against the f64 reference, per fragment (LSB):\n");
-    for (c, name) in ch.iter().enumerate() {
-        s.push_str(&format!(
-            "  {name}  max {:.3}  mean {:.4}\n",
-            e.max_lsb[c], e.mean_lsb[c]
-        ));
-    }
+    s.push_str("pipeline     bit-exact address generator -> texel memory -> trilinear ALU -> contour unit (eq. 7)\n");
+    s.push_str("colour error of the pipeline against the reference, per fragment (LSB):\n");
+    colour_lines(&mut s, &r.pipeline);
+    let c = &r.coordinates;
     s.push_str(&format!(
-        "  worst-channel histogram [0,1) [1,2) ... [8,inf): {:?}\n",
-        e.histogram
+        "texture coordinates at the selected level: max {:.6} texel, mean {:.6}; {} fragments over 2^-8\n",
+        c.coord_max_texels, c.coord_mean_texels, c.coord_over_target
     ));
     s.push_str(&format!(
-        "  composed image PSNR {:.2} dB\n",
-        e.image_psnr_db
+        "LOD: max error {:.5} levels, mean {:.5}; {} fragments over 2^-6\n",
+        c.lod_max_levels, c.lod_mean_levels, c.lod_over_target
     ));
-    s.push_str(&format!(
-        "  contour fragments {}: max T error {:.3} (eq. 7 hardware vs eq. 5)\n",
-        e.contour_fragments, e.contour_max_lsb
-    ));
+    s.push_str("the ALU and contour unit alone (reference addresses, weights truncated to 8 bits):\n");
+    colour_lines(&mut s, &r.units_only);
     s.push_str(&format!(
         "eq. 7 vs eq. 5 in f64: {} contour fragments, max {:.3} codes, mean {:.4}\n",
         r.eq7_vs_eq5.contour_fragments, r.eq7_vs_eq5.max_abs_codes, r.eq7_vs_eq5.mean_abs_codes

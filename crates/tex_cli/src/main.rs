@@ -110,6 +110,14 @@ enum Cmd {
         #[arg(short, long)]
         out: PathBuf,
     },
+    /// Regenerate the address generator's ROMs (rtl/tex_addr_gen_*_rom.v) from the model.
+    RtlTables {
+        #[arg(long, default_value = "rtl")]
+        out: PathBuf,
+        /// Compare instead of writing.
+        #[arg(long)]
+        check: bool,
+    },
     /// Fixed-point error of an arithmetic unit against f64, and the guard-bit sweep.
     Error {
         #[arg(long, default_value_t = 1_000_000)]
@@ -169,6 +177,7 @@ fn main() {
             seed,
             out,
         } => cmd_units::trace(&unit, cycles, seed, &out),
+        Cmd::RtlTables { out, check } => cmd_units::rtl_tables(&out, check),
         Cmd::Error { samples, seed } => cmd_units::error(samples, seed),
     };
     if let Err(e) = r {

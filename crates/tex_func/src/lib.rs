@@ -8,6 +8,8 @@
 //! to its `LOD_INT_BITS`. The error report then isolates what the ALU and contour unit
 //! lose against f64.
 
+pub mod pipeline;
+
 use serde::Serialize;
 use tex_contour::ContourConfig;
 use tex_ref::RefImage;
@@ -103,12 +105,17 @@ pub struct ErrorReport {
 }
 
 pub fn error_report(reference: &RefImage, fixed: &FixedImage) -> ErrorReport {
+    error_report_of(reference, &fixed.rgbt, &fixed.pixels)
+}
+
+/// [`error_report`] on any fixed-point result: per-fragment colours and the composed image.
+pub fn error_report_of(reference: &RefImage, rgbt: &[[u32; 4]], pixels: &[[f64; 4]]) -> ErrorReport {
     let mut max = [0.0f64; 4];
     let mut sum = [0.0f64; 4];
     let mut hist = [0u64; 9];
     let mut cmax = 0.0f64;
     let mut cn = 0;
-    for (s, f) in reference.samples.iter().zip(&fixed.rgbt) {
+    for (s, f) in reference.samples.iter().zip(rgbt) {
         let mut worst = 0.0f64;
         for (c, (m, acc)) in max.iter_mut().zip(sum.iter_mut()).enumerate() {
             let e = (f[c] as f64 - s.rgbt[c]).abs();
@@ -124,7 +131,7 @@ pub fn error_report(reference: &RefImage, fixed: &FixedImage) -> ErrorReport {
     }
     let n = reference.samples.len().max(1) as f64;
     let mut se = 0.0;
-    for (a, b) in reference.pixels.iter().zip(&fixed.pixels) {
+    for (a, b) in reference.pixels.iter().zip(pixels) {
         for c in 0..3 {
             let d = tex_scene::quantize_code(a[c]) as f64 - tex_scene::quantize_code(b[c]) as f64;
             se += d * d;

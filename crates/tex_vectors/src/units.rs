@@ -100,7 +100,7 @@ impl<U: Unit, S: Stimulus<U>> DynUnit for Session<U, S> {
 }
 
 /// Short names of every unit, in pipeline order.
-pub const UNITS: &[&str] = &["trilinear", "contour"];
+pub const UNITS: &[&str] = &["addr_gen", "trilinear", "contour"];
 
 #[derive(Debug, thiserror::Error)]
 pub enum UnitError {
@@ -167,6 +167,36 @@ pub fn make_unit_with(
                     ("TAG_BITS".into(), cfg.tag_bits as u64),
                 ],
                 files: vec!["rtl/tex_contour.v"],
+                config: serde_json::to_value(cfg).expect("config serialises"),
+            }))
+        }
+        "addr_gen" => {
+            let cfg: tex_addr_gen::AddrConfig = match config {
+                Some(v) => serde_json::from_value(v.clone()).map_err(|e| cfg_err(e.to_string()))?,
+                None => Default::default(),
+            };
+            cfg.validate().map_err(|e| cfg_err(e.to_string()))?;
+            Ok(Box::new(Session {
+                name: "addr_gen",
+                unit: tex_addr_gen::unit::AddrGenUnit::new(cfg),
+                stim: tex_addr_gen::unit::RandomStimulus::new(cfg, seed),
+                seed,
+                params: vec![
+                    ("X_BITS".into(), cfg.x_bits as u64),
+                    ("COEF_BITS".into(), cfg.coef_bits as u64),
+                    ("ACC_BITS".into(), cfg.acc_bits as u64),
+                    ("MANT_BITS".into(), cfg.mant_bits as u64),
+                    ("RECIP_TABLE_BITS".into(), cfg.recip_table_bits as u64),
+                    ("NR_ITERS".into(), cfg.nr_iters as u64),
+                    ("LOG_TABLE_BITS".into(), cfg.log_table_bits as u64),
+                    ("WEIGHT_BITS".into(), cfg.weight_bits as u64),
+                    ("LOD_INT_BITS".into(), cfg.lod_int_bits as u64),
+                    ("LOD_FRAC_BITS".into(), cfg.lod_frac_bits as u64),
+                    ("PLANE_BITS".into(), cfg.plane_bits as u64),
+                    ("ADDR_BITS".into(), cfg.addr_bits as u64),
+                    ("TAG_BITS".into(), cfg.tag_bits as u64),
+                ],
+                files: vec!["rtl/tex_addr_gen.v", "rtl/tex_addr_gen_recip_rom.v", "rtl/tex_addr_gen_log2_rom.v"],
                 config: serde_json::to_value(cfg).expect("config serialises"),
             }))
         }

@@ -1,0 +1,281 @@
+//! The driver: turns a scene plane (f64 setup from `tex_scene`) and its texture's place in
+//! memory into the hardware's plane state (docs/ARCHITECTURE.md section 10.2), and lays
+//! the scene's textures out in texel memory.
+//!
+//! Scaling: each linear form is a column of the eq. 1 matrix times `2^S`, rounded to
+//! integers. `S_W` is the largest shift that keeps `|W|` over the whole screen and the
+//! W coefficients in range; u and v share one shift `S_U` (the common exponent), chosen
+//! the same way over both columns. Before scaling, a repeat or mirror plane is re-anchored
+//! by a whole number of wrap periods so that its polygon's u, v range is centred on 0:
+//! wrapping makes the shift invisible, and it keeps the coordinates small where
+//! precision matters (texture coordinates far from the origin).
+
+use crate::{AddrConfig, Layout, PlaneState, WrapMode, LEVELS, LODK_INT_BITS, MAX_LOG2};
+use tex_scene::format::{LodMode, Wrap};
+use tex_scene::{LoadedScene, PlaneSetup};
+use tex_texture::{MipPyramid, Rgbt};
+
+#[derive(Debug, thiserror::Error, PartialEq, Eq)]
+#[error("{0}")]
+pub struct DriverError(pub String);
+
+/// A plane as the driver programs it, plus what it did to the coordinates.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DriverPlane {
+    pub state: PlaneState,
+    /// Texels subtracted from u, v by re-anchoring (whole wrap periods).
+    pub u_shift: f64,
+    pub v_shift: f64,
+}
+
+fn wrap_code(w: Wrap) -> WrapMode {
+    match w {
+        Wrap::Repeat => WrapMode::Repeat,
+        Wrap::Mirror => WrapMode::Mirror,
+        Wrap::Clamp => WrapMode::Clamp,
+    }
+}
+
+fn period(mode: WrapMode, log2: u32) -> Option<f64> {
+    match mode {
+        WrapMode::Repeat => Some((1u64 << log2) as f64),
+        WrapMode::Mirror => Some((1u64 << (log2 + 1)) as f64),
+        WrapMode::Clamp => None,
+    }
+}
+
+/// Largest shift `S` with `max|value| * 2^S < 2^limit_bits`; `None` for all-zero input.
+fn fit_shift(max_abs: f64, limit_bits: u32) -> Option<i32> {
+    if max_abs <= 0.0 || !max_abs.is_finite() {
+        return None;
+    }
+    Some((limit_bits as f64 - max_abs.log2()).floor() as i32 - 1)
+}
+
+fn scaled(v: f64, s: i32) -> i64 {
+    (v * 2f64.powi(s)).round() as i64
+}
+
+/// Level bases of a texture placed at `base` (texel address), and the texels it uses.
+pub fn level_layout(log2_w: u32, log2_h: u32, layout: Layout, base: u64) -> ([u32; LEVELS], u64) {
+    let mut bases = [0u32; LEVELS];
+    let mut at = base;
+    let last = log2_w.max(log2_h);
+    for (l, b) in bases.iter_mut().enumerate().take(last as usize + 1) {
+        *b = at as u32;
+        let lw = log2_w.saturating_sub(l as u32);
+        let lh = log2_h.saturating_sub(l as u32);
+        at += match layout {
+            Layout::Tiled => (1u64 << lw.saturating_sub(3)) * (1u64 << lh.saturating_sub(3)) * 64,
+            Layout::Linear => 1u64 << (lw + lh),
+        };
+    }
+    (bases, at - base)
+}
+
+/// The (u, v) of the visible point of the plane nearest the eye (largest W), searched on a
+/// 33 x 33 grid of pixels; the polygon's centre if no grid point sees the plane.
+fn anchor_point(setup: &PlaneSetup, width: u32, height: u32) -> Option<[f64; 2]> {
+    let mut best: Option<(f64, [f64; 2])> = None;
+    for gy in 0..=32u32 {
+        for gx in 0..=32u32 {
+            let i = ((width - 1) as u64 * gx as u64 / 32) as f64;
+            let j = ((height - 1) as u64 * gy as u64 / 32) as f64;
+            let [uw, vw, w] = setup.uvw(i, j);
+            if w <= 0.0 {
+                continue;
+            }
+            let (u, v) = (uw / w, vw / w);
+            if setup.contains(u, v) && best.is_none_or(|(bw, _)| w > bw) {
+                best = Some((w, [u, v]));
+            }
+        }
+    }
+    if let Some((_, c)) = best {
+        return Some(c);
+    }
+    let n = setup.polygon_uv.len();
+    if n == 0 {
+        return None;
+    }
+    let sum = setup.polygon_uv.iter().fold([0.0, 0.0], |a, q| [a[0] + q[0], a[1] + q[1]]);
+    Some([sum[0] / n as f64, sum[1] / n as f64]).filter(|c| c[0].is_finite() && c[1].is_finite())
+}
+
+/// Programs one plane. `lod_mode` and `bias` come from the scene.
+pub fn plane_state(
+    cfg: &AddrConfig,
+    setup: &PlaneSetup,
+    width: u32,
+    height: u32,
+    pyramid: &MipPyramid,
+    wrap: [Wrap; 2],
+    contour: bool,
+    layout: Layout,
+    base: u64,
+) -> Result<DriverPlane, DriverError> {
+    let base_tex = pyramid.base();
+    let log2_w = base_tex.width.trailing_zeros();
+    let log2_h = base_tex.height.trailing_zeros();
+    if log2_w > MAX_LOG2 || log2_h > MAX_LOG2 {
+        return Err(DriverError(format!("texture {}x{} exceeds 2^{MAX_LOG2} texels per side", base_tex.width, base_tex.height)));
+    }
+    let (wrap_u, wrap_v) = (wrap_code(wrap[0]), wrap_code(wrap[1]));
+    let mut m = setup.m;
+    // Re-anchor by whole periods so that (u, v) is near zero where the plane is nearest
+    // the eye (the finest LOD, where absolute precision matters most).
+    let centre = anchor_point(setup, width, height);
+    let mut shifts = [0.0f64; 2];
+    for (axis, (mode, log2)) in [(wrap_u, log2_w), (wrap_v, log2_h)].into_iter().enumerate() {
+        if let (Some(p), Some(c)) = (period(mode, log2), centre) {
+            let k = (c[axis] / p).round();
+            shifts[axis] = k * p;
+            for row in m.iter_mut() {
+                row[axis] -= shifts[axis] * row[2];
+            }
+        }
+    }
+    let corners = [(0.0, 0.0), ((width - 1) as f64, 0.0), (0.0, (height - 1) as f64), ((width - 1) as f64, (height - 1) as f64)];
+    let col_max = |c: usize| corners.iter().map(|&(x, y)| (m[0][c] * x + m[1][c] * y + m[2][c]).abs()).fold(0.0f64, f64::max);
+    let coef_max = |c: usize| m[0][c].abs().max(m[1][c].abs());
+    let shift_for = |cols: &[usize]| -> Option<i32> {
+        let acc = cols.iter().map(|&c| col_max(c)).fold(0.0f64, f64::max);
+        let coef = cols.iter().map(|&c| coef_max(c)).fold(0.0f64, f64::max);
+        let s_acc = fit_shift(acc, cfg.acc_bits - 2)?;
+        Some(match fit_shift(coef, cfg.coef_bits - 1) {
+            Some(s) => s_acc.min(s),
+            None => s_acc,
+        })
+    };
+    let sw = shift_for(&[2]).ok_or_else(|| DriverError("plane has W = 0 everywhere (edge-on)".into()))?;
+    let su = shift_for(&[0, 1]).unwrap_or(sw);
+    let mm = cfg.mant_bits as i32;
+    let uv_shift = su - sw + 2 * mm - 1;
+    if !(-128..=127).contains(&uv_shift) {
+        return Err(DriverError(format!("common exponent {uv_shift} outside the 8-bit uv_shift field")));
+    }
+    let lod_exact = setup.lod_mode == LodMode::Exact;
+    let f4 = (4.0 * setup.focal * setup.focal).round();
+    if f4 >= 2f64.powi(cfg.s_bits() as i32 - 2) {
+        return Err(DriverError(format!("focal length {:.1} px too long for the exact-LOD sum (s_bits = {})", setup.focal, cfg.s_bits())));
+    }
+    let l = cfg.lod_frac_bits as i32;
+    let k_real = setup.l0 + 2.0 * sw as f64 + setup.lod_bias - if lod_exact { f4.log2() } else { 0.0 };
+    let lod_k = (k_real * 2f64.powi(l)).round() as i64;
+    let kmax = 1i64 << (LODK_INT_BITS as i32 - 1 + l);
+    if !(-kmax..kmax).contains(&lod_k) || !k_real.is_finite() {
+        return Err(DriverError(format!("LOD constant {k_real:.2} outside the {LODK_INT_BITS}-bit integer range")));
+    }
+    let (level_base, _) = level_layout(log2_w, log2_h, layout, base);
+    let state = PlaneState {
+        au: scaled(m[0][0], su),
+        bu: scaled(m[1][0], su),
+        cu: scaled(m[2][0], su),
+        av: scaled(m[0][1], su),
+        bv: scaled(m[1][1], su),
+        cv: scaled(m[2][1], su),
+        aw: scaled(m[0][2], sw),
+        bw: scaled(m[1][2], sw),
+        cw: scaled(m[2][2], sw),
+        uv_shift,
+        lod_k,
+        lod_exact,
+        f4: f4 as u64,
+        cx2: width - 1,
+        cy2: height - 1,
+        log2_w,
+        log2_h,
+        wrap_u,
+        wrap_v,
+        contour,
+        layout,
+        level_base,
+    };
+    Ok(DriverPlane { state, u_shift: shifts[0], v_shift: shifts[1] })
+}
+
+/// Texel memory holding every texture of a scene, and each plane's programmed state.
+#[derive(Clone, Debug)]
+pub struct ProgrammedScene {
+    pub planes: Vec<DriverPlane>,
+    /// Texel memory, indexed by texel address.
+    pub memory: Vec<Rgbt>,
+}
+
+/// Lays out the scene's textures (in name order, each at a 64-texel-aligned base) and
+/// programs every plane.
+pub fn program_scene(cfg: &AddrConfig, scene: &LoadedScene, layout: Layout) -> Result<ProgrammedScene, DriverError> {
+    if scene.scene.planes.len() > 1 << cfg.plane_bits {
+        return Err(DriverError(format!("{} planes, the plane table holds {}", scene.scene.planes.len(), 1 << cfg.plane_bits)));
+    }
+    let mut bases = Vec::with_capacity(scene.pyramids.len());
+    let mut memory: Vec<Rgbt> = Vec::new();
+    for pyr in &scene.pyramids {
+        let base = memory.len() as u64;
+        let t = pyr.base();
+        let (lw, lh) = (t.width.trailing_zeros(), t.height.trailing_zeros());
+        let (lb, used) = level_layout(lw, lh, layout, base);
+        if base + used > 1u64 << cfg.addr_bits.min(40) {
+            return Err(DriverError("textures do not fit the texel address space".into()));
+        }
+        memory.resize((base + used) as usize, [0; 4]);
+        for (l, tex) in pyr.levels.iter().enumerate() {
+            let probe = PlaneState { log2_w: lw, log2_h: lh, layout, level_base: lb, ..Default::default() };
+            for y in 0..tex.height {
+                for x in 0..tex.width {
+                    let a = crate::texel_address(cfg, &probe, l as u32, x, y) as usize;
+                    memory[a] = tex.texels[(y * tex.width + x) as usize];
+                }
+            }
+        }
+        bases.push(base);
+        let pad = memory.len().next_multiple_of(64);
+        memory.resize(pad, [0; 4]);
+    }
+    let mut planes = Vec::with_capacity(scene.scene.planes.len());
+    for (k, spec) in scene.scene.planes.iter().enumerate() {
+        let ti = scene.plane_texture[k];
+        let dp = plane_state(cfg, &scene.setups[k], scene.width(), scene.height(), &scene.pyramids[ti], spec.wrap, spec.contour, layout, bases[ti])
+            .map_err(|e| DriverError(format!("planes[{k}]: {e}")))?;
+        planes.push(dp);
+    }
+    Ok(ProgrammedScene { planes, memory })
+}
+
+/// Realistic planes for co-simulation and tests, without a scene file: a floor to the
+/// horizon (exact LOD, repeat), a wall seen close (contour, clamp, Z^2 LOD), a grazing side
+/// wall (mirror, linear layout) and a plane far from the texture origin.
+pub fn sample_planes(cfg: &AddrConfig) -> Vec<PlaneState> {
+    use tex_scene::format::{Camera, PlaneSpec};
+    let cam = Camera { width: 640, height: 480, fov_y_deg: 60.0 };
+    let spec = |poly: Vec<[f64; 3]>, u: [f64; 3], v: [f64; 3], a: [f64; 3], s: f64, wrap: [Wrap; 2], contour: bool| PlaneSpec {
+        name: String::new(),
+        polygon: poly,
+        u_axis: u,
+        v_axis: v,
+        anchor: a,
+        texels_per_unit: s,
+        texture: String::new(),
+        wrap,
+        contour,
+        blend: false,
+    };
+    let planes = [
+        (spec(vec![[-50.0, -1.0, 0.5], [50.0, -1.0, 0.5], [50.0, -1.0, 400.0], [-50.0, -1.0, 400.0]], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0], 64.0, [Wrap::Repeat; 2], false), LodMode::Exact, 8, 8, Layout::Tiled),
+        (spec(vec![[-2.0, -1.0, 6.0], [2.0, -1.0, 6.0], [2.0, 1.0, 6.0]], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [-2.0, 1.0, 6.0], 12.0, [Wrap::Clamp; 2], true), LodMode::Z2, 6, 5, Layout::Tiled),
+        (spec(vec![[-4.0, -1.0, 0.5], [-4.0, 3.0, 0.5], [-4.0, 3.0, 300.0]], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [-4.0, 3.0, 0.0], 32.0, [Wrap::Mirror, Wrap::Repeat], false), LodMode::Exact, 7, 7, Layout::Linear),
+        (spec(vec![[-3.0, -2.0, 10.0], [3.0, -2.0, 10.0], [3.0, 2.0, 10.0]], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-2.56e6, 0.0, 10.0], 1.0, [Wrap::Repeat; 2], false), LodMode::Exact, 8, 8, Layout::Tiled),
+    ];
+    let mut out = Vec::new();
+    let mut base = 0u64;
+    for (s, mode, lw, lh, layout) in planes {
+        let setup = PlaneSetup::new(&cam, mode, 0.0, &s);
+        let tex = tex_texture::Texture::new(1 << lw, 1 << lh, [0; 4]).expect("small texture");
+        let pyr = MipPyramid::build(tex).expect("power of two");
+        if let Ok(dp) = plane_state(cfg, &setup, cam.width, cam.height, &pyr, s.wrap, s.contour, layout, base) {
+            out.push(dp.state);
+        }
+        base += 1 << 20;
+    }
+    out
+}

@@ -1,0 +1,535 @@
+//! The address generator of docs/ARCHITECTURE.md section 10: from a fragment (pixel x, y
+//! and plane) to the eight texel addresses of the fine and coarse 2x2 footprints, the
+//! bilinear weights of both levels, gamma and the LOD.
+//!
+//! The arithmetic is split into the pipeline's six stages ([`s1`] .. [`s6`]); the function
+//! [`addr_gen`] chains them and the cycle model ([`unit::AddrGenUnit`]) registers between
+//! them, so the two cannot disagree. [`driver`] turns a scene plane into the hardware's
+//! per-plane state.
+
+pub mod driver;
+pub mod tables;
+pub mod unit;
+
+use serde::{Deserialize, Serialize};
+
+/// Widths of the address generator (module parameters of `rtl/tex_addr_gen.v`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AddrConfig {
+    /// Pixel coordinate bits (x, y unsigned).
+    pub x_bits: u32,
+    /// A, B coefficients of the linear forms (signed).
+    pub coef_bits: u32,
+    /// C coefficients and the accumulators (signed); `>= coef_bits + x_bits + 2`.
+    pub acc_bits: u32,
+    /// Mantissa of the normalised W (the divisor), M.
+    pub mant_bits: u32,
+    /// Index bits of the reciprocal seed table.
+    pub recip_table_bits: u32,
+    /// Newton-Raphson iterations after the seed (0 or 1).
+    pub nr_iters: u32,
+    /// Index bits of the log2 table.
+    pub log_table_bits: u32,
+    /// Sub-texel weight bits (alpha, beta), W.
+    pub weight_bits: u32,
+    pub lod_int_bits: u32,
+    pub lod_frac_bits: u32,
+    /// Plane-table index bits (2^plane_bits planes).
+    pub plane_bits: u32,
+    /// Texel address bits.
+    pub addr_bits: u32,
+    pub tag_bits: u32,
+}
+
+impl Default for AddrConfig {
+    fn default() -> Self {
+        AddrConfig {
+            x_bits: 14,
+            coef_bits: 32,
+            acc_bits: 48,
+            mant_bits: 24,
+            recip_table_bits: 10,
+            nr_iters: 1,
+            log_table_bits: 8,
+            weight_bits: 8,
+            lod_int_bits: 5,
+            lod_frac_bits: 8,
+            plane_bits: 3,
+            addr_bits: 32,
+            tag_bits: 16,
+        }
+    }
+}
+
+/// Integer bits of the per-plane LOD constant K (signed, with `lod_frac_bits` fraction).
+pub const LODK_INT_BITS: u32 = 12;
+/// Integer part of the level coordinate (texel index before wrap), signed.
+pub const INDEX_BITS: u32 = 32;
+/// Largest texture side is 2^MAX_LOG2 texels (16384); levels are 0..=MAX_LOG2.
+pub const MAX_LOG2: u32 = 14;
+/// Number of level-base words per plane.
+pub const LEVELS: usize = 16;
+/// Words of one plane in the table (docs/ARCHITECTURE.md section 10.2).
+pub const PLANE_WORDS: usize = 17 + LEVELS;
+
+#[derive(Debug, thiserror::Error, PartialEq, Eq)]
+#[error("{0}")]
+pub struct ConfigError(pub String);
+
+impl AddrConfig {
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let bad = |m: String| Err(ConfigError(m));
+        if !(4..=15).contains(&self.x_bits) {
+            return bad(format!("x_bits = {}: must be 4..=15", self.x_bits));
+        }
+        if !(8..=32).contains(&self.coef_bits) {
+            return bad(format!("coef_bits = {}: must be 8..=32", self.coef_bits));
+        }
+        if self.acc_bits < self.coef_bits + self.x_bits + 2 || self.acc_bits > 62 {
+            return bad(format!("acc_bits = {}: must be coef_bits + x_bits + 2 ..= 62", self.acc_bits));
+        }
+        if !(8..=30).contains(&self.mant_bits) {
+            return bad(format!("mant_bits = {}: must be 8..=30", self.mant_bits));
+        }
+        if !(2..=14).contains(&self.recip_table_bits) || self.recip_table_bits >= self.mant_bits {
+            return bad(format!("recip_table_bits = {}: must be 2..=14 and < mant_bits", self.recip_table_bits));
+        }
+        if self.nr_iters > 1 {
+            return bad(format!("nr_iters = {}: must be 0 or 1", self.nr_iters));
+        }
+        if !(2..=12).contains(&self.log_table_bits) {
+            return bad(format!("log_table_bits = {}: must be 2..=12", self.log_table_bits));
+        }
+        if !(1..=12).contains(&self.weight_bits) || !(1..=12).contains(&self.lod_frac_bits) {
+            return bad("weight_bits and lod_frac_bits must be 1..=12".into());
+        }
+        if !(3..=8).contains(&self.lod_int_bits) {
+            return bad(format!("lod_int_bits = {}: must be 3..=8", self.lod_int_bits));
+        }
+        if !(1..=6).contains(&self.plane_bits) || !(16..=32).contains(&self.addr_bits) {
+            return bad("plane_bits must be 1..=6 and addr_bits 16..=32".into());
+        }
+        if !(1..=32).contains(&self.tag_bits) {
+            return bad(format!("tag_bits = {}: must be 1..=32", self.tag_bits));
+        }
+        Ok(())
+    }
+
+    /// Bits of the products `P = acc * r`.
+    pub fn p_bits(&self) -> u32 {
+        self.acc_bits + self.mant_bits + 1
+    }
+
+    /// Bits of the level coordinate in units of `2^-W` texels (signed).
+    pub fn val_bits(&self) -> u32 {
+        INDEX_BITS + self.weight_bits
+    }
+
+    /// Bits of the exact-LOD sum `s = dx2^2 + dy2^2 + F4`.
+    pub fn s_bits(&self) -> u32 {
+        2 * (self.x_bits + 2) + 8
+    }
+
+    pub fn lod_bits(&self) -> u32 {
+        self.lod_int_bits + self.lod_frac_bits
+    }
+
+    pub fn lodk_bits(&self) -> u32 {
+        LODK_INT_BITS + self.lod_frac_bits
+    }
+
+    /// Width of the internal LOD sum before saturation.
+    pub fn lodr_bits(&self) -> u32 {
+        self.lodk_bits() + 2
+    }
+}
+
+/// Wrap modes, as coded in the plane descriptor.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum WrapMode {
+    #[default]
+    Repeat = 0,
+    Mirror = 1,
+    Clamp = 2,
+}
+
+impl WrapMode {
+    pub fn from_code(c: u32) -> WrapMode {
+        match c & 3 {
+            1 => WrapMode::Mirror,
+            2 | 3 => WrapMode::Clamp,
+            _ => WrapMode::Repeat,
+        }
+    }
+}
+
+/// Texture memory layout of a plane's texture.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum Layout {
+    /// 8x8-texel tiles, tiles row-major, texels row-major inside a tile.
+    #[default]
+    Tiled = 0,
+    /// Row-major texels.
+    Linear = 1,
+}
+
+/// One plane of the hardware plane table, in the hardware's number formats.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PlaneState {
+    /// Linear forms `acc = a*x + b*y + c` for u, v, w (section 10.2).
+    pub au: i64,
+    pub bu: i64,
+    pub cu: i64,
+    pub av: i64,
+    pub bv: i64,
+    pub cv: i64,
+    pub aw: i64,
+    pub bw: i64,
+    pub cw: i64,
+    /// `SU - SW + 2M - 1`: the common exponent's per-plane part.
+    pub uv_shift: i32,
+    /// LOD constant K, `lod_frac_bits` fraction bits.
+    pub lod_k: i64,
+    /// Add `log2(dx2^2 + dy2^2 + f4)` (exact D^2 LOD) or not (Z^2).
+    pub lod_exact: bool,
+    /// `4 f^2`, rounded (exact LOD only).
+    pub f4: u64,
+    /// `width - 1`, `height - 1`: `dx2 = 2x - cx2`, `dy2 = 2y - cy2`.
+    pub cx2: u32,
+    pub cy2: u32,
+    pub log2_w: u32,
+    pub log2_h: u32,
+    pub wrap_u: WrapMode,
+    pub wrap_v: WrapMode,
+    pub contour: bool,
+    pub layout: Layout,
+    /// Texel address of each level's first texel.
+    pub level_base: [u32; LEVELS],
+}
+
+impl PlaneState {
+    /// `max(log2_w, log2_h)`: the last level.
+    pub fn last_level(&self) -> u32 {
+        self.log2_w.max(self.log2_h)
+    }
+}
+
+fn mask(bits: u32) -> u64 {
+    if bits >= 64 {
+        u64::MAX
+    } else {
+        (1u64 << bits) - 1
+    }
+}
+
+/// Sign-extends the low `bits` of `v`.
+pub fn sext(v: i128, bits: u32) -> i128 {
+    let sh = 128 - bits;
+    (v << sh) >> sh
+}
+
+/// Saturates to the signed `bits`-bit range.
+pub fn sat(v: i128, bits: u32) -> i128 {
+    let hi = (1i128 << (bits - 1)) - 1;
+    v.clamp(-hi - 1, hi)
+}
+
+/// Index of the leading one of `z > 0`.
+pub fn msb(z: u128) -> u32 {
+    127 - z.leading_zeros()
+}
+
+/// Stage 1 output: the three linear forms and the exact-LOD sum.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct S1 {
+    pub acc_u: i64,
+    pub acc_v: i64,
+    pub acc_w: i64,
+    pub s: u64,
+}
+
+/// Stage 1: eq. 1 in integers, wrapping at `acc_bits` like the RTL (the driver keeps real
+/// values in range), and `s = (2x - cx2)^2 + (2y - cy2)^2 + f4`.
+pub fn s1(cfg: &AddrConfig, p: &PlaneState, x: u32, y: u32) -> S1 {
+    let x = (x as u64 & mask(cfg.x_bits)) as i128;
+    let y = (y as u64 & mask(cfg.x_bits)) as i128;
+    let lin = |a: i64, b: i64, c: i64| sext(a as i128 * x + b as i128 * y + c as i128, cfg.acc_bits) as i64;
+    let dx = 2 * x - p.cx2 as i128;
+    let dy = 2 * y - p.cy2 as i128;
+    let s = ((dx * dx + dy * dy + p.f4 as i128) as u128 & mask(cfg.s_bits()) as u128) as u64;
+    S1 { acc_u: lin(p.au, p.bu, p.cu), acc_v: lin(p.av, p.bv, p.cv), acc_w: lin(p.aw, p.bw, p.cw), s }
+}
+
+/// `LOG2(z)` for `z >= 1`: leading-one position and a table of the fraction, with
+/// `lod_frac_bits` fraction bits (section 10.4).
+pub fn log2_fixed(cfg: &AddrConfig, z: u128) -> i64 {
+    let z = z.max(1);
+    let e = msb(z);
+    let t = cfg.log_table_bits;
+    // The t bits below the leading one (zeros shifted in when e < t).
+    let idx = if e >= t { (z >> (e - t)) as u64 & mask(t) } else { ((z << (t - e)) as u64) & mask(t) };
+    ((e as i64) << cfg.lod_frac_bits) + tables::log2_entry(cfg, idx as u32) as i64
+}
+
+/// Stage 2 output.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct S2 {
+    pub acc_u: i64,
+    pub acc_v: i64,
+    /// Normalised |W| mantissa, `[2^(M-1), 2^M)`.
+    pub m: u32,
+    /// Reciprocal seed.
+    pub r0: u32,
+    /// Exponent of W: `msb(w) - (M - 1)`.
+    pub p: i32,
+    /// LOD before clamping, `lodr_bits` signed.
+    pub lod_raw: i64,
+}
+
+/// Stage 2: normalise W (W <= 0 is taken as 1: such a fragment is not on the plane and
+/// gets a defined, saturated result), seed the reciprocal, and the LOD sum.
+pub fn s2(cfg: &AddrConfig, p: &PlaneState, a: &S1) -> S2 {
+    let w = a.acc_w.max(1) as u128;
+    let e = msb(w);
+    let mm = cfg.mant_bits;
+    let m = if e >= mm - 1 { (w >> (e - (mm - 1))) as u32 } else { (w << (mm - 1 - e)) as u32 };
+    let idx = (m >> (mm - 1 - cfg.recip_table_bits)) & mask(cfg.recip_table_bits) as u32;
+    let r0 = tables::recip_entry(cfg, idx);
+    let mut lod = p.lod_k - 2 * log2_fixed(cfg, w);
+    if p.lod_exact {
+        lod += log2_fixed(cfg, a.s as u128);
+    }
+    S2 {
+        acc_u: a.acc_u,
+        acc_v: a.acc_v,
+        m,
+        r0,
+        p: e as i32 - (mm as i32 - 1),
+        lod_raw: sat(lod as i128, cfg.lodr_bits()) as i64,
+    }
+}
+
+/// Stage 3 output.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct S3 {
+    pub acc_u: i64,
+    pub acc_v: i64,
+    /// Reciprocal `~ 2^(2M-1) / m`, at most `2^M`.
+    pub r: u32,
+    pub p: i32,
+    pub fine: u32,
+    pub coarse: u32,
+    pub gamma: u32,
+    /// Saturated LOD for the contour unit (`lod_bits` two's complement).
+    pub lod: u32,
+}
+
+/// Newton-Raphson step `r1 = r0 * (2^(2M) - m*r0) >> (2M - 1)`, truncating; never above
+/// the true reciprocal.
+pub fn newton(cfg: &AddrConfig, m: u32, r0: u32) -> u32 {
+    let mm = cfg.mant_bits;
+    let t = m as u128 * r0 as u128;
+    let e = (1u128 << (2 * mm)) - t;
+    ((r0 as u128 * e) >> (2 * mm - 1)) as u32
+}
+
+/// Stage 3: reciprocal refinement and level selection.
+pub fn s3(cfg: &AddrConfig, p: &PlaneState, b: &S2) -> S3 {
+    let r = if cfg.nr_iters == 1 { newton(cfg, b.m, b.r0) } else { b.r0 };
+    let l = cfg.lod_frac_bits;
+    let last = p.last_level();
+    let mag = b.lod_raw < 0;
+    let int = b.lod_raw >> l;
+    let fine = if mag { 0 } else { (int as u64).min(last as u64) as u32 };
+    let coarse = (fine + 1).min(last);
+    let gamma = if mag || fine >= last { 0 } else { (b.lod_raw as u64 & mask(l)) as u32 };
+    let lod = (sat(b.lod_raw as i128, cfg.lod_bits()) as u64 & mask(cfg.lod_bits())) as u32;
+    S3 { acc_u: b.acc_u, acc_v: b.acc_v, r, p: b.p, fine, coarse, gamma, lod }
+}
+
+/// Stage 4 output: the block-floating-point pair (`pu`, `pv` share the exponent `p`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct S4 {
+    pub pu: i128,
+    pub pv: i128,
+    pub p: i32,
+    pub fine: u32,
+    pub coarse: u32,
+    pub gamma: u32,
+    pub lod: u32,
+}
+
+/// Stage 4: `P = acc * r` for u and v.
+pub fn s4(cfg: &AddrConfig, c: &S3) -> S4 {
+    let _ = cfg;
+    S4 { pu: c.acc_u as i128 * c.r as i128, pv: c.acc_v as i128 * c.r as i128, p: c.p, fine: c.fine, coarse: c.coarse, gamma: c.gamma, lod: c.lod }
+}
+
+/// The level coordinate in units of `2^-W` texels, `u_l = u/2^l - 1/2` rounded half up
+/// (section 10.5): `(P + 2^(s-1) - 2^(s+W-1)) >> s`, `s = l + uv_shift + p - W`,
+/// saturated; `s < 1` saturates by the sign of `P`, `s > p_bits` is exact as `p_bits`.
+pub fn level_coord(cfg: &AddrConfig, pw: i128, shift: i32) -> i128 {
+    let vb = cfg.val_bits();
+    if shift < 1 {
+        let hi = (1i128 << (vb - 1)) - 1;
+        return if pw >= 0 { hi } else { -hi - 1 };
+    }
+    let s = (shift as u32).min(cfg.p_bits());
+    let w = cfg.weight_bits;
+    let v = (pw + (1i128 << (s - 1)) - (1i128 << (s + w - 1))) >> s;
+    sat(v, vb)
+}
+
+/// Wraps a texel index on an axis of `2^lw` texels.
+pub fn wrap(i: i64, lw: u32, mode: WrapMode) -> u32 {
+    let size = 1i64 << lw;
+    match mode {
+        WrapMode::Repeat => (i & (size - 1)) as u32,
+        WrapMode::Mirror => {
+            let m = i & (2 * size - 1);
+            (if m >= size { 2 * size - 1 - m } else { m }) as u32
+        }
+        WrapMode::Clamp => i.clamp(0, size - 1) as u32,
+    }
+}
+
+/// One level's footprint after stage 5: wrapped indices `[i, i+1]` per axis and weights.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LevelQuad {
+    pub iu: [u32; 2],
+    pub iv: [u32; 2],
+    pub alpha: u32,
+    pub beta: u32,
+}
+
+/// Stage 5 output.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct S5 {
+    pub fine: u32,
+    pub coarse: u32,
+    pub gamma: u32,
+    pub lod: u32,
+    pub q: [LevelQuad; 2],
+}
+
+/// `sh = level + uv_shift + p - W`: the common exponent and the level in one shift.
+pub fn level_shift(cfg: &AddrConfig, p: &PlaneState, d: &S4, level: u32) -> i32 {
+    level as i32 + p.uv_shift + d.p - cfg.weight_bits as i32
+}
+
+fn level_quad(cfg: &AddrConfig, p: &PlaneState, d: &S4, level: u32) -> LevelQuad {
+    let w = cfg.weight_bits;
+    let shift = level_shift(cfg, p, d, level);
+    let axis = |pw: i128, log2: u32, mode: WrapMode| {
+        let val = level_coord(cfg, pw, shift);
+        let i = (val >> w) as i64;
+        let frac = (val as u64 & mask(w)) as u32;
+        let lw = log2.saturating_sub(level);
+        ([wrap(i, lw, mode), wrap(i + 1, lw, mode)], frac)
+    };
+    let (iu, alpha) = axis(d.pu, p.log2_w, p.wrap_u);
+    let (iv, beta) = axis(d.pv, p.log2_h, p.wrap_v);
+    LevelQuad { iu, iv, alpha, beta }
+}
+
+/// Stage 5: the paper's four numbers per coordinate (fine and coarse integer and
+/// fraction), wrapped.
+pub fn s5(cfg: &AddrConfig, p: &PlaneState, d: &S4) -> S5 {
+    S5 {
+        fine: d.fine,
+        coarse: d.coarse,
+        gamma: d.gamma,
+        lod: d.lod,
+        q: [level_quad(cfg, p, d, d.fine), level_quad(cfg, p, d, d.coarse)],
+    }
+}
+
+/// Texel address of texel `(iu, iv)` of `level` (eq. 8 with d = 0: the tiled address).
+pub fn texel_address(cfg: &AddrConfig, p: &PlaneState, level: u32, iu: u32, iv: u32) -> u32 {
+    let lw = p.log2_w.saturating_sub(level);
+    let base = p.level_base[level as usize] as u64;
+    let off = match p.layout {
+        Layout::Tiled => {
+            let ltu = lw.saturating_sub(3);
+            let tile = (((iv >> 3) as u64) << ltu) + (iu >> 3) as u64;
+            (tile << 6) + (((iv & 7) as u64) << 3) + (iu & 7) as u64
+        }
+        Layout::Linear => ((iv as u64) << lw) + iu as u64,
+    };
+    ((base + off) & mask(cfg.addr_bits)) as u32
+}
+
+/// What the address generator hands the fetch unit for one fragment.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct AddrOut {
+    /// Fine quad t00, t10, t01, t11, then the coarse quad (section 2 order).
+    pub addr: [u32; 8],
+    pub alpha_f: u32,
+    pub beta_f: u32,
+    pub alpha_c: u32,
+    pub beta_c: u32,
+    pub gamma: u32,
+    pub lod: u32,
+    pub fine: u32,
+    pub coarse: u32,
+    pub contour: bool,
+}
+
+/// Stage 6: the eight addresses.
+pub fn s6(cfg: &AddrConfig, p: &PlaneState, e: &S5) -> AddrOut {
+    let mut addr = [0u32; 8];
+    for (lvl, (level, q)) in [(e.fine, &e.q[0]), (e.coarse, &e.q[1])].into_iter().enumerate() {
+        for dv in 0..2 {
+            for du in 0..2 {
+                addr[lvl * 4 + dv * 2 + du] = texel_address(cfg, p, level, q.iu[du], q.iv[dv]);
+            }
+        }
+    }
+    AddrOut {
+        addr,
+        alpha_f: e.q[0].alpha,
+        beta_f: e.q[0].beta,
+        alpha_c: e.q[1].alpha,
+        beta_c: e.q[1].beta,
+        gamma: e.gamma,
+        lod: e.lod,
+        fine: e.fine,
+        coarse: e.coarse,
+        contour: p.contour,
+    }
+}
+
+/// Internal values of one fragment, for error reports: the unwrapped fine-level
+/// coordinates (units of `2^-W` texels) and the LOD before saturation (`2^-L` levels).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Probe {
+    pub val_u: i128,
+    pub val_v: i128,
+    pub lod_raw: i64,
+}
+
+/// [`addr_gen`] plus the [`Probe`] of the same computation.
+pub fn addr_gen_probe(cfg: &AddrConfig, p: &PlaneState, x: u32, y: u32) -> (AddrOut, Probe) {
+    let a = s1(cfg, p, x, y);
+    let b = s2(cfg, p, &a);
+    let c = s3(cfg, p, &b);
+    let d = s4(cfg, &c);
+    let sh = level_shift(cfg, p, &d, d.fine);
+    let probe = Probe { val_u: level_coord(cfg, d.pu, sh), val_v: level_coord(cfg, d.pv, sh), lod_raw: b.lod_raw };
+    let e = s5(cfg, p, &d);
+    (s6(cfg, p, &e), probe)
+}
+
+/// The bit-exact address generator for one fragment.
+pub fn addr_gen(cfg: &AddrConfig, p: &PlaneState, x: u32, y: u32) -> AddrOut {
+    let a = s1(cfg, p, x, y);
+    let b = s2(cfg, p, &a);
+    let c = s3(cfg, p, &b);
+    let d = s4(cfg, &c);
+    let e = s5(cfg, p, &d);
+    s6(cfg, p, &e)
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,443 @@
+//! Cycle-stepped model of `rtl/tex_addr_gen.v`: six register stages, the plane table and
+//! its configuration port (docs/ARCHITECTURE.md section 10).
+
+use crate::{s1, s2, s3, s4, s5, s6, AddrConfig, AddrOut, Layout, PlaneState, WrapMode, LEVELS, PLANE_WORDS, S1, S2, S3, S4, S5};
+use tex_sim::{stage_enables, Bits, PortDef, SplitMix64, Stimulus, Unit};
+
+/// Encodes a plane into its 33 table words (section 10.2).
+pub fn encode_plane(p: &PlaneState) -> [u32; PLANE_WORDS] {
+    let mut w = [0u32; PLANE_WORDS];
+    w[0] = p.au as u32;
+    w[1] = p.bu as u32;
+    w[2] = p.av as u32;
+    w[3] = p.bv as u32;
+    w[4] = p.aw as u32;
+    w[5] = p.bw as u32;
+    for (k, c) in [p.cu, p.cv, p.cw].into_iter().enumerate() {
+        w[6 + 2 * k] = c as u32;
+        w[7 + 2 * k] = (c >> 32) as u32;
+    }
+    w[12] = p.lod_k as u32;
+    w[13] = (p.uv_shift as u32 & 0xff)
+        | (p.log2_w & 15) << 8
+        | (p.log2_h & 15) << 12
+        | (p.wrap_u as u32) << 16
+        | (p.wrap_v as u32) << 18
+        | (p.contour as u32) << 20
+        | (p.lod_exact as u32) << 21
+        | (p.layout as u32) << 22;
+    w[14] = p.f4 as u32;
+    w[15] = (p.f4 >> 32) as u32;
+    w[16] = (p.cx2 & 0xffff) | (p.cy2 & 0xffff) << 16;
+    w[17..17 + LEVELS].copy_from_slice(&p.level_base);
+    w
+}
+
+fn sx(v: u64, bits: u32) -> i64 {
+    crate::sext(v as i128, bits) as i64
+}
+
+/// Decodes table words as the hardware reads them (widths of `cfg`).
+pub fn decode_plane(cfg: &AddrConfig, w: &[u32; PLANE_WORDS]) -> PlaneState {
+    let c64 = |k: usize| (w[k] as u64) | ((w[k + 1] as u64) << 32);
+    let d = w[13];
+    let mut level_base = [0u32; LEVELS];
+    level_base.copy_from_slice(&w[17..17 + LEVELS]);
+    PlaneState {
+        au: sx(w[0] as u64, cfg.coef_bits),
+        bu: sx(w[1] as u64, cfg.coef_bits),
+        av: sx(w[2] as u64, cfg.coef_bits),
+        bv: sx(w[3] as u64, cfg.coef_bits),
+        aw: sx(w[4] as u64, cfg.coef_bits),
+        bw: sx(w[5] as u64, cfg.coef_bits),
+        cu: sx(c64(6), cfg.acc_bits),
+        cv: sx(c64(8), cfg.acc_bits),
+        cw: sx(c64(10), cfg.acc_bits),
+        lod_k: sx(w[12] as u64, cfg.lodk_bits()),
+        uv_shift: (d & 0xff) as u8 as i8 as i32,
+        log2_w: (d >> 8) & 15,
+        log2_h: (d >> 12) & 15,
+        wrap_u: WrapMode::from_code(d >> 16),
+        wrap_v: WrapMode::from_code(d >> 18),
+        contour: (d >> 20) & 1 == 1,
+        lod_exact: (d >> 21) & 1 == 1,
+        layout: if (d >> 22) & 1 == 1 { Layout::Linear } else { Layout::Tiled },
+        f4: c64(14) & ((1u64 << (cfg.s_bits())) - 1),
+        cx2: w[16] & 0xffff,
+        cy2: w[16] >> 16,
+        level_base,
+    }
+}
+
+/// A fragment entering the unit.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Fragment {
+    pub x: u32,
+    pub y: u32,
+    pub plane: u32,
+    pub tag: u32,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct AddrGenIn {
+    pub cfg_valid: bool,
+    pub cfg_addr: u32,
+    pub cfg_data: u32,
+    pub in_valid: bool,
+    pub frag: Fragment,
+    pub out_ready: bool,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct AddrGenOut {
+    pub in_ready: bool,
+    pub out_valid: bool,
+    pub out: AddrOut,
+    pub tag: u32,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct Stage<T> {
+    valid: bool,
+    plane: u32,
+    tag: u32,
+    d: T,
+}
+
+pub const LATENCY: u64 = 6;
+
+#[derive(Clone, Debug)]
+pub struct AddrGenUnit {
+    cfg: AddrConfig,
+    words: Vec<[u32; PLANE_WORDS]>,
+    table: Vec<PlaneState>,
+    st1: Stage<S1>,
+    st2: Stage<S2>,
+    st3: Stage<S3>,
+    st4: Stage<S4>,
+    st5: Stage<S5>,
+    st6: Stage<AddrOut>,
+}
+
+impl AddrGenUnit {
+    pub fn new(cfg: AddrConfig) -> Self {
+        let n = 1usize << cfg.plane_bits;
+        let zero = decode_plane(&cfg, &[0; PLANE_WORDS]);
+        AddrGenUnit {
+            cfg,
+            words: vec![[0; PLANE_WORDS]; n],
+            table: vec![zero; n],
+            st1: Stage::default(),
+            st2: Stage::default(),
+            st3: Stage::default(),
+            st4: Stage::default(),
+            st5: Stage::default(),
+            st6: Stage::default(),
+        }
+    }
+
+    pub fn config(&self) -> &AddrConfig {
+        &self.cfg
+    }
+
+    /// Writes a plane directly (what a run of configuration writes does).
+    pub fn load_plane(&mut self, plane: usize, p: &PlaneState) {
+        self.words[plane] = encode_plane(p);
+        self.table[plane] = decode_plane(&self.cfg, &self.words[plane]);
+    }
+
+    fn plane(&self, id: u32) -> &PlaneState {
+        &self.table[(id as usize) & (self.table.len() - 1)]
+    }
+
+    fn enables(&self, out_ready: bool) -> [bool; 6] {
+        stage_enables([self.st1.valid, self.st2.valid, self.st3.valid, self.st4.valid, self.st5.valid, self.st6.valid], out_ready)
+    }
+}
+
+fn bits(w: u32, v: i128) -> Bits {
+    let mut b = Bits::zero(w);
+    for i in 0..w {
+        if (v >> i) & 1 == 1 {
+            b.set_bit(i, true);
+        }
+    }
+    b
+}
+
+impl Unit for AddrGenUnit {
+    type Inputs = AddrGenIn;
+    type Outputs = AddrGenOut;
+
+    fn module_name(&self) -> &'static str {
+        "tex_addr_gen"
+    }
+
+    fn port_defs(&self) -> Vec<PortDef> {
+        let c = &self.cfg;
+        vec![
+            PortDef::input("cfg_valid_i", 1, "write cfg_data_i to the plane table"),
+            PortDef::input("cfg_addr_i", c.plane_bits + 6, "{plane, word}"),
+            PortDef::input("cfg_data_i", 32, "table word"),
+            PortDef::input("in_valid_i", 1, "a fragment is offered"),
+            PortDef::output("in_ready_o", 1, "the unit accepts this cycle"),
+            PortDef::input("x_i", c.x_bits, "pixel column"),
+            PortDef::input("y_i", c.x_bits, "pixel row"),
+            PortDef::input("plane_i", c.plane_bits, "plane table entry"),
+            PortDef::input("tag_i", c.tag_bits, "side band carried to tag_o"),
+            PortDef::output("out_valid_o", 1, "addresses are offered"),
+            PortDef::input("out_ready_i", 1, "the consumer accepts this cycle"),
+            PortDef::output("addr_o", 8 * c.addr_bits, "texel addresses: fine t00,t10,t01,t11 then coarse"),
+            PortDef::output("alpha_f_o", c.weight_bits, "fine u fraction"),
+            PortDef::output("beta_f_o", c.weight_bits, "fine v fraction"),
+            PortDef::output("alpha_c_o", c.weight_bits, "coarse u fraction"),
+            PortDef::output("beta_c_o", c.weight_bits, "coarse v fraction"),
+            PortDef::output("gamma_o", c.lod_frac_bits, "LOD fraction"),
+            PortDef::output("lod_o", c.lod_bits(), "LOD, signed, saturated"),
+            PortDef::output("fine_o", 4, "fine level"),
+            PortDef::output("coarse_o", 4, "coarse level"),
+            PortDef::output("contour_o", 1, "the plane's texture is a contour texture"),
+            PortDef::output("tag_o", c.tag_bits, "tag of the result"),
+        ]
+    }
+
+    fn reset(&mut self) {
+        let n = self.words.len();
+        *self = AddrGenUnit::new(self.cfg);
+        debug_assert_eq!(n, self.words.len());
+    }
+
+    fn eval(&self, i: &AddrGenIn) -> AddrGenOut {
+        let en = self.enables(i.out_ready);
+        AddrGenOut { in_ready: en[0], out_valid: self.st6.valid, out: self.st6.d, tag: self.st6.tag }
+    }
+
+    fn tick(&mut self, i: &AddrGenIn) {
+        let en = self.enables(i.out_ready);
+        let c = self.cfg;
+        if en[5] {
+            let s = &self.st5;
+            self.st6 = Stage { valid: s.valid, plane: s.plane, tag: s.tag, d: s6(&c, self.plane(s.plane), &s.d) };
+        }
+        if en[4] {
+            let s = &self.st4;
+            self.st5 = Stage { valid: s.valid, plane: s.plane, tag: s.tag, d: s5(&c, self.plane(s.plane), &s.d) };
+        }
+        if en[3] {
+            let s = &self.st3;
+            self.st4 = Stage { valid: s.valid, plane: s.plane, tag: s.tag, d: s4(&c, &s.d) };
+        }
+        if en[2] {
+            let s = &self.st2;
+            self.st3 = Stage { valid: s.valid, plane: s.plane, tag: s.tag, d: s3(&c, self.plane(s.plane), &s.d) };
+        }
+        if en[1] {
+            let s = &self.st1;
+            self.st2 = Stage { valid: s.valid, plane: s.plane, tag: s.tag, d: s2(&c, self.plane(s.plane), &s.d) };
+        }
+        if en[0] {
+            let f = i.frag;
+            let plane = f.plane & ((1 << c.plane_bits) - 1);
+            let tag = f.tag & ((1u64 << c.tag_bits) - 1) as u32;
+            self.st1 = Stage { valid: i.in_valid, plane, tag, d: s1(&c, self.plane(plane), f.x, f.y) };
+        }
+        // The table write lands at the same edge, after every stage has read the old
+        // contents.
+        if i.cfg_valid {
+            let plane = ((i.cfg_addr >> 6) as usize) & (self.words.len() - 1);
+            let word = (i.cfg_addr & 63) as usize;
+            if word < PLANE_WORDS {
+                self.words[plane][word] = i.cfg_data;
+                self.table[plane] = decode_plane(&c, &self.words[plane]);
+            }
+        }
+    }
+
+    fn input_ports(&self, i: &AddrGenIn) -> Vec<Bits> {
+        let c = &self.cfg;
+        vec![
+            Bits::from_bool(i.cfg_valid),
+            Bits::from_u64(c.plane_bits + 6, i.cfg_addr as u64),
+            Bits::from_u64(32, i.cfg_data as u64),
+            Bits::from_bool(i.in_valid),
+            Bits::from_u64(c.x_bits, i.frag.x as u64),
+            Bits::from_u64(c.x_bits, i.frag.y as u64),
+            Bits::from_u64(c.plane_bits, i.frag.plane as u64),
+            Bits::from_u64(c.tag_bits, i.frag.tag as u64),
+            Bits::from_bool(i.out_ready),
+        ]
+    }
+
+    fn output_ports(&self, o: &AddrGenOut) -> Vec<Bits> {
+        let c = &self.cfg;
+        let mut addr = Bits::zero(8 * c.addr_bits);
+        for (k, a) in o.out.addr.iter().enumerate() {
+            addr.set_field(k as u32 * c.addr_bits, c.addr_bits, *a as u64);
+        }
+        vec![
+            Bits::from_bool(o.in_ready),
+            Bits::from_bool(o.out_valid),
+            addr,
+            Bits::from_u64(c.weight_bits, o.out.alpha_f as u64),
+            Bits::from_u64(c.weight_bits, o.out.beta_f as u64),
+            Bits::from_u64(c.weight_bits, o.out.alpha_c as u64),
+            Bits::from_u64(c.weight_bits, o.out.beta_c as u64),
+            Bits::from_u64(c.lod_frac_bits, o.out.gamma as u64),
+            Bits::from_u64(c.lod_bits(), o.out.lod as u64),
+            Bits::from_u64(4, o.out.fine as u64),
+            Bits::from_u64(4, o.out.coarse as u64),
+            Bits::from_bool(o.out.contour),
+            Bits::from_u64(c.tag_bits, o.tag as u64),
+        ]
+    }
+
+    fn registers(&self) -> Vec<(String, Bits)> {
+        let c = &self.cfg;
+        let (ab, pb) = (c.acc_bits, c.plane_bits);
+        let mut r: Vec<(String, Bits)> = Vec::new();
+        let common = |k: u32, valid: bool, plane: u32, tag: u32, r: &mut Vec<(String, Bits)>| {
+            r.push((format!("s{k}_valid_q"), Bits::from_bool(valid)));
+            if k < 6 {
+                r.push((format!("s{k}_plane_q"), Bits::from_u64(pb, plane as u64)));
+            }
+            r.push((format!("s{k}_tag_q"), Bits::from_u64(c.tag_bits, tag as u64)));
+        };
+        let s = &self.st1;
+        common(1, s.valid, s.plane, s.tag, &mut r);
+        r.push(("s1_acc_u_q".into(), bits(ab, s.d.acc_u as i128)));
+        r.push(("s1_acc_v_q".into(), bits(ab, s.d.acc_v as i128)));
+        r.push(("s1_acc_w_q".into(), bits(ab, s.d.acc_w as i128)));
+        r.push(("s1_s_q".into(), bits(c.s_bits(), s.d.s as i128)));
+        let s = &self.st2;
+        common(2, s.valid, s.plane, s.tag, &mut r);
+        r.push(("s2_acc_u_q".into(), bits(ab, s.d.acc_u as i128)));
+        r.push(("s2_acc_v_q".into(), bits(ab, s.d.acc_v as i128)));
+        r.push(("s2_m_q".into(), bits(c.mant_bits, s.d.m as i128)));
+        r.push(("s2_r0_q".into(), bits(c.mant_bits, s.d.r0 as i128)));
+        r.push(("s2_p_q".into(), bits(8, s.d.p as i128)));
+        r.push(("s2_lod_raw_q".into(), bits(c.lodr_bits(), s.d.lod_raw as i128)));
+        let s = &self.st3;
+        common(3, s.valid, s.plane, s.tag, &mut r);
+        r.push(("s3_acc_u_q".into(), bits(ab, s.d.acc_u as i128)));
+        r.push(("s3_acc_v_q".into(), bits(ab, s.d.acc_v as i128)));
+        r.push(("s3_r_q".into(), bits(c.mant_bits + 1, s.d.r as i128)));
+        r.push(("s3_p_q".into(), bits(8, s.d.p as i128)));
+        r.push(("s3_fine_q".into(), bits(4, s.d.fine as i128)));
+        r.push(("s3_coarse_q".into(), bits(4, s.d.coarse as i128)));
+        r.push(("s3_gamma_q".into(), bits(c.lod_frac_bits, s.d.gamma as i128)));
+        r.push(("s3_lod_q".into(), bits(c.lod_bits(), s.d.lod as i128)));
+        let s = &self.st4;
+        common(4, s.valid, s.plane, s.tag, &mut r);
+        r.push(("s4_pu_q".into(), bits(c.p_bits(), s.d.pu)));
+        r.push(("s4_pv_q".into(), bits(c.p_bits(), s.d.pv)));
+        r.push(("s4_p_q".into(), bits(8, s.d.p as i128)));
+        r.push(("s4_fine_q".into(), bits(4, s.d.fine as i128)));
+        r.push(("s4_coarse_q".into(), bits(4, s.d.coarse as i128)));
+        r.push(("s4_gamma_q".into(), bits(c.lod_frac_bits, s.d.gamma as i128)));
+        r.push(("s4_lod_q".into(), bits(c.lod_bits(), s.d.lod as i128)));
+        let s = &self.st5;
+        common(5, s.valid, s.plane, s.tag, &mut r);
+        r.push(("s5_fine_q".into(), bits(4, s.d.fine as i128)));
+        r.push(("s5_coarse_q".into(), bits(4, s.d.coarse as i128)));
+        r.push(("s5_gamma_q".into(), bits(c.lod_frac_bits, s.d.gamma as i128)));
+        r.push(("s5_lod_q".into(), bits(c.lod_bits(), s.d.lod as i128)));
+        let idx = |a: [u32; 2], b: [u32; 2]| {
+            let v = [a[0], a[1], b[0], b[1]];
+            let mut x = Bits::zero(56);
+            for (k, e) in v.iter().enumerate() {
+                x.set_field(k as u32 * 14, 14, *e as u64);
+            }
+            x
+        };
+        r.push(("s5_iu_q".into(), idx(s.d.q[0].iu, s.d.q[1].iu)));
+        r.push(("s5_iv_q".into(), idx(s.d.q[0].iv, s.d.q[1].iv)));
+        r.push(("s5_alpha_f_q".into(), bits(c.weight_bits, s.d.q[0].alpha as i128)));
+        r.push(("s5_beta_f_q".into(), bits(c.weight_bits, s.d.q[0].beta as i128)));
+        r.push(("s5_alpha_c_q".into(), bits(c.weight_bits, s.d.q[1].alpha as i128)));
+        r.push(("s5_beta_c_q".into(), bits(c.weight_bits, s.d.q[1].beta as i128)));
+        let s = &self.st6;
+        common(6, s.valid, s.plane, s.tag, &mut r);
+        let o = self.output_ports(&AddrGenOut { in_ready: false, out_valid: false, out: s.d, tag: 0 });
+        let names = ["s6_addr_q", "s6_alpha_f_q", "s6_beta_f_q", "s6_alpha_c_q", "s6_beta_c_q", "s6_gamma_q", "s6_lod_q", "s6_fine_q", "s6_coarse_q", "s6_contour_q"];
+        for (n, b) in names.iter().zip(o.into_iter().skip(2)) {
+            r.push((n.to_string(), b));
+        }
+        r
+    }
+}
+
+/// Co-simulation traffic: the plane table is written first (realistic planes from the
+/// driver, and planes of random words), then fragments with random gaps and
+/// backpressure, with an occasional table write among them.
+pub struct RandomStimulus {
+    cfg: AddrConfig,
+    rng: SplitMix64,
+    drv: tex_sim::stim::Driver<Fragment>,
+    program: Vec<(u32, u32)>,
+    cycle: usize,
+}
+
+impl RandomStimulus {
+    pub fn new(cfg: AddrConfig, seed: u64) -> Self {
+        let mut rng = SplitMix64::new(seed ^ 0xadd7);
+        let n = 1u32 << cfg.plane_bits;
+        let planes = crate::driver::sample_planes(&cfg);
+        let mut program = Vec::new();
+        for p in 0..n {
+            let words = match planes.get(p as usize) {
+                Some(ps) if p < n - 1 || n == 1 => encode_plane(ps),
+                _ => {
+                    let mut w = [0u32; PLANE_WORDS];
+                    for x in w.iter_mut() {
+                        *x = rng.next_u64() as u32;
+                    }
+                    w
+                }
+            };
+            for (k, w) in words.iter().enumerate() {
+                program.push(((p << 6) | k as u32, *w));
+            }
+        }
+        RandomStimulus { cfg, rng, drv: tex_sim::stim::Driver::new(seed, 1000), program, cycle: 0 }
+    }
+}
+
+impl Stimulus<AddrGenUnit> for RandomStimulus {
+    fn next(&mut self) -> AddrGenIn {
+        let c = self.cfg;
+        let k = self.cycle;
+        self.cycle += 1;
+        if k < self.program.len() {
+            let (a, d) = self.program[k];
+            return AddrGenIn { cfg_valid: true, cfg_addr: a, cfg_data: d, in_valid: false, frag: Fragment::default(), out_ready: true };
+        }
+        let d = self.drv.next(|r| Fragment {
+            x: match r.below(8) {
+                0 => r.bits(c.x_bits) as u32,
+                _ => r.below(640) as u32,
+            },
+            y: match r.below(8) {
+                0 => r.bits(c.x_bits) as u32,
+                _ => r.below(480) as u32,
+            },
+            plane: r.bits(c.plane_bits) as u32,
+            tag: r.bits(c.tag_bits) as u32,
+        });
+        // Late writes go to the last plane only (random words), so the realistic planes
+        // stay intact; fragments of that plane see its words change under them.
+        let late = self.rng.chance(1);
+        let (ca, cd) = if late {
+            let plane = (1u32 << c.plane_bits) - 1;
+            (plane << 6 | self.rng.below(64) as u32, self.rng.next_u64() as u32)
+        } else {
+            (self.rng.bits(c.plane_bits + 6) as u32, self.rng.next_u64() as u32)
+        };
+        AddrGenIn { cfg_valid: late, cfg_addr: ca, cfg_data: cd, in_valid: d.in_valid, frag: d.txn, out_ready: d.out_ready }
+    }
+
+    fn observe(&mut self, o: &AddrGenOut) {
+        if self.cycle > self.program.len() {
+            self.drv.observe(o.in_ready);
+        }
+    }
+}

@@ -1,0 +1,126 @@
+//! The functional bit-exact pipeline: address generator -> ideal texel memory ->
+//! trilinear ALU -> contour unit, one fragment at a time and untimed. It computes exactly
+//! what the cycle models compute (the same stage functions), so a cycle-level run of the
+//! same fragments must give the same colours (tested per unit).
+
+use serde::Serialize;
+use tex_addr_gen::driver::{program_scene, ProgrammedScene};
+use tex_addr_gen::{AddrConfig, AddrOut, Layout, Probe};
+use tex_contour::ContourConfig;
+use tex_ref::RefImage;
+use tex_scene::{Fragment, LoadedScene};
+use tex_trilinear::{AluConfig, Quads, Weights};
+
+/// Widths of every unit of the pipeline.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct PipeConfig {
+    pub addr: AddrConfig,
+    pub alu: AluConfig,
+    pub contour: ContourConfig,
+    #[serde(skip)]
+    pub layout: Layout,
+}
+
+/// Everything the pipeline produced for a scene.
+pub struct PipeImage {
+    pub width: u32,
+    pub height: u32,
+    pub fragments: Vec<Fragment>,
+    pub addr: Vec<AddrOut>,
+    pub probes: Vec<Probe>,
+    pub rgbt: Vec<[u32; 4]>,
+    pub pixels: Vec<[f64; 4]>,
+    pub programmed: ProgrammedScene,
+}
+
+/// One fragment through the ALU and contour unit, given its addresses.
+pub fn shade(cfg: &PipeConfig, memory: &[tex_texture::Rgbt], a: &AddrOut) -> [u32; 4] {
+    let mut texels: Quads = [[[0; 4]; 4]; 2];
+    for (k, addr) in a.addr.iter().enumerate() {
+        let t = memory.get(*addr as usize).copied().unwrap_or([0; 4]);
+        texels[k / 4][k % 4] = t.map(u32::from);
+    }
+    let w = Weights { alpha_f: a.alpha_f, beta_f: a.beta_f, alpha_c: a.alpha_c, beta_c: a.beta_c, gamma: a.gamma };
+    let (rgbt, t_ext) = tex_trilinear::trilinear(&cfg.alu, &texels, &w);
+    tex_contour::contour(&cfg.contour, rgbt, t_ext, a.lod, a.contour)
+}
+
+/// Renders a scene through the fixed-point pipeline.
+pub fn render(scene: &LoadedScene, cfg: &PipeConfig) -> Result<PipeImage, String> {
+    let programmed = program_scene(&cfg.addr, scene, cfg.layout).map_err(|e| e.to_string())?;
+    let fragments = tex_scene::fragments(scene);
+    let mut addr = Vec::with_capacity(fragments.len());
+    let mut probes = Vec::with_capacity(fragments.len());
+    let mut rgbt = Vec::with_capacity(fragments.len());
+    for f in &fragments {
+        let p = &programmed.planes[f.plane as usize].state;
+        let (a, probe) = tex_addr_gen::addr_gen_probe(&cfg.addr, p, f.x, f.y);
+        rgbt.push(shade(cfg, &programmed.memory, &a));
+        addr.push(a);
+        probes.push(probe);
+    }
+    let samples: Vec<[f64; 4]> = rgbt.iter().map(|p| p.map(|c| c as f64)).collect();
+    let pixels = scene.compose(&fragments, &samples);
+    Ok(PipeImage { width: scene.width(), height: scene.height(), fragments, addr, probes, rgbt, pixels, programmed })
+}
+
+/// Texture-coordinate and LOD error of the pipeline against the reference.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct CoordReport {
+    /// |u_l - u_l_ref| in texels of the selected (fine) level, max over u and v.
+    pub coord_max_texels: f64,
+    pub coord_mean_texels: f64,
+    /// Fragments whose coordinate error exceeds 2^-8 texel.
+    pub coord_over_target: usize,
+    pub lod_max_levels: f64,
+    pub lod_mean_levels: f64,
+    pub lod_over_target: usize,
+}
+
+/// Compares the unwrapped fine-level coordinates and the LOD with the reference.
+pub fn coord_report(cfg: &PipeConfig, reference: &RefImage, pipe: &PipeImage) -> CoordReport {
+    let wscale = (1u64 << cfg.addr.weight_bits) as f64;
+    let lscale = (1u64 << cfg.addr.lod_frac_bits) as f64;
+    let mut r = CoordReport::default();
+    let (mut csum, mut lsum, mut n) = (0.0, 0.0, 0usize);
+    for ((f, s), (a, pr)) in reference.fragments.iter().zip(&reference.samples).zip(pipe.addr.iter().zip(&pipe.probes)) {
+        let dp = &pipe.programmed.planes[f.plane as usize];
+        let l = 2f64.powi(a.fine as i32);
+        let ur = (s.u - dp.u_shift) / l - 0.5;
+        let vr = (s.v - dp.v_shift) / l - 0.5;
+        let eu = (pr.val_u as f64 / wscale - ur).abs();
+        let ev = (pr.val_v as f64 / wscale - vr).abs();
+        let e = eu.max(ev);
+        let el = (pr.lod_raw as f64 / lscale - s.lod).abs();
+        r.coord_max_texels = r.coord_max_texels.max(e);
+        r.lod_max_levels = r.lod_max_levels.max(el);
+        r.coord_over_target += (e > 1.0 / 256.0) as usize;
+        r.lod_over_target += (el > 1.0 / 64.0) as usize;
+        csum += e;
+        lsum += el;
+        n += 1;
+    }
+    let n = n.max(1) as f64;
+    r.coord_mean_texels = csum / n;
+    r.lod_mean_levels = lsum / n;
+    r
+}
+
+/// Per-pixel error heat map of two composed images: black 0, then blue, green, yellow,
+/// red at 1, 2, 4 and 8+ codes of the worst RGB channel.
+pub fn heat_map(reference: &[[f64; 4]], fixed: &[[f64; 4]]) -> Vec<[f64; 4]> {
+    reference
+        .iter()
+        .zip(fixed)
+        .map(|(a, b)| {
+            let e = (0..3).map(|c| (tex_scene::quantize_code(a[c]) as f64 - tex_scene::quantize_code(b[c]) as f64).abs()).fold(0.0, f64::max);
+            match e as u32 {
+                0 => [0.0, 0.0, 0.0, 255.0],
+                1 => [0.0, 0.0, 255.0, 255.0],
+                2..=3 => [0.0, 200.0, 0.0, 255.0],
+                4..=7 => [255.0, 220.0, 0.0, 255.0],
+                _ => [255.0, 0.0, 0.0, 255.0],
+            }
+        })
+        .collect()
+}
