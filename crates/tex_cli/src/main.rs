@@ -2,6 +2,7 @@
 //! file and the problem, and a non-zero exit.
 
 mod cmd_scene;
+mod cmd_tradeoffs;
 mod cmd_units;
 
 use clap::{Parser, Subcommand};
@@ -110,6 +111,15 @@ enum Cmd {
         #[arg(short, long)]
         out: PathBuf,
     },
+    /// Speed (cell count) against error: divider and log2 precision, exact vs Z^2 LOD,
+    /// eq. 7 vs eq. 5.
+    Tradeoffs {
+        #[arg(default_value = "scenes/default.json")]
+        scene: PathBuf,
+        /// Skip the Yosys cell counts (fast).
+        #[arg(long)]
+        no_cells: bool,
+    },
     /// Regenerate the address generator's ROMs (rtl/tex_addr_gen_*_rom.v) from the model.
     RtlTables {
         #[arg(long, default_value = "rtl")]
@@ -177,6 +187,7 @@ fn main() {
             seed,
             out,
         } => cmd_units::trace(&unit, cycles, seed, &out),
+        Cmd::Tradeoffs { scene, no_cells } => cmd_tradeoffs::tradeoffs(&scene, !no_cells),
         Cmd::RtlTables { out, check } => cmd_units::rtl_tables(&out, check),
         Cmd::Error { samples, seed } => cmd_units::error(samples, seed),
     };

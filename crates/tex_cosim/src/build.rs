@@ -288,3 +288,29 @@ pub fn build(spec: &BuildSpec, cache: &Path) -> Result<PathBuf, CosimError> {
     publish(&tmp, &dir)?;
     Ok(lib)
 }
+
+/// Yosys `synth` cell count of a module at the given parameters (generic cells).
+pub fn synth_cells(module: &str, files: &[PathBuf], params: &[(String, u64)]) -> Result<u64, CosimError> {
+    let mut script = String::new();
+    for f in files {
+        script.push_str(&format!("read_verilog {}; ", f.display()));
+    }
+    for (k, v) in params {
+        script.push_str(&format!("chparam -set {k} {v} {module}; "));
+    }
+    script.push_str(&format!("synth -top {module}; stat"));
+    let out = Command::new("yosys").args(["-p", &script]).output();
+    let out = match out {
+        Ok(o) => o,
+        Err(_) => return Err(CosimError::MissingTool("yosys not found on PATH: install it (Debian: apt-get install -y yosys)".into())),
+    };
+    let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    if !out.status.success() {
+        return Err(CosimError::Build(format!("yosys synth {module}: {}", text.lines().take(5).collect::<Vec<_>>().join(" "))));
+    }
+    text.lines()
+        .filter_map(|l| l.trim().strip_prefix("Number of cells:"))
+        .filter_map(|n| n.trim().parse::<u64>().ok())
+        .last()
+        .ok_or_else(|| CosimError::Build(format!("yosys synth {module}: no cell count in its output")))
+}

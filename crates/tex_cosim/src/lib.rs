@@ -9,7 +9,7 @@
 pub mod build;
 pub mod junit;
 
-pub use build::{build, verilator_version, BuildSpec};
+pub use build::{build, synth_cells, verilator_version, BuildSpec};
 
 use std::collections::VecDeque;
 use std::ffi::c_void;
