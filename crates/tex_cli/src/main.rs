@@ -1,6 +1,7 @@
 //! `tmu`: a thin front end over the crates. Every failure is one line on stderr naming the
 //! file and the problem, and a non-zero exit.
 
+mod cmd_cache;
 mod cmd_scene;
 mod cmd_tradeoffs;
 mod cmd_units;
@@ -111,6 +112,18 @@ enum Cmd {
         #[arg(short, long)]
         out: PathBuf,
     },
+    /// Texel-cache analysis of a scene: miss rates and fill bandwidth for every fully
+    /// associative LRU size in one pass (Mattson), optional Dinero IV trace.
+    Cache {
+        #[arg(default_value = "scenes/default.json")]
+        scene: PathBuf,
+        /// Write the texel address stream in Dinero IV din format.
+        #[arg(long)]
+        din: Option<PathBuf>,
+        /// Also run one LRU simulation per size and report the one-pass speed-up.
+        #[arg(long)]
+        compare: bool,
+    },
     /// Speed (cell count) against error: divider and log2 precision, exact vs Z^2 LOD,
     /// eq. 7 vs eq. 5.
     Tradeoffs {
@@ -187,6 +200,7 @@ fn main() {
             seed,
             out,
         } => cmd_units::trace(&unit, cycles, seed, &out),
+        Cmd::Cache { scene, din, compare } => cmd_cache::cache(&scene, din.as_deref(), compare),
         Cmd::Tradeoffs { scene, no_cells } => cmd_tradeoffs::tradeoffs(&scene, !no_cells),
         Cmd::RtlTables { out, check } => cmd_units::rtl_tables(&out, check),
         Cmd::Error { samples, seed } => cmd_units::error(samples, seed),

@@ -1,0 +1,169 @@
+//! Texel-cache analysis on the address stream the address generator produces.
+//!
+//! The stream is what the texel cache of issue 4 will see: per fragment the fine quad and,
+//! when the fragment needs it (gamma != 0), the coarse quad, as texel addresses; a cache
+//! line holds one 8x8-texel tile (`LINE_TEXELS` texels, 256 bytes of RGBT8).
+//!
+//! [`StackDistance`] is Mattson's stack algorithm: one pass over the line stream gives the
+//! miss count of a fully-associative LRU cache of **every** size at once, which is what an
+//! architect sizing a texture cache wants, at the cost of one simulation.
+
+use std::io::{self, Write};
+use tex_addr_gen::AddrOut;
+
+/// Texels per cache line (one 8x8 tile of the tiled layout).
+pub const LINE_TEXELS: u64 = 64;
+/// Bytes per texel (RGBT8).
+pub const TEXEL_BYTES: u64 = 4;
+
+/// The texel reads of one fragment: the fine quad, and the coarse quad unless the fragment
+/// does not need it (gamma = 0: magnification or a whole level).
+pub fn fragment_reads(a: &AddrOut) -> impl Iterator<Item = u32> + '_ {
+    let n = if a.gamma == 0 { 4 } else { 8 };
+    a.addr.iter().take(n).copied()
+}
+
+/// Writes the stream in Dinero IV "din" format: one `label address` line per texel read
+/// (label 0 = data read, byte address in hex), so any standard cache simulator can be run
+/// on the same work.
+pub fn write_din<W: Write>(out: &mut W, frags: &[AddrOut]) -> io::Result<u64> {
+    let mut n = 0;
+    for a in frags {
+        for t in fragment_reads(a) {
+            writeln!(out, "0 {:x}", t as u64 * TEXEL_BYTES)?;
+            n += 1;
+        }
+    }
+    Ok(n)
+}
+
+/// Line addresses touched by a fragment, duplicates within the fragment removed (a
+/// footprint inside one tile reads one line).
+pub fn fragment_lines(a: &AddrOut) -> Vec<u64> {
+    let mut v: Vec<u64> = fragment_reads(a).map(|t| t as u64 / LINE_TEXELS).collect();
+    v.sort_unstable();
+    v.dedup();
+    v
+}
+
+/// Mattson's stack algorithm over line addresses with a Fenwick tree of "last use" marks:
+/// O(log n) per reference.
+#[derive(Default)]
+pub struct StackDistance {
+    last: std::collections::HashMap<u64, usize>,
+    tree: Vec<i64>,
+    time: usize,
+    /// `hist[d]` = references whose reuse distance (distinct lines since the last use) is d.
+    pub hist: Vec<u64>,
+    pub cold: u64,
+    pub refs: u64,
+}
+
+impl StackDistance {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    fn add(&mut self, mut i: usize, v: i64) {
+        i += 1;
+        while i <= self.tree.len() {
+            self.tree[i - 1] += v;
+            i += i & i.wrapping_neg();
+        }
+    }
+
+    fn prefix(&self, mut i: usize) -> i64 {
+        // Sum of marks at times < i.
+        let mut s = 0;
+        while i > 0 {
+            s += self.tree[i - 1];
+            i -= i & i.wrapping_neg();
+        }
+        s
+    }
+
+    /// Records `refs` references in advance: the tree is sized once.
+    pub fn with_capacity(refs: usize) -> Self {
+        StackDistance { tree: vec![0; refs], ..Default::default() }
+    }
+
+    pub fn access(&mut self, line: u64) {
+        if self.time >= self.tree.len() {
+            // Grow by rebuilding (amortised; callers usually size it with with_capacity).
+            let marks: Vec<usize> = self.last.values().copied().collect();
+            self.tree = vec![0; (self.tree.len() * 2).max(1024)];
+            for t in marks {
+                self.add(t, 1);
+            }
+        }
+        self.refs += 1;
+        match self.last.insert(line, self.time) {
+            Some(prev) => {
+                // Distinct lines used after `prev`: marks in (prev, now).
+                let d = (self.prefix(self.time) - self.prefix(prev + 1)) as usize;
+                if self.hist.len() <= d {
+                    self.hist.resize(d + 1, 0);
+                }
+                self.hist[d] += 1;
+                self.add(prev, -1);
+            }
+            None => self.cold += 1,
+        }
+        self.add(self.time, 1);
+        self.time += 1;
+    }
+
+    /// Misses of a fully-associative LRU cache of `lines` lines.
+    pub fn misses(&self, lines: usize) -> u64 {
+        self.cold + self.hist.iter().skip(lines).sum::<u64>()
+    }
+}
+
+/// Fully-associative LRU simulation of one size, the slow way, to check the one-pass
+/// result and to measure the one-pass speed-up.
+pub fn lru_misses(lines_stream: &[u64], lines: usize) -> u64 {
+    let mut stack: Vec<u64> = Vec::with_capacity(lines);
+    let mut misses = 0;
+    for &l in lines_stream {
+        if let Some(p) = stack.iter().position(|&x| x == l) {
+            stack.remove(p);
+        } else {
+            misses += 1;
+            if stack.len() == lines {
+                stack.pop();
+            }
+        }
+        stack.insert(0, l);
+    }
+    misses
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    #[test]
+    fn hand_example() {
+        // a b c a b d a: distances: a:2 b:2 a:2; cold a b c d.
+        let mut s = StackDistance::new();
+        for l in [1, 2, 3, 1, 2, 4, 1] {
+            s.access(l);
+        }
+        assert_eq!(s.cold, 4);
+        assert_eq!(s.hist, vec![0, 0, 3]);
+        assert_eq!(s.misses(2), 7);
+        assert_eq!(s.misses(3), 4);
+    }
+
+    proptest! {
+        #[test]
+        fn one_pass_equals_separate_runs(stream in proptest::collection::vec(0u64..40, 0..400), size in 1usize..48) {
+            let mut s = StackDistance::with_capacity(16);
+            for &l in &stream {
+                s.access(l);
+            }
+            prop_assert_eq!(s.misses(size), lru_misses(&stream, size));
+        }
+    }
+}

@@ -1,0 +1,75 @@
+//! `tmu cache`: the scene's texel address stream, its Dinero IV trace, and fully
+//! associative LRU miss rates and fill bandwidth for every cache size in one pass.
+
+use anyhow::{anyhow, Context, Result};
+use std::path::Path;
+use std::time::Instant;
+use tex_cache::{fragment_lines, fragment_reads, lru_misses, write_din, StackDistance, LINE_TEXELS, TEXEL_BYTES};
+use tex_func::pipeline::{render, PipeConfig};
+use tex_scene::Scene;
+
+pub fn cache(scene_path: &Path, din: Option<&Path>, compare: bool) -> Result<()> {
+    let scene = Scene::load(scene_path)?;
+    let pipe = render(&scene, &PipeConfig::default()).map_err(|e| anyhow!("{}: {e}", scene_path.display()))?;
+    let frags = pipe.addr.len() as u64;
+    let reads: u64 = pipe.addr.iter().map(|a| fragment_reads(a).count() as u64).sum();
+    if let Some(p) = din {
+        let f = std::fs::File::create(p).with_context(|| format!("{}: cannot create", p.display()))?;
+        let mut w = std::io::BufWriter::new(f);
+        let n = write_din(&mut w, &pipe.addr).with_context(|| format!("{}: cannot write", p.display()))?;
+        println!("{}: {n} texel reads in Dinero IV din format (label 0, byte address)", p.display());
+    }
+    let lines: Vec<u64> = pipe.addr.iter().flat_map(fragment_lines).collect();
+    let t0 = Instant::now();
+    let mut sd = StackDistance::with_capacity(lines.len());
+    for &l in &lines {
+        sd.access(l);
+    }
+    let one_pass = t0.elapsed().as_secs_f64();
+    let line_bytes = LINE_TEXELS * TEXEL_BYTES;
+    println!(
+        "scene {}: {frags} fragments, {reads} texel reads ({:.1} B/fragment uncached), {} line references, {} distinct lines",
+        scene_path.display(),
+        (reads * TEXEL_BYTES) as f64 / frags as f64,
+        lines.len(),
+        sd.cold
+    );
+    println!("fully associative LRU, {line_bytes}-byte lines (one 8x8 tile):");
+    println!("{:>8} {:>7} {:>12} {:>10} {:>14} {:>12}", "size", "lines", "misses", "hit_rate", "fill_B/frag", "vs_uncached");
+    let sizes_kb = [1u64, 2, 4, 8, 16, 32, 64, 128];
+    for kb in sizes_kb {
+        let n = (kb * 1024 / line_bytes) as usize;
+        let m = sd.misses(n);
+        let fill = (m * line_bytes) as f64 / frags as f64;
+        let uncached = (reads * TEXEL_BYTES) as f64 / frags as f64;
+        println!(
+            "{:>6}KB {:>7} {:>12} {:>9.3}% {:>14.3} {:>11.1}x",
+            kb,
+            n,
+            m,
+            100.0 * (1.0 - m as f64 / lines.len() as f64),
+            fill,
+            uncached / fill.max(1e-12)
+        );
+    }
+    if compare {
+        // The same table by separate simulations, one per size: the one-pass speed-up.
+        let t1 = Instant::now();
+        for kb in sizes_kb {
+            let n = (kb * 1024 / line_bytes) as usize;
+            let m = lru_misses(&lines, n);
+            if m != sd.misses(n) {
+                return Err(anyhow!("one-pass and separate LRU runs disagree at {kb} KB: {} vs {m}", sd.misses(n)));
+            }
+        }
+        let separate = t1.elapsed().as_secs_f64();
+        println!(
+            "one pass {:.3} s vs {} separate LRU runs {:.3} s: {:.1}x (same results)",
+            one_pass,
+            sizes_kb.len(),
+            separate,
+            separate / one_pass.max(1e-9)
+        );
+    }
+    Ok(())
+}
