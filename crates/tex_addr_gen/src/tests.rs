@@ -1,5 +1,5 @@
 use super::*;
-use crate::driver::{level_layout, plane_state, sample_planes};
+use crate::driver::{level_layout, plane_state, sample_planes, PlaneTexture};
 use crate::unit::{decode_plane, encode_plane, AddrGenIn, AddrGenUnit, Fragment};
 use proptest::prelude::*;
 use tex_scene::format::{Camera, LodMode, PlaneSpec, Wrap};
@@ -16,11 +16,33 @@ fn pyramid(lw: u32, lh: u32) -> MipPyramid {
 }
 
 fn cam() -> Camera {
-    Camera { width: 640, height: 480, fov_y_deg: 60.0 }
+    Camera {
+        width: 640,
+        height: 480,
+        fov_y_deg: 60.0,
+    }
 }
 
-fn plane(poly: Vec<[f64; 3]>, u: [f64; 3], v: [f64; 3], a: [f64; 3], s: f64, wrap: [Wrap; 2]) -> PlaneSpec {
-    PlaneSpec { name: String::new(), polygon: poly, u_axis: u, v_axis: v, anchor: a, texels_per_unit: s, texture: String::new(), wrap, contour: false, blend: false }
+fn plane(
+    poly: Vec<[f64; 3]>,
+    u: [f64; 3],
+    v: [f64; 3],
+    a: [f64; 3],
+    s: f64,
+    wrap: [Wrap; 2],
+) -> PlaneSpec {
+    PlaneSpec {
+        name: String::new(),
+        polygon: poly,
+        u_axis: u,
+        v_axis: v,
+        anchor: a,
+        texels_per_unit: s,
+        texture: String::new(),
+        wrap,
+        contour: false,
+        blend: false,
+    }
 }
 
 #[test]
@@ -43,15 +65,26 @@ fn log2_and_reciprocal_are_accurate() {
         let got = log2_fixed(&c, z) as f64 / 256.0;
         let err = (got - (z as f64).log2()).abs();
         // Midpoint table of 2^8 entries: slope 1/ln2 times half a step, plus output rounding.
-        assert!(err <= 1.4427 / 512.0 + 1.0 / 512.0 + 1e-12, "log2({z}): {got} err {err}");
+        assert!(
+            err <= std::f64::consts::LOG2_E / 512.0 + 1.0 / 512.0 + 1e-12,
+            "log2({z}): {got} err {err}"
+        );
     }
     let mm = c.mant_bits;
-    for m in [1u32 << (mm - 1), (1 << (mm - 1)) + 12345, (1 << mm) - 1, 0xabcdef] {
+    for m in [
+        1u32 << (mm - 1),
+        (1 << (mm - 1)) + 12345,
+        (1 << mm) - 1,
+        0xabcdef,
+    ] {
         let idx = (m >> (mm - 1 - c.recip_table_bits)) & ((1 << c.recip_table_bits) - 1);
         let r = newton(&c, m, tables::recip_entry(&c, idx));
         let exact = 2f64.powi(2 * mm as i32 - 1) / m as f64;
         assert!(r as f64 <= exact + 1e-9, "NR overshoots");
-        assert!((exact - r as f64) / exact < 2f64.powi(-20), "m = {m:#x}: r = {r}, exact {exact}");
+        assert!(
+            (exact - r as f64) / exact < 2f64.powi(-20),
+            "m = {m:#x}: r = {r}, exact {exact}"
+        );
     }
 }
 
@@ -65,7 +98,10 @@ fn level_coordinate_rounds_half_up_and_saturates() {
     assert_eq!(level_coord(&c, 5, 0), (1i128 << 39) - 1);
     assert_eq!(level_coord(&c, -5, -3), -(1i128 << 39));
     // Beyond P_BITS the value no longer changes.
-    assert_eq!(level_coord(&c, 123, 200), level_coord(&c, 123, c.p_bits() as i32));
+    assert_eq!(
+        level_coord(&c, 123, 200),
+        level_coord(&c, 123, c.p_bits() as i32)
+    );
     assert_eq!(level_coord(&c, 123, 200), -128);
 }
 
@@ -74,7 +110,11 @@ fn plane_words_round_trip() {
     for p in sample_planes(&cfg()) {
         assert_eq!(decode_plane(&cfg(), &encode_plane(&p)), p);
     }
-    assert_eq!(sample_planes(&cfg()).len(), 4, "every sample plane must program");
+    assert_eq!(
+        sample_planes(&cfg()).len(),
+        4,
+        "every sample plane must program"
+    );
 }
 
 #[test]
@@ -84,7 +124,13 @@ fn tiled_layout_reduces_to_the_plain_tiled_address() {
     assert_eq!(lb[0], 64);
     // Level 0 is 32x16 texels = 4x2 tiles of 64.
     assert_eq!(lb[1], 64 + 8 * 64);
-    let p = PlaneState { log2_w: 5, log2_h: 4, layout: Layout::Tiled, level_base: lb, ..Default::default() };
+    let p = PlaneState {
+        log2_w: 5,
+        log2_h: 4,
+        layout: Layout::Tiled,
+        level_base: lb,
+        ..Default::default()
+    };
     // Texel (9, 10): tile (1, 1) = tile 1*4 + 1 = 5, in-tile (1, 2) = 2*8 + 1.
     assert_eq!(texel_address(&c, &p, 0, 9, 10), 64 + 5 * 64 + 17);
     // Every texel of every level has its own address inside the texture's region.
@@ -100,12 +146,21 @@ fn tiled_layout_reduces_to_the_plain_tiled_address() {
     }
     // A 2x2 footprint touches four different banks.
     let bank = |a: u32| ((a >> 3) & 1) * 2 + (a & 1);
-    let banks: std::collections::HashSet<u32> = [(4, 6), (5, 6), (4, 7), (5, 7)].iter().map(|&(x, y)| bank(texel_address(&c, &p, 0, x, y) - 64)).collect();
+    let banks: std::collections::HashSet<u32> = [(4, 6), (5, 6), (4, 7), (5, 7)]
+        .iter()
+        .map(|&(x, y)| bank(texel_address(&c, &p, 0, x, y) - 64))
+        .collect();
     assert_eq!(banks.len(), 4);
 }
 
 /// f64 level coordinate of pixel (i, j) on `setup` after the driver's re-anchoring.
-fn ref_coord(setup: &PlaneSetup, dp: &driver::DriverPlane, i: u32, j: u32, level: u32) -> Option<(f64, f64, f64)> {
+fn ref_coord(
+    setup: &PlaneSetup,
+    dp: &driver::DriverPlane,
+    i: u32,
+    j: u32,
+    level: u32,
+) -> Option<(f64, f64, f64)> {
     let [uw, vw, w] = setup.uvw(i as f64, j as f64);
     if w <= 0.0 {
         return None;
@@ -115,7 +170,11 @@ fn ref_coord(setup: &PlaneSetup, dp: &driver::DriverPlane, i: u32, j: u32, level
         return None;
     }
     let l = 2f64.powi(level as i32);
-    Some(((u - dp.u_shift) / l - 0.5, (v - dp.v_shift) / l - 0.5, setup.lod(i as f64, j as f64, w)))
+    Some((
+        (u - dp.u_shift) / l - 0.5,
+        (v - dp.v_shift) / l - 0.5,
+        setup.lod(i as f64, j as f64, w),
+    ))
 }
 
 fn tilted_floor() -> PlaneSpec {
@@ -124,7 +183,14 @@ fn tilted_floor() -> PlaneSpec {
     let n = (1.0 + t * t).sqrt();
     let v = [0.0, t / n, 1.0 / n];
     let p = |x: f64, s: f64| [x, -1.0 + v[1] * s, v[2] * s];
-    plane(vec![p(-1e9, 0.1), p(1e9, 0.1), p(1e9, 1e9), p(-1e9, 1e9)], [1.0, 0.0, 0.0], v, [0.0, -1.0, 0.0], 16.0, [Wrap::Repeat; 2])
+    plane(
+        vec![p(-1e9, 0.1), p(1e9, 0.1), p(1e9, 1e9), p(-1e9, 1e9)],
+        [1.0, 0.0, 0.0],
+        v,
+        [0.0, -1.0, 0.0],
+        16.0,
+        [Wrap::Repeat; 2],
+    )
 }
 
 #[test]
@@ -135,22 +201,58 @@ fn fixed_point_coordinates_and_lod_meet_the_targets_on_a_floor_and_a_tilted_plan
         // row 239 (ys = 0.5; the line is at ys = 0.501): the nearest pixels are 2^17 times nearer than the farthest,
         // so W spans more than 2^16 on pixel centres.
         tilted_floor(),
-        plane(vec![[-50.0, -1.0, 0.5], [50.0, -1.0, 0.5], [50.0, -1.0, 400.0], [-50.0, -1.0, 400.0]], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0], 64.0, [Wrap::Repeat; 2]),
-        plane(vec![[-3.0, -2.0, 4.0], [3.0, -2.0, 8.0], [3.0, 2.0, 8.0], [-3.0, 2.0, 4.0]], [0.8320502943378437, 0.0, 0.5547001962252291], [0.0, 1.0, 0.0], [0.0, 0.0, 6.0], 40.0, [Wrap::Mirror, Wrap::Clamp]),
+        plane(
+            vec![
+                [-50.0, -1.0, 0.5],
+                [50.0, -1.0, 0.5],
+                [50.0, -1.0, 400.0],
+                [-50.0, -1.0, 400.0],
+            ],
+            [1.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [0.0, -1.0, 0.0],
+            64.0,
+            [Wrap::Repeat; 2],
+        ),
+        plane(
+            vec![
+                [-3.0, -2.0, 4.0],
+                [3.0, -2.0, 8.0],
+                [3.0, 2.0, 8.0],
+                [-3.0, 2.0, 4.0],
+            ],
+            [0.8320502943378437, 0.0, 0.5547001962252291],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 6.0],
+            40.0,
+            [Wrap::Mirror, Wrap::Clamp],
+        ),
     ];
     for (k, spec) in planes.iter().enumerate() {
         for mode in [LodMode::Exact, LodMode::Z2] {
             let setup = PlaneSetup::new(&cam(), mode, 0.0, spec);
-            let dp = plane_state(&c, &setup, 640, 480, &pyramid(8, 8), spec.wrap, false, Layout::Tiled, 0).unwrap();
+            let pyr = pyramid(8, 8);
+            let tex = PlaneTexture {
+                pyramid: &pyr,
+                wrap: spec.wrap,
+                contour: false,
+                layout: Layout::Tiled,
+                base: 0,
+            };
+            let dp = plane_state(&c, &setup, 640, 480, &tex).unwrap();
             let (mut worst_c, mut worst_l, mut n) = (0.0f64, 0.0f64, 0);
             let (mut wmin, mut wmax) = (f64::INFINITY, 0.0f64);
             for j in (0..480).step_by(7).chain(236..244) {
                 for i in (0..640).step_by(5) {
                     let (out, probe) = addr_gen_probe(&c, &dp.state, i, j);
-                    let Some((ur, vr, lod)) = ref_coord(&setup, &dp, i, j, out.fine) else { continue };
+                    let Some((ur, vr, lod)) = ref_coord(&setup, &dp, i, j, out.fine) else {
+                        continue;
+                    };
                     let w = setup.uvw(i as f64, j as f64)[2];
                     (wmin, wmax) = (wmin.min(w), wmax.max(w));
-                    let e = (probe.val_u as f64 / 256.0 - ur).abs().max((probe.val_v as f64 / 256.0 - vr).abs());
+                    let e = (probe.val_u as f64 / 256.0 - ur)
+                        .abs()
+                        .max((probe.val_v as f64 / 256.0 - vr).abs());
                     worst_c = worst_c.max(e);
                     worst_l = worst_l.max((probe.lod_raw as f64 / 256.0 - lod).abs());
                     n += 1;
@@ -161,8 +263,14 @@ fn fixed_point_coordinates_and_lod_meet_the_targets_on_a_floor_and_a_tilted_plan
             if k == 0 {
                 assert!(wmax / wmin >= 65536.0, "W range only {}", wmax / wmin);
             }
-            assert!(worst_c <= 1.0 / 256.0, "plane {k} {mode:?}: coordinate error {worst_c} texel");
-            assert!(worst_l <= 1.0 / 64.0, "plane {k} {mode:?}: LOD error {worst_l}");
+            assert!(
+                worst_c <= 1.0 / 256.0,
+                "plane {k} {mode:?}: coordinate error {worst_c} texel"
+            );
+            assert!(
+                worst_l <= 1.0 / 64.0,
+                "plane {k} {mode:?}: LOD error {worst_l}"
+            );
         }
     }
 }
@@ -180,8 +288,20 @@ fn cycle_model_equals_the_function_under_backpressure() {
     let mut sent = std::collections::VecDeque::new();
     let mut got = 0;
     for _ in 0..30_000 {
-        let d = drv.next(|r| Fragment { x: r.below(640) as u32, y: r.below(480) as u32, plane: r.below(planes.len() as u64) as u32, tag: r.bits(16) as u32 });
-        let inp = AddrGenIn { in_valid: d.in_valid, frag: d.txn, out_ready: d.out_ready, cfg_valid: false, cfg_addr: rng.bits(9) as u32, cfg_data: 0 };
+        let d = drv.next(|r| Fragment {
+            x: r.below(640) as u32,
+            y: r.below(480) as u32,
+            plane: r.below(planes.len() as u64) as u32,
+            tag: r.bits(16) as u32,
+        });
+        let inp = AddrGenIn {
+            in_valid: d.in_valid,
+            frag: d.txn,
+            out_ready: d.out_ready,
+            cfg_valid: false,
+            cfg_addr: rng.bits(9) as u32,
+            cfg_data: 0,
+        };
         let o = u.eval(&inp);
         if o.out_valid && inp.out_ready {
             let f: Fragment = sent.pop_front().expect("output without input");
@@ -226,7 +346,9 @@ proptest! {
         let setup = PlaneSetup::new(&cam(), if exact { LodMode::Exact } else { LodMode::Z2 }, bias, &spec);
         let layout = if linear { Layout::Linear } else { Layout::Tiled };
         let c = cfg();
-        let Ok(dp) = plane_state(&c, &setup, 640, 480, &pyramid(lw, lh), spec.wrap, false, layout, 4096) else { return Ok(()); };
+        let pyr = pyramid(lw, lh);
+        let tex = PlaneTexture { pyramid: &pyr, wrap: spec.wrap, contour: false, layout, base: 4096 };
+        let Ok(dp) = plane_state(&c, &setup, 640, 480, &tex) else { return Ok(()); };
         let (lb, used) = level_layout(lw, lh, layout, 4096);
         for (x, y) in px {
             let o = addr_gen(&c, &dp.state, x as u32 % 700, y as u32 % 520);
@@ -241,4 +363,3 @@ proptest! {
         }
     }
 }
-

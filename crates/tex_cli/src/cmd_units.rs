@@ -201,8 +201,14 @@ pub fn error(samples: u64, seed: u64) -> Result<()> {
 pub fn rtl_table_files() -> Vec<(&'static str, String)> {
     let cfg = tex_addr_gen::AddrConfig::default();
     vec![
-        ("tex_addr_gen_recip_rom.v", tex_addr_gen::tables::recip_rom_verilog(&cfg)),
-        ("tex_addr_gen_log2_rom.v", tex_addr_gen::tables::log2_rom_verilog(&cfg)),
+        (
+            "tex_addr_gen_recip_rom.v",
+            tex_addr_gen::tables::recip_rom_verilog(&cfg),
+        ),
+        (
+            "tex_addr_gen_log2_rom.v",
+            tex_addr_gen::tables::log2_rom_verilog(&cfg),
+        ),
     ]
 }
 
@@ -210,9 +216,13 @@ pub fn rtl_tables(out: &Path, check: bool) -> Result<()> {
     for (name, body) in rtl_table_files() {
         let p = out.join(name);
         if check {
-            let have = std::fs::read_to_string(&p).with_context(|| format!("{}: cannot read", p.display()))?;
+            let have = std::fs::read_to_string(&p)
+                .with_context(|| format!("{}: cannot read", p.display()))?;
             if have != body {
-                bail!("{}: differs from the generator: run tmu rtl-tables", p.display());
+                bail!(
+                    "{}: differs from the generator: run tmu rtl-tables",
+                    p.display()
+                );
             }
             println!("{}: matches the model's table", p.display());
         } else {

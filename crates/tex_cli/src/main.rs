@@ -200,7 +200,11 @@ fn main() {
             seed,
             out,
         } => cmd_units::trace(&unit, cycles, seed, &out),
-        Cmd::Cache { scene, din, compare } => cmd_cache::cache(&scene, din.as_deref(), compare),
+        Cmd::Cache {
+            scene,
+            din,
+            compare,
+        } => cmd_cache::cache(&scene, din.as_deref(), compare),
         Cmd::Tradeoffs { scene, no_cells } => cmd_tradeoffs::tradeoffs(&scene, !no_cells),
         Cmd::RtlTables { out, check } => cmd_units::rtl_tables(&out, check),
         Cmd::Error { samples, seed } => cmd_units::error(samples, seed),

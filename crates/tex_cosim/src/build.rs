@@ -290,7 +290,11 @@ pub fn build(spec: &BuildSpec, cache: &Path) -> Result<PathBuf, CosimError> {
 }
 
 /// Yosys `synth` cell count of a module at the given parameters (generic cells).
-pub fn synth_cells(module: &str, files: &[PathBuf], params: &[(String, u64)]) -> Result<u64, CosimError> {
+pub fn synth_cells(
+    module: &str,
+    files: &[PathBuf],
+    params: &[(String, u64)],
+) -> Result<u64, CosimError> {
     let mut script = String::new();
     for f in files {
         script.push_str(&format!("read_verilog {}; ", f.display()));
@@ -302,15 +306,25 @@ pub fn synth_cells(module: &str, files: &[PathBuf], params: &[(String, u64)]) ->
     let out = Command::new("yosys").args(["-p", &script]).output();
     let out = match out {
         Ok(o) => o,
-        Err(_) => return Err(CosimError::MissingTool("yosys not found on PATH: install it (Debian: apt-get install -y yosys)".into())),
+        Err(_) => {
+            return Err(CosimError::MissingTool(
+                "yosys not found on PATH: install it (Debian: apt-get install -y yosys)".into(),
+            ))
+        }
     };
-    let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    let text =
+        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
     if !out.status.success() {
-        return Err(CosimError::Build(format!("yosys synth {module}: {}", text.lines().take(5).collect::<Vec<_>>().join(" "))));
+        return Err(CosimError::Build(format!(
+            "yosys synth {module}: {}",
+            text.lines().take(5).collect::<Vec<_>>().join(" ")
+        )));
     }
     text.lines()
+        .rev()
         .filter_map(|l| l.trim().strip_prefix("Number of cells:"))
-        .filter_map(|n| n.trim().parse::<u64>().ok())
-        .last()
-        .ok_or_else(|| CosimError::Build(format!("yosys synth {module}: no cell count in its output")))
+        .find_map(|n| n.trim().parse::<u64>().ok())
+        .ok_or_else(|| {
+            CosimError::Build(format!("yosys synth {module}: no cell count in its output"))
+        })
 }

@@ -109,7 +109,11 @@ pub fn error_report(reference: &RefImage, fixed: &FixedImage) -> ErrorReport {
 }
 
 /// [`error_report`] on any fixed-point result: per-fragment colours and the composed image.
-pub fn error_report_of(reference: &RefImage, rgbt: &[[u32; 4]], pixels: &[[f64; 4]]) -> ErrorReport {
+pub fn error_report_of(
+    reference: &RefImage,
+    rgbt: &[[u32; 4]],
+    pixels: &[[f64; 4]],
+) -> ErrorReport {
     let mut max = [0.0f64; 4];
     let mut sum = [0.0f64; 4];
     let mut hist = [0u64; 9];

@@ -196,7 +196,11 @@ pub fn make_unit_with(
                     ("ADDR_BITS".into(), cfg.addr_bits as u64),
                     ("TAG_BITS".into(), cfg.tag_bits as u64),
                 ],
-                files: vec!["rtl/tex_addr_gen.v", "rtl/tex_addr_gen_recip_rom.v", "rtl/tex_addr_gen_log2_rom.v"],
+                files: vec![
+                    "rtl/tex_addr_gen.v",
+                    "rtl/tex_addr_gen_recip_rom.v",
+                    "rtl/tex_addr_gen_log2_rom.v",
+                ],
                 config: serde_json::to_value(cfg).expect("config serialises"),
             }))
         }
