@@ -141,6 +141,28 @@ pub fn plane_state(
         )));
     }
     let (wrap_u, wrap_v) = (wrap_code(wrap[0]), wrap_code(wrap[1]));
+    let (level_base, _) = level_layout(log2_w, log2_h, layout, base);
+    if setup.edge_on {
+        // No fragment ever reaches an edge-on plane (docs/ARCHITECTURE.md section 8): an
+        // all-zero matrix keeps its table entry harmless.
+        let state = PlaneState {
+            log2_w,
+            log2_h,
+            wrap_u,
+            wrap_v,
+            contour,
+            layout,
+            level_base,
+            cx2: width - 1,
+            cy2: height - 1,
+            ..Default::default()
+        };
+        return Ok(DriverPlane {
+            state,
+            u_shift: 0.0,
+            v_shift: 0.0,
+        });
+    }
     let mut m = setup.m;
     // Re-anchor by whole periods so that (u, v) is near zero where the plane is nearest
     // the eye (the finest LOD, where absolute precision matters most).
@@ -206,7 +228,6 @@ pub fn plane_state(
             "LOD constant {k_real:.2} outside the {LODK_INT_BITS}-bit integer range"
         )));
     }
-    let (level_base, _) = level_layout(log2_w, log2_h, layout, base);
     let state = PlaneState {
         au: scaled(m[0][0], su),
         bu: scaled(m[1][0], su),

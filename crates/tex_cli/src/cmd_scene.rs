@@ -156,10 +156,10 @@ fn colour_lines(s: &mut String, e: &tex_func::ErrorReport) {
         "  worst-channel histogram [0,1) [1,2) ... [8,inf): {:?}\n",
         e.histogram
     ));
-    s.push_str(&format!(
-        "  composed image PSNR {:.2} dB\n",
-        e.image_psnr_db
-    ));
+    match e.image_psnr_db {
+        Some(p) => s.push_str(&format!("  composed image PSNR {p:.2} dB\n")),
+        None => s.push_str("  composed image PSNR infinite (identical)\n"),
+    }
     s.push_str(&format!(
         "  contour fragments {}: max T error {:.3}\n",
         e.contour_fragments, e.contour_max_lsb

@@ -98,7 +98,8 @@ pub struct ErrorReport {
     /// Fragments whose worst channel error falls in [k, k+1) LSB, k = 0..7, last bin 8+.
     pub histogram: [u64; 9],
     /// PSNR of the composed 8-bit image against the composed f64 reference (dB; RGB).
-    pub image_psnr_db: f64,
+    /// `None` when the two composed images are identical (infinite PSNR).
+    pub image_psnr_db: Option<f64>,
     /// Same, counting only contour fragments (the eq. 7 part), when there are any.
     pub contour_fragments: usize,
     pub contour_max_lsb: f64,
@@ -143,9 +144,9 @@ pub fn error_report_of(
     }
     let mse = se / (reference.pixels.len().max(1) * 3) as f64;
     let psnr = if mse == 0.0 {
-        f64::INFINITY
+        None
     } else {
-        10.0 * (255.0 * 255.0 / mse).log10()
+        Some(10.0 * (255.0 * 255.0 / mse).log10())
     };
     ErrorReport {
         fragments: reference.samples.len(),
