@@ -63,13 +63,7 @@ fn load(path: &Path) -> LoadedScene {
 }
 
 fn reference_of(scene: &LoadedScene) -> RefImage {
-    tex_ref::render(
-        scene,
-        &RefOptions {
-            contour: ContourForm::Eq5,
-            lod_mode: None,
-        },
-    )
+    tex_ref::render(scene, &RefOptions { contour: ContourForm::Eq5, lod_mode: None })
 }
 
 fn run(path: &Path) -> Result<Run, String> {
@@ -77,12 +71,7 @@ fn run(path: &Path) -> Result<Run, String> {
     let reference = reference_of(&scene);
     let cfg = PipeConfig::default();
     let pipe = pipeline::render(&scene, &cfg)?;
-    Ok(Run {
-        scene,
-        reference,
-        pipe,
-        cfg,
-    })
+    Ok(Run { scene, reference, pipe, cfg })
 }
 
 fn run_ok(name: &str) -> Run {
@@ -125,18 +114,10 @@ fn metrics(r: &Run) -> Metrics {
 fn level_ends(s: &PlaneState) -> Vec<(u32, u32)> {
     let (bases, used) = level_layout(s.log2_w, s.log2_h, s.layout, s.level_base[0] as u64);
     let last = s.last_level() as usize;
-    assert_eq!(
-        &bases[..=last],
-        &s.level_base[..=last],
-        "level_base as programmed = level_layout"
-    );
+    assert_eq!(&bases[..=last], &s.level_base[..=last], "level_base as programmed = level_layout");
     (0..=last)
         .map(|l| {
-            let end = if l < last {
-                bases[l + 1] as u64
-            } else {
-                s.level_base[0] as u64 + used
-            };
+            let end = if l < last { bases[l + 1] as u64 } else { s.level_base[0] as u64 + used };
             (bases[l], end as u32)
         })
         .collect()
@@ -147,10 +128,7 @@ fn level_ends(s: &PlaneState) -> Vec<(u32, u32)> {
 fn real_texels(cfg: &PipeConfig, s: &PlaneState) -> std::collections::HashSet<u32> {
     let mut set = std::collections::HashSet::new();
     for l in 0..=s.last_level() {
-        let (w, h) = (
-            1u32 << s.log2_w.saturating_sub(l),
-            1u32 << s.log2_h.saturating_sub(l),
-        );
+        let (w, h) = (1u32 << s.log2_w.saturating_sub(l), 1u32 << s.log2_h.saturating_sub(l));
         for y in 0..h {
             for x in 0..w {
                 set.insert(tex_addr_gen::texel_address(&cfg.addr, s, l, x, y));
@@ -172,28 +150,19 @@ fn check_addr(
 ) -> Result<(), String> {
     let last = s.last_level();
     if a.fine > last || a.coarse > last || a.coarse < a.fine {
-        return Err(format!(
-            "levels fine {} coarse {} (last {last})",
-            a.fine, a.coarse
-        ));
+        return Err(format!("levels fine {} coarse {} (last {last})", a.fine, a.coarse));
     }
     for (k, &addr) in a.addr.iter().enumerate() {
         let l = if k < 4 { a.fine } else { a.coarse };
         let (lo, hi) = ends[l as usize];
         if addr as usize >= mem {
-            return Err(format!(
-                "address {k} = {addr} outside the memory ({mem} texels)"
-            ));
+            return Err(format!("address {k} = {addr} outside the memory ({mem} texels)"));
         }
         if !(lo..hi).contains(&addr) {
-            return Err(format!(
-                "address {k} = {addr} outside level {l}'s region [{lo}, {hi})"
-            ));
+            return Err(format!("address {k} = {addr} outside level {l}'s region [{lo}, {hi})"));
         }
         if !real.contains(&addr) {
-            return Err(format!(
-                "address {k} = {addr} of level {l} is tile padding, not a texel"
-            ));
+            return Err(format!("address {k} = {addr} of level {l} is tile padding, not a texel"));
         }
     }
     Ok(())
@@ -204,45 +173,28 @@ fn check_invariants(name: &str, r: &Run) {
     let (reference, pipe) = (&r.reference, &r.pipe);
     for (k, s) in reference.samples.iter().enumerate() {
         let f = &reference.fragments[k];
-        let vals = [
-            s.u, s.v, s.w, s.lod, s.gamma, s.alpha_f, s.beta_f, s.alpha_c, s.beta_c,
-        ];
+        let vals = [s.u, s.v, s.w, s.lod, s.gamma, s.alpha_f, s.beta_f, s.alpha_c, s.beta_c];
         assert!(
-            s.rgbt
-                .iter()
-                .chain(&s.filtered)
-                .chain(&vals)
-                .all(|x| x.is_finite()),
+            s.rgbt.iter().chain(&s.filtered).chain(&vals).all(|x| x.is_finite()),
             "{name}: fragment {k} ({}, {}) plane {}: reference not finite: {s:?}",
             f.x,
             f.y,
             f.plane
         );
     }
-    assert_eq!(
-        pipe.fragments, reference.fragments,
-        "{name}: the pipeline shades the reference's fragments"
-    );
+    assert_eq!(pipe.fragments, reference.fragments, "{name}: the pipeline shades the reference's fragments");
     assert_eq!(pipe.rgbt.len(), reference.samples.len());
     assert_eq!(pipe.addr.len(), reference.samples.len());
     for (k, c) in pipe.rgbt.iter().enumerate() {
-        assert!(
-            c.iter().all(|&x| x <= 255),
-            "{name}: fragment {k}: channel above 255: {c:?}"
-        );
+        assert!(c.iter().all(|&x| x <= 255), "{name}: fragment {k}: channel above 255: {c:?}");
     }
     let mem = pipe.programmed.memory.len();
     let mut per_plane = HashMap::new();
     for (k, (f, a)) in pipe.fragments.iter().zip(&pipe.addr).enumerate() {
         let s = &pipe.programmed.planes[f.plane as usize].state;
-        let (ends, real) = per_plane
-            .entry(f.plane)
-            .or_insert_with(|| (level_ends(s), real_texels(&r.cfg, s)));
+        let (ends, real) = per_plane.entry(f.plane).or_insert_with(|| (level_ends(s), real_texels(&r.cfg, s)));
         if let Err(e) = check_addr(a, s, ends, real, mem) {
-            panic!(
-                "{name}: fragment {k} pixel ({}, {}) plane {}: {e}",
-                f.x, f.y, f.plane
-            );
+            panic!("{name}: fragment {k} pixel ({}, {}) plane {}: {e}", f.x, f.y, f.plane);
         }
     }
     let m = metrics(r);
@@ -260,30 +212,20 @@ fn check_invariants(name: &str, r: &Run) {
     // PSNR is +inf exactly when the composed 8-bit images are identical.
     assert!(m.psnr > 0.0 && !m.psnr.is_nan(), "{name}: PSNR {}", m.psnr);
     if m.psnr.is_infinite() {
-        assert_eq!(
-            r.reference.to_rgba8(),
-            tex_scene::quantize(&r.pipe.pixels),
-            "{name}: PSNR inf but images differ"
-        );
+        assert_eq!(r.reference.to_rgba8(), tex_scene::quantize(&r.pipe.pixels), "{name}: PSNR inf but images differ");
     }
 }
 
 #[test]
 fn every_hard_scene_loads_renders_and_stays_in_range() {
     let files = scene_files();
-    assert!(
-        files.len() >= 12,
-        "scenes/hard/ holds the hard cases: {files:?}"
-    );
+    assert!(files.len() >= 12, "scenes/hard/ holds the hard cases: {files:?}");
     for path in &files {
         let name = file_name(path);
         let scene = load(path);
         assert!(!scene.scene.planes.is_empty(), "{name}: no planes");
         for (k, p) in scene.scene.planes.iter().enumerate() {
-            assert!(
-                !p.name.trim().is_empty(),
-                "{name}: planes[{k}] has no name saying what it tests"
-            );
+            assert!(!p.name.trim().is_empty(), "{name}: planes[{k}] has no name saying what it tests");
         }
         let known = KNOWN_PIPELINE_FAILURES.iter().find(|(n, _)| *n == name);
         match (run(path), known) {
@@ -293,17 +235,11 @@ fn every_hard_scene_loads_renders_and_stays_in_range() {
                 println!("{name}: {m:?}");
             }
             (Err(e), Some((_, expect))) => {
-                assert!(
-                    e.contains(expect),
-                    "{name}: known failure, but a different error: {e}"
-                );
+                assert!(e.contains(expect), "{name}: known failure, but a different error: {e}");
                 // The reference side of the scene still has to be sound.
                 let reference = reference_of(&scene);
                 for s in &reference.samples {
-                    assert!(
-                        s.rgbt.iter().all(|x| x.is_finite()),
-                        "{name}: reference not finite"
-                    );
+                    assert!(s.rgbt.iter().all(|x| x.is_finite()), "{name}: reference not finite");
                 }
             }
             (Ok(_), Some(_)) => {
@@ -324,10 +260,7 @@ fn addresses_in_range_for_every_pixel_of_every_plane() {
         let scene = load(&path);
         let cfg = PipeConfig::default();
         let Ok(prog) = tex_addr_gen::driver::program_scene(&cfg.addr, &scene, cfg.layout) else {
-            assert!(
-                KNOWN_PIPELINE_FAILURES.iter().any(|(n, _)| *n == name),
-                "{name}: driver failed"
-            );
+            assert!(KNOWN_PIPELINE_FAILURES.iter().any(|(n, _)| *n == name), "{name}: driver failed");
             continue;
         };
         let mem = prog.memory.len();
@@ -381,11 +314,7 @@ fn grazing_89() {
 fn grazing_89_9() {
     // Measured: coordinates 0.00195 max, LOD 0.0098, RGB 0.901 max / 0.248 mean: all met.
     let m = meets_all_targets("grazing_89_9.json");
-    assert!(
-        m.fragments > 1000,
-        "the sliver has fragments: {}",
-        m.fragments
-    );
+    assert!(m.fragments > 1000, "the sliver has fragments: {}", m.fragments);
 }
 
 /// Per-plane breakdown of every scene, and the worst colour fragment of each plane, for
@@ -400,15 +329,8 @@ fn per_plane_breakdown() {
         let wscale = 256.0;
         println!("== {name}");
         for p in 0..r.scene.scene.planes.len() {
-            let (mut n, mut cmax, mut lmax, mut emax, mut esum, mut worst) =
-                (0, 0.0f64, 0.0f64, 0.0f64, 0.0, None);
-            for (k, (f, s)) in r
-                .reference
-                .fragments
-                .iter()
-                .zip(&r.reference.samples)
-                .enumerate()
-            {
+            let (mut n, mut cmax, mut lmax, mut emax, mut esum, mut worst) = (0, 0.0f64, 0.0f64, 0.0f64, 0.0, None);
+            for (k, (f, s)) in r.reference.fragments.iter().zip(&r.reference.samples).enumerate() {
                 if f.plane as usize != p {
                     continue;
                 }
@@ -418,9 +340,7 @@ fn per_plane_breakdown() {
                 let eu = (pr.val_u as f64 / wscale - ((s.u - dp.u_shift) / l - 0.5)).abs();
                 let ev = (pr.val_v as f64 / wscale - ((s.v - dp.v_shift) / l - 0.5)).abs();
                 let el = (pr.lod_raw as f64 / 256.0 - s.lod).abs();
-                let e = (0..3)
-                    .map(|c| (r.pipe.rgbt[k][c] as f64 - s.rgbt[c]).abs())
-                    .fold(0.0, f64::max);
+                let e = (0..3).map(|c| (r.pipe.rgbt[k][c] as f64 - s.rgbt[c]).abs()).fold(0.0, f64::max);
                 n += 1;
                 cmax = cmax.max(eu.max(ev));
                 lmax = lmax.max(el);
@@ -436,11 +356,7 @@ fn per_plane_breakdown() {
                 r.scene.scene.planes[p].name
             );
             if let Some(k) = worst {
-                let (s, a, f) = (
-                    &r.reference.samples[k],
-                    &r.pipe.addr[k],
-                    &r.reference.fragments[k],
-                );
+                let (s, a, f) = (&r.reference.samples[k], &r.pipe.addr[k], &r.reference.fragments[k]);
                 println!(
                     "    worst at ({}, {}): ref rgbt {:.3?} pipe {:?}; ref lod {:.5} fine {} gamma {:.5} alpha {:.5} beta {:.5} | pipe lod_raw {} fine {} gamma {} alpha {} beta {} alpha_c {} beta_c {}; texels f {:?} c {:?}",
                     f.x, f.y, s.rgbt, r.pipe.rgbt[k], s.lod, s.fine, s.gamma, s.alpha_f, s.beta_f,
@@ -477,9 +393,7 @@ fn colour_errors(r: &Run) -> Vec<(f64, f64)> {
         .iter()
         .zip(&r.pipe.rgbt)
         .map(|(s, p)| {
-            let rgb = (0..3)
-                .map(|c| (p[c] as f64 - s.rgbt[c]).abs())
-                .fold(0.0, f64::max);
+            let rgb = (0..3).map(|c| (p[c] as f64 - s.rgbt[c]).abs()).fold(0.0, f64::max);
             (rgb, (p[3] as f64 - s.rgbt[3]).abs())
         })
         .collect()
@@ -501,29 +415,13 @@ fn horizon_coordinate_misses_are_on_the_1x1_level(name: &str, r: &Run) {
         let s = &r.pipe.programmed.planes[f.plane as usize].state;
         if *e > COORD_TARGET {
             over += 1;
-            assert_eq!(
-                a.fine,
-                s.last_level(),
-                "{name}: ({}, {}) misses {e:.5} below the last level",
-                f.x,
-                f.y
-            );
+            assert_eq!(a.fine, s.last_level(), "{name}: ({}, {}) misses {e:.5} below the last level", f.x, f.y);
             assert_eq!(s.log2_w.max(s.log2_h), s.last_level());
-            assert_eq!(
-                (
-                    s.log2_w.saturating_sub(a.fine),
-                    s.log2_h.saturating_sub(a.fine)
-                ),
-                (0, 0),
-                "1x1 level"
-            );
+            assert_eq!((s.log2_w.saturating_sub(a.fine), s.log2_h.saturating_sub(a.fine)), (0, 0), "1x1 level");
             assert_eq!(f.y, 96, "{name}: only the row next to the horizon");
         }
     }
-    assert_eq!(
-        over, 256,
-        "{name}: the misses are exactly the 256 pixels of row 96"
-    );
+    assert_eq!(over, 256, "{name}: the misses are exactly the 256 pixels of row 96");
 }
 
 #[test]
@@ -542,12 +440,7 @@ fn horizon_exact_lod() {
     // ~1), so W there is an integer of only 198376 ~ 2^17.6 units: its rounding (relative
     // 2.1e-7) plus the reciprocal (4.6e-8) times |v| = 1.44e7 / 2^8 = 5.6e4 texels at
     // level 8. Invisible: that level is 1x1 (see the helper).
-    within(
-        name,
-        "coordinate max (documented miss)",
-        m.coord_max,
-        0.0095,
-    );
+    within(name, "coordinate max (documented miss)", m.coord_max, 0.0095);
     horizon_coordinate_misses_are_on_the_1x1_level(name, &r);
     // MISS: RGB max 1.216 > 1 at LOD 3.62: gamma off by the LOD error (0.0082 levels)
     // times the 100-code contrast between levels 3 and 4, plus 8-bit weights and the ALU.
@@ -565,12 +458,7 @@ fn horizon_z2_lod() {
     within(name, "RGB max", m.rgb_max, COLOUR_MAX_TARGET);
     within(name, "RGB mean", m.rgb_mean, COLOUR_MEAN_TARGET);
     // MISS: coordinates 0.00884, as horizon.json (the LOD form does not change u, v).
-    within(
-        name,
-        "coordinate max (documented miss)",
-        m.coord_max,
-        0.0095,
-    );
+    within(name, "coordinate max (documented miss)", m.coord_max, 0.0095);
     horizon_coordinate_misses_are_on_the_1x1_level(name, &r);
 }
 
@@ -582,11 +470,7 @@ fn far_origin() {
     // The driver re-anchors repeat and mirror planes by whole periods, so the pipeline
     // divides small coordinates: that is why the far origin costs nothing.
     for (p, dp) in r.pipe.programmed.planes.iter().enumerate() {
-        assert!(
-            dp.u_shift.abs() >= 2.5e6,
-            "{name}: plane {p} not re-anchored in u: {}",
-            dp.u_shift
-        );
+        assert!(dp.u_shift.abs() >= 2.5e6, "{name}: plane {p} not re-anchored in u: {}", dp.u_shift);
     }
     // Met: coordinates 0.00184, LOD 0.0072, RGB mean 0.114.
     within(name, "coordinate max", m.coord_max, COORD_TARGET);
@@ -604,11 +488,7 @@ fn far_origin_clamp() {
     let r = run_ok(name);
     let m = metrics(&r);
     let dp = &r.pipe.programmed.planes[0];
-    assert_eq!(
-        (dp.u_shift, dp.v_shift),
-        (0.0, 0.0),
-        "clamp has no period: no re-anchoring"
-    );
+    assert_eq!((dp.u_shift, dp.v_shift), (0.0, 0.0), "clamp has no period: no re-anchoring");
     // Met: LOD 0.0072.
     within(name, "LOD max", m.lod_max, LOD_TARGET);
     // MISS: coordinates 0.1797 texel (46/256, the same on every fragment: W is constant
@@ -623,12 +503,8 @@ fn far_origin_clamp() {
         for (j, &addr) in a.addr.iter().enumerate() {
             let l = if j < 4 { a.fine } else { a.coarse };
             let hv = 1u32 << s.log2_h.saturating_sub(l);
-            let col0 =
-                (0..hv).any(|y| tex_addr_gen::texel_address(&r.cfg.addr, s, l, 0, y) == addr);
-            assert!(
-                col0,
-                "{name}: fragment {k} address {j} not in column 0 of level {l}"
-            );
+            let col0 = (0..hv).any(|y| tex_addr_gen::texel_address(&r.cfg.addr, s, l, 0, y) == addr);
+            assert!(col0, "{name}: fragment {k} address {j} not in column 0 of level {l}");
         }
         assert!(r.reference.samples[k].quad_f.iter().all(|q| q[0] == 0));
     }
@@ -656,18 +532,12 @@ fn tiny_textures() {
     within(name, "RGB max (documented miss)", m.rgb_max, 2.1);
     // 1x1 and the planes with no fragment.
     let counts = |p: u16| r.pipe.fragments.iter().filter(|f| f.plane == p).count();
-    assert!(
-        (0..6).all(|p| counts(p) > 0),
-        "{name}: every visible plane has fragments"
-    );
+    assert!((0..6).all(|p| counts(p) > 0), "{name}: every visible plane has fragments");
     assert_eq!(counts(6), 0, "{name}: the off-screen plane");
     for (k, f) in r.pipe.fragments.iter().enumerate() {
         if f.plane == 0 {
             let t = texel(&r.scene, 0, 0, 0, 0).map(u32::from);
-            assert_eq!(
-                r.pipe.rgbt[k], t,
-                "{name}: the 1x1 texture is its only texel"
-            );
+            assert_eq!(r.pipe.rgbt[k], t, "{name}: the 1x1 texture is its only texel");
             assert_eq!((r.pipe.addr[k].fine, r.pipe.addr[k].coarse), (0, 0));
         }
     }
@@ -687,26 +557,14 @@ fn contour_x1000() {
     // times the eq. 5 slope 2^10): a 4-pixel staircase along the edge. Measured 1691 of
     // 49152 fragments (3.4%) off by more than 8 codes, max 142.8.
     let bad = colour_errors(&r).iter().filter(|e| e.1 > 8.0).count();
-    assert!(
-        bad as f64 <= 0.04 * m.fragments as f64,
-        "{name}: {bad} fragments with T off by > 8"
-    );
-    assert!(
-        bad > 0,
-        "{name}: the staircase is expected with 8-bit weights"
-    );
+    assert!(bad as f64 <= 0.04 * m.fragments as f64, "{name}: {bad} fragments with T off by > 8");
+    assert!(bad > 0, "{name}: the staircase is expected with 8-bit weights");
     // The weights really step every 4 pixels along a row.
     for (k, f) in r.pipe.fragments.iter().enumerate().skip(1) {
         let prev = &r.pipe.fragments[k - 1];
         if prev.y == f.y {
-            let (a, b) = (
-                r.pipe.addr[k - 1].alpha_f as i64,
-                r.pipe.addr[k].alpha_f as i64,
-            );
-            assert!(
-                (b - a).rem_euclid(256) <= 1,
-                "{name}: alpha steps by <= 1 code per pixel"
-            );
+            let (a, b) = (r.pipe.addr[k - 1].alpha_f as i64, r.pipe.addr[k].alpha_f as i64);
+            assert!((b - a).rem_euclid(256) <= 1, "{name}: alpha steps by <= 1 code per pixel");
         }
     }
 }
@@ -718,25 +576,16 @@ fn contour_x1e6_saturated_lod() {
     let _ = meets_all_targets(name);
     // LOD -20 is outside the 5-bit LOD: the contour unit gets -16 (saturated).
     let sat = (1u32 << 12) & 0x1fff;
-    assert!(
-        r.pipe.addr.iter().all(|a| a.lod == sat),
-        "{name}: lod saturated to -16"
-    );
+    assert!(r.pipe.addr.iter().all(|a| a.lod == sat), "{name}: lod saturated to -16");
     // MISS (T): the screen spans 2.4e-4 texel, less than one 2^-8 weight step, so every
     // fragment gets the same weights and the same T: the pipeline shows the whole screen on
     // one side of the contour, the reference the edge through the middle. Measured T off by
     // 255 on 25152 of 49152 fragments.
     let t0 = r.pipe.rgbt[0][3];
-    assert!(
-        r.pipe.rgbt.iter().all(|c| c[3] == t0),
-        "{name}: one T over the screen"
-    );
+    assert!(r.pipe.rgbt.iter().all(|c| c[3] == t0), "{name}: one T over the screen");
     let errs = colour_errors(&r);
     let bad = errs.iter().filter(|e| e.1 > 8.0).count();
-    assert!(
-        bad <= 25200,
-        "{name}: {bad} fragments with T off by > 8 (measured 25152)"
-    );
+    assert!(bad <= 25200, "{name}: {bad} fragments with T off by > 8 (measured 25152)");
 }
 
 #[test]
@@ -745,15 +594,8 @@ fn behind_camera_pipeline() {
     let name = "behind_camera.json";
     let _ = meets_all_targets(name);
     let r = run_ok(name);
-    assert_eq!(
-        r.pipe.fragments.iter().filter(|f| f.plane == 1).count(),
-        0,
-        "{name}: behind the camera"
-    );
-    assert!(
-        r.pipe.fragments.iter().all(|f| f.depth > 0.0),
-        "{name}: only points in front of the eye"
-    );
+    assert_eq!(r.pipe.fragments.iter().filter(|f| f.plane == 1).count(), 0, "{name}: behind the camera");
+    assert!(r.pipe.fragments.iter().all(|f| f.depth > 0.0), "{name}: only points in front of the eye");
 }
 
 /// A plane behind the camera and an edge-on plane (one containing the eye) produce no
@@ -769,20 +611,14 @@ fn behind_and_edge_on_planes_make_no_fragments() {
     // Plane 1 is behind the eye: W <= 0 at every pixel.
     for y in 0..scene.height() {
         for x in 0..scene.width() {
-            assert!(
-                scene.setups[1].uvw(x as f64, y as f64)[2] < 0.0,
-                "{name}: W > 0 at ({x}, {y})"
-            );
+            assert!(scene.setups[1].uvw(x as f64, y as f64)[2] < 0.0, "{name}: W > 0 at ({x}, {y})");
         }
     }
     let frags = tex_scene::fragments(&scene);
     let count = |p: u16| frags.iter().filter(|f| f.plane == p).count();
     assert_eq!(count(1), 0, "{name}: plane behind the camera");
     assert_eq!(count(2), 0, "{name}: edge-on plane");
-    assert!(
-        count(0) > 0 && count(3) > 0,
-        "{name}: the ordinary wall and the floor are seen"
-    );
+    assert!(count(0) > 0 && count(3) > 0, "{name}: the ordinary wall and the floor are seen");
     assert!(frags.iter().all(|f| f.depth > 0.0));
     let reference = reference_of(&scene);
     assert_eq!(reference.fragments, frags);
@@ -806,47 +642,22 @@ fn edge_on_plane_does_not_stop_the_pipeline() {
 fn check_texel_centres(name: &str) {
     let r = run_ok(name);
     let m = metrics(&r);
-    assert!(
-        m.coord_max < 1e-9,
-        "{name}: coordinates exact: {}",
-        m.coord_max
-    );
+    assert!(m.coord_max < 1e-9, "{name}: coordinates exact: {}", m.coord_max);
     let mut near_one = 0;
     for (k, f) in r.pipe.fragments.iter().enumerate() {
         let a = &r.pipe.addr[k];
-        assert_eq!(
-            (a.alpha_f, a.beta_f, a.gamma, a.fine),
-            (0, 0, 0, 0),
-            "{name}: ({}, {})",
-            f.x,
-            f.y
-        );
+        assert_eq!((a.alpha_f, a.beta_f, a.gamma, a.fine), (0, 0, 0, 0), "{name}: ({}, {})", f.x, f.y);
         // The texel, from the geometry alone: plane 0 repeat (128x128), u = x + 1/2;
         // plane 1 clamp (32x32), u = x - 79.5, v = y - 7.5.
         let (tx, ty) = match f.plane {
             0 => (f.x % 128, f.y % 128),
-            _ => (
-                (f.x as i64 - 80).clamp(0, 31) as u32,
-                (f.y as i64 - 8).clamp(0, 31) as u32,
-            ),
+            _ => ((f.x as i64 - 80).clamp(0, 31) as u32, (f.y as i64 - 8).clamp(0, 31) as u32),
         };
         let t = texel(&r.scene, f.plane as usize, 0, tx, ty);
-        assert_eq!(
-            r.pipe.rgbt[k],
-            t.map(u32::from),
-            "{name}: ({}, {}) plane {}",
-            f.x,
-            f.y,
-            f.plane
-        );
+        assert_eq!(r.pipe.rgbt[k], t.map(u32::from), "{name}: ({}, {}) plane {}", f.x, f.y, f.plane);
         let s = &r.reference.samples[k];
         for (c, &code) in t.iter().enumerate() {
-            assert!(
-                (s.rgbt[c] - code as f64).abs() < 1e-9,
-                "{name}: reference ({}, {})",
-                f.x,
-                f.y
-            );
+            assert!((s.rgbt[c] - code as f64).abs() < 1e-9, "{name}: reference ({}, {})", f.x, f.y);
         }
         near_one += [s.alpha_f, s.beta_f].iter().filter(|w| **w > 0.5).count();
     }
@@ -873,10 +684,7 @@ fn texel_centres_at_lod_0_exact() {
     let name = "texel_centres_lod0.json";
     let _ = meets_all_targets(name);
     let r = run_ok(name);
-    assert!(
-        r.pipe.probes.iter().all(|p| p.lod_raw == -1),
-        "{name}: the pipeline's LOD is -1/256"
-    );
+    assert!(r.pipe.probes.iter().all(|p| p.lod_raw == -1), "{name}: the pipeline's LOD is -1/256");
     check_texel_centres(name);
 }
 
@@ -889,33 +697,16 @@ fn texel_centres_at_lod_0_exact() {
 fn texel_edges_half_weights() {
     let name = "texel_edges.json";
     let m = meets_all_targets(name);
-    assert_eq!(
-        (m.rgb_max, m.rgb_mean),
-        (0.5, 0.25),
-        "{name}: measured 0.5 max, 0.25 mean"
-    );
+    assert_eq!((m.rgb_max, m.rgb_mean), (0.5, 0.25), "{name}: measured 0.5 max, 0.25 mean");
     let r = run_ok(name);
     for (k, f) in r.pipe.fragments.iter().enumerate() {
         let a = &r.pipe.addr[k];
-        assert_eq!(
-            (a.alpha_f, a.beta_f, a.gamma, a.fine),
-            (128, 128, 0, 0),
-            "{name}: ({}, {})",
-            f.x,
-            f.y
-        );
-        let (ta, tb) = (
-            texel(&r.scene, f.plane as usize, 0, 0, 0),
-            texel(&r.scene, f.plane as usize, 0, 1, 0),
-        );
+        assert_eq!((a.alpha_f, a.beta_f, a.gamma, a.fine), (128, 128, 0, 0), "{name}: ({}, {})", f.x, f.y);
+        let (ta, tb) = (texel(&r.scene, f.plane as usize, 0, 0, 0), texel(&r.scene, f.plane as usize, 0, 1, 0));
         for c in 0..4 {
             let exact = (ta[c] as f64 + tb[c] as f64) / 2.0;
             let want = (exact + 0.5).floor() as u32; // round half up
-            assert_eq!(
-                r.pipe.rgbt[k][c], want,
-                "{name}: ({}, {}) channel {c}",
-                f.x, f.y
-            );
+            assert_eq!(r.pipe.rgbt[k][c], want, "{name}: ({}, {}) channel {c}", f.x, f.y);
             assert!((r.reference.samples[k].rgbt[c] - exact).abs() < 1e-9);
         }
     }

@@ -11,9 +11,9 @@ pub fn repo() -> PathBuf {
 /// Runs a command from the repository root; panics naming the tool if it cannot start.
 pub fn run(cmd: &mut Command) -> Output {
     let prog = cmd.get_program().to_string_lossy().into_owned();
-    cmd.current_dir(repo())
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run {prog}: {e} (the README test command installs verilator, iverilog and yosys)"))
+    cmd.current_dir(repo()).output().unwrap_or_else(|e| {
+        panic!("cannot run {prog}: {e} (the README test command installs verilator, iverilog and yosys)")
+    })
 }
 
 pub fn text(o: &Output) -> String {

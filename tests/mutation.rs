@@ -9,18 +9,11 @@ fn every_mutant_is_caught() {
     let list = load_mutants(&root.join("tools/mutate/mutants.json")).unwrap();
     assert!(list.len() >= 20, "the mutant list shrank to {}", list.len());
     let work = work_dir();
-    let outcomes: Vec<_> = list
-        .iter()
-        .map(|m| run_one(&root, &work, m, 20_000, 1))
-        .collect();
+    let outcomes: Vec<_> = list.iter().map(|m| run_one(&root, &work, m, 20_000, 1)).collect();
     let (caught, total) = summary(&outcomes);
     let report: Vec<String> = outcomes.iter().map(describe).collect();
     eprintln!("{}\n{caught} of {total} mutants caught", report.join("\n"));
     for o in &outcomes {
-        assert!(
-            matches!(o.verdict, Verdict::Caught { .. }),
-            "{}",
-            describe(o)
-        );
+        assert!(matches!(o.verdict, Verdict::Caught { .. }), "{}", describe(o));
     }
 }

@@ -15,7 +15,7 @@ fn yosys_synthesises_every_unit() {
     let o = run(Command::new("bash").arg("tools/synth.sh"));
     let t = text(&o);
     assert!(o.status.success(), "{t}");
-    for m in ["tex_trilinear", "tex_contour"] {
+    for m in ["tex_addr_gen", "tex_trilinear", "tex_contour"] {
         let line = t
             .lines()
             .find(|l| l.starts_with(&format!("{m} cells ")))

@@ -18,7 +18,8 @@ fn icarus(u: &str, exp: Option<&std::path::Path>) -> (u64, u64, bool) {
         .args(["-g2012", "-Wall", "-s", &format!("tb_{m}"), "-o"])
         .arg(&vvp)
         .arg(format!("rtl/tb/tb_{m}.sv"))
-        .arg(format!("rtl/{m}.v")));
+        .arg(format!("rtl/{m}.v"))
+        .args(["-y", "rtl"]));
     assert!(o.status.success(), "iverilog {m}: {}", text(&o));
     let mut c = Command::new("vvp");
     c.arg("-n").arg(&vvp);
@@ -26,8 +27,8 @@ fn icarus(u: &str, exp: Option<&std::path::Path>) -> (u64, u64, bool) {
         c.arg(format!("+exp={}", e.display()));
     }
     let o = run(&mut c);
-    let (p, f) = passed_failed(&text(&o))
-        .unwrap_or_else(|| panic!("vvp {m}: no 'N passed, N failed' line:\n{}", text(&o)));
+    let (p, f) =
+        passed_failed(&text(&o)).unwrap_or_else(|| panic!("vvp {m}: no 'N passed, N failed' line:\n{}", text(&o)));
     (p, f, o.status.success())
 }
 
@@ -35,35 +36,21 @@ fn verilator(u: &str) -> (u64, u64, bool) {
     let d = scratch(&format!("verilator_tb_{u}"));
     let m = module(u);
     let o = run(Command::new("verilator")
-        .args([
-            "--binary",
-            "-Wall",
-            "--timing",
-            "-O1",
-            "--top-module",
-            &format!("tb_{m}"),
-            "-Mdir",
-        ])
+        .args(["--binary", "-Wall", "--timing", "-O1", "--top-module", &format!("tb_{m}"), "-Mdir"])
         .arg(&d)
         .args(["-o", "tb"])
         .arg(format!("rtl/tb/tb_{m}.sv"))
-        .arg(format!("rtl/{m}.v")));
+        .arg(format!("rtl/{m}.v"))
+        .args(["-y", "rtl"]));
     assert!(o.status.success(), "verilator --binary {m}: {}", text(&o));
     let o = run(&mut Command::new(d.join("tb")));
-    let (p, f) = passed_failed(&text(&o)).unwrap_or_else(|| {
-        panic!(
-            "verilated tb {m}: no 'N passed, N failed' line:\n{}",
-            text(&o)
-        )
-    });
+    let (p, f) = passed_failed(&text(&o))
+        .unwrap_or_else(|| panic!("verilated tb {m}: no 'N passed, N failed' line:\n{}", text(&o)));
     (p, f, o.status.success())
 }
 
 fn cycles(u: &str) -> u64 {
-    VectorSet::load(&repo().join("vectors").join(u))
-        .unwrap()
-        .manifest
-        .cycles
+    VectorSet::load(&repo().join("vectors").join(u)).unwrap().manifest.cycles
 }
 
 #[test]
@@ -76,11 +63,7 @@ fn icarus_passes_committed_vectors() {
 #[test]
 fn verilator_binary_passes_committed_vectors() {
     for u in UNITS {
-        assert_eq!(
-            verilator(u),
-            (cycles(u), 0, true),
-            "{u} under Verilator --binary"
-        );
+        assert_eq!(verilator(u), (cycles(u), 0, true), "{u} under Verilator --binary");
     }
 }
 
@@ -99,10 +82,6 @@ fn testbench_fails_on_a_corrupted_expected_file() {
         let bad = dir.join("expected.hex");
         std::fs::write(&bad, lines.join("\n") + "\n").unwrap();
         let (p, f, ok) = icarus(u, Some(&bad));
-        assert_eq!(
-            (p, f, ok),
-            (cycles(u) - 1, 1, false),
-            "{u}: corrupted vectors must fail exactly one cycle"
-        );
+        assert_eq!((p, f, ok), (cycles(u) - 1, 1, false), "{u}: corrupted vectors must fail exactly one cycle");
     }
 }

@@ -8,18 +8,8 @@ fn committed_vectors_regenerate_byte_for_byte() {
         let dir = tex_tests::repo().join("vectors").join(u);
         let set = VectorSet::load(&dir).unwrap_or_else(|e| panic!("{e}"));
         let fresh = set.regenerate().unwrap();
-        assert!(
-            fresh.stimulus == set.stimulus,
-            "{u}: stimulus.hex differs from a regeneration"
-        );
-        assert!(
-            fresh.expected == set.expected,
-            "{u}: expected.hex differs from a regeneration"
-        );
-        assert_eq!(
-            fresh.manifest_json(),
-            std::fs::read_to_string(dir.join("manifest.json")).unwrap(),
-            "{u}: manifest"
-        );
+        assert!(fresh.stimulus == set.stimulus, "{u}: stimulus.hex differs from a regeneration");
+        assert!(fresh.expected == set.expected, "{u}: expected.hex differs from a regeneration");
+        assert_eq!(fresh.manifest_json(), std::fs::read_to_string(dir.join("manifest.json")).unwrap(), "{u}: manifest");
     }
 }

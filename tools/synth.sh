@@ -1,15 +1,33 @@
 #!/usr/bin/env bash
 # Synthesise every unit with Yosys (generic gates, default parameters) and print one
 # parseable line per unit:  <module> cells <N>
-# Each unit is its own Yosys run on its own file (one module per file, named after it):
-# `read_verilog rtl/<module>.v; synth -top <module>; stat`. N is the last "Number of
-# cells" that stat prints (the design-hierarchy total should a unit ever have submodules).
+# Each unit is its own Yosys run: `read_verilog rtl/<module>.v; hierarchy -libdir rtl
+# -top <module>; synth -top <module>; stat`. A unit may consist of several files: the
+# modules it instantiates are read from rtl/<submodule>.v (one module per file, named
+# after it) and kept as submodules, so N, the last "Number of cells" that stat prints,
+# is the design-hierarchy total, every instance counted.
+# The units are the rtl/*.v files whose module no other rtl/*.v file instantiates; the
+# others (e.g. the generated ROMs of tex_addr_gen) are parts of a unit, synthesised with
+# it and not reported on their own (name one explicitly to synthesise it alone).
 # Exits non-zero if any run fails.
 #
-# usage: tools/synth.sh [module ...]    (default: one unit per rtl/*.v; any directory)
+# usage: tools/synth.sh [module ...]    (default: every unit in rtl/; any directory)
 set -euo pipefail
 
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+# True when module $1 is instantiated (`<module> [#(...)] <instance> (`, at the start of
+# a line) by an rtl/*.v file other than its own.
+instantiated() {
+  local m="$1" f
+  for f in rtl/*.v; do
+    [ "$f" = "rtl/$m.v" ] && continue
+    if grep -Eq "^[[:space:]]*$m([[:space:]]+|[[:space:]]*#)([A-Za-z_\\#(]|\$)" "$f"; then
+      return 0
+    fi
+  done
+  return 1
+}
 
 if [ "$#" -gt 0 ]; then
   tops=("$@")
@@ -18,7 +36,10 @@ else
   srcs=(rtl/*.v)
   shopt -u nullglob
   tops=()
-  for f in "${srcs[@]}"; do tops+=("$(basename "$f" .v)"); done
+  for f in "${srcs[@]}"; do
+    m="$(basename "$f" .v)"
+    instantiated "$m" || tops+=("$m")
+  done
 fi
 if [ "${#tops[@]}" -eq 0 ]; then
   echo "synth: no rtl/*.v files" >&2
@@ -37,7 +58,7 @@ for top in "${tops[@]}"; do
     status=1
     continue
   fi
-  if yosys -q -l "$log" -p "read_verilog rtl/$top.v; synth -top $top; tee -q -o $stat stat" \
+  if yosys -q -l "$log" -p "read_verilog rtl/$top.v; hierarchy -libdir rtl -top $top; synth -top $top; tee -q -o $stat stat" \
        >/dev/null 2>&1; then
     cells="$(awk '/Number of cells:/ { n = $NF } END { print n }' "$stat")"
     if [ -n "$cells" ]; then

@@ -98,10 +98,7 @@ fn anchor_point(setup: &PlaneSetup, width: u32, height: u32) -> Option<[f64; 2]>
     if n == 0 {
         return None;
     }
-    let sum = setup
-        .polygon_uv
-        .iter()
-        .fold([0.0, 0.0], |a, q| [a[0] + q[0], a[1] + q[1]]);
+    let sum = setup.polygon_uv.iter().fold([0.0, 0.0], |a, q| [a[0] + q[0], a[1] + q[1]]);
     Some([sum[0] / n as f64, sum[1] / n as f64]).filter(|c| c[0].is_finite() && c[1].is_finite())
 }
 
@@ -124,13 +121,7 @@ pub fn plane_state(
     height: u32,
     tex: &PlaneTexture,
 ) -> Result<DriverPlane, DriverError> {
-    let PlaneTexture {
-        pyramid,
-        wrap,
-        contour,
-        layout,
-        base,
-    } = *tex;
+    let PlaneTexture { pyramid, wrap, contour, layout, base } = *tex;
     let base_tex = pyramid.base();
     let log2_w = base_tex.width.trailing_zeros();
     let log2_h = base_tex.height.trailing_zeros();
@@ -157,11 +148,7 @@ pub fn plane_state(
             cy2: height - 1,
             ..Default::default()
         };
-        return Ok(DriverPlane {
-            state,
-            u_shift: 0.0,
-            v_shift: 0.0,
-        });
+        return Ok(DriverPlane { state, u_shift: 0.0, v_shift: 0.0 });
     }
     let mut m = setup.m;
     // Re-anchor by whole periods so that (u, v) is near zero where the plane is nearest
@@ -177,18 +164,10 @@ pub fn plane_state(
             }
         }
     }
-    let corners = [
-        (0.0, 0.0),
-        ((width - 1) as f64, 0.0),
-        (0.0, (height - 1) as f64),
-        ((width - 1) as f64, (height - 1) as f64),
-    ];
-    let col_max = |c: usize| {
-        corners
-            .iter()
-            .map(|&(x, y)| (m[0][c] * x + m[1][c] * y + m[2][c]).abs())
-            .fold(0.0f64, f64::max)
-    };
+    let corners =
+        [(0.0, 0.0), ((width - 1) as f64, 0.0), (0.0, (height - 1) as f64), ((width - 1) as f64, (height - 1) as f64)];
+    let col_max =
+        |c: usize| corners.iter().map(|&(x, y)| (m[0][c] * x + m[1][c] * y + m[2][c]).abs()).fold(0.0f64, f64::max);
     let coef_max = |c: usize| m[0][c].abs().max(m[1][c].abs());
     let shift_for = |cols: &[usize]| -> Option<i32> {
         let acc = cols.iter().map(|&c| col_max(c)).fold(0.0f64, f64::max);
@@ -199,15 +178,12 @@ pub fn plane_state(
             None => s_acc,
         })
     };
-    let sw = shift_for(&[2])
-        .ok_or_else(|| DriverError("plane has W = 0 everywhere (edge-on)".into()))?;
+    let sw = shift_for(&[2]).ok_or_else(|| DriverError("plane has W = 0 everywhere (edge-on)".into()))?;
     let su = shift_for(&[0, 1]).unwrap_or(sw);
     let mm = cfg.mant_bits as i32;
     let uv_shift = su - sw + 2 * mm - 1;
     if !(-128..=127).contains(&uv_shift) {
-        return Err(DriverError(format!(
-            "common exponent {uv_shift} outside the 8-bit uv_shift field"
-        )));
+        return Err(DriverError(format!("common exponent {uv_shift} outside the 8-bit uv_shift field")));
     }
     let lod_exact = setup.lod_mode == LodMode::Exact;
     let f4 = (4.0 * setup.focal * setup.focal).round();
@@ -219,14 +195,11 @@ pub fn plane_state(
         )));
     }
     let l = cfg.lod_frac_bits as i32;
-    let k_real =
-        setup.l0 + 2.0 * sw as f64 + setup.lod_bias - if lod_exact { f4.log2() } else { 0.0 };
+    let k_real = setup.l0 + 2.0 * sw as f64 + setup.lod_bias - if lod_exact { f4.log2() } else { 0.0 };
     let lod_k = (k_real * 2f64.powi(l)).round() as i64;
     let kmax = 1i64 << (LODK_INT_BITS as i32 - 1 + l);
     if !(-kmax..kmax).contains(&lod_k) || !k_real.is_finite() {
-        return Err(DriverError(format!(
-            "LOD constant {k_real:.2} outside the {LODK_INT_BITS}-bit integer range"
-        )));
+        return Err(DriverError(format!("LOD constant {k_real:.2} outside the {LODK_INT_BITS}-bit integer range")));
     }
     let state = PlaneState {
         au: scaled(m[0][0], su),
@@ -252,11 +225,7 @@ pub fn plane_state(
         layout,
         level_base,
     };
-    Ok(DriverPlane {
-        state,
-        u_shift: shifts[0],
-        v_shift: shifts[1],
-    })
+    Ok(DriverPlane { state, u_shift: shifts[0], v_shift: shifts[1] })
 }
 
 /// Texel memory holding every texture of a scene, and each plane's programmed state.
@@ -269,11 +238,7 @@ pub struct ProgrammedScene {
 
 /// Lays out the scene's textures (in name order, each at a 64-texel-aligned base) and
 /// programs every plane.
-pub fn program_scene(
-    cfg: &AddrConfig,
-    scene: &LoadedScene,
-    layout: Layout,
-) -> Result<ProgrammedScene, DriverError> {
+pub fn program_scene(cfg: &AddrConfig, scene: &LoadedScene, layout: Layout) -> Result<ProgrammedScene, DriverError> {
     if scene.scene.planes.len() > 1 << cfg.plane_bits {
         return Err(DriverError(format!(
             "{} planes, the plane table holds {}",
@@ -289,19 +254,11 @@ pub fn program_scene(
         let (lw, lh) = (t.width.trailing_zeros(), t.height.trailing_zeros());
         let (lb, used) = level_layout(lw, lh, layout, base);
         if base + used > 1u64 << cfg.addr_bits.min(40) {
-            return Err(DriverError(
-                "textures do not fit the texel address space".into(),
-            ));
+            return Err(DriverError("textures do not fit the texel address space".into()));
         }
         memory.resize((base + used) as usize, [0; 4]);
         for (l, tex) in pyr.levels.iter().enumerate() {
-            let probe = PlaneState {
-                log2_w: lw,
-                log2_h: lh,
-                layout,
-                level_base: lb,
-                ..Default::default()
-            };
+            let probe = PlaneState { log2_w: lw, log2_h: lh, layout, level_base: lb, ..Default::default() };
             for y in 0..tex.height {
                 for x in 0..tex.width {
                     let a = crate::texel_address(cfg, &probe, l as u32, x, y) as usize;
@@ -335,38 +292,25 @@ pub fn program_scene(
 /// wall (mirror, linear layout) and a plane far from the texture origin.
 pub fn sample_planes(cfg: &AddrConfig) -> Vec<PlaneState> {
     use tex_scene::format::{Camera, PlaneSpec};
-    let cam = Camera {
-        width: 640,
-        height: 480,
-        fov_y_deg: 60.0,
-    };
-    let spec = |poly: Vec<[f64; 3]>,
-                u: [f64; 3],
-                v: [f64; 3],
-                a: [f64; 3],
-                s: f64,
-                wrap: [Wrap; 2],
-                contour: bool| PlaneSpec {
-        name: String::new(),
-        polygon: poly,
-        u_axis: u,
-        v_axis: v,
-        anchor: a,
-        texels_per_unit: s,
-        texture: String::new(),
-        wrap,
-        contour,
-        blend: false,
+    let cam = Camera { width: 640, height: 480, fov_y_deg: 60.0 };
+    let spec = |poly: Vec<[f64; 3]>, u: [f64; 3], v: [f64; 3], a: [f64; 3], s: f64, wrap: [Wrap; 2], contour: bool| {
+        PlaneSpec {
+            name: String::new(),
+            polygon: poly,
+            u_axis: u,
+            v_axis: v,
+            anchor: a,
+            texels_per_unit: s,
+            texture: String::new(),
+            wrap,
+            contour,
+            blend: false,
+        }
     };
     let planes = [
         (
             spec(
-                vec![
-                    [-50.0, -1.0, 0.5],
-                    [50.0, -1.0, 0.5],
-                    [50.0, -1.0, 400.0],
-                    [-50.0, -1.0, 400.0],
-                ],
+                vec![[-50.0, -1.0, 0.5], [50.0, -1.0, 0.5], [50.0, -1.0, 400.0], [-50.0, -1.0, 400.0]],
                 [1.0, 0.0, 0.0],
                 [0.0, 0.0, 1.0],
                 [0.0, -1.0, 0.0],
@@ -431,13 +375,7 @@ pub fn sample_planes(cfg: &AddrConfig) -> Vec<PlaneState> {
         let setup = PlaneSetup::new(&cam, mode, 0.0, &s);
         let tex = tex_texture::Texture::new(1 << lw, 1 << lh, [0; 4]).expect("small texture");
         let pyr = MipPyramid::build(tex).expect("power of two");
-        let tex = PlaneTexture {
-            pyramid: &pyr,
-            wrap: s.wrap,
-            contour: s.contour,
-            layout,
-            base,
-        };
+        let tex = PlaneTexture { pyramid: &pyr, wrap: s.wrap, contour: s.contour, layout, base };
         if let Ok(dp) = plane_state(cfg, &setup, cam.width, cam.height, &tex) {
             out.push(dp.state);
         }

@@ -87,37 +87,25 @@ impl AddrConfig {
             return bad(format!("coef_bits = {}: must be 8..=32", self.coef_bits));
         }
         if self.acc_bits < self.coef_bits + self.x_bits + 2 || self.acc_bits > 62 {
-            return bad(format!(
-                "acc_bits = {}: must be coef_bits + x_bits + 2 ..= 62",
-                self.acc_bits
-            ));
+            return bad(format!("acc_bits = {}: must be coef_bits + x_bits + 2 ..= 62", self.acc_bits));
         }
         if !(8..=30).contains(&self.mant_bits) {
             return bad(format!("mant_bits = {}: must be 8..=30", self.mant_bits));
         }
         if !(2..=14).contains(&self.recip_table_bits) || self.recip_table_bits >= self.mant_bits {
-            return bad(format!(
-                "recip_table_bits = {}: must be 2..=14 and < mant_bits",
-                self.recip_table_bits
-            ));
+            return bad(format!("recip_table_bits = {}: must be 2..=14 and < mant_bits", self.recip_table_bits));
         }
         if self.nr_iters > 1 {
             return bad(format!("nr_iters = {}: must be 0 or 1", self.nr_iters));
         }
         if !(2..=12).contains(&self.log_table_bits) {
-            return bad(format!(
-                "log_table_bits = {}: must be 2..=12",
-                self.log_table_bits
-            ));
+            return bad(format!("log_table_bits = {}: must be 2..=12", self.log_table_bits));
         }
         if !(1..=12).contains(&self.weight_bits) || !(1..=12).contains(&self.lod_frac_bits) {
             return bad("weight_bits and lod_frac_bits must be 1..=12".into());
         }
         if !(3..=8).contains(&self.lod_int_bits) {
-            return bad(format!(
-                "lod_int_bits = {}: must be 3..=8",
-                self.lod_int_bits
-            ));
+            return bad(format!("lod_int_bits = {}: must be 3..=8", self.lod_int_bits));
         }
         if !(1..=6).contains(&self.plane_bits) || !(16..=32).contains(&self.addr_bits) {
             return bad("plane_bits must be 1..=6 and addr_bits 16..=32".into());
@@ -266,18 +254,11 @@ pub struct S1 {
 pub fn s1(cfg: &AddrConfig, p: &PlaneState, x: u32, y: u32) -> S1 {
     let x = (x as u64 & mask(cfg.x_bits)) as i128;
     let y = (y as u64 & mask(cfg.x_bits)) as i128;
-    let lin = |a: i64, b: i64, c: i64| {
-        sext(a as i128 * x + b as i128 * y + c as i128, cfg.acc_bits) as i64
-    };
+    let lin = |a: i64, b: i64, c: i64| sext(a as i128 * x + b as i128 * y + c as i128, cfg.acc_bits) as i64;
     let dx = 2 * x - p.cx2 as i128;
     let dy = 2 * y - p.cy2 as i128;
     let s = ((dx * dx + dy * dy + p.f4 as i128) as u128 & mask(cfg.s_bits()) as u128) as u64;
-    S1 {
-        acc_u: lin(p.au, p.bu, p.cu),
-        acc_v: lin(p.av, p.bv, p.cv),
-        acc_w: lin(p.aw, p.bw, p.cw),
-        s,
-    }
+    S1 { acc_u: lin(p.au, p.bu, p.cu), acc_v: lin(p.av, p.bv, p.cv), acc_w: lin(p.aw, p.bw, p.cw), s }
 }
 
 /// `LOG2(z)` for `z >= 1`: leading-one position and a table of the fraction, with
@@ -287,11 +268,7 @@ pub fn log2_fixed(cfg: &AddrConfig, z: u128) -> i64 {
     let e = msb(z);
     let t = cfg.log_table_bits;
     // The t bits below the leading one (zeros shifted in when e < t).
-    let idx = if e >= t {
-        (z >> (e - t)) as u64 & mask(t)
-    } else {
-        ((z << (t - e)) as u64) & mask(t)
-    };
+    let idx = if e >= t { (z >> (e - t)) as u64 & mask(t) } else { ((z << (t - e)) as u64) & mask(t) };
     ((e as i64) << cfg.lod_frac_bits) + tables::log2_entry(cfg, idx as u32) as i64
 }
 
@@ -316,11 +293,7 @@ pub fn s2(cfg: &AddrConfig, p: &PlaneState, a: &S1) -> S2 {
     let w = a.acc_w.max(1) as u128;
     let e = msb(w);
     let mm = cfg.mant_bits;
-    let m = if e >= mm - 1 {
-        (w >> (e - (mm - 1))) as u32
-    } else {
-        (w << (mm - 1 - e)) as u32
-    };
+    let m = if e >= mm - 1 { (w >> (e - (mm - 1))) as u32 } else { (w << (mm - 1 - e)) as u32 };
     let idx = (m >> (mm - 1 - cfg.recip_table_bits)) & mask(cfg.recip_table_bits) as u32;
     let r0 = tables::recip_entry(cfg, idx);
     let mut lod = p.lod_k - 2 * log2_fixed(cfg, w);
@@ -363,37 +336,16 @@ pub fn newton(cfg: &AddrConfig, m: u32, r0: u32) -> u32 {
 
 /// Stage 3: reciprocal refinement and level selection.
 pub fn s3(cfg: &AddrConfig, p: &PlaneState, b: &S2) -> S3 {
-    let r = if cfg.nr_iters == 1 {
-        newton(cfg, b.m, b.r0)
-    } else {
-        b.r0
-    };
+    let r = if cfg.nr_iters == 1 { newton(cfg, b.m, b.r0) } else { b.r0 };
     let l = cfg.lod_frac_bits;
     let last = p.last_level();
     let mag = b.lod_raw < 0;
     let int = b.lod_raw >> l;
-    let fine = if mag {
-        0
-    } else {
-        (int as u64).min(last as u64) as u32
-    };
+    let fine = if mag { 0 } else { (int as u64).min(last as u64) as u32 };
     let coarse = (fine + 1).min(last);
-    let gamma = if mag || fine >= last {
-        0
-    } else {
-        (b.lod_raw as u64 & mask(l)) as u32
-    };
+    let gamma = if mag || fine >= last { 0 } else { (b.lod_raw as u64 & mask(l)) as u32 };
     let lod = (sat(b.lod_raw as i128, cfg.lod_bits()) as u64 & mask(cfg.lod_bits())) as u32;
-    S3 {
-        acc_u: b.acc_u,
-        acc_v: b.acc_v,
-        r,
-        p: b.p,
-        fine,
-        coarse,
-        gamma,
-        lod,
-    }
+    S3 { acc_u: b.acc_u, acc_v: b.acc_v, r, p: b.p, fine, coarse, gamma, lod }
 }
 
 /// Stage 4 output: the block-floating-point pair (`pu`, `pv` share the exponent `p`).
@@ -486,12 +438,7 @@ fn level_quad(cfg: &AddrConfig, p: &PlaneState, d: &S4, level: u32) -> LevelQuad
     };
     let (iu, alpha) = axis(d.pu, p.log2_w, p.wrap_u);
     let (iv, beta) = axis(d.pv, p.log2_h, p.wrap_v);
-    LevelQuad {
-        iu,
-        iv,
-        alpha,
-        beta,
-    }
+    LevelQuad { iu, iv, alpha, beta }
 }
 
 /// Stage 5: the paper's four numbers per coordinate (fine and coarse integer and
@@ -502,10 +449,7 @@ pub fn s5(cfg: &AddrConfig, p: &PlaneState, d: &S4) -> S5 {
         coarse: d.coarse,
         gamma: d.gamma,
         lod: d.lod,
-        q: [
-            level_quad(cfg, p, d, d.fine),
-            level_quad(cfg, p, d, d.coarse),
-        ],
+        q: [level_quad(cfg, p, d, d.fine), level_quad(cfg, p, d, d.coarse)],
     }
 }
 
@@ -543,10 +487,7 @@ pub struct AddrOut {
 /// Stage 6: the eight addresses.
 pub fn s6(cfg: &AddrConfig, p: &PlaneState, e: &S5) -> AddrOut {
     let mut addr = [0u32; 8];
-    for (lvl, (level, q)) in [(e.fine, &e.q[0]), (e.coarse, &e.q[1])]
-        .into_iter()
-        .enumerate()
-    {
+    for (lvl, (level, q)) in [(e.fine, &e.q[0]), (e.coarse, &e.q[1])].into_iter().enumerate() {
         for dv in 0..2 {
             for du in 0..2 {
                 addr[lvl * 4 + dv * 2 + du] = texel_address(cfg, p, level, q.iu[du], q.iv[dv]);
@@ -583,11 +524,7 @@ pub fn addr_gen_probe(cfg: &AddrConfig, p: &PlaneState, x: u32, y: u32) -> (Addr
     let c = s3(cfg, p, &b);
     let d = s4(cfg, &c);
     let sh = level_shift(cfg, p, &d, d.fine);
-    let probe = Probe {
-        val_u: level_coord(cfg, d.pu, sh),
-        val_v: level_coord(cfg, d.pv, sh),
-        lod_raw: b.lod_raw,
-    };
+    let probe = Probe { val_u: level_coord(cfg, d.pu, sh), val_v: level_coord(cfg, d.pv, sh), lod_raw: b.lod_raw };
     let e = s5(cfg, p, &d);
     (s6(cfg, p, &e), probe)
 }

@@ -29,14 +29,9 @@ fn rom(name: &str, what: &str, idx_bits: u32, out_bits: u32, entry: impl Fn(u32)
         out_bits - 1
     );
     for k in 0..(1u32 << idx_bits) {
-        s.push_str(&format!(
-            "      {idx_bits}'d{k}: val_o = {out_bits}'d{};\n",
-            entry(k)
-        ));
+        s.push_str(&format!("      {idx_bits}'d{k}: val_o = {out_bits}'d{};\n", entry(k)));
     }
-    s.push_str(&format!(
-        "      default: val_o = {out_bits}'d0;\n    endcase\n  end\nendmodule\n"
-    ));
+    s.push_str(&format!("      default: val_o = {out_bits}'d0;\n    endcase\n  end\nendmodule\n"));
     s
 }
 

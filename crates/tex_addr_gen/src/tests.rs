@@ -16,21 +16,10 @@ fn pyramid(lw: u32, lh: u32) -> MipPyramid {
 }
 
 fn cam() -> Camera {
-    Camera {
-        width: 640,
-        height: 480,
-        fov_y_deg: 60.0,
-    }
+    Camera { width: 640, height: 480, fov_y_deg: 60.0 }
 }
 
-fn plane(
-    poly: Vec<[f64; 3]>,
-    u: [f64; 3],
-    v: [f64; 3],
-    a: [f64; 3],
-    s: f64,
-    wrap: [Wrap; 2],
-) -> PlaneSpec {
+fn plane(poly: Vec<[f64; 3]>, u: [f64; 3], v: [f64; 3], a: [f64; 3], s: f64, wrap: [Wrap; 2]) -> PlaneSpec {
     PlaneSpec {
         name: String::new(),
         polygon: poly,
@@ -65,26 +54,15 @@ fn log2_and_reciprocal_are_accurate() {
         let got = log2_fixed(&c, z) as f64 / 256.0;
         let err = (got - (z as f64).log2()).abs();
         // Midpoint table of 2^8 entries: slope 1/ln2 times half a step, plus output rounding.
-        assert!(
-            err <= std::f64::consts::LOG2_E / 512.0 + 1.0 / 512.0 + 1e-12,
-            "log2({z}): {got} err {err}"
-        );
+        assert!(err <= std::f64::consts::LOG2_E / 512.0 + 1.0 / 512.0 + 1e-12, "log2({z}): {got} err {err}");
     }
     let mm = c.mant_bits;
-    for m in [
-        1u32 << (mm - 1),
-        (1 << (mm - 1)) + 12345,
-        (1 << mm) - 1,
-        0xabcdef,
-    ] {
+    for m in [1u32 << (mm - 1), (1 << (mm - 1)) + 12345, (1 << mm) - 1, 0xabcdef] {
         let idx = (m >> (mm - 1 - c.recip_table_bits)) & ((1 << c.recip_table_bits) - 1);
         let r = newton(&c, m, tables::recip_entry(&c, idx));
         let exact = 2f64.powi(2 * mm as i32 - 1) / m as f64;
         assert!(r as f64 <= exact + 1e-9, "NR overshoots");
-        assert!(
-            (exact - r as f64) / exact < 2f64.powi(-20),
-            "m = {m:#x}: r = {r}, exact {exact}"
-        );
+        assert!((exact - r as f64) / exact < 2f64.powi(-20), "m = {m:#x}: r = {r}, exact {exact}");
     }
 }
 
@@ -98,10 +76,7 @@ fn level_coordinate_rounds_half_up_and_saturates() {
     assert_eq!(level_coord(&c, 5, 0), (1i128 << 39) - 1);
     assert_eq!(level_coord(&c, -5, -3), -(1i128 << 39));
     // Beyond P_BITS the value no longer changes.
-    assert_eq!(
-        level_coord(&c, 123, 200),
-        level_coord(&c, 123, c.p_bits() as i32)
-    );
+    assert_eq!(level_coord(&c, 123, 200), level_coord(&c, 123, c.p_bits() as i32));
     assert_eq!(level_coord(&c, 123, 200), -128);
 }
 
@@ -110,11 +85,7 @@ fn plane_words_round_trip() {
     for p in sample_planes(&cfg()) {
         assert_eq!(decode_plane(&cfg(), &encode_plane(&p)), p);
     }
-    assert_eq!(
-        sample_planes(&cfg()).len(),
-        4,
-        "every sample plane must program"
-    );
+    assert_eq!(sample_planes(&cfg()).len(), 4, "every sample plane must program");
 }
 
 #[test]
@@ -124,13 +95,7 @@ fn tiled_layout_reduces_to_the_plain_tiled_address() {
     assert_eq!(lb[0], 64);
     // Level 0 is 32x16 texels = 4x2 tiles of 64.
     assert_eq!(lb[1], 64 + 8 * 64);
-    let p = PlaneState {
-        log2_w: 5,
-        log2_h: 4,
-        layout: Layout::Tiled,
-        level_base: lb,
-        ..Default::default()
-    };
+    let p = PlaneState { log2_w: 5, log2_h: 4, layout: Layout::Tiled, level_base: lb, ..Default::default() };
     // Texel (9, 10): tile (1, 1) = tile 1*4 + 1 = 5, in-tile (1, 2) = 2*8 + 1.
     assert_eq!(texel_address(&c, &p, 0, 9, 10), 64 + 5 * 64 + 17);
     // Every texel of every level has its own address inside the texture's region.
@@ -146,21 +111,13 @@ fn tiled_layout_reduces_to_the_plain_tiled_address() {
     }
     // A 2x2 footprint touches four different banks.
     let bank = |a: u32| ((a >> 3) & 1) * 2 + (a & 1);
-    let banks: std::collections::HashSet<u32> = [(4, 6), (5, 6), (4, 7), (5, 7)]
-        .iter()
-        .map(|&(x, y)| bank(texel_address(&c, &p, 0, x, y) - 64))
-        .collect();
+    let banks: std::collections::HashSet<u32> =
+        [(4, 6), (5, 6), (4, 7), (5, 7)].iter().map(|&(x, y)| bank(texel_address(&c, &p, 0, x, y) - 64)).collect();
     assert_eq!(banks.len(), 4);
 }
 
 /// f64 level coordinate of pixel (i, j) on `setup` after the driver's re-anchoring.
-fn ref_coord(
-    setup: &PlaneSetup,
-    dp: &driver::DriverPlane,
-    i: u32,
-    j: u32,
-    level: u32,
-) -> Option<(f64, f64, f64)> {
+fn ref_coord(setup: &PlaneSetup, dp: &driver::DriverPlane, i: u32, j: u32, level: u32) -> Option<(f64, f64, f64)> {
     let [uw, vw, w] = setup.uvw(i as f64, j as f64);
     if w <= 0.0 {
         return None;
@@ -170,11 +127,7 @@ fn ref_coord(
         return None;
     }
     let l = 2f64.powi(level as i32);
-    Some((
-        (u - dp.u_shift) / l - 0.5,
-        (v - dp.v_shift) / l - 0.5,
-        setup.lod(i as f64, j as f64, w),
-    ))
+    Some(((u - dp.u_shift) / l - 0.5, (v - dp.v_shift) / l - 0.5, setup.lod(i as f64, j as f64, w)))
 }
 
 fn tilted_floor() -> PlaneSpec {
@@ -202,12 +155,7 @@ fn fixed_point_coordinates_and_lod_meet_the_targets_on_a_floor_and_a_tilted_plan
         // so W spans more than 2^16 on pixel centres.
         tilted_floor(),
         plane(
-            vec![
-                [-50.0, -1.0, 0.5],
-                [50.0, -1.0, 0.5],
-                [50.0, -1.0, 400.0],
-                [-50.0, -1.0, 400.0],
-            ],
+            vec![[-50.0, -1.0, 0.5], [50.0, -1.0, 0.5], [50.0, -1.0, 400.0], [-50.0, -1.0, 400.0]],
             [1.0, 0.0, 0.0],
             [0.0, 0.0, 1.0],
             [0.0, -1.0, 0.0],
@@ -215,12 +163,7 @@ fn fixed_point_coordinates_and_lod_meet_the_targets_on_a_floor_and_a_tilted_plan
             [Wrap::Repeat; 2],
         ),
         plane(
-            vec![
-                [-3.0, -2.0, 4.0],
-                [3.0, -2.0, 8.0],
-                [3.0, 2.0, 8.0],
-                [-3.0, 2.0, 4.0],
-            ],
+            vec![[-3.0, -2.0, 4.0], [3.0, -2.0, 8.0], [3.0, 2.0, 8.0], [-3.0, 2.0, 4.0]],
             [0.8320502943378437, 0.0, 0.5547001962252291],
             [0.0, 1.0, 0.0],
             [0.0, 0.0, 6.0],
@@ -232,13 +175,7 @@ fn fixed_point_coordinates_and_lod_meet_the_targets_on_a_floor_and_a_tilted_plan
         for mode in [LodMode::Exact, LodMode::Z2] {
             let setup = PlaneSetup::new(&cam(), mode, 0.0, spec);
             let pyr = pyramid(8, 8);
-            let tex = PlaneTexture {
-                pyramid: &pyr,
-                wrap: spec.wrap,
-                contour: false,
-                layout: Layout::Tiled,
-                base: 0,
-            };
+            let tex = PlaneTexture { pyramid: &pyr, wrap: spec.wrap, contour: false, layout: Layout::Tiled, base: 0 };
             let dp = plane_state(&c, &setup, 640, 480, &tex).unwrap();
             let (mut worst_c, mut worst_l, mut n) = (0.0f64, 0.0f64, 0);
             let (mut wmin, mut wmax) = (f64::INFINITY, 0.0f64);
@@ -250,9 +187,7 @@ fn fixed_point_coordinates_and_lod_meet_the_targets_on_a_floor_and_a_tilted_plan
                     };
                     let w = setup.uvw(i as f64, j as f64)[2];
                     (wmin, wmax) = (wmin.min(w), wmax.max(w));
-                    let e = (probe.val_u as f64 / 256.0 - ur)
-                        .abs()
-                        .max((probe.val_v as f64 / 256.0 - vr).abs());
+                    let e = (probe.val_u as f64 / 256.0 - ur).abs().max((probe.val_v as f64 / 256.0 - vr).abs());
                     worst_c = worst_c.max(e);
                     worst_l = worst_l.max((probe.lod_raw as f64 / 256.0 - lod).abs());
                     n += 1;
@@ -263,14 +198,8 @@ fn fixed_point_coordinates_and_lod_meet_the_targets_on_a_floor_and_a_tilted_plan
             if k == 0 {
                 assert!(wmax / wmin >= 65536.0, "W range only {}", wmax / wmin);
             }
-            assert!(
-                worst_c <= 1.0 / 256.0,
-                "plane {k} {mode:?}: coordinate error {worst_c} texel"
-            );
-            assert!(
-                worst_l <= 1.0 / 64.0,
-                "plane {k} {mode:?}: LOD error {worst_l}"
-            );
+            assert!(worst_c <= 1.0 / 256.0, "plane {k} {mode:?}: coordinate error {worst_c} texel");
+            assert!(worst_l <= 1.0 / 64.0, "plane {k} {mode:?}: LOD error {worst_l}");
         }
     }
 }

@@ -2,8 +2,7 @@
 //! its configuration port (docs/ARCHITECTURE.md section 10).
 
 use crate::{
-    s1, s2, s3, s4, s5, s6, AddrConfig, AddrOut, Layout, PlaneState, WrapMode, LEVELS, PLANE_WORDS,
-    S1, S2, S3, S4, S5,
+    s1, s2, s3, s4, s5, s6, AddrConfig, AddrOut, Layout, PlaneState, WrapMode, LEVELS, PLANE_WORDS, S1, S2, S3, S4, S5,
 };
 use tex_sim::{stage_enables, Bits, PortDef, SplitMix64, Stimulus, Unit};
 
@@ -64,11 +63,7 @@ pub fn decode_plane(cfg: &AddrConfig, w: &[u32; PLANE_WORDS]) -> PlaneState {
         wrap_v: WrapMode::from_code(d >> 18),
         contour: (d >> 20) & 1 == 1,
         lod_exact: (d >> 21) & 1 == 1,
-        layout: if (d >> 22) & 1 == 1 {
-            Layout::Linear
-        } else {
-            Layout::Tiled
-        },
+        layout: if (d >> 22) & 1 == 1 { Layout::Linear } else { Layout::Tiled },
         f4: c64(14) & ((1u64 << (cfg.s_bits())) - 1),
         cx2: w[16] & 0xffff,
         cy2: w[16] >> 16,
@@ -159,14 +154,7 @@ impl AddrGenUnit {
 
     fn enables(&self, out_ready: bool) -> [bool; 6] {
         stage_enables(
-            [
-                self.st1.valid,
-                self.st2.valid,
-                self.st3.valid,
-                self.st4.valid,
-                self.st5.valid,
-                self.st6.valid,
-            ],
+            [self.st1.valid, self.st2.valid, self.st3.valid, self.st4.valid, self.st5.valid, self.st6.valid],
             out_ready,
         )
     }
@@ -204,11 +192,7 @@ impl Unit for AddrGenUnit {
             PortDef::input("tag_i", c.tag_bits, "side band carried to tag_o"),
             PortDef::output("out_valid_o", 1, "addresses are offered"),
             PortDef::input("out_ready_i", 1, "the consumer accepts this cycle"),
-            PortDef::output(
-                "addr_o",
-                8 * c.addr_bits,
-                "texel addresses: fine t00,t10,t01,t11 then coarse",
-            ),
+            PortDef::output("addr_o", 8 * c.addr_bits, "texel addresses: fine t00,t10,t01,t11 then coarse"),
             PortDef::output("alpha_f_o", c.weight_bits, "fine u fraction"),
             PortDef::output("beta_f_o", c.weight_bits, "fine v fraction"),
             PortDef::output("alpha_c_o", c.weight_bits, "coarse u fraction"),
@@ -230,12 +214,7 @@ impl Unit for AddrGenUnit {
 
     fn eval(&self, i: &AddrGenIn) -> AddrGenOut {
         let en = self.enables(i.out_ready);
-        AddrGenOut {
-            in_ready: en[0],
-            out_valid: self.st6.valid,
-            out: self.st6.d,
-            tag: self.st6.tag,
-        }
+        AddrGenOut { in_ready: en[0], out_valid: self.st6.valid, out: self.st6.d, tag: self.st6.tag }
     }
 
     fn tick(&mut self, i: &AddrGenIn) {
@@ -243,59 +222,29 @@ impl Unit for AddrGenUnit {
         let c = self.cfg;
         if en[5] {
             let s = &self.st5;
-            self.st6 = Stage {
-                valid: s.valid,
-                plane: s.plane,
-                tag: s.tag,
-                d: s6(&c, self.plane(s.plane), &s.d),
-            };
+            self.st6 = Stage { valid: s.valid, plane: s.plane, tag: s.tag, d: s6(&c, self.plane(s.plane), &s.d) };
         }
         if en[4] {
             let s = &self.st4;
-            self.st5 = Stage {
-                valid: s.valid,
-                plane: s.plane,
-                tag: s.tag,
-                d: s5(&c, self.plane(s.plane), &s.d),
-            };
+            self.st5 = Stage { valid: s.valid, plane: s.plane, tag: s.tag, d: s5(&c, self.plane(s.plane), &s.d) };
         }
         if en[3] {
             let s = &self.st3;
-            self.st4 = Stage {
-                valid: s.valid,
-                plane: s.plane,
-                tag: s.tag,
-                d: s4(&c, &s.d),
-            };
+            self.st4 = Stage { valid: s.valid, plane: s.plane, tag: s.tag, d: s4(&c, &s.d) };
         }
         if en[2] {
             let s = &self.st2;
-            self.st3 = Stage {
-                valid: s.valid,
-                plane: s.plane,
-                tag: s.tag,
-                d: s3(&c, self.plane(s.plane), &s.d),
-            };
+            self.st3 = Stage { valid: s.valid, plane: s.plane, tag: s.tag, d: s3(&c, self.plane(s.plane), &s.d) };
         }
         if en[1] {
             let s = &self.st1;
-            self.st2 = Stage {
-                valid: s.valid,
-                plane: s.plane,
-                tag: s.tag,
-                d: s2(&c, self.plane(s.plane), &s.d),
-            };
+            self.st2 = Stage { valid: s.valid, plane: s.plane, tag: s.tag, d: s2(&c, self.plane(s.plane), &s.d) };
         }
         if en[0] {
             let f = i.frag;
             let plane = f.plane & ((1 << c.plane_bits) - 1);
             let tag = f.tag & ((1u64 << c.tag_bits) - 1) as u32;
-            self.st1 = Stage {
-                valid: i.in_valid,
-                plane,
-                tag,
-                d: s1(&c, self.plane(plane), f.x, f.y),
-            };
+            self.st1 = Stage { valid: i.in_valid, plane, tag, d: s1(&c, self.plane(plane), f.x, f.y) };
         }
         // The table write lands at the same edge, after every stage has read the old
         // contents.
@@ -356,10 +305,7 @@ impl Unit for AddrGenUnit {
             if k < 6 {
                 r.push((format!("s{k}_plane_q"), Bits::from_u64(pb, plane as u64)));
             }
-            r.push((
-                format!("s{k}_tag_q"),
-                Bits::from_u64(c.tag_bits, tag as u64),
-            ));
+            r.push((format!("s{k}_tag_q"), Bits::from_u64(c.tag_bits, tag as u64)));
         };
         let s = &self.st1;
         common(1, s.valid, s.plane, s.tag, &mut r);
@@ -374,10 +320,7 @@ impl Unit for AddrGenUnit {
         r.push(("s2_m_q".into(), bits(c.mant_bits, s.d.m as i128)));
         r.push(("s2_r0_q".into(), bits(c.mant_bits, s.d.r0 as i128)));
         r.push(("s2_p_q".into(), bits(8, s.d.p as i128)));
-        r.push((
-            "s2_lod_raw_q".into(),
-            bits(c.lodr_bits(), s.d.lod_raw as i128),
-        ));
+        r.push(("s2_lod_raw_q".into(), bits(c.lodr_bits(), s.d.lod_raw as i128)));
         let s = &self.st3;
         common(3, s.valid, s.plane, s.tag, &mut r);
         r.push(("s3_acc_u_q".into(), bits(ab, s.d.acc_u as i128)));
@@ -386,10 +329,7 @@ impl Unit for AddrGenUnit {
         r.push(("s3_p_q".into(), bits(8, s.d.p as i128)));
         r.push(("s3_fine_q".into(), bits(4, s.d.fine as i128)));
         r.push(("s3_coarse_q".into(), bits(4, s.d.coarse as i128)));
-        r.push((
-            "s3_gamma_q".into(),
-            bits(c.lod_frac_bits, s.d.gamma as i128),
-        ));
+        r.push(("s3_gamma_q".into(), bits(c.lod_frac_bits, s.d.gamma as i128)));
         r.push(("s3_lod_q".into(), bits(c.lod_bits(), s.d.lod as i128)));
         let s = &self.st4;
         common(4, s.valid, s.plane, s.tag, &mut r);
@@ -398,54 +338,31 @@ impl Unit for AddrGenUnit {
         r.push(("s4_p_q".into(), bits(8, s.d.p as i128)));
         r.push(("s4_fine_q".into(), bits(4, s.d.fine as i128)));
         r.push(("s4_coarse_q".into(), bits(4, s.d.coarse as i128)));
-        r.push((
-            "s4_gamma_q".into(),
-            bits(c.lod_frac_bits, s.d.gamma as i128),
-        ));
+        r.push(("s4_gamma_q".into(), bits(c.lod_frac_bits, s.d.gamma as i128)));
         r.push(("s4_lod_q".into(), bits(c.lod_bits(), s.d.lod as i128)));
         let s = &self.st5;
         common(5, s.valid, s.plane, s.tag, &mut r);
         r.push(("s5_fine_q".into(), bits(4, s.d.fine as i128)));
         r.push(("s5_coarse_q".into(), bits(4, s.d.coarse as i128)));
-        r.push((
-            "s5_gamma_q".into(),
-            bits(c.lod_frac_bits, s.d.gamma as i128),
-        ));
+        r.push(("s5_gamma_q".into(), bits(c.lod_frac_bits, s.d.gamma as i128)));
         r.push(("s5_lod_q".into(), bits(c.lod_bits(), s.d.lod as i128)));
         let idx = |a: [u32; 2], b: [u32; 2]| {
             let v = [a[0], a[1], b[0], b[1]];
-            let mut x = Bits::zero(56);
+            let mut x = Bits::zero(60);
             for (k, e) in v.iter().enumerate() {
-                x.set_field(k as u32 * 14, 14, *e as u64);
+                x.set_field(k as u32 * 15, 15, *e as u64);
             }
             x
         };
         r.push(("s5_iu_q".into(), idx(s.d.q[0].iu, s.d.q[1].iu)));
         r.push(("s5_iv_q".into(), idx(s.d.q[0].iv, s.d.q[1].iv)));
-        r.push((
-            "s5_alpha_f_q".into(),
-            bits(c.weight_bits, s.d.q[0].alpha as i128),
-        ));
-        r.push((
-            "s5_beta_f_q".into(),
-            bits(c.weight_bits, s.d.q[0].beta as i128),
-        ));
-        r.push((
-            "s5_alpha_c_q".into(),
-            bits(c.weight_bits, s.d.q[1].alpha as i128),
-        ));
-        r.push((
-            "s5_beta_c_q".into(),
-            bits(c.weight_bits, s.d.q[1].beta as i128),
-        ));
+        r.push(("s5_alpha_f_q".into(), bits(c.weight_bits, s.d.q[0].alpha as i128)));
+        r.push(("s5_beta_f_q".into(), bits(c.weight_bits, s.d.q[0].beta as i128)));
+        r.push(("s5_alpha_c_q".into(), bits(c.weight_bits, s.d.q[1].alpha as i128)));
+        r.push(("s5_beta_c_q".into(), bits(c.weight_bits, s.d.q[1].beta as i128)));
         let s = &self.st6;
         common(6, s.valid, s.plane, s.tag, &mut r);
-        let o = self.output_ports(&AddrGenOut {
-            in_ready: false,
-            out_valid: false,
-            out: s.d,
-            tag: 0,
-        });
+        let o = self.output_ports(&AddrGenOut { in_ready: false, out_valid: false, out: s.d, tag: 0 });
         let names = [
             "s6_addr_q",
             "s6_alpha_f_q",
@@ -497,13 +414,7 @@ impl RandomStimulus {
                 program.push(((p << 6) | k as u32, *w));
             }
         }
-        RandomStimulus {
-            cfg,
-            rng,
-            drv: tex_sim::stim::Driver::new(seed, 1000),
-            program,
-            cycle: 0,
-        }
+        RandomStimulus { cfg, rng, drv: tex_sim::stim::Driver::new(seed, 1000), program, cycle: 0 }
     }
 }
 
@@ -536,19 +447,28 @@ impl Stimulus<AddrGenUnit> for RandomStimulus {
             tag: r.bits(c.tag_bits) as u32,
         });
         // Late writes go to the last plane only (random words), so the realistic planes
-        // stay intact; fragments of that plane see its words change under them.
-        let late = self.rng.chance(1);
-        let (ca, cd) = if late {
-            let plane = (1u32 << c.plane_bits) - 1;
-            (
-                plane << 6 | self.rng.below(64) as u32,
-                self.rng.next_u64() as u32,
-            )
+        // stay intact; fragments of that plane see its words change under them. Half of
+        // them hit the descriptor, LOD and W words with values biased to the corners
+        // (log2 = 15, tiny or zero W, s = 0) that uniform words would rarely reach.
+        let late = self.rng.chance(2);
+        let plane = (1u32 << c.plane_bits) - 1;
+        let (ca, cd) = if late && self.rng.chance(50) {
+            let r = &mut self.rng;
+            match r.below(6) {
+                0 => (
+                    plane << 6 | 13,
+                    (r.next_u64() as u32 & !0xff00) | (r.below(16) as u32) << 8 | (r.below(16) as u32) << 12,
+                ),
+                1 => (plane << 6 | 13, r.next_u64() as u32 | 0xff00),
+                2 => (plane << 6 | (4 + r.below(2) as u32), r.below(4) as u32),
+                3 => (plane << 6 | (10 + r.below(2) as u32), if r.chance(50) { 0 } else { r.below(1 << 12) as u32 }),
+                4 => (plane << 6 | (14 + r.below(3) as u32), 0),
+                _ => (plane << 6 | 12, r.next_u64() as u32),
+            }
+        } else if late {
+            (plane << 6 | self.rng.below(64) as u32, self.rng.next_u64() as u32)
         } else {
-            (
-                self.rng.bits(c.plane_bits + 6) as u32,
-                self.rng.next_u64() as u32,
-            )
+            (self.rng.bits(c.plane_bits + 6) as u32, self.rng.next_u64() as u32)
         };
         AddrGenIn {
             cfg_valid: late,

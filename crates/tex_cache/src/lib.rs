@@ -84,10 +84,7 @@ impl StackDistance {
 
     /// Records `refs` references in advance: the tree is sized once.
     pub fn with_capacity(refs: usize) -> Self {
-        StackDistance {
-            tree: vec![0; refs],
-            ..Default::default()
-        }
+        StackDistance { tree: vec![0; refs], ..Default::default() }
     }
 
     pub fn access(&mut self, line: u64) {

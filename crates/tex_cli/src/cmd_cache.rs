@@ -4,32 +4,20 @@
 use anyhow::{anyhow, Context, Result};
 use std::path::Path;
 use std::time::Instant;
-use tex_cache::{
-    fragment_lines, fragment_reads, lru_misses, write_din, StackDistance, LINE_TEXELS, TEXEL_BYTES,
-};
+use tex_cache::{fragment_lines, fragment_reads, lru_misses, write_din, StackDistance, LINE_TEXELS, TEXEL_BYTES};
 use tex_func::pipeline::{render, PipeConfig};
 use tex_scene::Scene;
 
 pub fn cache(scene_path: &Path, din: Option<&Path>, compare: bool) -> Result<()> {
     let scene = Scene::load(scene_path)?;
-    let pipe = render(&scene, &PipeConfig::default())
-        .map_err(|e| anyhow!("{}: {e}", scene_path.display()))?;
+    let pipe = render(&scene, &PipeConfig::default()).map_err(|e| anyhow!("{}: {e}", scene_path.display()))?;
     let frags = pipe.addr.len() as u64;
-    let reads: u64 = pipe
-        .addr
-        .iter()
-        .map(|a| fragment_reads(a).count() as u64)
-        .sum();
+    let reads: u64 = pipe.addr.iter().map(|a| fragment_reads(a).count() as u64).sum();
     if let Some(p) = din {
-        let f =
-            std::fs::File::create(p).with_context(|| format!("{}: cannot create", p.display()))?;
+        let f = std::fs::File::create(p).with_context(|| format!("{}: cannot create", p.display()))?;
         let mut w = std::io::BufWriter::new(f);
-        let n = write_din(&mut w, &pipe.addr)
-            .with_context(|| format!("{}: cannot write", p.display()))?;
-        println!(
-            "{}: {n} texel reads in Dinero IV din format (label 0, byte address)",
-            p.display()
-        );
+        let n = write_din(&mut w, &pipe.addr).with_context(|| format!("{}: cannot write", p.display()))?;
+        println!("{}: {n} texel reads in Dinero IV din format (label 0, byte address)", p.display());
     }
     let lines: Vec<u64> = pipe.addr.iter().flat_map(fragment_lines).collect();
     let t0 = Instant::now();
@@ -74,10 +62,7 @@ pub fn cache(scene_path: &Path, din: Option<&Path>, compare: bool) -> Result<()>
             let n = (kb * 1024 / line_bytes) as usize;
             let m = lru_misses(&lines, n);
             if m != sd.misses(n) {
-                return Err(anyhow!(
-                    "one-pass and separate LRU runs disagree at {kb} KB: {} vs {m}",
-                    sd.misses(n)
-                ));
+                return Err(anyhow!("one-pass and separate LRU runs disagree at {kb} KB: {} vs {m}", sd.misses(n)));
             }
         }
         let separate = t1.elapsed().as_secs_f64();

@@ -35,15 +35,8 @@ pub fn render(scene: &Path, out: &Path, lod: Option<&str>, contour: &str) -> Res
     if let Some(d) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         mkdir(d)?;
     }
-    img.save_png(out)
-        .map_err(|e| anyhow!("{}: {e}", out.display()))?;
-    println!(
-        "{}: {}x{}, {} fragments",
-        out.display(),
-        img.width,
-        img.height,
-        img.fragments.len()
-    );
+    img.save_png(out).map_err(|e| anyhow!("{}: {e}", out.display()))?;
+    println!("{}: {}x{}, {} fragments", out.display(), img.width, img.height, img.fragments.len());
     Ok(())
 }
 
@@ -78,33 +71,22 @@ pub fn run(scene: &Path, out_dir: &Path) -> Result<()> {
     let s = Scene::load(scene)?;
     mkdir(out_dir)?;
     let t0 = Instant::now();
-    let reference = tex_ref::render(
-        &s,
-        &RefOptions {
-            contour: ContourForm::Eq5,
-            lod_mode: None,
-        },
-    );
+    let reference = tex_ref::render(&s, &RefOptions { contour: ContourForm::Eq5, lod_mode: None });
     let ref_s = t0.elapsed().as_secs_f64();
     let cfg = tex_func::pipeline::PipeConfig::default();
     let t1 = Instant::now();
-    let pipe =
-        tex_func::pipeline::render(&s, &cfg).map_err(|e| anyhow!("{}: {e}", scene.display()))?;
+    let pipe = tex_func::pipeline::render(&s, &cfg).map_err(|e| anyhow!("{}: {e}", scene.display()))?;
     let pipe_s = t1.elapsed().as_secs_f64();
     let units = tex_func::render_fixed_units(&s, &reference, &cfg.alu, &cfg.contour);
     let cf = tex_ref::contour_form_error(&s, None);
     let files = [
         ("reference.png", reference.pixels.clone()),
         ("fixed.png", pipe.pixels.clone()),
-        (
-            "heatmap.png",
-            tex_func::pipeline::heat_map(&reference.pixels, &pipe.pixels),
-        ),
+        ("heatmap.png", tex_func::pipeline::heat_map(&reference.pixels, &pipe.pixels)),
     ];
     for (name, px) in &files {
         let p = out_dir.join(name);
-        tex_scene::write_png(&p, s.width(), s.height(), px)
-            .map_err(|e| anyhow!("{}: {e}", p.display()))?;
+        tex_scene::write_png(&p, s.width(), s.height(), px).map_err(|e| anyhow!("{}: {e}", p.display()))?;
     }
     let report = RunReport {
         scene: scene.display().to_string(),
@@ -121,15 +103,7 @@ pub fn run(scene: &Path, out_dir: &Path) -> Result<()> {
             max_abs_codes: cf.max_abs,
             mean_abs_codes: cf.mean_abs,
         },
-        outputs: [
-            "reference.png",
-            "fixed.png",
-            "heatmap.png",
-            "report.txt",
-            "report.json",
-        ]
-        .map(String::from)
-        .to_vec(),
+        outputs: ["reference.png", "fixed.png", "heatmap.png", "report.txt", "report.json"].map(String::from).to_vec(),
     };
     let text = report_text(&report);
     print!("{text}");
@@ -147,31 +121,19 @@ pub fn run(scene: &Path, out_dir: &Path) -> Result<()> {
 
 fn colour_lines(s: &mut String, e: &tex_func::ErrorReport) {
     for (c, name) in ["R", "G", "B", "T"].iter().enumerate() {
-        s.push_str(&format!(
-            "  {name}  max {:.3}  mean {:.4}\n",
-            e.max_lsb[c], e.mean_lsb[c]
-        ));
+        s.push_str(&format!("  {name}  max {:.3}  mean {:.4}\n", e.max_lsb[c], e.mean_lsb[c]));
     }
-    s.push_str(&format!(
-        "  worst-channel histogram [0,1) [1,2) ... [8,inf): {:?}\n",
-        e.histogram
-    ));
+    s.push_str(&format!("  worst-channel histogram [0,1) [1,2) ... [8,inf): {:?}\n", e.histogram));
     match e.image_psnr_db {
         Some(p) => s.push_str(&format!("  composed image PSNR {p:.2} dB\n")),
         None => s.push_str("  composed image PSNR infinite (identical)\n"),
     }
-    s.push_str(&format!(
-        "  contour fragments {}: max T error {:.3}\n",
-        e.contour_fragments, e.contour_max_lsb
-    ));
+    s.push_str(&format!("  contour fragments {}: max T error {:.3}\n", e.contour_fragments, e.contour_max_lsb));
 }
 
 fn report_text(r: &RunReport) -> String {
     let mut s = String::new();
-    s.push_str(&format!(
-        "scene        {} ({}x{}, {} planes)\n",
-        r.scene, r.width, r.height, r.planes
-    ));
+    s.push_str(&format!("scene        {} ({}x{}, {} planes)\n", r.scene, r.width, r.height, r.planes));
     s.push_str(&format!("fragments    {}\n", r.fragments));
     s.push_str("reference    f64, exact eq. 5 contour\n");
     s.push_str("pipeline     bit-exact address generator -> texel memory -> trilinear ALU -> contour unit (eq. 7)\n");
@@ -186,9 +148,7 @@ fn report_text(r: &RunReport) -> String {
         "LOD: max error {:.5} levels, mean {:.5}; {} fragments over 2^-6\n",
         c.lod_max_levels, c.lod_mean_levels, c.lod_over_target
     ));
-    s.push_str(
-        "the ALU and contour unit alone (reference addresses, weights truncated to 8 bits):\n",
-    );
+    s.push_str("the ALU and contour unit alone (reference addresses, weights truncated to 8 bits):\n");
     colour_lines(&mut s, &r.units_only);
     s.push_str(&format!(
         "eq. 7 vs eq. 5 in f64: {} contour fragments, max {:.3} codes, mean {:.4}\n",
@@ -211,13 +171,7 @@ pub fn contour(
     out: &Path,
 ) -> Result<()> {
     let spec = match (text, mask) {
-        (Some(t), None) => TextureSpec::ContourText(ContourTextSpec {
-            text: t,
-            scale,
-            downsample,
-            spread,
-            fill,
-        }),
+        (Some(t), None) => TextureSpec::ContourText(ContourTextSpec { text: t, scale, downsample, spread, fill }),
         (None, Some(m)) => TextureSpec::ContourPng(ContourPngSpec {
             path: m.display().to_string(),
             threshold,

@@ -30,13 +30,7 @@ fn addr_cells(cfg: &AddrConfig, scratch: &Path) -> Result<u64> {
 
 pub fn tradeoffs(scene_path: &Path, cells: bool) -> Result<()> {
     let scene = Scene::load(scene_path)?;
-    let reference = tex_ref::render(
-        &scene,
-        &RefOptions {
-            contour: ContourForm::Eq5,
-            lod_mode: None,
-        },
-    );
+    let reference = tex_ref::render(&scene, &RefOptions { contour: ContourForm::Eq5, lod_mode: None });
     let base = AddrConfig::default();
     let mut rows = vec![];
     for (mant, rt, nr) in [
@@ -50,40 +44,23 @@ pub fn tradeoffs(scene_path: &Path, cells: bool) -> Result<()> {
         (24, 10, 0),
         (24, 14, 0),
     ] {
-        rows.push(AddrConfig {
-            mant_bits: mant,
-            recip_table_bits: rt,
-            nr_iters: nr,
-            ..base
-        });
+        rows.push(AddrConfig { mant_bits: mant, recip_table_bits: rt, nr_iters: nr, ..base });
     }
     for lt in [4, 6, 10, 12] {
-        rows.push(AddrConfig {
-            log_table_bits: lt,
-            ..base
-        });
+        rows.push(AddrConfig { log_table_bits: lt, ..base });
     }
-    println!("scene {}: {} fragments; targets: coordinate <= 2^-8 = 0.0039 texel, LOD <= 2^-6 = 0.0156 level", scene_path.display(), reference.fragments.len());
+    println!(
+        "scene {}: {} fragments; targets: coordinate <= 2^-8 = 0.0039 texel, LOD <= 2^-6 = 0.0156 level",
+        scene_path.display(),
+        reference.fragments.len()
+    );
     println!(
         "{:>4} {:>3} {:>3} {:>3} | {:>12} {:>12} | {:>10} {:>10} | {:>8} {:>8} | {:>8}",
-        "M",
-        "RT",
-        "NR",
-        "LT",
-        "coord_max",
-        "coord_mean",
-        "lod_max",
-        "lod_mean",
-        "rgb_max",
-        "rgb_mean",
-        "cells"
+        "M", "RT", "NR", "LT", "coord_max", "coord_mean", "lod_max", "lod_mean", "rgb_max", "rgb_mean", "cells"
     );
     let scratch = std::env::temp_dir().join(format!("tmu_tradeoffs_{}", std::process::id()));
     for (k, c) in rows.iter().enumerate() {
-        let cfg = PipeConfig {
-            addr: *c,
-            ..Default::default()
-        };
+        let cfg = PipeConfig { addr: *c, ..Default::default() };
         let pipe = render(&scene, &cfg).map_err(|e| anyhow!("{}: {e}", scene_path.display()))?;
         let cr = coord_report(&cfg, &reference, &pipe);
         let er = tex_func::error_report_of(&reference, &pipe.rgbt, &pipe.pixels);
@@ -100,16 +77,23 @@ pub fn tradeoffs(scene_path: &Path, cells: bool) -> Result<()> {
         let mark = if k == 0 { "  <- default" } else { "" };
         println!(
             "{:>4} {:>3} {:>3} {:>3} | {:>12.6} {:>12.6} | {:>10.5} {:>10.5} | {:>8.3} {:>8.4} | {:>8}{mark}",
-            c.mant_bits, c.recip_table_bits, c.nr_iters, c.log_table_bits, cr.coord_max_texels, cr.coord_mean_texels, cr.lod_max_levels, cr.lod_mean_levels, rgb_max, rgb_mean, cell
+            c.mant_bits,
+            c.recip_table_bits,
+            c.nr_iters,
+            c.log_table_bits,
+            cr.coord_max_texels,
+            cr.coord_mean_texels,
+            cr.lod_max_levels,
+            cr.lod_mean_levels,
+            rgb_max,
+            rgb_mean,
+            cell
         );
     }
     let _ = std::fs::remove_dir_all(&scratch);
 
     println!("\nexact (D^2) against the paper's Z^2 LOD: log2(|d|^2/f^2), largest at the screen corner (4:3 screen)");
-    println!(
-        "{:>8} {:>16} {:>16}",
-        "fov_y", "corner_levels", "edge_mid_levels"
-    );
+    println!("{:>8} {:>16} {:>16}", "fov_y", "corner_levels", "edge_mid_levels");
     for fov in [30.0f64, 45.0, 60.0, 90.0, 120.0, 150.0] {
         let (w, h) = (640.0f64, 480.0f64);
         let f = (h / 2.0) / (fov.to_radians() / 2.0).tan();
@@ -119,24 +103,15 @@ pub fn tradeoffs(scene_path: &Path, cells: bool) -> Result<()> {
     }
 
     println!("\neq. 7 (shift form, slope 2^k (1 + g')) against eq. 5 (slope 2^-lod), T one LSB from the contour");
-    println!(
-        "{:>8} {:>14} {:>16}",
-        "lod", "slope_error_%", "T_error_codes"
-    );
-    for lod in [
-        -0.25f64, -0.443, -0.5, -0.75, -1.443, -2.443, -4.443, -6.443,
-    ] {
+    println!("{:>8} {:>14} {:>16}", "lod", "slope_error_%", "T_error_codes");
+    for lod in [-0.25f64, -0.443, -0.5, -0.75, -1.443, -2.443, -4.443, -6.443] {
         let s5 = (-lod).exp2();
         let k = (-lod).floor();
         let s7 = k.exp2() * (1.0 + (-lod - k));
         let t = 128.5;
         let d5 = tex_ref::contour_eq5(t, lod) - 127.5;
         let d7 = tex_ref::contour_eq7(t, lod) - 127.5;
-        println!(
-            "{lod:>8.3} {:>14.3} {:>16.4}",
-            (s7 / s5 - 1.0) * 100.0,
-            (d7 - d5).abs()
-        );
+        println!("{lod:>8.3} {:>14.3} {:>16.4}", (s7 / s5 - 1.0) * 100.0, (d7 - d5).abs());
     }
     Ok(())
 }

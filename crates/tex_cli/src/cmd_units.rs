@@ -29,16 +29,9 @@ pub fn vectors(unit: &str, seed: u64, cycles: u64, out: &Path, check: bool) -> R
             let committed = VectorSet::load(&dir)?;
             let fresh = committed.regenerate()?;
             if fresh != committed {
-                bail!(
-                    "{}: regenerating from the manifest gives different bytes",
-                    dir.display()
-                );
+                bail!("{}: regenerating from the manifest gives different bytes", dir.display());
             }
-            println!(
-                "{}: {} cycles regenerate byte for byte",
-                dir.display(),
-                committed.manifest.cycles
-            );
+            println!("{}: {} cycles regenerate byte for byte", dir.display(), committed.manifest.cycles);
         } else {
             let mut m = make_unit(u, seed)?;
             let set = generate(m.as_mut(), cycles);
@@ -72,11 +65,7 @@ pub fn cosim(
         let mut rtl = RtlModel::for_unit(m.as_ref(), &root)?;
         let build_s = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
-        let opts = LockstepOptions {
-            cycles,
-            window: 32,
-            vcd_path: Some(vcd.to_path_buf()),
-        };
+        let opts = LockstepOptions { cycles, window: 32, vcd_path: Some(vcd.to_path_buf()) };
         let r = lockstep(m.as_mut(), &mut rtl, &opts);
         let run_s = t1.elapsed().as_secs_f64();
         match r {
@@ -85,19 +74,11 @@ pub fn cosim(
                     "{u}: PASS {} cycles, {} accepted, {} delivered, {} output bits compared (build {build_s:.1} s, run {run_s:.2} s)",
                     rep.cycles, rep.accepted, rep.delivered, rep.compared_bits
                 );
-                cases.push(junit::Case {
-                    name: u.into(),
-                    seconds: run_s,
-                    failure: None,
-                });
+                cases.push(junit::Case { name: u.into(), seconds: run_s, failure: None });
             }
             Err(e) => {
                 println!("{u}: FAIL {e}");
-                cases.push(junit::Case {
-                    name: u.into(),
-                    seconds: run_s,
-                    failure: Some(e.to_string()),
-                });
+                cases.push(junit::Case { name: u.into(), seconds: run_s, failure: Some(e.to_string()) });
                 failed.get_or_insert(e);
             }
         }
@@ -123,17 +104,12 @@ pub fn trace(unit: &str, cycles: u64, seed: u64, out: &Path) -> Result<()> {
     let mut sigs: Vec<(String, u32)> = ports.iter().map(|p| (p.name.clone(), p.width)).collect();
     sigs.extend(m.register_defs());
     if let Some(d) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(d)
-            .with_context(|| format!("{}: cannot create directory", d.display()))?;
+        std::fs::create_dir_all(d).with_context(|| format!("{}: cannot create directory", d.display()))?;
     }
-    let f =
-        std::fs::File::create(out).with_context(|| format!("{}: cannot create", out.display()))?;
+    let f = std::fs::File::create(out).with_context(|| format!("{}: cannot create", out.display()))?;
     let io = |e: std::io::Error| anyhow::anyhow!("{}: {e}", out.display());
-    let mut rec = tex_sim::trace::VcdRecorder::new(
-        std::io::BufWriter::new(f),
-        &[(format!("TOP.{module}"), sigs)],
-    )
-    .map_err(io)?;
+    let mut rec =
+        tex_sim::trace::VcdRecorder::new(std::io::BufWriter::new(f), &[(format!("TOP.{module}"), sigs)]).map_err(io)?;
     m.reset();
     // Inputs change at 10c with the clock low; registers (and the outputs that follow
     // them) change at the rising edge 10c + 5, as in an event-driven RTL simulation.
@@ -154,16 +130,10 @@ pub fn trace(unit: &str, cycles: u64, seed: u64, out: &Path) -> Result<()> {
         let t = c * tex_sim::trace::CYCLE_NS;
         let regs: Vec<tex_sim::Bits> = r.registers.iter().map(|(_, b)| b.clone()).collect();
         rec.clock(t, false).map_err(io)?;
-        rec.sample(t, &assemble(&r.inputs, &r.outputs, regs))
-            .map_err(io)?;
+        rec.sample(t, &assemble(&r.inputs, &r.outputs, regs)).map_err(io)?;
         let (outs2, regs2) = r.after_edge.expect("registers requested");
-        rec.clock(t + tex_sim::trace::CYCLE_NS / 2, true)
-            .map_err(io)?;
-        rec.sample(
-            t + tex_sim::trace::CYCLE_NS / 2,
-            &assemble(&r.inputs, &outs2, regs2),
-        )
-        .map_err(io)?;
+        rec.clock(t + tex_sim::trace::CYCLE_NS / 2, true).map_err(io)?;
+        rec.sample(t + tex_sim::trace::CYCLE_NS / 2, &assemble(&r.inputs, &outs2, regs2)).map_err(io)?;
     }
     rec.finish().map_err(io)?;
     println!("{}: {cycles} cycles of {module}", out.display());
@@ -175,23 +145,15 @@ pub fn error(samples: u64, seed: u64) -> Result<()> {
         bail!("--samples must be at least 1");
     }
     let base = tex_trilinear::AluConfig::default();
-    println!("trilinear ALU vs f64 on the same quantised weights, {samples} random inputs x 4 channels (seed {seed:#x})");
     println!(
-        "{:>11} {:>12} {:>12} {:>16}",
-        "guard_bits", "max_LSB", "mean_LSB", "bound_LSB"
+        "trilinear ALU vs f64 on the same quantised weights, {samples} random inputs x 4 channels (seed {seed:#x})"
     );
+    println!("{:>11} {:>12} {:>12} {:>16}", "guard_bits", "max_LSB", "mean_LSB", "bound_LSB");
     for g in 0..=base.weight_bits {
-        let cfg = tex_trilinear::AluConfig {
-            guard_bits: g,
-            ..base
-        };
+        let cfg = tex_trilinear::AluConfig { guard_bits: g, ..base };
         let (max, mean) = tex_trilinear::measure_error(&cfg, samples, seed);
         let bound = 0.5 + 2.0 * 0.5f64.powi(g as i32 + 1);
-        let mark = if g == base.guard_bits {
-            "  <- default"
-        } else {
-            ""
-        };
+        let mark = if g == base.guard_bits { "  <- default" } else { "" };
         println!("{g:>11} {max:>12.4} {mean:>12.4} {bound:>16.4}{mark}");
     }
     Ok(())
@@ -201,14 +163,8 @@ pub fn error(samples: u64, seed: u64) -> Result<()> {
 pub fn rtl_table_files() -> Vec<(&'static str, String)> {
     let cfg = tex_addr_gen::AddrConfig::default();
     vec![
-        (
-            "tex_addr_gen_recip_rom.v",
-            tex_addr_gen::tables::recip_rom_verilog(&cfg),
-        ),
-        (
-            "tex_addr_gen_log2_rom.v",
-            tex_addr_gen::tables::log2_rom_verilog(&cfg),
-        ),
+        ("tex_addr_gen_recip_rom.v", tex_addr_gen::tables::recip_rom_verilog(&cfg)),
+        ("tex_addr_gen_log2_rom.v", tex_addr_gen::tables::log2_rom_verilog(&cfg)),
     ]
 }
 
@@ -216,13 +172,9 @@ pub fn rtl_tables(out: &Path, check: bool) -> Result<()> {
     for (name, body) in rtl_table_files() {
         let p = out.join(name);
         if check {
-            let have = std::fs::read_to_string(&p)
-                .with_context(|| format!("{}: cannot read", p.display()))?;
+            let have = std::fs::read_to_string(&p).with_context(|| format!("{}: cannot read", p.display()))?;
             if have != body {
-                bail!(
-                    "{}: differs from the generator: run tmu rtl-tables",
-                    p.display()
-                );
+                bail!("{}: differs from the generator: run tmu rtl-tables", p.display());
             }
             println!("{}: matches the model's table", p.display());
         } else {

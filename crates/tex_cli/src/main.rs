@@ -10,11 +10,7 @@ use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
 #[derive(Parser)]
-#[command(
-    name = "tmu",
-    version,
-    about = "Texture-mapping unit: model, reference, vectors, co-simulation"
-)]
+#[command(name = "tmu", version, about = "Texture-mapping unit: model, reference, vectors, co-simulation")]
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
@@ -154,57 +150,16 @@ fn main() {
     let cli = Cli::parse();
     let r = match cli.cmd {
         Cmd::Run { scene, out } => cmd_scene::run(&scene, &out),
-        Cmd::Render {
-            scene,
-            out,
-            lod,
-            contour,
-        } => cmd_scene::render(&scene, &out, lod.as_deref(), &contour),
-        Cmd::Contour {
-            text,
-            mask,
-            threshold,
-            scale,
-            downsample,
-            spread,
-            fill,
-            out,
-        } => cmd_scene::contour(
-            text,
-            mask.as_deref(),
-            threshold,
-            scale,
-            downsample,
-            spread,
-            fill,
-            &out,
-        ),
-        Cmd::Vectors {
-            unit,
-            seed,
-            cycles,
-            out,
-            check,
-        } => cmd_units::vectors(&unit, seed, cycles, &out, check),
-        Cmd::Cosim {
-            unit,
-            cycles,
-            seed,
-            rtl_root,
-            vcd,
-            junit,
-        } => cmd_units::cosim(&unit, cycles, seed, rtl_root, &vcd, junit.as_deref()),
-        Cmd::Trace {
-            unit,
-            cycles,
-            seed,
-            out,
-        } => cmd_units::trace(&unit, cycles, seed, &out),
-        Cmd::Cache {
-            scene,
-            din,
-            compare,
-        } => cmd_cache::cache(&scene, din.as_deref(), compare),
+        Cmd::Render { scene, out, lod, contour } => cmd_scene::render(&scene, &out, lod.as_deref(), &contour),
+        Cmd::Contour { text, mask, threshold, scale, downsample, spread, fill, out } => {
+            cmd_scene::contour(text, mask.as_deref(), threshold, scale, downsample, spread, fill, &out)
+        }
+        Cmd::Vectors { unit, seed, cycles, out, check } => cmd_units::vectors(&unit, seed, cycles, &out, check),
+        Cmd::Cosim { unit, cycles, seed, rtl_root, vcd, junit } => {
+            cmd_units::cosim(&unit, cycles, seed, rtl_root, &vcd, junit.as_deref())
+        }
+        Cmd::Trace { unit, cycles, seed, out } => cmd_units::trace(&unit, cycles, seed, &out),
+        Cmd::Cache { scene, din, compare } => cmd_cache::cache(&scene, din.as_deref(), compare),
         Cmd::Tradeoffs { scene, no_cells } => cmd_tradeoffs::tradeoffs(&scene, !no_cells),
         Cmd::RtlTables { out, check } => cmd_units::rtl_tables(&out, check),
         Cmd::Error { samples, seed } => cmd_units::error(samples, seed),
@@ -223,10 +178,7 @@ fn parse_rgb(s: &str) -> Result<[u8; 3], String> {
     }
     let mut out = [0u8; 3];
     for (o, p) in out.iter_mut().zip(parts) {
-        *o = p
-            .trim()
-            .parse()
-            .map_err(|_| format!("'{p}' is not a value 0..255"))?;
+        *o = p.trim().parse().map_err(|_| format!("'{p}' is not a value 0..255"))?;
     }
     Ok(out)
 }

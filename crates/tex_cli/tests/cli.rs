@@ -6,18 +6,11 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .canonicalize()
-        .unwrap()
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().unwrap()
 }
 
 fn tmu(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tmu"))
-        .args(args)
-        .current_dir(repo())
-        .output()
-        .expect("run tmu")
+    Command::new(env!("CARGO_BIN_EXE_tmu")).args(args).current_dir(repo()).output().expect("run tmu")
 }
 
 fn scratch(name: &str) -> PathBuf {
@@ -30,10 +23,7 @@ fn scratch(name: &str) -> PathBuf {
 /// Asserts a clean failure: non-zero exit, a single stderr line containing every needle.
 fn fails_with(o: &Output, needles: &[&str]) {
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        !o.status.success(),
-        "expected failure, got success; stderr: {err}"
-    );
+    assert!(!o.status.success(), "expected failure, got success; stderr: {err}");
     assert!(!err.contains("panicked"), "panic: {err}");
     let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
     assert_eq!(lines.len(), 1, "expected one error line, got: {err}");
@@ -50,18 +40,20 @@ fn main_job_writes_images_and_reports_deterministically() {
         let o = tmu(&["run", "scenes/default.json", "--out", d.to_str().unwrap()]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
-    for f in ["reference.png", "fixed.png", "report.txt", "report.json"] {
+    for f in ["reference.png", "fixed.png", "heatmap.png", "report.txt", "report.json"] {
         let x = std::fs::read(a.join(f)).unwrap();
         assert!(!x.is_empty());
-        assert!(
-            x == std::fs::read(b.join(f)).unwrap(),
-            "{f} differs between runs"
-        );
+        assert!(x == std::fs::read(b.join(f)).unwrap(), "{f} differs between runs");
     }
-    let report: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(a.join("report.json")).unwrap()).unwrap();
+    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(a.join("report.json")).unwrap()).unwrap();
     assert!(report["fragments"].as_u64().unwrap() > 200_000);
-    assert!(report["fixed_units"]["contour_fragments"].as_u64().unwrap() > 1000);
+    assert!(report["pipeline"]["contour_fragments"].as_u64().unwrap() > 1000);
+    // The targets of issue 3 that the default scene meets (docs/ARCHITECTURE.md section 11).
+    assert!(report["coordinates"]["coord_max_texels"].as_f64().unwrap() <= 1.0 / 256.0);
+    assert!(report["coordinates"]["lod_max_levels"].as_f64().unwrap() <= 1.0 / 64.0);
+    for c in 0..3 {
+        assert!(report["pipeline"]["mean_lsb"][c].as_f64().unwrap() <= 0.3);
+    }
 }
 
 #[test]
@@ -87,52 +79,16 @@ fn contour_tool_makes_a_distance_field() {
     // Both sides of the contour are present, and the field has intermediate values.
     assert!(ts.iter().any(|&x| x >= 160) && ts.contains(&0));
     assert!(ts.iter().any(|&x| (100..155).contains(&x)));
-    fails_with(
-        &tmu(&[
-            "contour",
-            "--text",
-            "A",
-            "--spread",
-            "0",
-            "-o",
-            out.to_str().unwrap(),
-        ]),
-        &["spread"],
-    );
-    fails_with(
-        &tmu(&[
-            "contour",
-            "--text",
-            "A",
-            "--spread",
-            "NaN",
-            "-o",
-            out.to_str().unwrap(),
-        ]),
-        &["spread"],
-    );
-    fails_with(
-        &tmu(&[
-            "contour",
-            "--mask",
-            "no/such/mask.png",
-            "-o",
-            out.to_str().unwrap(),
-        ]),
-        &["no/such/mask.png"],
-    );
+    fails_with(&tmu(&["contour", "--text", "A", "--spread", "0", "-o", out.to_str().unwrap()]), &["spread"]);
+    fails_with(&tmu(&["contour", "--text", "A", "--spread", "NaN", "-o", out.to_str().unwrap()]), &["spread"]);
+    fails_with(&tmu(&["contour", "--mask", "no/such/mask.png", "-o", out.to_str().unwrap()]), &["no/such/mask.png"]);
 }
 
 fn bad_scene(name: &str, body: &str) -> (PathBuf, Output) {
     let d = scratch(&format!("scene_{name}"));
     let p = d.join(format!("{name}.json"));
     std::fs::write(&p, body).unwrap();
-    let o = tmu(&[
-        "run",
-        p.to_str().unwrap(),
-        "--out",
-        d.join("out").to_str().unwrap(),
-    ]);
+    let o = tmu(&["run", p.to_str().unwrap(), "--out", d.join("out").to_str().unwrap()]);
     (p, o)
 }
 
@@ -149,10 +105,7 @@ fn malformed_and_truncated_scenes_are_rejected() {
     fails_with(&o, &[p.to_str().unwrap()]);
     let (p, o) = bad_scene("empty", "");
     fails_with(&o, &[p.to_str().unwrap()]);
-    fails_with(
-        &tmu(&["run", "no/such/scene.json"]),
-        &["no/such/scene.json"],
-    );
+    fails_with(&tmu(&["run", "no/such/scene.json"]), &["no/such/scene.json"]);
 }
 
 #[test]
@@ -194,17 +147,7 @@ fn committed_vectors_check_and_bad_vector_files_are_rejected() {
     let f = d.join("trilinear/stimulus.hex");
     let body = std::fs::read_to_string(&f).unwrap();
     std::fs::write(&f, &body[..body.len() / 3]).unwrap();
-    fails_with(
-        &tmu(&[
-            "vectors",
-            "--check",
-            "--unit",
-            "trilinear",
-            "--out",
-            d.to_str().unwrap(),
-        ]),
-        &["stimulus.hex"],
-    );
+    fails_with(&tmu(&["vectors", "--check", "--unit", "trilinear", "--out", d.to_str().unwrap()]), &["stimulus.hex"]);
     // One digit changed.
     let d = copy_vectors("vec_corrupt");
     let f = d.join("contour/expected.hex");
@@ -212,32 +155,16 @@ fn committed_vectors_check_and_bad_vector_files_are_rejected() {
     b[5] = if b[5] == b'0' { b'1' } else { b'0' };
     std::fs::write(&f, b).unwrap();
     fails_with(
-        &tmu(&[
-            "vectors",
-            "--check",
-            "--unit",
-            "contour",
-            "--out",
-            d.to_str().unwrap(),
-        ]),
+        &tmu(&["vectors", "--check", "--unit", "contour", "--out", d.to_str().unwrap()]),
         &["expected.hex", "SHA-256"],
     );
     // Manifest edited to claim another seed: files are intact but do not regenerate.
     let d = copy_vectors("vec_seed");
     let m = d.join("contour/manifest.json");
-    let text = std::fs::read_to_string(&m)
-        .unwrap()
-        .replacen("\"seed\": 2002", "\"seed\": 2003", 1);
+    let text = std::fs::read_to_string(&m).unwrap().replacen("\"seed\": 2002", "\"seed\": 2003", 1);
     std::fs::write(&m, text).unwrap();
     fails_with(
-        &tmu(&[
-            "vectors",
-            "--check",
-            "--unit",
-            "contour",
-            "--out",
-            d.to_str().unwrap(),
-        ]),
+        &tmu(&["vectors", "--check", "--unit", "contour", "--out", d.to_str().unwrap()]),
         &["contour", "different bytes"],
     );
     fails_with(&tmu(&["vectors", "--unit", "nosuch"]), &["nosuch"]);
@@ -261,25 +188,29 @@ fn missing_verilator_is_a_clear_error() {
 fn trace_writes_a_vcd_with_rtl_names() {
     let d = scratch("trace");
     let p = d.join("t.vcd");
-    let o = tmu(&[
-        "trace",
-        "--unit",
-        "contour",
-        "--cycles",
-        "40",
-        "-o",
-        p.to_str().unwrap(),
-    ]);
+    let o = tmu(&["trace", "--unit", "contour", "--cycles", "40", "-o", p.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v = std::fs::read_to_string(&p).unwrap();
-    for name in [
-        "$scope module TOP",
-        "$scope module tex_contour",
-        " in_valid_i ",
-        " s1_p_q ",
-        " s2_rgbt_q ",
-        "#395",
-    ] {
+    for name in ["$scope module TOP", "$scope module tex_contour", " in_valid_i ", " s1_p_q ", " s2_rgbt_q ", "#395"] {
         assert!(v.contains(name), "VCD lacks {name}");
     }
+}
+
+#[test]
+fn committed_rtl_roms_match_the_model_tables() {
+    let o = tmu(&["rtl-tables", "--check"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let d = scratch("roms");
+    std::fs::copy(repo().join("rtl/tex_addr_gen_log2_rom.v"), d.join("tex_addr_gen_log2_rom.v")).unwrap();
+    let f = d.join("tex_addr_gen_recip_rom.v");
+    let body = std::fs::read_to_string(repo().join("rtl/tex_addr_gen_recip_rom.v")).unwrap().replacen(
+        "10'd0: val_o = 24'd",
+        "10'd0: val_o = 24'd1",
+        1,
+    );
+    std::fs::write(&f, body).unwrap();
+    fails_with(
+        &tmu(&["rtl-tables", "--check", "--out", d.to_str().unwrap()]),
+        &["tex_addr_gen_recip_rom.v", "differs"],
+    );
 }

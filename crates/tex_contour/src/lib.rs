@@ -21,13 +21,7 @@ pub struct ContourConfig {
 
 impl Default for ContourConfig {
     fn default() -> Self {
-        ContourConfig {
-            texel_bits: 8,
-            guard_bits: 4,
-            lod_int_bits: 5,
-            lod_frac_bits: 8,
-            tag_bits: 16,
-        }
+        ContourConfig { texel_bits: 8, guard_bits: 4, lod_int_bits: 5, lod_frac_bits: 8, tag_bits: 16 }
     }
 }
 
@@ -48,16 +42,10 @@ impl ContourConfig {
             return bad(format!("guard_bits = {}: must be 0..=16", self.guard_bits));
         }
         if !(2..=8).contains(&self.lod_int_bits) {
-            return bad(format!(
-                "lod_int_bits = {}: must be 2..=8",
-                self.lod_int_bits
-            ));
+            return bad(format!("lod_int_bits = {}: must be 2..=8", self.lod_int_bits));
         }
         if !(1..=16).contains(&self.lod_frac_bits) {
-            return bad(format!(
-                "lod_frac_bits = {}: must be 1..=16",
-                self.lod_frac_bits
-            ));
+            return bad(format!("lod_frac_bits = {}: must be 1..=16", self.lod_frac_bits));
         }
         if !(1..=32).contains(&self.tag_bits) {
             return bad(format!("tag_bits = {}: must be 1..=32", self.tag_bits));
@@ -130,13 +118,7 @@ pub fn stage2(cfg: &ContourConfig, p: i64, kc: u32) -> u32 {
 
 /// The bit-exact unit: `rgbt` with T replaced by eq. 7 when the fragment magnifies a
 /// contour texture, unchanged otherwise.
-pub fn contour(
-    cfg: &ContourConfig,
-    rgbt: [u32; 4],
-    t_ext: u32,
-    lod_raw: u32,
-    contour_en: bool,
-) -> [u32; 4] {
+pub fn contour(cfg: &ContourConfig, rgbt: [u32; 4], t_ext: u32, lod_raw: u32, contour_en: bool) -> [u32; 4] {
     let s = stage1(cfg, t_ext, lod_raw, contour_en);
     let mut out = rgbt;
     if s.active {

@@ -16,20 +16,11 @@ fn lod_code(c: &ContourConfig, lod_256: i64) -> u32 {
 fn centre_maps_to_half_and_hand_value() {
     let c = cfg();
     // t = 127.5 codes (t_ext = 2040) is the contour: it stays at one half, 127.5 rounds up.
-    assert_eq!(
-        contour(&c, [0, 0, 0, 128], 2040, lod_code(&c, -3 * 256), true)[3],
-        128
-    );
+    assert_eq!(contour(&c, [0, 0, 0, 128], 2040, lod_code(&c, -3 * 256), true)[3], 128);
     // lod = -3, t_ext = 2244 (140.25 codes): (140.25 - 127.5) * 8 + 127.5 = 229.5 -> 230.
-    assert_eq!(
-        contour(&c, [0, 0, 0, 140], 2244, lod_code(&c, -3 * 256), true)[3],
-        230
-    );
+    assert_eq!(contour(&c, [0, 0, 0, 140], 2244, lod_code(&c, -3 * 256), true)[3], 230);
     // lod = -2.5: k = 2, g' = 0.5, slope 4 * 1.5 = 6: (130 - 127.5) * 6 + 127.5 = 142.5 -> 143.
-    assert_eq!(
-        contour(&c, [0, 0, 0, 130], 130 * 16, lod_code(&c, -640), true)[3],
-        143
-    );
+    assert_eq!(contour(&c, [0, 0, 0, 130], 130 * 16, lod_code(&c, -640), true)[3], 143);
 }
 
 #[test]
@@ -122,11 +113,7 @@ fn pipeline_matches_function_under_backpressure() {
     let mut received = 0;
     for _ in 0..20_000 {
         let d = drv.next(|r| unit::random_txn(&c, r));
-        let inp = ContourIn {
-            in_valid: d.in_valid,
-            txn: d.txn,
-            out_ready: d.out_ready,
-        };
+        let inp = ContourIn { in_valid: d.in_valid, txn: d.txn, out_ready: d.out_ready };
         let out = u.eval(&inp);
         if out.out_valid && inp.out_ready {
             let t: ContourTxn = sent.pop_front().expect("output without input");

@@ -65,11 +65,7 @@ fn pack_rgbt(rgbt: &[u32; 4], t: u32) -> Bits {
 
 impl ContourUnit {
     pub fn new(cfg: ContourConfig) -> Self {
-        ContourUnit {
-            cfg,
-            s1: S1::default(),
-            s2: S2::default(),
-        }
+        ContourUnit { cfg, s1: S1::default(), s2: S2::default() }
     }
 
     pub fn config(&self) -> &ContourConfig {
@@ -96,11 +92,7 @@ impl Unit for ContourUnit {
             PortDef::output("in_ready_o", 1, "the unit accepts this cycle"),
             PortDef::input("rgbt_i", 4 * c.texel_bits, "filtered RGBT, R low"),
             PortDef::input("t_ext_i", c.ext_bits(), "filtered T with guard bits"),
-            PortDef::input(
-                "lod_i",
-                c.lod_bits(),
-                "signed LOD, lod_frac_bits fraction bits",
-            ),
+            PortDef::input("lod_i", c.lod_bits(), "signed LOD, lod_frac_bits fraction bits"),
             PortDef::input("contour_i", 1, "the texture is a contour texture"),
             PortDef::input("tag_i", c.tag_bits, "side band carried to tag_o"),
             PortDef::output("out_valid_o", 1, "a result is offered"),
@@ -117,12 +109,7 @@ impl Unit for ContourUnit {
 
     fn eval(&self, inputs: &ContourIn) -> ContourOut {
         let en = self.enables(inputs.out_ready);
-        ContourOut {
-            in_ready: en[0],
-            out_valid: self.s2.valid,
-            rgbt: self.s2.rgbt,
-            tag: self.s2.tag,
-        }
+        ContourOut { in_ready: en[0], out_valid: self.s2.valid, rgbt: self.s2.rgbt, tag: self.s2.tag }
     }
 
     fn tick(&mut self, inputs: &ContourIn) {
@@ -133,23 +120,12 @@ impl Unit for ContourUnit {
             if s1.active {
                 rgbt[3] = stage2(&self.cfg, s1.p, s1.kc);
             }
-            self.s2 = S2 {
-                valid: s1.valid,
-                rgbt,
-                tag: s1.tag,
-            };
+            self.s2 = S2 { valid: s1.valid, rgbt, tag: s1.tag };
         }
         if en[0] {
             let t = &inputs.txn;
             let s = stage1(&self.cfg, t.t_ext, t.lod, t.contour);
-            self.s1 = S1 {
-                valid: inputs.in_valid,
-                active: s.active,
-                rgbt: t.rgbt,
-                p: s.p,
-                kc: s.kc,
-                tag: t.tag,
-            };
+            self.s1 = S1 { valid: inputs.in_valid, active: s.active, rgbt: t.rgbt, p: s.p, kc: s.kc, tag: t.tag };
         }
     }
 
@@ -182,24 +158,12 @@ impl Unit for ContourUnit {
             ("s1_valid_q".into(), Bits::from_bool(self.s1.valid)),
             ("s1_active_q".into(), Bits::from_bool(self.s1.active)),
             ("s1_rgbt_q".into(), pack_rgbt(&self.s1.rgbt, c.texel_bits)),
-            (
-                "s1_p_q".into(),
-                Bits::from_u64(c.p_bits(), self.s1.p as u64),
-            ),
-            (
-                "s1_kc_q".into(),
-                Bits::from_u64(c.kc_bits(), self.s1.kc as u64),
-            ),
-            (
-                "s1_tag_q".into(),
-                Bits::from_u64(c.tag_bits, self.s1.tag as u64),
-            ),
+            ("s1_p_q".into(), Bits::from_u64(c.p_bits(), self.s1.p as u64)),
+            ("s1_kc_q".into(), Bits::from_u64(c.kc_bits(), self.s1.kc as u64)),
+            ("s1_tag_q".into(), Bits::from_u64(c.tag_bits, self.s1.tag as u64)),
             ("s2_valid_q".into(), Bits::from_bool(self.s2.valid)),
             ("s2_rgbt_q".into(), pack_rgbt(&self.s2.rgbt, c.texel_bits)),
-            (
-                "s2_tag_q".into(),
-                Bits::from_u64(c.tag_bits, self.s2.tag as u64),
-            ),
+            ("s2_tag_q".into(), Bits::from_u64(c.tag_bits, self.s2.tag as u64)),
         ]
     }
 }
@@ -237,13 +201,7 @@ pub fn random_txn(cfg: &ContourConfig, rng: &mut tex_sim::SplitMix64) -> Contour
     for ch in rgbt.iter_mut() {
         *ch = rng.bits(t) as u32;
     }
-    ContourTxn {
-        rgbt,
-        t_ext,
-        lod,
-        contour: rng.chance(80),
-        tag: rng.bits(cfg.tag_bits) as u32,
-    }
+    ContourTxn { rgbt, t_ext, lod, contour: rng.chance(80), tag: rng.bits(cfg.tag_bits) as u32 }
 }
 
 /// Random traffic for the contour unit (see [`random_txn`]).
@@ -254,10 +212,7 @@ pub struct RandomStimulus {
 
 impl RandomStimulus {
     pub fn new(cfg: ContourConfig, seed: u64) -> Self {
-        RandomStimulus {
-            cfg,
-            drv: tex_sim::stim::Driver::new(seed, 1000),
-        }
+        RandomStimulus { cfg, drv: tex_sim::stim::Driver::new(seed, 1000) }
     }
 }
 
@@ -265,11 +220,7 @@ impl tex_sim::Stimulus<ContourUnit> for RandomStimulus {
     fn next(&mut self) -> ContourIn {
         let cfg = self.cfg;
         let d = self.drv.next(|r| random_txn(&cfg, r));
-        ContourIn {
-            in_valid: d.in_valid,
-            txn: d.txn,
-            out_ready: d.out_ready,
-        }
+        ContourIn { in_valid: d.in_valid, txn: d.txn, out_ready: d.out_ready }
     }
     fn observe(&mut self, o: &ContourOut) {
         self.drv.observe(o.in_ready);

@@ -23,22 +23,12 @@ pub struct BuildSpec {
 }
 
 fn run(cmd: &mut Command, what: &str) -> Result<String, CosimError> {
-    let out = cmd.output().map_err(|e| {
-        CosimError::Tool(format!("{what}: cannot run {:?}: {e}", cmd.get_program()))
-    })?;
+    let out = cmd.output().map_err(|e| CosimError::Tool(format!("{what}: cannot run {:?}: {e}", cmd.get_program())))?;
     if !out.status.success() {
         let mut log = String::from_utf8_lossy(&out.stdout).into_owned();
         log.push_str(&String::from_utf8_lossy(&out.stderr));
-        let first: Vec<&str> = log
-            .lines()
-            .filter(|l| !l.trim().is_empty())
-            .take(12)
-            .collect();
-        return Err(CosimError::Build(format!(
-            "{what} failed ({}):\n{}",
-            out.status,
-            first.join("\n")
-        )));
+        let first: Vec<&str> = log.lines().filter(|l| !l.trim().is_empty()).take(12).collect();
+        return Err(CosimError::Build(format!("{what} failed ({}):\n{}", out.status, first.join("\n"))));
     }
     Ok(String::from_utf8_lossy(&out.stdout).into_owned())
 }
@@ -55,12 +45,7 @@ pub fn verilator_version() -> Result<String, CosimError> {
 }
 
 fn verilator_root() -> Result<PathBuf, CosimError> {
-    let out = run(
-        Command::new("verilator")
-            .arg("--getenv")
-            .arg("VERILATOR_ROOT"),
-        "verilator --getenv",
-    )?;
+    let out = run(Command::new("verilator").arg("--getenv").arg("VERILATOR_ROOT"), "verilator --getenv")?;
     Ok(PathBuf::from(out.trim()))
 }
 
@@ -83,18 +68,12 @@ pub fn shim_source(module: &str, ports: &[PortDef]) -> String {
         let n = &p.name;
         let code_set = match c_type(p.width) {
             "QData" => format!("m->{n} = ((QData)w[1] << 32) | (QData)w[0];"),
-            "wide" => format!(
-                "for (int k = 0; k < {}; ++k) m->{n}[k] = w[k];",
-                p.width.div_ceil(32)
-            ),
+            "wide" => format!("for (int k = 0; k < {}; ++k) m->{n}[k] = w[k];", p.width.div_ceil(32)),
             t => format!("m->{n} = ({t})w[0];"),
         };
         let code_get = match c_type(p.width) {
             "QData" => format!("w[0] = (uint32_t)m->{n}; w[1] = (uint32_t)(m->{n} >> 32);"),
-            "wide" => format!(
-                "for (int k = 0; k < {}; ++k) w[k] = m->{n}[k];",
-                p.width.div_ceil(32)
-            ),
+            "wide" => format!("for (int k = 0; k < {}; ++k) w[k] = m->{n}[k];", p.width.div_ceil(32)),
             _ => format!("w[0] = (uint32_t)m->{n};"),
         };
         match p.dir {
@@ -158,10 +137,7 @@ fn runtime_objects(cache: &Path, version: &str, root: &Path) -> Result<Vec<PathB
     let key = hex(&Sha256::digest(version.as_bytes()))[..12].to_string();
     let dir = cache.join(format!("verilated-{key}"));
     let srcs = ["verilated.cpp", "verilated_threads.cpp"];
-    let objs: Vec<PathBuf> = srcs
-        .iter()
-        .map(|s| dir.join(s.replace(".cpp", ".o")))
-        .collect();
+    let objs: Vec<PathBuf> = srcs.iter().map(|s| dir.join(s.replace(".cpp", ".o"))).collect();
     if objs.iter().all(|o| o.exists()) {
         return Ok(objs);
     }
@@ -206,14 +182,9 @@ pub fn build(spec: &BuildSpec, cache: &Path) -> Result<PathBuf, CosimError> {
     h.update(version.as_bytes());
     h.update(spec.module.as_bytes());
     for f in &spec.files {
-        let body = fs::read(f).map_err(|e| {
-            CosimError::Tool(format!("{}: cannot read RTL source: {e}", f.display()))
-        })?;
-        h.update(
-            f.file_name()
-                .map(|n| n.as_encoded_bytes())
-                .unwrap_or_default(),
-        );
+        let body =
+            fs::read(f).map_err(|e| CosimError::Tool(format!("{}: cannot read RTL source: {e}", f.display())))?;
+        h.update(f.file_name().map(|n| n.as_encoded_bytes()).unwrap_or_default());
         h.update(&body);
     }
     for (k, v) in &spec.params {
@@ -231,35 +202,22 @@ pub fn build(spec: &BuildSpec, cache: &Path) -> Result<PathBuf, CosimError> {
     let runtime = runtime_objects(cache, &version, &root)?;
     static SEQ: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let n = SEQ.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let tmp = cache.join(format!(
-        "{}-{key}.tmp-{}-{n}",
-        spec.module,
-        std::process::id()
-    ));
+    let tmp = cache.join(format!("{}-{key}.tmp-{}-{n}", spec.module, std::process::id()));
     let _ = fs::remove_dir_all(&tmp);
     let obj = tmp.join("obj");
     fs::create_dir_all(&obj).map_err(|e| CosimError::Tool(format!("{}: {e}", obj.display())))?;
     let mut v = Command::new("verilator");
-    v.args([
-        "--cc",
-        "-O3",
-        "--x-assign",
-        "0",
-        "--x-initial",
-        "0",
-        "--top-module",
-    ])
-    .arg(&spec.module)
-    .arg("--Mdir")
-    .arg(&obj);
+    v.args(["--cc", "-O3", "--x-assign", "0", "--x-initial", "0", "--top-module"])
+        .arg(&spec.module)
+        .arg("--Mdir")
+        .arg(&obj);
     for (k, val) in &spec.params {
         v.arg(format!("-G{k}={val}"));
     }
     v.args(&spec.files);
     run(&mut v, &format!("verilator --cc {}", spec.module))?;
     let shim_path = tmp.join("tmu_shim.cpp");
-    fs::write(&shim_path, &shim)
-        .map_err(|e| CosimError::Tool(format!("{}: {e}", shim_path.display())))?;
+    fs::write(&shim_path, &shim).map_err(|e| CosimError::Tool(format!("{}: {e}", shim_path.display())))?;
     let mut cpp: Vec<PathBuf> = fs::read_dir(&obj)
         .map_err(|e| CosimError::Tool(format!("{}: {e}", obj.display())))?
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -290,11 +248,7 @@ pub fn build(spec: &BuildSpec, cache: &Path) -> Result<PathBuf, CosimError> {
 }
 
 /// Yosys `synth` cell count of a module at the given parameters (generic cells).
-pub fn synth_cells(
-    module: &str,
-    files: &[PathBuf],
-    params: &[(String, u64)],
-) -> Result<u64, CosimError> {
+pub fn synth_cells(module: &str, files: &[PathBuf], params: &[(String, u64)]) -> Result<u64, CosimError> {
     let mut script = String::new();
     for f in files {
         script.push_str(&format!("read_verilog {}; ", f.display()));
@@ -312,8 +266,7 @@ pub fn synth_cells(
             ))
         }
     };
-    let text =
-        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
     if !out.status.success() {
         return Err(CosimError::Build(format!(
             "yosys synth {module}: {}",
@@ -324,7 +277,5 @@ pub fn synth_cells(
         .rev()
         .filter_map(|l| l.trim().strip_prefix("Number of cells:"))
         .find_map(|n| n.trim().parse::<u64>().ok())
-        .ok_or_else(|| {
-            CosimError::Build(format!("yosys synth {module}: no cell count in its output"))
-        })
+        .ok_or_else(|| CosimError::Build(format!("yosys synth {module}: no cell count in its output")))
 }

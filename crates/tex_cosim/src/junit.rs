@@ -8,10 +8,7 @@ pub struct Case {
 }
 
 fn esc(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 
 pub fn to_xml(suite: &str, cases: &[Case]) -> String {
@@ -30,10 +27,7 @@ pub fn to_xml(suite: &str, cases: &[Case]) -> String {
             c.seconds
         ));
         match &c.failure {
-            Some(m) => s.push_str(&format!(
-                ">\n    <failure message=\"{}\"/>\n  </testcase>\n",
-                esc(m)
-            )),
+            Some(m) => s.push_str(&format!(">\n    <failure message=\"{}\"/>\n  </testcase>\n", esc(m))),
             None => s.push_str("/>\n"),
         }
     }
@@ -48,16 +42,8 @@ mod tests {
         let x = super::to_xml(
             "cosim",
             &[
-                super::Case {
-                    name: "a".into(),
-                    seconds: 1.0,
-                    failure: None,
-                },
-                super::Case {
-                    name: "b<".into(),
-                    seconds: 0.5,
-                    failure: Some("x & y".into()),
-                },
+                super::Case { name: "a".into(), seconds: 1.0, failure: None },
+                super::Case { name: "b<".into(), seconds: 0.5, failure: Some("x & y".into()) },
             ],
         );
         assert!(x.contains("tests=\"2\" failures=\"1\""));

@@ -62,10 +62,7 @@ impl std::fmt::Display for Mismatch {
 
 /// Repository root (for RTL sources), from this crate's location in the workspace.
 pub fn repo_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .canonicalize()
-        .unwrap_or_else(|_| PathBuf::from("."))
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().unwrap_or_else(|_| PathBuf::from("."))
 }
 
 /// Where built RTL libraries are cached: `$CARGO_TARGET_DIR/cosim` or `target/cosim`.
@@ -124,17 +121,7 @@ impl RtlModel {
             let set: SetFn = *lib.get::<SetFn>(b"tmu_set").map_err(err)?;
             let get: GetFn = *lib.get::<GetFn>(b"tmu_get").map_err(err)?;
             let handle = new();
-            Ok(RtlModel {
-                handle,
-                free,
-                eval,
-                clk,
-                rst_n,
-                set,
-                get,
-                ports,
-                _lib: lib,
-            })
+            Ok(RtlModel { handle, free, eval, clk, rst_n, set, get, ports, _lib: lib })
         }
     }
 
@@ -243,25 +230,16 @@ pub fn lockstep(
     opts: &LockstepOptions,
 ) -> Result<LockstepReport, CosimError> {
     let ports = unit.port_defs();
-    let in_idx: Vec<usize> = (0..ports.len())
-        .filter(|&i| ports[i].dir == Dir::In)
-        .collect();
-    let out_idx: Vec<usize> = (0..ports.len())
-        .filter(|&i| ports[i].dir == Dir::Out)
-        .collect();
+    let in_idx: Vec<usize> = (0..ports.len()).filter(|&i| ports[i].dir == Dir::In).collect();
+    let out_idx: Vec<usize> = (0..ports.len()).filter(|&i| ports[i].dir == Dir::Out).collect();
     let pos = |name: &str, list: &[usize]| list.iter().position(|&i| ports[i].name == name);
     let (iv, or) = (pos("in_valid_i", &in_idx), pos("out_ready_i", &in_idx));
     let (ir, ov) = (pos("in_ready_o", &out_idx), pos("out_valid_o", &out_idx));
     unit.reset();
     rtl.reset(tex_vectors::RESET_CYCLES);
     let mut ring: VecDeque<Row> = VecDeque::with_capacity(opts.window + 1);
-    let mut report = LockstepReport {
-        module: unit.module().into(),
-        cycles: 0,
-        accepted: 0,
-        delivered: 0,
-        compared_bits: 0,
-    };
+    let mut report =
+        LockstepReport { module: unit.module().into(), cycles: 0, accepted: 0, delivered: 0, compared_bits: 0 };
     for cycle in 0..opts.cycles {
         let rec = unit.step(opts.vcd_path.is_some());
         for (k, &i) in in_idx.iter().enumerate() {
@@ -323,17 +301,13 @@ fn write_window(
         fs::create_dir_all(d).map_err(io)?;
     }
     let module = unit.module();
-    let mut model_sigs: Vec<(String, u32)> =
-        ports.iter().map(|p| (p.name.clone(), p.width)).collect();
+    let mut model_sigs: Vec<(String, u32)> = ports.iter().map(|p| (p.name.clone(), p.width)).collect();
     model_sigs.extend(unit.register_defs());
     let rtl_sigs: Vec<(String, u32)> = ports.iter().map(|p| (p.name.clone(), p.width)).collect();
     let f = fs::File::create(path).map_err(io)?;
     let mut rec = VcdRecorder::new(
         std::io::BufWriter::new(f),
-        &[
-            (format!("TOP.model.{module}"), model_sigs),
-            (format!("TOP.rtl.{module}"), rtl_sigs),
-        ],
+        &[(format!("TOP.model.{module}"), model_sigs), (format!("TOP.rtl.{module}"), rtl_sigs)],
     )
     .map_err(io)?;
     let first = last + 1 - ring.len() as u64;

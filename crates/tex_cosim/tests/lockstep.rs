@@ -27,11 +27,7 @@ fn every_unit_matches_its_rtl_for_1e5_cycles() {
             Ok(r) => {
                 assert_eq!(r.cycles, CYCLES);
                 // The traffic phases must actually move data through the unit.
-                assert!(
-                    r.delivered > CYCLES / 4,
-                    "{name}: only {} results delivered",
-                    r.delivered
-                );
+                assert!(r.delivered > CYCLES / 4, "{name}: only {} results delivered", r.delivered);
                 eprintln!(
                     "{name}: {} cycles, {} accepted, {} delivered, {} bits compared",
                     r.cycles, r.accepted, r.delivered, r.compared_bits
@@ -43,11 +39,7 @@ fn every_unit_matches_its_rtl_for_1e5_cycles() {
         if let Some(f) = &failure {
             failures.push(format!("{name}: {f}"));
         }
-        cases.push(junit::Case {
-            name: format!("lockstep_{name}"),
-            seconds: t0.elapsed().as_secs_f64(),
-            failure,
-        });
+        cases.push(junit::Case { name: format!("lockstep_{name}"), seconds: t0.elapsed().as_secs_f64(), failure });
     }
     let dir = tex_cosim::cache_dir().join("../junit");
     std::fs::create_dir_all(&dir).unwrap();

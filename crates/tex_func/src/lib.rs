@@ -28,11 +28,7 @@ pub fn quantise_lod(lod: f64, cfg: &ContourConfig) -> u32 {
     let lo = -(1i64 << (b - 1));
     let hi = (1i64 << (b - 1)) - 1;
     let v = (lod * (1u64 << cfg.lod_frac_bits) as f64).floor();
-    let v = if v.is_nan() {
-        0
-    } else {
-        (v.max(lo as f64).min(hi as f64)) as i64
-    };
+    let v = if v.is_nan() { 0 } else { (v.max(lo as f64).min(hi as f64)) as i64 };
     (v as u64 & ((1u64 << b) - 1)) as u32
 }
 
@@ -57,9 +53,7 @@ pub fn render_fixed_units(
 ) -> FixedImage {
     let mut rgbt = Vec::with_capacity(reference.samples.len());
     for (frag, s) in reference.fragments.iter().zip(&reference.samples) {
-        let texels: Quads = s
-            .texels
-            .map(|level| level.map(|texel| texel.map(u32::from)));
+        let texels: Quads = s.texels.map(|level| level.map(|texel| texel.map(u32::from)));
         let w = Weights {
             alpha_f: quantise_frac(s.alpha_f, alu.weight_bits),
             beta_f: quantise_frac(s.beta_f, alu.weight_bits),
@@ -69,23 +63,12 @@ pub fn render_fixed_units(
         };
         let (filtered, t_ext) = tex_trilinear::trilinear(alu, &texels, &w);
         let plane = scene.plane(frag.plane as usize);
-        let out = tex_contour::contour(
-            con,
-            filtered,
-            t_ext,
-            quantise_lod(s.lod, con),
-            plane.contour,
-        );
+        let out = tex_contour::contour(con, filtered, t_ext, quantise_lod(s.lod, con), plane.contour);
         rgbt.push(out);
     }
     let samples: Vec<[f64; 4]> = rgbt.iter().map(|p| p.map(|c| c as f64)).collect();
     let pixels = scene.compose(&reference.fragments, &samples);
-    FixedImage {
-        width: reference.width,
-        height: reference.height,
-        rgbt,
-        pixels,
-    }
+    FixedImage { width: reference.width, height: reference.height, rgbt, pixels }
 }
 
 /// Error of fixed-point fragments against the f64 reference, in LSB (codes).
@@ -110,11 +93,7 @@ pub fn error_report(reference: &RefImage, fixed: &FixedImage) -> ErrorReport {
 }
 
 /// [`error_report`] on any fixed-point result: per-fragment colours and the composed image.
-pub fn error_report_of(
-    reference: &RefImage,
-    rgbt: &[[u32; 4]],
-    pixels: &[[f64; 4]],
-) -> ErrorReport {
+pub fn error_report_of(reference: &RefImage, rgbt: &[[u32; 4]], pixels: &[[f64; 4]]) -> ErrorReport {
     let mut max = [0.0f64; 4];
     let mut sum = [0.0f64; 4];
     let mut hist = [0u64; 9];
@@ -143,11 +122,7 @@ pub fn error_report_of(
         }
     }
     let mse = se / (reference.pixels.len().max(1) * 3) as f64;
-    let psnr = if mse == 0.0 {
-        None
-    } else {
-        Some(10.0 * (255.0 * 255.0 / mse).log10())
-    };
+    let psnr = if mse == 0.0 { None } else { Some(10.0 * (255.0 * 255.0 / mse).log10()) };
     ErrorReport {
         fragments: reference.samples.len(),
         max_lsb: max,

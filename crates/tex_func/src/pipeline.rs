@@ -40,13 +40,7 @@ pub fn shade(cfg: &PipeConfig, memory: &[tex_texture::Rgbt], a: &AddrOut) -> [u3
         let t = memory.get(*addr as usize).copied().unwrap_or([0; 4]);
         texels[k / 4][k % 4] = t.map(u32::from);
     }
-    let w = Weights {
-        alpha_f: a.alpha_f,
-        beta_f: a.beta_f,
-        alpha_c: a.alpha_c,
-        beta_c: a.beta_c,
-        gamma: a.gamma,
-    };
+    let w = Weights { alpha_f: a.alpha_f, beta_f: a.beta_f, alpha_c: a.alpha_c, beta_c: a.beta_c, gamma: a.gamma };
     let (rgbt, t_ext) = tex_trilinear::trilinear(&cfg.alu, &texels, &w);
     tex_contour::contour(&cfg.contour, rgbt, t_ext, a.lod, a.contour)
 }
@@ -67,16 +61,7 @@ pub fn render(scene: &LoadedScene, cfg: &PipeConfig) -> Result<PipeImage, String
     }
     let samples: Vec<[f64; 4]> = rgbt.iter().map(|p| p.map(|c| c as f64)).collect();
     let pixels = scene.compose(&fragments, &samples);
-    Ok(PipeImage {
-        width: scene.width(),
-        height: scene.height(),
-        fragments,
-        addr,
-        probes,
-        rgbt,
-        pixels,
-        programmed,
-    })
+    Ok(PipeImage { width: scene.width(), height: scene.height(), fragments, addr, probes, rgbt, pixels, programmed })
 }
 
 /// Texture-coordinate and LOD error of the pipeline against the reference.
@@ -98,11 +83,7 @@ pub fn coord_report(cfg: &PipeConfig, reference: &RefImage, pipe: &PipeImage) ->
     let lscale = (1u64 << cfg.addr.lod_frac_bits) as f64;
     let mut r = CoordReport::default();
     let (mut csum, mut lsum, mut n) = (0.0, 0.0, 0usize);
-    for ((f, s), (a, pr)) in reference
-        .fragments
-        .iter()
-        .zip(&reference.samples)
-        .zip(pipe.addr.iter().zip(&pipe.probes))
+    for ((f, s), (a, pr)) in reference.fragments.iter().zip(&reference.samples).zip(pipe.addr.iter().zip(&pipe.probes))
     {
         let dp = &pipe.programmed.planes[f.plane as usize];
         let l = 2f64.powi(a.fine as i32);
@@ -134,10 +115,7 @@ pub fn heat_map(reference: &[[f64; 4]], fixed: &[[f64; 4]]) -> Vec<[f64; 4]> {
         .zip(fixed)
         .map(|(a, b)| {
             let e = (0..3)
-                .map(|c| {
-                    (tex_scene::quantize_code(a[c]) as f64 - tex_scene::quantize_code(b[c]) as f64)
-                        .abs()
-                })
+                .map(|c| (tex_scene::quantize_code(a[c]) as f64 - tex_scene::quantize_code(b[c]) as f64).abs())
                 .fold(0.0, f64::max);
             match e as u32 {
                 0 => [0.0, 0.0, 0.0, 255.0],

@@ -60,24 +60,14 @@ fn default_scene_through_the_cycle_models_equals_the_functional_pipeline() {
         .iter()
         .map(|&k| {
             let f = &pipe.fragments[k];
-            Fragment {
-                x: f.x,
-                y: f.y,
-                plane: f.plane as u32,
-                tag: k as u32 & 0xffff,
-            }
+            Fragment { x: f.x, y: f.y, plane: f.plane as u32, tag: k as u32 & 0xffff }
         })
         .collect();
     let outs = stream(
         &mut ag,
         &frags,
         1,
-        |v, f, r| AddrGenIn {
-            in_valid: v,
-            frag: f,
-            out_ready: r,
-            ..Default::default()
-        },
+        |v, f, r| AddrGenIn { in_valid: v, frag: f, out_ready: r, ..Default::default() },
         |o| (o.in_ready, o.out_valid),
     );
     for (o, &k) in outs.iter().zip(&pick) {
@@ -110,11 +100,7 @@ fn default_scene_through_the_cycle_models_equals_the_functional_pipeline() {
         &mut tri,
         &tri_txns,
         2,
-        |v, t, r| TrilinearIn {
-            in_valid: v,
-            txn: t,
-            out_ready: r,
-        },
+        |v, t, r| TrilinearIn { in_valid: v, txn: t, out_ready: r },
         |o| (o.in_ready, o.out_valid),
     );
 
@@ -123,13 +109,7 @@ fn default_scene_through_the_cycle_models_equals_the_functional_pipeline() {
         .zip(&pick)
         .map(|(o, &k)| {
             let a = &pipe.addr[k];
-            ContourTxn {
-                rgbt: o.rgbt,
-                t_ext: o.t_ext,
-                lod: a.lod,
-                contour: a.contour,
-                tag: k as u32 & 0xffff,
-            }
+            ContourTxn { rgbt: o.rgbt, t_ext: o.t_ext, lod: a.lod, contour: a.contour, tag: k as u32 & 0xffff }
         })
         .collect();
     let mut con = ContourUnit::new(cfg.contour);
@@ -137,11 +117,7 @@ fn default_scene_through_the_cycle_models_equals_the_functional_pipeline() {
         &mut con,
         &con_txns,
         3,
-        |v, t, r| ContourIn {
-            in_valid: v,
-            txn: t,
-            out_ready: r,
-        },
+        |v, t, r| ContourIn { in_valid: v, txn: t, out_ready: r },
         |o| (o.in_ready, o.out_valid),
     );
     for (o, &k) in con_out.iter().zip(&pick) {

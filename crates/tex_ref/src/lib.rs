@@ -98,17 +98,9 @@ pub fn uv_matrix(setup: &PlaneSetup, i: f64, j: f64) -> (f64, f64, f64) {
 /// `P = t*d`, `t = (N.A)/(N.d)`, `u = s*U.(P-A)`, `v = s*V.(P-A)`, `W = f/P_z`.
 pub fn uv_direct(camera: &Camera, plane: &PlaneSpec, i: f64, j: f64) -> (f64, f64, f64) {
     let f = camera.focal();
-    let d = [
-        i + 0.5 - camera.width as f64 / 2.0,
-        camera.height as f64 / 2.0 - (j + 0.5),
-        f,
-    ];
+    let d = [i + 0.5 - camera.width as f64 / 2.0, camera.height as f64 / 2.0 - (j + 0.5), f];
     let (u, v, a) = (plane.u_axis, plane.v_axis, plane.anchor);
-    let n = [
-        u[1] * v[2] - u[2] * v[1],
-        u[2] * v[0] - u[0] * v[2],
-        u[0] * v[1] - u[1] * v[0],
-    ];
+    let n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
     let dot = |x: [f64; 3], y: [f64; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
     let t = dot(n, a) / dot(n, d);
     let r = [t * d[0] - a[0], t * d[1] - a[1], t * d[2] - a[2]];
@@ -156,13 +148,7 @@ pub fn split_coord(c: f64, level: usize) -> (i64, f64) {
 
 /// Texel coordinates of `(u, v)` on one level: the wrapped quad (order t00, t10, t01,
 /// t11 as `[x, y]`) and the weights `(alpha, beta)`.
-pub fn level_coords(
-    u: f64,
-    v: f64,
-    level: usize,
-    tex: &Texture,
-    wrap: [Wrap; 2],
-) -> ([[u32; 2]; 4], f64, f64) {
+pub fn level_coords(u: f64, v: f64, level: usize, tex: &Texture, wrap: [Wrap; 2]) -> ([[u32; 2]; 4], f64, f64) {
     let (iu, alpha) = split_coord(u, level);
     let (iv, beta) = split_coord(v, level);
     let x0 = wrap_index(iu, tex.width, wrap[0]);
@@ -182,12 +168,7 @@ pub fn fetch_quad(tex: &Texture, quad: &[[u32; 2]; 4]) -> [Rgbt; 4] {
 /// `F = F_bottom + beta*(F_top - F_bottom)`.
 pub fn bilinear(q: &[Rgbt; 4], alpha: f64, beta: f64) -> [f64; 4] {
     std::array::from_fn(|c| {
-        let (t00, t10, t01, t11) = (
-            f64::from(q[0][c]),
-            f64::from(q[1][c]),
-            f64::from(q[2][c]),
-            f64::from(q[3][c]),
-        );
+        let (t00, t10, t01, t11) = (f64::from(q[0][c]), f64::from(q[1][c]), f64::from(q[2][c]), f64::from(q[3][c]));
         let bottom = t00 + alpha * (t10 - t00);
         let top = t01 + alpha * (t11 - t01);
         bottom + beta * (top - bottom)
@@ -265,9 +246,7 @@ pub fn sample(
     let (quad_f, alpha_f, beta_f) = level_coords(u, v, fine, tf, plane.wrap);
     let (quad_c, alpha_c, beta_c) = level_coords(u, v, coarse, tc, plane.wrap);
     let texels = [fetch_quad(tf, &quad_f), fetch_quad(tc, &quad_c)];
-    let filtered = trilinear(
-        &texels[0], &texels[1], alpha_f, beta_f, alpha_c, beta_c, gamma,
-    );
+    let filtered = trilinear(&texels[0], &texels[1], alpha_f, beta_f, alpha_c, beta_c, gamma);
     let contour_active = plane.contour && lod < 0.0;
     let mut rgbt = filtered;
     if contour_active {
@@ -331,24 +310,12 @@ pub fn render(scene: &LoadedScene, opts: &RefOptions) -> RefImage {
         .iter()
         .map(|f| {
             let k = f.plane as usize;
-            sample(
-                &scene.setups[k],
-                scene.pyramid_of(k),
-                scene.plane(k),
-                f,
-                opts,
-            )
+            sample(&scene.setups[k], scene.pyramid_of(k), scene.plane(k), f, opts)
         })
         .collect();
     let rgbt: Vec<[f64; 4]> = samples.iter().map(|s| s.rgbt).collect();
     let pixels = scene.compose(&fragments, &rgbt);
-    RefImage {
-        width: scene.width(),
-        height: scene.height(),
-        pixels,
-        fragments,
-        samples,
-    }
+    RefImage { width: scene.width(), height: scene.height(), pixels, fragments, samples }
 }
 
 /// Eq. 7 against eq. 5 on the contour fragments of a scene.
@@ -372,17 +339,8 @@ pub fn contour_form_error(scene: &LoadedScene, lod_mode: Option<LodMode>) -> Con
     let mut sum = 0.0;
     for f in &fragments {
         let k = f.plane as usize;
-        let opts = RefOptions {
-            contour: ContourForm::Eq5,
-            lod_mode,
-        };
-        let s = sample(
-            &scene.setups[k],
-            scene.pyramid_of(k),
-            scene.plane(k),
-            f,
-            &opts,
-        );
+        let opts = RefOptions { contour: ContourForm::Eq5, lod_mode };
+        let s = sample(&scene.setups[k], scene.pyramid_of(k), scene.plane(k), f, &opts);
         if !s.contour_active {
             continue;
         }

@@ -7,11 +7,7 @@ use tex_scene::Scene;
 
 /// Camera 64x48 with fov_y = 90 degrees: f = 24 (up to tan's rounding).
 fn cam90() -> Camera {
-    Camera {
-        width: 64,
-        height: 48,
-        fov_y_deg: 90.0,
-    }
+    Camera { width: 64, height: 48, fov_y_deg: 90.0 }
 }
 
 fn plane(u: [f64; 3], v: [f64; 3], a: [f64; 3], s: f64) -> PlaneSpec {
@@ -59,22 +55,13 @@ fn eq2_fronto_parallel_is_linear_in_i() {
 
 #[test]
 fn eq2_tilted_plane_matches_ray_plane_intersection() {
-    let cam = Camera {
-        width: 640,
-        height: 480,
-        fov_y_deg: 60.0,
-    };
+    let cam = Camera { width: 640, height: 480, fov_y_deg: 60.0 };
     let n = |v: [f64; 3]| {
         let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
         [v[0] / l, v[1] / l, v[2] / l]
     };
-    let cross = |a: [f64; 3], b: [f64; 3]| {
-        [
-            a[1] * b[2] - a[2] * b[1],
-            a[2] * b[0] - a[0] * b[2],
-            a[0] * b[1] - a[1] * b[0],
-        ]
-    };
+    let cross =
+        |a: [f64; 3], b: [f64; 3]| [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
     let u = n([0.8, 0.3, 0.52]);
     let v = n(cross(n([0.0, 0.6, -0.8]), u));
     let planes = [
@@ -85,14 +72,7 @@ fn eq2_tilted_plane_matches_ray_plane_intersection() {
     for (k, p) in planes.iter().enumerate() {
         let st = PlaneSetup::new(&cam, LodMode::Exact, 0.0, p);
         let mut checked = 0;
-        for &(i, j) in &[
-            (0, 479),
-            (639, 479),
-            (320, 300),
-            (5, 250),
-            (600, 470),
-            (200, 0),
-        ] {
+        for &(i, j) in &[(0, 479), (639, 479), (320, 300), (5, 250), (600, 470), (200, 0)] {
             let (du, dv, dw) = uv_direct(&cam, p, i as f64, j as f64);
             let (mu, mv, mw) = uv_matrix(&st, i as f64, j as f64);
             if dw.is_nan() || dw <= 0.0 {
@@ -103,10 +83,7 @@ fn eq2_tilted_plane_matches_ray_plane_intersection() {
             assert!(rel(mu, du, 1e-9), "plane {k} ({i},{j}): u {mu} vs {du}");
             assert!(rel(mv, dv, 1e-9), "plane {k} ({i},{j}): v {mv} vs {dv}");
         }
-        assert!(
-            checked >= 3,
-            "plane {k}: too few pixels in front of the eye"
-        );
+        assert!(checked >= 3, "plane {k}: too few pixels in front of the eye");
     }
 }
 
@@ -132,11 +109,7 @@ fn eq3_fronto_parallel_lod() {
     let (_, _, wc) = uv_matrix(&st, 0.0, 0.0);
     let want = (2120.5f64 / 576.0).log2();
     assert!(close(st.lod_z2(wc), 0.0, 1e-12));
-    assert!(close(
-        st.lod_exact(0.0, 0.0, wc) - st.lod_z2(wc),
-        want,
-        1e-12
-    ));
+    assert!(close(st.lod_exact(0.0, 0.0, wc) - st.lod_z2(wc), want, 1e-12));
     assert!(close(want, 1.880_263_766, 1e-9));
 }
 
@@ -144,26 +117,11 @@ fn eq3_fronto_parallel_lod() {
 fn eq3_bias_and_mode_selection_in_sample() {
     let p = plane([1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 12.0], 2.0);
     let pyr = MipPyramid::build(tex_texture::procedural::solid(8, 8, [7; 4]).unwrap()).unwrap();
-    let frag = Fragment {
-        x: 0,
-        y: 0,
-        plane: 0,
-        layer: 0,
-        depth: 12.0,
-    };
+    let frag = Fragment { x: 0, y: 0, plane: 0, layer: 0, depth: 12.0 };
     let st = PlaneSetup::new(&cam90(), LodMode::Exact, 0.5, &p);
     let s = sample(&st, &pyr, &p, &frag, &RefOptions::default());
     assert!(close(s.lod, s.lod_exact + 0.5, 1e-15));
-    let s7 = sample(
-        &st,
-        &pyr,
-        &p,
-        &frag,
-        &RefOptions {
-            lod_mode: Some(LodMode::Z2),
-            ..Default::default()
-        },
-    );
+    let s7 = sample(&st, &pyr, &p, &frag, &RefOptions { lod_mode: Some(LodMode::Z2), ..Default::default() });
     assert!(close(s7.lod, s7.lod_z2 + 0.5, 1e-15));
     assert!(close(s.lod - s7.lod, (2120.5f64 / 576.0).log2(), 1e-12));
     assert_eq!(s.rgbt, [7.0; 4]);
@@ -198,10 +156,7 @@ fn wrap_modes_at_the_edges() {
     assert_eq!(wrap_index(4, 4, Mirror), 3);
     assert_eq!(wrap_index(4, 4, Clamp), 3);
     let mirror: Vec<u32> = (-9..=9).map(|i| wrap_index(i, 4, Mirror)).collect();
-    assert_eq!(
-        mirror,
-        [0, 0, 1, 2, 3, 3, 2, 1, 0, 0, 1, 2, 3, 3, 2, 1, 0, 0, 1]
-    );
+    assert_eq!(mirror, [0, 0, 1, 2, 3, 3, 2, 1, 0, 0, 1, 2, 3, 3, 2, 1, 0, 0, 1]);
     let repeat: Vec<u32> = (-5..=5).map(|i| wrap_index(i, 4, Repeat)).collect();
     assert_eq!(repeat, [3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1]);
     assert_eq!(wrap_index(i64::MIN, 4, Clamp), 0);
@@ -233,12 +188,7 @@ fn texel_coordinates() {
 #[test]
 fn bilinear_and_trilinear_by_hand() {
     // One channel carries the example, the others check the channel independence.
-    let q = [
-        [0, 10, 255, 1],
-        [100, 10, 0, 1],
-        [200, 10, 255, 1],
-        [40, 10, 0, 1],
-    ];
+    let q = [[0, 10, 255, 1], [100, 10, 0, 1], [200, 10, 255, 1], [40, 10, 0, 1]];
     let r = bilinear(&q, 0.25, 0.5);
     // F_bottom = 0 + 0.25*100 = 25; F_top = 200 + 0.25*(40-200) = 160;
     // F = 25 + 0.5*(160-25) = 92.5.
@@ -260,12 +210,7 @@ fn trilinear_through_sample_on_a_2x2_texture() {
     // Texture 2x2: t00 = 0, t10 = 100, t01 = 200, t11 = 40 in R. Level 1 is the 1x1
     // mean, (0 + 100 + 200 + 40 + 2) >> 2 = 85.
     let mut tex = tex_texture::procedural::solid(2, 2, [0, 0, 0, 255]).unwrap();
-    tex.texels = vec![
-        [0, 0, 0, 255],
-        [100, 0, 0, 255],
-        [200, 0, 0, 255],
-        [40, 0, 0, 255],
-    ];
+    tex.texels = vec![[0, 0, 0, 255], [100, 0, 0, 255], [200, 0, 0, 255], [40, 0, 0, 255]];
     let pyr = MipPyramid::build(tex).unwrap();
     assert_eq!(pyr.levels[1].texels[0][0], 85);
     // A hand-made setup: W = 1, u = i + 0.75, v = j + 1.0, lod = L0 = 0.2 (z2).
@@ -273,13 +218,7 @@ fn trilinear_through_sample_on_a_2x2_texture() {
     let mut st = PlaneSetup::new(&cam90(), LodMode::Z2, 0.0, &p);
     st.m = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.75, 1.0, 1.0]];
     st.l0 = 0.2;
-    let frag = Fragment {
-        x: 0,
-        y: 0,
-        plane: 0,
-        layer: 0,
-        depth: 1.0,
-    };
+    let frag = Fragment { x: 0, y: 0, plane: 0, layer: 0, depth: 1.0 };
     let s = sample(&st, &pyr, &p, &frag, &RefOptions::default());
     assert_eq!((s.u, s.v, s.w), (0.75, 1.0, 1.0));
     assert_eq!((s.fine, s.coarse), (0, 1));
@@ -304,11 +243,7 @@ fn paper_literal_4d_is_not_a_convex_blend() {
     // alpha near 1: 2*t11 - t01 = 400, above every texel.
     let top = paper_literal_f_top(t01, t11, 0.999);
     assert!(top > hi, "{top}");
-    assert!(close(
-        paper_literal_f_top(t01, t11, 1.0),
-        2.0 * t11 - t01,
-        0.0
-    ));
+    assert!(close(paper_literal_f_top(t01, t11, 1.0), 2.0 * t11 - t01, 0.0));
     // With beta near 1 the whole bilinear result leaves [min, max] too (and leaves the
     // 8-bit code range), while the corrected form stays inside.
     let (alpha, beta) = (0.99, 0.99);
@@ -402,11 +337,7 @@ fn contour_eq7_slope() {
     // Integer -lod: eq. 7 is exactly eq. 5.
     for lod in [-1.0, -2.0, -3.0, -5.0] {
         assert_eq!(eq7_slope(lod), (-lod).exp2());
-        assert!(close(
-            contour_eq7(140.0, lod),
-            contour_eq5(140.0, lod),
-            1e-12
-        ));
+        assert!(close(contour_eq7(140.0, lod), contour_eq5(140.0, lod), 1e-12));
     }
     // lod = -2.5: k = 2, g = 0.5: 4 * 1.5 = 6 instead of 2^2.5 = 5.657.
     assert!(close(eq7_slope(-2.5), 6.0, 1e-15));
@@ -436,13 +367,7 @@ fn contour_applies_only_when_magnified() {
     p.contour = true;
     let mut st = PlaneSetup::new(&cam90(), LodMode::Z2, 0.0, &p);
     st.m = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.5, 0.5, 1.0]]; // texel (0,0) centre
-    let frag = Fragment {
-        x: 0,
-        y: 0,
-        plane: 0,
-        layer: 0,
-        depth: 1.0,
-    };
+    let frag = Fragment { x: 0, y: 0, plane: 0, layer: 0, depth: 1.0 };
     st.l0 = -2.0;
     let s = sample(&st, &pyr, &p, &frag, &RefOptions::default());
     assert!(s.contour_active);
@@ -463,9 +388,7 @@ fn contour_applies_only_when_magnified() {
 // --------------------------------------------------------------- scenes
 
 fn scene_path(name: &str) -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../scenes")
-        .join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes").join(name)
 }
 
 #[test]
@@ -482,12 +405,7 @@ fn lod0_scene_reproduces_the_texture() {
         let want = tex.texels[ty * tex.width as usize + tx].map(f64::from);
         let got = img.pixels[(f.y * 64 + f.x) as usize];
         for c in 0..3 {
-            assert!(
-                close(got[c], want[c], 1e-6),
-                "({}, {}): {got:?} vs {want:?}",
-                f.x,
-                f.y
-            );
+            assert!(close(got[c], want[c], 1e-6), "({}, {}): {got:?} vs {want:?}", f.x, f.y);
         }
     }
     let bytes = img.to_rgba8();
@@ -502,11 +420,7 @@ fn default_scene_renders_and_shows_each_feature() {
     assert_eq!(img.fragments.len(), img.samples.len());
     let name = |k: u16| scene.plane(k as usize).name.as_str();
     let of = |pred: &dyn Fn(&RefSample) -> bool, plane: &str| {
-        img.fragments
-            .iter()
-            .zip(&img.samples)
-            .filter(|(f, s)| name(f.plane).starts_with(plane) && pred(s))
-            .count()
+        img.fragments.iter().zip(&img.samples).filter(|(f, s)| name(f.plane).starts_with(plane) && pred(s)).count()
     };
     // Floor: minification deep into the pyramid (trilinear between levels) and
     // magnification near the eye.
@@ -533,8 +447,7 @@ fn extra_pyramids_render() {
     s.textures.clear();
     s.planes[0].texture = "mem".into();
     let mut extra = BTreeMap::new();
-    let pyr =
-        MipPyramid::build(tex_texture::procedural::solid(4, 4, [1, 2, 3, 4]).unwrap()).unwrap();
+    let pyr = MipPyramid::build(tex_texture::procedural::solid(4, 4, [1, 2, 3, 4]).unwrap()).unwrap();
     extra.insert("mem".to_string(), pyr);
     let ls = LoadedScene::from_scene(s, Path::new("test_lod0.json"), extra).unwrap();
     let img = render(&ls, &RefOptions::default());

@@ -63,11 +63,7 @@ pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 }
 
 pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
 pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -143,26 +139,10 @@ impl PlaneSetup {
                 gw[k] = n[k] / na;
             }
             let c = [cx, cy, focal];
-            let m = [
-                [gu[0], gv[0], gw[0]],
-                [-gu[1], -gv[1], -gw[1]],
-                [dot(gu, c), dot(gv, c), dot(gw, c)],
-            ];
+            let m = [[gu[0], gv[0], gw[0]], [-gu[1], -gv[1], -gw[1]], [dot(gu, c), dot(gv, c), dot(gw, c)]];
             (m, (s * focal / d_plane).log2())
         };
-        PlaneSetup {
-            m,
-            d_plane,
-            l0,
-            focal,
-            cx,
-            cy,
-            lod_mode,
-            lod_bias,
-            edge_on,
-            polygon_uv,
-            winding,
-        }
+        PlaneSetup { m, d_plane, l0, focal, cx, cy, lod_mode, lod_bias, edge_on, polygon_uv, winding }
     }
 
     /// Eq. 1: `[UW, VW, W]` at pixel `(i, j)` (pixel indices; fractional values address
@@ -170,11 +150,7 @@ impl PlaneSetup {
     #[inline]
     pub fn uvw(&self, i: f64, j: f64) -> [f64; 3] {
         let m = &self.m;
-        [
-            i * m[0][0] + j * m[1][0] + m[2][0],
-            i * m[0][1] + j * m[1][1] + m[2][1],
-            i * m[0][2] + j * m[1][2] + m[2][2],
-        ]
+        [i * m[0][0] + j * m[1][0] + m[2][0], i * m[0][1] + j * m[1][1] + m[2][1], i * m[0][2] + j * m[1][2] + m[2][2]]
     }
 
     /// The centre ray `d(i, j) = (i + cx, cy - j, f)` (not normalised).

@@ -43,12 +43,7 @@ impl SceneError {
         kind: ErrorKind,
         message: impl Into<String>,
     ) -> SceneError {
-        SceneError {
-            file: file.into(),
-            path: path.into(),
-            kind,
-            message: message.into(),
-        }
+        SceneError { file: file.into(), path: path.into(), kind, message: message.into() }
     }
 
     fn render(&self) -> String {

@@ -105,8 +105,8 @@ pub mod raster;
 pub use driver::PlaneSetup;
 pub use error::{ErrorKind, SceneError};
 pub use format::{
-    Camera, CheckerboardSpec, ContourPngSpec, ContourTextSpec, LabelledGridSpec, LodMode,
-    PlaneSpec, Scene, SolidSpec, TextureSpec, Wrap, FORMAT_VERSION, MAX_RESOLUTION,
+    Camera, CheckerboardSpec, ContourPngSpec, ContourTextSpec, LabelledGridSpec, LodMode, PlaneSpec, Scene, SolidSpec,
+    TextureSpec, Wrap, FORMAT_VERSION, MAX_RESOLUTION,
 };
 pub use load::{texture_from_spec, LoadedScene};
 pub use raster::{compose, encode_png, fragments, quantize, quantize_code, write_png, Fragment};

@@ -89,12 +89,10 @@ impl LoadedScene {
                 continue;
             }
             let path = format!("textures.{name}");
-            let tex = build_texture(spec, &base_dir).map_err(|(sub, msg)| {
-                SceneError::new(file, path.clone() + sub, ErrorKind::Texture, msg)
-            })?;
-            let pyr = MipPyramid::build(tex).map_err(|e| {
-                SceneError::new(file, path.clone(), ErrorKind::Texture, e.to_string())
-            })?;
+            let tex = build_texture(spec, &base_dir)
+                .map_err(|(sub, msg)| SceneError::new(file, path.clone() + sub, ErrorKind::Texture, msg))?;
+            let pyr = MipPyramid::build(tex)
+                .map_err(|e| SceneError::new(file, path.clone(), ErrorKind::Texture, e.to_string()))?;
             texture_names.push(name.clone());
             pyramids.push(pyr);
         }
@@ -105,26 +103,11 @@ impl LoadedScene {
         let plane_texture = scene
             .planes
             .iter()
-            .map(|p| {
-                texture_names
-                    .iter()
-                    .position(|n| *n == p.texture)
-                    .expect("validated texture name")
-            })
+            .map(|p| texture_names.iter().position(|n| *n == p.texture).expect("validated texture name"))
             .collect();
-        let setups = scene
-            .planes
-            .iter()
-            .map(|p| PlaneSetup::new(&scene.camera, scene.lod_mode, scene.lod_bias, p))
-            .collect();
-        Ok(LoadedScene {
-            file: file.to_path_buf(),
-            scene,
-            texture_names,
-            pyramids,
-            plane_texture,
-            setups,
-        })
+        let setups =
+            scene.planes.iter().map(|p| PlaneSetup::new(&scene.camera, scene.lod_mode, scene.lod_bias, p)).collect();
+        Ok(LoadedScene { file: file.to_path_buf(), scene, texture_names, pyramids, plane_texture, setups })
     }
 }
 
@@ -132,14 +115,8 @@ impl Scene {
     /// Reads, parses, validates a scene file and builds its textures.
     pub fn load(path: impl AsRef<Path>) -> Result<LoadedScene, SceneError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            SceneError::new(
-                path,
-                "",
-                ErrorKind::Read,
-                format!("cannot read scene file: {e}"),
-            )
-        })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| SceneError::new(path, "", ErrorKind::Read, format!("cannot read scene file: {e}")))?;
         let scene = Scene::from_json_str(&text, path)?;
         LoadedScene::from_scene(scene, path, BTreeMap::new())
     }
@@ -159,12 +136,7 @@ impl Scene {
         // another version gets "unknown version" rather than a confusing field error.
         let value: serde_json::Value = parse_tracked(text, file)?;
         let Some(obj) = value.as_object() else {
-            return Err(SceneError::new(
-                file,
-                "",
-                ErrorKind::Schema,
-                "a scene must be a JSON object",
-            ));
+            return Err(SceneError::new(file, "", ErrorKind::Schema, "a scene must be a JSON object"));
         };
         match obj.get("version") {
             None => {
@@ -242,10 +214,9 @@ impl Checker<'_> {
         self.vec3(path, v)?;
         for (k, &x) in v.iter().enumerate() {
             if x.abs() > MAX_COORD {
-                return Err(self.err(
-                    format!("{path}[{k}]"),
-                    format!("coordinate {x} out of range (|x| <= {MAX_COORD:e})"),
-                ));
+                return Err(
+                    self.err(format!("{path}[{k}]"), format!("coordinate {x} out of range (|x| <= {MAX_COORD:e})"))
+                );
             }
         }
         Ok(v)
@@ -253,10 +224,7 @@ impl Checker<'_> {
 
     fn log2_size(&self, path: &str, x: u32) -> Result<(), SceneError> {
         if x > MAX_LOG2_SIZE {
-            return Err(self.err(
-                path,
-                format!("{x} too large (a side of at most 2^{MAX_LOG2_SIZE} texels)"),
-            ));
+            return Err(self.err(path, format!("{x} too large (a side of at most 2^{MAX_LOG2_SIZE} texels)")));
         }
         Ok(())
     }
@@ -283,45 +251,29 @@ impl Checker<'_> {
     }
 }
 
-fn validate(
-    scene: &Scene,
-    file: &Path,
-    extra: &BTreeMap<String, MipPyramid>,
-) -> Result<(), SceneError> {
+fn validate(scene: &Scene, file: &Path, extra: &BTreeMap<String, MipPyramid>) -> Result<(), SceneError> {
     let c = Checker { file };
     if scene.version != FORMAT_VERSION {
         return Err(SceneError::new(
             file,
             "version",
             ErrorKind::Version,
-            format!(
-                "unknown version {} (this build reads version {FORMAT_VERSION})",
-                scene.version
-            ),
+            format!("unknown version {} (this build reads version {FORMAT_VERSION})", scene.version),
         ));
     }
     let cam = &scene.camera;
     for (name, v) in [("width", cam.width), ("height", cam.height)] {
         if v == 0 || v > MAX_RESOLUTION {
-            return Err(c.err(
-                format!("camera.{name}"),
-                format!("{v} out of range 1..={MAX_RESOLUTION}"),
-            ));
+            return Err(c.err(format!("camera.{name}"), format!("{v} out of range 1..={MAX_RESOLUTION}")));
         }
     }
     let fov = c.finite("camera.fov_y_deg", cam.fov_y_deg)?;
     if !(fov > 0.0 && fov < 180.0) {
-        return Err(c.err(
-            "camera.fov_y_deg",
-            format!("{fov} outside the open interval (0, 180) degrees"),
-        ));
+        return Err(c.err("camera.fov_y_deg", format!("{fov} outside the open interval (0, 180) degrees")));
     }
     let bias = c.finite("lod_bias", scene.lod_bias)?;
     if bias.abs() > MAX_LOD_BIAS {
-        return Err(c.err(
-            "lod_bias",
-            format!("{bias} out of range (at most {MAX_LOD_BIAS} levels either way)"),
-        ));
+        return Err(c.err("lod_bias", format!("{bias} out of range (at most {MAX_LOD_BIAS} levels either way)")));
     }
 
     for (name, spec) in &scene.textures {
@@ -349,10 +301,7 @@ fn validate(
             TextureSpec::ContourText(s) => {
                 let q = format!("{p}.contour_text");
                 if s.scale == 0 || s.scale > 64 {
-                    return Err(c.err(
-                        format!("{q}.scale"),
-                        format!("{} out of range 1..=64", s.scale),
-                    ));
+                    return Err(c.err(format!("{q}.scale"), format!("{} out of range 1..=64", s.scale)));
                 }
                 if s.text.chars().count() > 256 {
                     return Err(c.err(format!("{q}.text"), "longer than 256 characters"));
@@ -370,10 +319,7 @@ fn validate(
     }
 
     if scene.planes.len() > MAX_PLANES {
-        return Err(c.err(
-            "planes",
-            format!("{} planes, at most {MAX_PLANES}", scene.planes.len()),
-        ));
+        return Err(c.err("planes", format!("{} planes, at most {MAX_PLANES}", scene.planes.len())));
     }
     for (k, pl) in scene.planes.iter().enumerate() {
         validate_plane(&c, &format!("planes[{k}]"), pl, scene, extra)?;
@@ -404,40 +350,22 @@ fn validate_plane(
     if uv.abs() > AXIS_TOLERANCE {
         return Err(c.err(
             format!("{p}.v_axis"),
-            format!(
-                "not orthogonal to u_axis (u_axis . v_axis = {uv}; tolerance {AXIS_TOLERANCE:e} relative)"
-            ),
+            format!("not orthogonal to u_axis (u_axis . v_axis = {uv}; tolerance {AXIS_TOLERANCE:e} relative)"),
         ));
     }
     let s = c.finite(&format!("{p}.texels_per_unit"), pl.texels_per_unit)?;
     if !(s > 0.0 && s <= MAX_COORD) {
-        return Err(c.err(
-            format!("{p}.texels_per_unit"),
-            format!("{s} must be > 0 and <= {MAX_COORD:e}"),
-        ));
+        return Err(c.err(format!("{p}.texels_per_unit"), format!("{s} must be > 0 and <= {MAX_COORD:e}")));
     }
     if !scene.textures.contains_key(&pl.texture) && !extra.contains_key(&pl.texture) {
-        let known: Vec<&str> = scene
-            .textures
-            .keys()
-            .chain(extra.keys())
-            .map(String::as_str)
-            .collect();
-        return Err(c.err(
-            format!("{p}.texture"),
-            format!(
-                "unknown texture {:?} (defined: {})",
-                pl.texture,
-                known.join(", ")
-            ),
-        ));
+        let known: Vec<&str> = scene.textures.keys().chain(extra.keys()).map(String::as_str).collect();
+        return Err(
+            c.err(format!("{p}.texture"), format!("unknown texture {:?} (defined: {})", pl.texture, known.join(", ")))
+        );
     }
     let poly = &pl.polygon;
     if poly.len() < 3 {
-        return Err(c.err(
-            format!("{p}.polygon"),
-            format!("{} vertices, a polygon needs at least 3", poly.len()),
-        ));
+        return Err(c.err(format!("{p}.polygon"), format!("{} vertices, a polygon needs at least 3", poly.len())));
     }
     for (k, &q) in poly.iter().enumerate() {
         c.coord3(&format!("{p}.polygon[{k}]"), q)?;
@@ -466,11 +394,7 @@ fn validate_plane(
         })
         .collect();
     let area2 = signed_area2(&p2);
-    let extent = p2
-        .iter()
-        .flat_map(|q| q.iter())
-        .fold(0.0f64, |m, &x| m.max(x.abs()))
-        .max(f64::MIN_POSITIVE);
+    let extent = p2.iter().flat_map(|q| q.iter()).fold(0.0f64, |m, &x| m.max(x.abs())).max(f64::MIN_POSITIVE);
     if area2.is_nan() || area2.abs() <= 1e-12 * extent * extent {
         return Err(c.err(format!("{p}.polygon"), "degenerate polygon (zero area)"));
     }
@@ -486,23 +410,16 @@ fn validate_plane(
         let cr = e0[0] * e1[1] - e0[1] * e1[0];
         let len = (e0[0].hypot(e0[1])) * (e1[0].hypot(e1[1]));
         if cr * sign < -1e-12 * len {
-            return Err(c.err(
-                format!("{p}.polygon"),
-                format!(
-                    "not convex (turns the other way at vertex {})",
-                    (k + 1) % nv
-                ),
-            ));
+            return Err(
+                c.err(format!("{p}.polygon"), format!("not convex (turns the other way at vertex {})", (k + 1) % nv))
+            );
         }
         if len > 0.0 {
             turning += cr.atan2(e0[0] * e1[0] + e0[1] * e1[1]);
         }
     }
     if (turning.abs() - std::f64::consts::TAU).abs() > 1e-6 {
-        return Err(c.err(
-            format!("{p}.polygon"),
-            "not convex (self-intersecting: winds more than once)",
-        ));
+        return Err(c.err(format!("{p}.polygon"), "not convex (self-intersecting: winds more than once)"));
     }
     Ok(())
 }
@@ -515,10 +432,7 @@ fn build_texture(spec: &TextureSpec, base_dir: &Path) -> Result<Texture, (&'stat
         if t.is_pow2() {
             Ok(())
         } else {
-            Err(format!(
-                "{what}texture is {}x{}, not a power of two in each dimension",
-                t.width, t.height
-            ))
+            Err(format!("{what}texture is {}x{}, not a power of two in each dimension", t.width, t.height))
         }
     };
     match spec {
@@ -528,32 +442,24 @@ fn build_texture(spec: &TextureSpec, base_dir: &Path) -> Result<Texture, (&'stat
             check_pow2(&t, &format!("{}: ", path.display())).map_err(|m| (".png", m))?;
             Ok(t)
         }
-        TextureSpec::Checkerboard(s) => {
-            procedural::try_checkerboard(s.log2_width, s.log2_height, s.cell, s.a, s.b)
-                .map_err(|e| (".checkerboard", e.to_string()))
+        TextureSpec::Checkerboard(s) => procedural::try_checkerboard(s.log2_width, s.log2_height, s.cell, s.a, s.b)
+            .map_err(|e| (".checkerboard", e.to_string())),
+        TextureSpec::LabelledGrid(s) => {
+            procedural::try_labelled_grid(s.log2_width, s.log2_height, s.cell, s.background, s.line, s.text)
+                .map_err(|e| (".labelled_grid", e.to_string()))
         }
-        TextureSpec::LabelledGrid(s) => procedural::try_labelled_grid(
-            s.log2_width,
-            s.log2_height,
-            s.cell,
-            s.background,
-            s.line,
-            s.text,
-        )
-        .map_err(|e| (".labelled_grid", e.to_string())),
-        TextureSpec::Solid(s) => procedural::solid(1 << s.log2_width, 1 << s.log2_height, s.color)
-            .map_err(|e| (".solid", e.to_string())),
+        TextureSpec::Solid(s) => {
+            procedural::solid(1 << s.log2_width, 1 << s.log2_height, s.color).map_err(|e| (".solid", e.to_string()))
+        }
         TextureSpec::ContourText(s) => {
-            let mask = font::try_text_mask(&s.text, s.scale)
-                .map_err(|e| (".contour_text", e.to_string()))?;
+            let mask = font::try_text_mask(&s.text, s.scale).map_err(|e| (".contour_text", e.to_string()))?;
             let mask = pad_pow2(&mask, s.downsample).map_err(|e| (".contour_text", e))?;
             contour::distance_field_downsampled(&mask, s.downsample, s.spread, rgb(s.fill))
                 .map_err(|e| (".contour_text", e.to_string()))
         }
         TextureSpec::ContourPng(s) => {
             let path = base_dir.join(&s.path);
-            let mask = contour::Mask::from_png(&path, s.threshold)
-                .map_err(|e| (".contour_png.path", e.to_string()))?;
+            let mask = contour::Mask::from_png(&path, s.threshold).map_err(|e| (".contour_png.path", e.to_string()))?;
             let mask = pad_pow2(&mask, s.downsample).map_err(|e| (".contour_png", e))?;
             contour::distance_field_downsampled(&mask, s.downsample, s.spread, rgb(s.fill))
                 .map_err(|e| (".contour_png", e.to_string()))
@@ -563,10 +469,7 @@ fn build_texture(spec: &TextureSpec, base_dir: &Path) -> Result<Texture, (&'stat
 
 /// Pads a mask with empty texels, content centred, to the next power of two in each
 /// dimension and at least `min` (so the downsampled texture is a power of two too).
-fn pad_pow2(
-    mask: &tex_texture::contour::Mask,
-    min: u32,
-) -> Result<tex_texture::contour::Mask, String> {
+fn pad_pow2(mask: &tex_texture::contour::Mask, min: u32) -> Result<tex_texture::contour::Mask, String> {
     let w = mask.width.max(min).next_power_of_two();
     let h = mask.height.max(min).next_power_of_two();
     if w == mask.width && h == mask.height {

@@ -55,9 +55,7 @@ pub fn fragments(scene: &LoadedScene) -> Vec<Fragment> {
     let (w, h) = (scene.width(), scene.height());
     let mut out = Vec::new();
     let mut cand: Vec<(f64, u16)> = Vec::new();
-    let live: Vec<usize> = (0..scene.setups.len())
-        .filter(|&k| !scene.setups[k].edge_on)
-        .collect();
+    let live: Vec<usize> = (0..scene.setups.len()).filter(|&k| !scene.setups[k].edge_on).collect();
     for y in 0..h {
         for x in 0..w {
             cand.clear();
@@ -77,13 +75,7 @@ pub fn fragments(scene: &LoadedScene) -> Vec<Fragment> {
             }
             cand.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
             for (layer, &(depth, plane)) in cand.iter().take(MAX_LAYERS).enumerate() {
-                out.push(Fragment {
-                    x,
-                    y,
-                    plane,
-                    layer: layer as u8,
-                    depth,
-                });
+                out.push(Fragment { x, y, plane, layer: layer as u8, depth });
                 if !scene.scene.planes[plane as usize].blend {
                     break;
                 }
@@ -108,11 +100,7 @@ pub fn compose(
     fragments: &[Fragment],
     samples: &[[f64; 4]],
 ) -> Vec<[f64; 4]> {
-    assert_eq!(
-        fragments.len(),
-        samples.len(),
-        "compose: one sample per fragment"
-    );
+    assert_eq!(fragments.len(), samples.len(), "compose: one sample per fragment");
     let mut img = vec![background; width as usize * height as usize];
     let mut a = 0;
     while a < fragments.len() {
@@ -121,10 +109,7 @@ pub fn compose(
         while b < fragments.len() && fragments[b].x == x && fragments[b].y == y {
             b += 1;
         }
-        assert!(
-            x < width && y < height,
-            "compose: fragment outside the image"
-        );
+        assert!(x < width && y < height, "compose: fragment outside the image");
         let mut c = background;
         for k in (a..b).rev() {
             let s = samples[k];
@@ -148,14 +133,7 @@ impl LoadedScene {
     /// [`compose`] with this scene's size, background and blend flags.
     pub fn compose(&self, fragments: &[Fragment], samples: &[[f64; 4]]) -> Vec<[f64; 4]> {
         let bg = self.scene.background.map(f64::from);
-        compose(
-            self.width(),
-            self.height(),
-            bg,
-            &self.blend_flags(),
-            fragments,
-            samples,
-        )
+        compose(self.width(), self.height(), bg, &self.blend_flags(), fragments, samples)
     }
 }
 
@@ -183,10 +161,7 @@ pub fn encode_png(width: u32, height: u32, rgba: &[u8]) -> Result<Vec<u8>, Strin
     use image::codecs::png::{CompressionType, FilterType, PngEncoder};
     use image::ImageEncoder;
     if rgba.len() as u64 != width as u64 * height as u64 * 4 {
-        return Err(format!(
-            "{} bytes for a {width}x{height} RGBA image",
-            rgba.len()
-        ));
+        return Err(format!("{} bytes for a {width}x{height} RGBA image", rgba.len()));
     }
     let mut out = Vec::new();
     PngEncoder::new_with_quality(&mut out, CompressionType::Default, FilterType::Adaptive)
@@ -196,14 +171,8 @@ pub fn encode_png(width: u32, height: u32, rgba: &[u8]) -> Result<Vec<u8>, Strin
 }
 
 /// Quantises an f64 image and writes it as a PNG; errors name the path.
-pub fn write_png(
-    path: impl AsRef<Path>,
-    width: u32,
-    height: u32,
-    img: &[[f64; 4]],
-) -> Result<(), String> {
+pub fn write_png(path: impl AsRef<Path>, width: u32, height: u32, img: &[[f64; 4]]) -> Result<(), String> {
     let path = path.as_ref();
-    let bytes = encode_png(width, height, &quantize(img))
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let bytes = encode_png(width, height, &quantize(img)).map_err(|e| format!("{}: {e}", path.display()))?;
     std::fs::write(path, bytes).map_err(|e| format!("{}: cannot write file: {e}", path.display()))
 }

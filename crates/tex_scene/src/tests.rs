@@ -47,10 +47,7 @@ fn expect_err(v: &Value, kind: ErrorKind, path: &str, needle: &str) -> SceneErro
     };
     let msg = e.to_string();
     assert_eq!(e.kind, kind, "{msg}");
-    assert!(
-        msg.starts_with(FILE),
-        "message does not name the file: {msg}"
-    );
+    assert!(msg.starts_with(FILE), "message does not name the file: {msg}");
     assert_eq!(e.path, path, "{msg}");
     assert!(msg.contains(needle), "{msg:?} does not contain {needle:?}");
     e
@@ -128,21 +125,11 @@ fn schema_errors_name_the_path() {
 
     let mut v = base();
     v["planes"][0]["wrap"] = json!(["repeat", "wrap_around"]);
-    expect_err(
-        &v,
-        ErrorKind::Schema,
-        "planes[0].wrap[1]",
-        "unknown variant `wrap_around`",
-    );
+    expect_err(&v, ErrorKind::Schema, "planes[0].wrap[1]", "unknown variant `wrap_around`");
 
     let mut v = base();
     v["planes"][0]["colour"] = json!(1);
-    expect_err(
-        &v,
-        ErrorKind::Schema,
-        "planes[0].colour",
-        "unknown field `colour`",
-    );
+    expect_err(&v, ErrorKind::Schema, "planes[0].colour", "unknown field `colour`");
 
     let mut v = base();
     v["camera"]["fov"] = json!(1);
@@ -150,12 +137,7 @@ fn schema_errors_name_the_path() {
 
     let mut v = base();
     v["textures"]["checker"] = json!({"marble": {}});
-    expect_err(
-        &v,
-        ErrorKind::Schema,
-        "textures.checker",
-        "unknown variant `marble`",
-    );
+    expect_err(&v, ErrorKind::Schema, "textures.checker", "unknown variant `marble`");
 
     let mut v = base();
     v["background"] = json!([1, 2, 300, 4]);
@@ -163,26 +145,17 @@ fn schema_errors_name_the_path() {
 
     let mut v = base();
     v["planes"][0].as_object_mut().unwrap().remove("texture");
-    expect_err(
-        &v,
-        ErrorKind::Schema,
-        "planes[0]",
-        "missing field `texture`",
-    );
+    expect_err(&v, ErrorKind::Schema, "planes[0]", "missing field `texture`");
 }
 
 #[test]
 fn huge_number_is_an_error_not_infinity() {
-    let text = base()
-        .to_string()
-        .replace("\"texels_per_unit\":4.0", "\"texels_per_unit\":1e999");
+    let text = base().to_string().replace("\"texels_per_unit\":4.0", "\"texels_per_unit\":1e999");
     assert!(text.contains("1e999"));
     let e = Scene::from_json_str(&text, Path::new(FILE)).unwrap_err();
     assert!(e.path.starts_with("planes[0].texels_per_unit"), "{e}");
     assert!(e.to_string().contains("out of range"), "{e}");
-    let text = base()
-        .to_string()
-        .replace("\"lod_bias\":0.0", "\"lod_bias\":-1e400");
+    let text = base().to_string().replace("\"lod_bias\":0.0", "\"lod_bias\":-1e400");
     let e = Scene::from_json_str(&text, Path::new(FILE)).unwrap_err();
     assert_eq!(e.path, "lod_bias", "{e}");
     let mut v = base();
@@ -207,12 +180,7 @@ fn non_finite_values_built_in_code_are_rejected() {
 fn camera_errors() {
     let mut v = base();
     v["camera"]["width"] = json!(0);
-    expect_err(
-        &v,
-        ErrorKind::Invalid,
-        "camera.width",
-        "0 out of range 1..=16384",
-    );
+    expect_err(&v, ErrorKind::Invalid, "camera.width", "0 out of range 1..=16384");
     let mut v = base();
     v["camera"]["height"] = json!(16385);
     expect_err(&v, ErrorKind::Invalid, "camera.height", "out of range");
@@ -222,12 +190,7 @@ fn camera_errors() {
     for fov in [0.0, 180.0, -10.0, 200.0] {
         let mut v = base();
         v["camera"]["fov_y_deg"] = json!(fov);
-        expect_err(
-            &v,
-            ErrorKind::Invalid,
-            "camera.fov_y_deg",
-            "outside the open interval (0, 180)",
-        );
+        expect_err(&v, ErrorKind::Invalid, "camera.fov_y_deg", "outside the open interval (0, 180)");
     }
 }
 
@@ -235,12 +198,7 @@ fn camera_errors() {
 fn axis_errors() {
     let mut v = base();
     v["planes"][0]["u_axis"] = json!([1.7, 0, 0]);
-    let e = expect_err(
-        &v,
-        ErrorKind::Invalid,
-        "planes[0].u_axis",
-        "not a unit vector (length 1.7",
-    );
+    let e = expect_err(&v, ErrorKind::Invalid, "planes[0].u_axis", "not a unit vector (length 1.7");
     assert!(e.message.contains("1e-6 relative"), "{e}");
     assert_eq!(
         e.to_string(),
@@ -248,12 +206,7 @@ fn axis_errors() {
     );
     let mut v = base();
     v["planes"][0]["v_axis"] = json!([0.6, -0.8, 0]);
-    expect_err(
-        &v,
-        ErrorKind::Invalid,
-        "planes[0].v_axis",
-        "not orthogonal to u_axis",
-    );
+    expect_err(&v, ErrorKind::Invalid, "planes[0].v_axis", "not orthogonal to u_axis");
     // Within tolerance: accepted.
     let mut v = base();
     v["planes"][0]["u_axis"] = json!([1.0 + 5e-7, 0, 0]);
@@ -267,12 +220,7 @@ fn polygon_errors() {
     expect_err(&v, ErrorKind::Invalid, "planes[0].polygon", "2 vertices");
     let mut v = base();
     v["planes"][0]["polygon"][2] = json!([100, 100, 10.01]);
-    expect_err(
-        &v,
-        ErrorKind::Invalid,
-        "planes[0].polygon[2]",
-        "from the plane",
-    );
+    expect_err(&v, ErrorKind::Invalid, "planes[0].polygon[2]", "from the plane");
     // 1e-6 relative: 1e-7 * scale off is fine.
     let mut v = base();
     v["planes"][0]["polygon"][2] = json!([100, 100, 10.00001]);
@@ -292,20 +240,10 @@ fn polygon_errors() {
         .collect();
     let mut v = base();
     v["planes"][0]["polygon"] = json!(star);
-    expect_err(
-        &v,
-        ErrorKind::Invalid,
-        "planes[0].polygon",
-        "winds more than once",
-    );
+    expect_err(&v, ErrorKind::Invalid, "planes[0].polygon", "winds more than once");
     let mut v = base();
     v["planes"][0]["polygon"][0] = json!([2e6, 0, 10]);
-    expect_err(
-        &v,
-        ErrorKind::Invalid,
-        "planes[0].polygon[0][0]",
-        "out of range",
-    );
+    expect_err(&v, ErrorKind::Invalid, "planes[0].polygon[0][0]", "out of range");
 }
 
 #[test]
@@ -313,21 +251,11 @@ fn other_plane_errors() {
     for tpu in [0.0, -1.0] {
         let mut v = base();
         v["planes"][0]["texels_per_unit"] = json!(tpu);
-        expect_err(
-            &v,
-            ErrorKind::Invalid,
-            "planes[0].texels_per_unit",
-            "must be > 0",
-        );
+        expect_err(&v, ErrorKind::Invalid, "planes[0].texels_per_unit", "must be > 0");
     }
     let mut v = base();
     v["planes"][0]["texture"] = json!("nope");
-    expect_err(
-        &v,
-        ErrorKind::Invalid,
-        "planes[0].texture",
-        "unknown texture \"nope\" (defined: checker)",
-    );
+    expect_err(&v, ErrorKind::Invalid, "planes[0].texture", "unknown texture \"nope\" (defined: checker)");
 }
 
 fn tmp_dir(tag: &str) -> PathBuf {
@@ -355,11 +283,7 @@ fn png_textures() {
     let e = run("missing.png").unwrap_err();
     assert_eq!(e.kind, ErrorKind::Texture);
     assert_eq!(e.path, "textures.checker.png");
-    assert!(
-        e.to_string()
-            .contains(&dir.join("missing.png").display().to_string()),
-        "{e}"
-    );
+    assert!(e.to_string().contains(&dir.join("missing.png").display().to_string()), "{e}");
     let e = run("bad.png").unwrap_err();
     assert!(e.to_string().contains("6x4, not a power of two"), "{e}");
     assert!(e.to_string().contains("bad.png"), "{e}");
@@ -397,36 +321,16 @@ fn procedural_and_contour_textures() {
     let mut v = base();
     v["textures"]["checker"] = json!({"contour_text": {"text": "A", "scale": 1, "downsample": 3,
                                       "spread": 2.0, "fill": [0, 0, 0]}});
-    expect_err(
-        &v,
-        ErrorKind::Invalid,
-        "textures.checker.contour_text.downsample",
-        "not a power of two",
-    );
+    expect_err(&v, ErrorKind::Invalid, "textures.checker.contour_text.downsample", "not a power of two");
     v["textures"]["checker"]["contour_text"]["downsample"] = json!(2);
     v["textures"]["checker"]["contour_text"]["spread"] = json!(0.0);
-    expect_err(
-        &v,
-        ErrorKind::Invalid,
-        "textures.checker.contour_text.spread",
-        "must be > 0",
-    );
+    expect_err(&v, ErrorKind::Invalid, "textures.checker.contour_text.spread", "must be > 0");
     let mut v = base();
     v["textures"]["checker"]["checkerboard"]["log2_width"] = json!(13);
-    expect_err(
-        &v,
-        ErrorKind::Invalid,
-        "textures.checker.checkerboard.log2_width",
-        "too large",
-    );
+    expect_err(&v, ErrorKind::Invalid, "textures.checker.checkerboard.log2_width", "too large");
     let mut v = base();
     v["textures"]["checker"]["checkerboard"]["cell"] = json!(0);
-    expect_err(
-        &v,
-        ErrorKind::Invalid,
-        "textures.checker.checkerboard.cell",
-        "at least 1",
-    );
+    expect_err(&v, ErrorKind::Invalid, "textures.checker.checkerboard.cell", "at least 1");
 }
 
 #[test]
@@ -437,10 +341,7 @@ fn extra_pyramids() {
     let s = Scene::parse_json(&v.to_string(), Path::new(FILE)).unwrap();
     let tex = tex_texture::procedural::solid(2, 2, [1, 2, 3, 4]).unwrap();
     let mut extra = BTreeMap::new();
-    extra.insert(
-        "mine".to_string(),
-        tex_texture::MipPyramid::build(tex).unwrap(),
-    );
+    extra.insert("mine".to_string(), tex_texture::MipPyramid::build(tex).unwrap());
     let ls = LoadedScene::from_scene(s.clone(), Path::new(FILE), extra).unwrap();
     assert_eq!(ls.pyramid_of(0).levels.len(), 2);
     let e = LoadedScene::from_scene(s, Path::new(FILE), BTreeMap::new()).unwrap_err();
@@ -452,11 +353,7 @@ fn extra_pyramids() {
 /// Direct ray-plane intersection: (u, v, W) at pixel (i, j) without the matrix.
 fn direct(cam: &Camera, p: &PlaneSpec, i: f64, j: f64) -> [f64; 3] {
     let f = cam.focal();
-    let d = [
-        i + 0.5 - cam.width as f64 / 2.0,
-        cam.height as f64 / 2.0 - (j + 0.5),
-        f,
-    ];
+    let d = [i + 0.5 - cam.width as f64 / 2.0, cam.height as f64 / 2.0 - (j + 0.5), f];
     let n = cross(p.u_axis, p.v_axis);
     let t = dot(n, p.anchor) / dot(n, d);
     let hit = [t * d[0], t * d[1], t * d[2]];
@@ -476,29 +373,16 @@ fn unit(v: [f64; 3]) -> [f64; 3] {
 
 #[test]
 fn matrix_matches_direct_intersection() {
-    let cam = Camera {
-        width: 640,
-        height: 480,
-        fov_y_deg: 60.0,
-    };
+    let cam = Camera { width: 640, height: 480, fov_y_deg: 60.0 };
     // Several tilted planes, both normal orientations.
     let planes = [
         ([1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.3, -1.0, 2.0], 16.0),
         ([0.0, 0.0, -1.0], [1.0, 0.0, 0.0], [0.0, -1.5, 0.0], 3.0),
-        (
-            unit([1.0, 0.2, 0.5]),
-            [0.0, 0.0, 0.0],
-            [-2.0, 1.0, 8.0],
-            64.0,
-        ),
+        (unit([1.0, 0.2, 0.5]), [0.0, 0.0, 0.0], [-2.0, 1.0, 8.0], 64.0),
         ([0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-3.0, 0.0, 5.0], 8.0),
     ];
     for (k, &(u, v0, a, s)) in planes.iter().enumerate() {
-        let v = if k == 2 {
-            unit(cross(unit([0.1, 1.0, -0.3]), u))
-        } else {
-            v0
-        };
+        let v = if k == 2 { unit(cross(unit([0.1, 1.0, -0.3]), u)) } else { v0 };
         let p = PlaneSpec {
             name: String::new(),
             polygon: vec![a, a, a],
@@ -512,34 +396,16 @@ fn matrix_matches_direct_intersection() {
             blend: false,
         };
         let setup = PlaneSetup::new(&cam, LodMode::Z2, 0.0, &p);
-        for &(i, j) in &[
-            (0, 0),
-            (639, 479),
-            (320, 240),
-            (17, 400),
-            (600, 300),
-            (100, 479),
-        ] {
+        for &(i, j) in &[(0, 0), (639, 479), (320, 240), (17, 400), (600, 300), (100, 479)] {
             let [uw, vw, w] = setup.uvw(i as f64, j as f64);
             let [du, dv, dw] = direct(&cam, &p, i as f64, j as f64);
             if dw <= 0.0 {
                 assert!(w <= 0.0 || !w.is_finite());
                 continue;
             }
-            assert!(
-                rel_close(w, dw, 1e-12),
-                "plane {k} ({i},{j}): W {w} vs {dw}"
-            );
-            assert!(
-                rel_close(uw / w, du, 1e-9),
-                "plane {k} ({i},{j}): u {} vs {du}",
-                uw / w
-            );
-            assert!(
-                rel_close(vw / w, dv, 1e-9),
-                "plane {k} ({i},{j}): v {} vs {dv}",
-                vw / w
-            );
+            assert!(rel_close(w, dw, 1e-12), "plane {k} ({i},{j}): W {w} vs {dw}");
+            assert!(rel_close(uw / w, du, 1e-9), "plane {k} ({i},{j}): u {} vs {du}", uw / w);
+            assert!(rel_close(vw / w, dv, 1e-9), "plane {k} ({i},{j}): v {} vs {dv}", vw / w);
         }
     }
 }
@@ -628,10 +494,7 @@ fn winding_sorting_and_opaque_cutoff() {
     let s = load(&v).unwrap();
     let fr = fragments(&s);
     let at = |x: u32, y: u32| -> Vec<(u16, u8)> {
-        fr.iter()
-            .filter(|f| f.x == x && f.y == y)
-            .map(|f| (f.plane, f.layer))
-            .collect()
+        fr.iter().filter(|f| f.x == x && f.y == y).map(|f| (f.plane, f.layer)).collect()
     };
     assert_eq!(at(0, 0), vec![(1, 0), (2, 1)]); // top left: blend, then opaque middle
     assert_eq!(at(63, 0), vec![(2, 0)]); // top right
@@ -665,19 +528,8 @@ fn edge_on_plane_and_plane_behind_give_no_fragments() {
 
 #[test]
 fn compose_rule() {
-    let fr = |x, y, plane, layer| Fragment {
-        x,
-        y,
-        plane,
-        layer,
-        depth: 1.0 + layer as f64,
-    };
-    let frags = [
-        fr(0, 0, 1, 0),
-        fr(0, 0, 0, 1),
-        fr(1, 0, 1, 0),
-        fr(1, 1, 0, 0),
-    ];
+    let fr = |x, y, plane, layer| Fragment { x, y, plane, layer, depth: 1.0 + layer as f64 };
+    let frags = [fr(0, 0, 1, 0), fr(0, 0, 0, 1), fr(1, 0, 1, 0), fr(1, 1, 0, 0)];
     let samples = [
         [200.0, 100.0, 0.0, 51.0], // blend, coverage 0.2
         [50.0, 50.0, 50.0, 0.0],   // opaque: its T is ignored
@@ -687,24 +539,8 @@ fn compose_rule() {
     let bg = [10.0, 20.0, 30.0, 0.0];
     let img = compose(2, 2, bg, &[false, true], &frags, &samples);
     let close = |a: [f64; 4], b: [f64; 4]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-9);
-    assert!(close(
-        img[0],
-        [
-            0.2 * 200.0 + 0.8 * 50.0,
-            0.2 * 100.0 + 0.8 * 50.0,
-            0.8 * 50.0,
-            255.0
-        ]
-    ));
-    assert!(close(
-        img[1],
-        [
-            0.5 * 255.0 + 5.0,
-            0.5 * 255.0 + 10.0,
-            0.5 * 255.0 + 15.0,
-            127.5
-        ]
-    ));
+    assert!(close(img[0], [0.2 * 200.0 + 0.8 * 50.0, 0.2 * 100.0 + 0.8 * 50.0, 0.8 * 50.0, 255.0]));
+    assert!(close(img[1], [0.5 * 255.0 + 5.0, 0.5 * 255.0 + 10.0, 0.5 * 255.0 + 15.0, 127.5]));
     assert!(close(img[2], bg));
     assert!(close(img[3], [9.0, 8.0, 7.0, 255.0]));
 }
@@ -718,19 +554,14 @@ fn quantize_and_png() {
     assert_eq!(quantize_code(-3.0), 0);
     assert_eq!(quantize_code(f64::NAN), 0);
     assert_eq!(quantize_code(127.5), 128);
-    let img: Vec<[f64; 4]> = (0..12)
-        .map(|k| [k as f64 * 20.0, 3.5, 300.0, -1.0])
-        .collect();
+    let img: Vec<[f64; 4]> = (0..12).map(|k| [k as f64 * 20.0, 3.5, 300.0, -1.0]).collect();
     let bytes = quantize(&img);
     assert_eq!(&bytes[4..8], &[20, 4, 255, 0]);
     let png1 = encode_png(4, 3, &bytes).unwrap();
     let png2 = encode_png(4, 3, &bytes).unwrap();
     assert_eq!(png1, png2);
     let back = tex_texture::Texture::from_png_bytes(&png1).unwrap();
-    assert_eq!(
-        back.texels.iter().flatten().copied().collect::<Vec<u8>>(),
-        bytes
-    );
+    assert_eq!(back.texels.iter().flatten().copied().collect::<Vec<u8>>(), bytes);
     assert!(encode_png(4, 4, &bytes).is_err());
 }
 
@@ -751,10 +582,7 @@ fn shipped_scenes_load() {
 #[test]
 fn readme_example_parses() {
     // The README's full example, with its PNG textures replaced by procedural ones.
-    let readme = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/README.md"),
-    )
-    .unwrap();
+    let readme = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/README.md")).unwrap();
     let start = readme.find("```json").expect("README has a json block") + 7;
     let end = start + readme[start..].find("```").unwrap();
     let mut v: Value = serde_json::from_str(&readme[start..end]).unwrap();

@@ -11,10 +11,7 @@ pub struct Bits {
 
 impl Bits {
     pub fn zero(width: u32) -> Self {
-        Bits {
-            width,
-            words: vec![0; Self::nwords(width)],
-        }
+        Bits { width, words: vec![0; Self::nwords(width)] }
     }
 
     /// Number of 32-bit words that hold `width` bits (at least one).
@@ -79,11 +76,7 @@ impl Bits {
 
     /// Reads `len <= 64` bits starting at `lsb`.
     pub fn field(&self, lsb: u32, len: u32) -> u64 {
-        assert!(
-            len <= 64 && lsb + len <= self.width,
-            "field [{lsb}+:{len}] of {}",
-            self.width
-        );
+        assert!(len <= 64 && lsb + len <= self.width, "field [{lsb}+:{len}] of {}", self.width);
         let mut v = 0u64;
         for i in 0..len {
             v |= (self.bit(lsb + i) as u64) << i;
@@ -93,11 +86,7 @@ impl Bits {
 
     /// Writes `len <= 64` bits of `v` starting at `lsb`.
     pub fn set_field(&mut self, lsb: u32, len: u32, v: u64) {
-        assert!(
-            len <= 64 && lsb + len <= self.width,
-            "field [{lsb}+:{len}] of {}",
-            self.width
-        );
+        assert!(len <= 64 && lsb + len <= self.width, "field [{lsb}+:{len}] of {}", self.width);
         for i in 0..len {
             self.set_bit(lsb + i, (v >> i) & 1 == 1);
         }
@@ -162,9 +151,7 @@ impl Bits {
         let mut b = Bits::zero(width.max(1));
         b.width = width;
         for (k, ch) in s.chars().rev().enumerate() {
-            let nib = ch
-                .to_digit(16)
-                .ok_or_else(|| format!("'{ch}' is not a hex digit"))?;
+            let nib = ch.to_digit(16).ok_or_else(|| format!("'{ch}' is not a hex digit"))?;
             for bit in 0..4 {
                 if (nib >> bit) & 1 == 1 {
                     let i = k as u32 * 4 + bit;
@@ -211,11 +198,7 @@ mod tests {
 
     #[test]
     fn concat_then_split() {
-        let parts = vec![
-            Bits::from_u64(1, 1),
-            Bits::from_u64(33, 0x1_0000_0003),
-            Bits::from_u64(3, 5),
-        ];
+        let parts = vec![Bits::from_u64(1, 1), Bits::from_u64(33, 0x1_0000_0003), Bits::from_u64(3, 5)];
         let c = Bits::concat(&parts);
         assert_eq!(c.width(), 37);
         assert_eq!(c.split(&[1, 33, 3]), parts);

@@ -33,20 +33,10 @@ pub struct PortDef {
 
 impl PortDef {
     pub fn input(name: &str, width: u32, meaning: &str) -> Self {
-        PortDef {
-            name: name.into(),
-            dir: Dir::In,
-            width,
-            meaning: meaning.into(),
-        }
+        PortDef { name: name.into(), dir: Dir::In, width, meaning: meaning.into() }
     }
     pub fn output(name: &str, width: u32, meaning: &str) -> Self {
-        PortDef {
-            name: name.into(),
-            dir: Dir::Out,
-            width,
-            meaning: meaning.into(),
-        }
+        PortDef { name: name.into(), dir: Dir::Out, width, meaning: meaning.into() }
     }
 }
 
@@ -103,15 +93,9 @@ mod tests {
     #[test]
     fn enables_collapse_bubbles() {
         // Output stalled, stage 2 empty: stages 1 and 2 may still move.
-        assert_eq!(
-            stage_enables([true, false, true], false),
-            [true, true, false]
-        );
+        assert_eq!(stage_enables([true, false, true], false), [true, true, false]);
         // Full and stalled: nothing moves.
-        assert_eq!(
-            stage_enables([true, true, true], false),
-            [false, false, false]
-        );
+        assert_eq!(stage_enables([true, true, true], false), [false, false, false]);
         // Full and draining: everything moves.
         assert_eq!(stage_enables([true, true, true], true), [true, true, true]);
     }

@@ -17,30 +17,12 @@ pub struct Traffic {
 /// Phases cycled through, so a run sees full throughput, heavy stalls and everything
 /// between.
 pub const PHASES: [Traffic; 6] = [
-    Traffic {
-        valid_percent: 100,
-        ready_percent: 100,
-    },
-    Traffic {
-        valid_percent: 70,
-        ready_percent: 90,
-    },
-    Traffic {
-        valid_percent: 100,
-        ready_percent: 30,
-    },
-    Traffic {
-        valid_percent: 20,
-        ready_percent: 100,
-    },
-    Traffic {
-        valid_percent: 50,
-        ready_percent: 50,
-    },
-    Traffic {
-        valid_percent: 95,
-        ready_percent: 5,
-    },
+    Traffic { valid_percent: 100, ready_percent: 100 },
+    Traffic { valid_percent: 70, ready_percent: 90 },
+    Traffic { valid_percent: 100, ready_percent: 30 },
+    Traffic { valid_percent: 20, ready_percent: 100 },
+    Traffic { valid_percent: 50, ready_percent: 50 },
+    Traffic { valid_percent: 95, ready_percent: 5 },
 ];
 
 /// One cycle of driven handshake signals around a transaction `T`.
@@ -61,12 +43,7 @@ pub struct Driver<T> {
 impl<T: Clone> Driver<T> {
     /// `phase_len` cycles per traffic phase.
     pub fn new(seed: u64, phase_len: u64) -> Self {
-        Driver {
-            rng: SplitMix64::new(seed),
-            held: None,
-            cycle: 0,
-            phase_len: phase_len.max(1),
-        }
+        Driver { rng: SplitMix64::new(seed), held: None, cycle: 0, phase_len: phase_len.max(1) }
     }
 
     pub fn traffic(&self) -> Traffic {
@@ -89,11 +66,7 @@ impl<T: Clone> Driver<T> {
             }
         };
         self.cycle += 1;
-        Drive {
-            in_valid,
-            txn,
-            out_ready,
-        }
+        Drive { in_valid, txn, out_ready }
     }
 
     /// Tells the driver whether `in_ready_o` was high in the cycle just driven.

@@ -52,13 +52,7 @@ impl<W: Write> VcdRecorder<W> {
         };
         w.enddefinitions()?;
         let n = ids.len();
-        Ok(VcdRecorder {
-            w,
-            clk,
-            ids,
-            last: vec![None; n],
-            last_time: None,
-        })
+        Ok(VcdRecorder { w, clk, ids, last: vec![None; n], last_time: None })
     }
 
     fn stamp(&mut self, time: u64) -> io::Result<()> {
@@ -71,17 +65,12 @@ impl<W: Write> VcdRecorder<W> {
 
     pub fn clock(&mut self, time: u64, high: bool) -> io::Result<()> {
         self.stamp(time)?;
-        self.w
-            .change_scalar(self.clk, if high { Value::V1 } else { Value::V0 })
+        self.w.change_scalar(self.clk, if high { Value::V1 } else { Value::V0 })
     }
 
     /// Writes the values that changed since the last sample.
     pub fn sample(&mut self, time: u64, values: &[Bits]) -> io::Result<()> {
-        assert_eq!(
-            values.len(),
-            self.ids.len(),
-            "one value per declared signal"
-        );
+        assert_eq!(values.len(), self.ids.len(), "one value per declared signal");
         self.stamp(time)?;
         for (i, v) in values.iter().enumerate() {
             if self.last[i].as_ref() == Some(v) {
@@ -89,12 +78,9 @@ impl<W: Write> VcdRecorder<W> {
             }
             let id = self.ids[i];
             if v.width() == 1 {
-                self.w
-                    .change_scalar(id, if v.bit(0) { Value::V1 } else { Value::V0 })?;
+                self.w.change_scalar(id, if v.bit(0) { Value::V1 } else { Value::V0 })?;
             } else {
-                let bits = (0..v.width())
-                    .rev()
-                    .map(|b| if v.bit(b) { Value::V1 } else { Value::V0 });
+                let bits = (0..v.width()).rev().map(|b| if v.bit(b) { Value::V1 } else { Value::V0 });
                 self.w.change_vector(id, bits)?;
             }
             self.last[i] = Some(v.clone());

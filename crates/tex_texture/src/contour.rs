@@ -42,11 +42,7 @@ impl Mask {
     /// An all-outside mask; size limits as for [`Texture::new`].
     pub fn new(width: u32, height: u32) -> Result<Mask, TextureError> {
         check_size("mask", width, height)?;
-        Ok(Mask {
-            width,
-            height,
-            bits: vec![false; width as usize * height as usize],
-        })
+        Ok(Mask { width, height, bits: vec![false; width as usize * height as usize] })
     }
 
     /// Checks the public fields against each other (any crate can build a `Mask` literal).
@@ -108,11 +104,7 @@ impl Mask {
                 luma * u64::from(a) >= limit
             })
             .collect();
-        Ok(Mask {
-            width: texture.width,
-            height: texture.height,
-            bits,
-        })
+        Ok(Mask { width: texture.width, height: texture.height, bits })
     }
 
     /// Loads a PNG and thresholds it as [`Mask::from_texture`]; errors name the file.
@@ -128,29 +120,16 @@ impl Mask {
     /// The complement: inside and outside swapped (black-on-white art, or the outer layer
     /// of a two-layer contour picture).
     pub fn inverted(&self) -> Mask {
-        Mask {
-            width: self.width,
-            height: self.height,
-            bits: self.bits.iter().map(|&b| !b).collect(),
-        }
+        Mask { width: self.width, height: self.height, bits: self.bits.iter().map(|&b| !b).collect() }
     }
 
     /// Adds `margin` outside texels on every side, so a shape touching the border gets a
     /// contour there too (the distance field treats beyond-border texels as absent).
     pub fn pad(&self, margin: u32) -> Result<Mask, TextureError> {
         self.validate()?;
-        let too_big = || {
-            TextureError::Invalid(format!(
-                "mask of {}x{} padded by {margin} is too large",
-                self.width, self.height
-            ))
-        };
-        let grow = |s: u32| {
-            margin
-                .checked_mul(2)
-                .and_then(|m| s.checked_add(m))
-                .ok_or_else(too_big)
-        };
+        let too_big =
+            || TextureError::Invalid(format!("mask of {}x{} padded by {margin} is too large", self.width, self.height));
+        let grow = |s: u32| margin.checked_mul(2).and_then(|m| s.checked_add(m)).ok_or_else(too_big);
         let mut out = Mask::new(grow(self.width)?, grow(self.height)?)?;
         let (w, m) = (self.width as usize, margin as usize);
         let ow = out.width as usize;
@@ -186,11 +165,7 @@ impl Mask {
         Ok(Texture {
             width: self.width,
             height: self.height,
-            texels: self
-                .bits
-                .iter()
-                .map(|&b| if b { inside } else { outside })
-                .collect(),
+            texels: self.bits.iter().map(|&b| if b { inside } else { outside }).collect(),
         })
     }
 }
@@ -355,11 +330,7 @@ impl<'a> Sdf<'a> {
     fn d(&self, i: usize) -> f64 {
         let inside = self.mask.bits[i];
         let dsq = self.dist_sq[i];
-        let mag = if dsq == INF {
-            f64::INFINITY
-        } else {
-            f64::from(dsq).sqrt() - 0.5
-        };
+        let mag = if dsq == INF { f64::INFINITY } else { f64::from(dsq).sqrt() - 0.5 };
         if inside {
             mag
         } else {
@@ -391,11 +362,7 @@ pub fn distance_field(mask: &Mask, spread: f64, fill: Rgbt) -> Result<Texture, T
             [fill[0], fill[1], fill[2], t]
         })
         .collect();
-    Ok(Texture {
-        width: mask.width,
-        height: mask.height,
-        texels,
-    })
+    Ok(Texture { width: mask.width, height: mask.height, texels })
 }
 
 /// Makes a `factor`-times smaller contour texture from a high-resolution `mask`: the
@@ -419,9 +386,7 @@ pub fn distance_field_downsampled(
     check_spread(spread_texels)?;
     mask.validate()?;
     if !factor.is_power_of_two() {
-        return Err(TextureError::Invalid(format!(
-            "downsampling factor is {factor}: it must be a power of two"
-        )));
+        return Err(TextureError::Invalid(format!("downsampling factor is {factor}: it must be a power of two")));
     }
     if mask.width % factor != 0 || mask.height % factor != 0 {
         return Err(TextureError::Invalid(format!(
@@ -447,19 +412,11 @@ pub fn distance_field_downsampled(
             }
             let d = sum * scale;
             // d is finite, or +-inf for a one-class mask; never NaN (no mix of signs).
-            let t = if d == 0.0 {
-                t_code(0.0, spread_texels)
-            } else {
-                t_code_signed(d, spread_texels, d > 0.0)
-            };
+            let t = if d == 0.0 { t_code(0.0, spread_texels) } else { t_code_signed(d, spread_texels, d > 0.0) };
             texels.push([fill[0], fill[1], fill[2], t]);
         }
     }
-    Ok(Texture {
-        width: ow,
-        height: oh,
-        texels,
-    })
+    Ok(Texture { width: ow, height: oh, texels })
 }
 
 #[cfg(test)]
@@ -468,11 +425,7 @@ mod tests {
     use proptest::prelude::*;
 
     fn mask_from(width: u32, height: u32, bits: Vec<bool>) -> Mask {
-        Mask {
-            width,
-            height,
-            bits,
-        }
+        Mask { width, height, bits }
     }
 
     /// Brute force O(n^2) squared distance to the nearest `target` texel.
@@ -499,11 +452,8 @@ mod tests {
     fn arb_mask(max: u32) -> impl Strategy<Value = Mask> {
         (1..=max, 1..=max).prop_flat_map(|(w, h)| {
             (0u32..=100).prop_flat_map(move |density| {
-                proptest::collection::vec(
-                    proptest::bool::weighted(f64::from(density) / 100.0),
-                    (w * h) as usize,
-                )
-                .prop_map(move |bits| mask_from(w, h, bits))
+                proptest::collection::vec(proptest::bool::weighted(f64::from(density) / 100.0), (w * h) as usize)
+                    .prop_map(move |bits| mask_from(w, h, bits))
             })
         })
     }
@@ -691,10 +641,7 @@ mod tests {
         let want = distance_field(&coarse, spread, [1, 2, 3, 0]).unwrap();
         let got = distance_field_downsampled(&fine, 4, spread, [1, 2, 3, 0]).unwrap();
         assert_eq!(got, want);
-        assert_eq!(
-            distance_field_downsampled(&coarse, 1, spread, [1, 2, 3, 0]).unwrap(),
-            want
-        );
+        assert_eq!(distance_field_downsampled(&coarse, 1, spread, [1, 2, 3, 0]).unwrap(), want);
     }
 
     /// Sub-texel edge positions survive downsampling: an edge at fine x = 4*k + 2 (half
@@ -738,10 +685,7 @@ mod tests {
         let dir = crate::test_util::temp_dir("mask");
         let path = dir.join("glyph.png");
         let m = crate::font::text_mask("Ag", 2);
-        m.to_texture([255; 4], [0, 0, 0, 255])
-            .unwrap()
-            .save_png(&path)
-            .unwrap();
+        m.to_texture([255; 4], [0, 0, 0, 255]).unwrap().save_png(&path).unwrap();
         assert_eq!(Mask::from_png(&path, 128).unwrap(), m);
         let e = Mask::from_png(dir.join("nope.png"), 128).unwrap_err();
         assert!(e.to_string().contains("nope.png"), "{e}");
@@ -753,15 +697,9 @@ mod tests {
         let m = mask_from(2, 1, vec![true, false]);
         let p = m.pad(1).unwrap();
         assert_eq!((p.width, p.height), (4, 3));
-        assert_eq!(
-            p.bits,
-            vec![false, false, false, false, false, true, false, false, false, false, false, false]
-        );
+        assert_eq!(p.bits, vec![false, false, false, false, false, true, false, false, false, false, false, false]);
         let r = m.resize_nearest(4, 2).unwrap();
-        assert_eq!(
-            r.bits,
-            vec![true, true, false, false, true, true, false, false]
-        );
+        assert_eq!(r.bits, vec![true, true, false, false, true, true, false, false]);
         let r = m.resize_nearest(1, 1).unwrap(); // centre 0.5 of 1 -> source x 1
         assert_eq!(r.bits, vec![false]);
         assert_eq!(m.inverted().bits, vec![false, true]);

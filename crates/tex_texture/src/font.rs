@@ -143,9 +143,7 @@ pub fn glyph_pixel(c: char, x: u32, y: u32) -> bool {
     if x >= GLYPH_W || y >= GLYPH_H {
         return false;
     }
-    let cols = glyph_columns(c)
-        .or_else(|| glyph_columns(REPLACEMENT))
-        .expect("replacement has a glyph");
+    let cols = glyph_columns(c).or_else(|| glyph_columns(REPLACEMENT)).expect("replacement has a glyph");
     (cols[x as usize] >> y) & 1 == 1
 }
 
@@ -212,16 +210,11 @@ pub fn text_mask(text: &str, scale: u32) -> Mask {
 /// [`text_mask`] returning an error for `scale == 0` or an oversized mask.
 pub fn try_text_mask(text: &str, scale: u32) -> Result<Mask, TextureError> {
     if scale == 0 {
-        return Err(TextureError::Invalid(
-            "text scale must be at least 1".into(),
-        ));
+        return Err(TextureError::Invalid("text scale must be at least 1".into()));
     }
     let (cols, rows) = text_cells(text);
-    let too_big = || {
-        TextureError::Invalid(format!(
-            "text of {cols}x{rows} characters at scale {scale} is too large for a mask"
-        ))
-    };
+    let too_big =
+        || TextureError::Invalid(format!("text of {cols}x{rows} characters at scale {scale} is too large for a mask"));
     let w = (u64::from(cols) + 2) * u64::from(CELL_W) * u64::from(scale);
     let h = (u64::from(rows) + 2) * u64::from(CELL_H) * u64::from(scale);
     let w = u32::try_from(w).map_err(|_| too_big())?;
@@ -288,26 +281,11 @@ mod tests {
 
     #[test]
     fn some_glyphs_look_right() {
-        assert_eq!(
-            art('H'),
-            "#...#\n#...#\n#...#\n#####\n#...#\n#...#\n#...#\n"
-        );
-        assert_eq!(
-            art('T'),
-            "#####\n..#..\n..#..\n..#..\n..#..\n..#..\n..#..\n"
-        );
-        assert_eq!(
-            art('L'),
-            "#....\n#....\n#....\n#....\n#....\n#....\n#####\n"
-        );
-        assert_eq!(
-            art('1'),
-            "..#..\n.##..\n..#..\n..#..\n..#..\n..#..\n.###.\n"
-        );
-        assert_eq!(
-            art(','),
-            ".....\n.....\n.....\n.....\n.##..\n..#..\n.#...\n"
-        );
+        assert_eq!(art('H'), "#...#\n#...#\n#...#\n#####\n#...#\n#...#\n#...#\n");
+        assert_eq!(art('T'), "#####\n..#..\n..#..\n..#..\n..#..\n..#..\n..#..\n");
+        assert_eq!(art('L'), "#....\n#....\n#....\n#....\n#....\n#....\n#####\n");
+        assert_eq!(art('1'), "..#..\n.##..\n..#..\n..#..\n..#..\n..#..\n.###.\n");
+        assert_eq!(art(','), ".....\n.....\n.....\n.....\n.##..\n..#..\n.#...\n");
     }
 
     #[test]
@@ -342,10 +320,8 @@ mod tests {
         // Margin is blank.
         assert!((0..m.width).all(|x| !inside(x, 0) && !inside(x, m.height - 1)));
         let ink = m.bits.iter().filter(|&&b| b).count();
-        let glyph_ink = (0..7)
-            .flat_map(|y| (0..5).map(move |x| (x, y)))
-            .filter(|&(x, y)| glyph_pixel('I', x, y))
-            .count();
+        let glyph_ink =
+            (0..7).flat_map(|y| (0..5).map(move |x| (x, y))).filter(|&(x, y)| glyph_pixel('I', x, y)).count();
         assert_eq!(ink, glyph_ink * 4);
     }
 

@@ -54,9 +54,7 @@ pub enum TextureError {
 /// message ("texture", "mask") so the user knows which input was rejected.
 pub(crate) fn check_size(what: &str, width: u32, height: u32) -> Result<(), TextureError> {
     if width == 0 || height == 0 {
-        return Err(TextureError::Invalid(format!(
-            "{what} is {width}x{height}: width and height must be at least 1"
-        )));
+        return Err(TextureError::Invalid(format!("{what} is {width}x{height}: width and height must be at least 1")));
     }
     if width > MAX_SIDE || height > MAX_SIDE {
         return Err(TextureError::Invalid(format!(
@@ -64,18 +62,13 @@ pub(crate) fn check_size(what: &str, width: u32, height: u32) -> Result<(), Text
         )));
     }
     if u64::from(width) * u64::from(height) > MAX_TEXELS {
-        return Err(TextureError::Invalid(format!(
-            "{what} is {width}x{height}: more than {MAX_TEXELS} texels"
-        )));
+        return Err(TextureError::Invalid(format!("{what} is {width}x{height}: more than {MAX_TEXELS} texels")));
     }
     Ok(())
 }
 
 fn file_err(path: &Path, msg: impl Into<String>) -> TextureError {
-    TextureError::File {
-        path: path.to_path_buf(),
-        msg: msg.into(),
-    }
+    TextureError::File { path: path.to_path_buf(), msg: msg.into() }
 }
 
 impl Texture {
@@ -86,11 +79,7 @@ impl Texture {
     /// [`MAX_TEXELS`] texels are errors.
     pub fn new(width: u32, height: u32, fill: Rgbt) -> Result<Texture, TextureError> {
         check_size("texture", width, height)?;
-        Ok(Texture {
-            width,
-            height,
-            texels: vec![fill; width as usize * height as usize],
-        })
+        Ok(Texture { width, height, texels: vec![fill; width as usize * height as usize] })
     }
 
     /// The texel at (`x`, `y`).
@@ -100,21 +89,14 @@ impl Texture {
     /// sampler's job, so an out-of-range coordinate here is a bug in the caller. Use
     /// [`Texture::get_checked`] where coordinates come from outside.
     pub fn get(&self, x: u32, y: u32) -> Rgbt {
-        assert!(
-            x < self.width && y < self.height,
-            "texel ({x}, {y}) outside {}x{} texture",
-            self.width,
-            self.height
-        );
+        assert!(x < self.width && y < self.height, "texel ({x}, {y}) outside {}x{} texture", self.width, self.height);
         self.texels[y as usize * self.width as usize + x as usize]
     }
 
     /// The texel at (`x`, `y`), or `None` outside the texture.
     pub fn get_checked(&self, x: u32, y: u32) -> Option<Rgbt> {
         if x < self.width && y < self.height {
-            self.texels
-                .get(y as usize * self.width as usize + x as usize)
-                .copied()
+            self.texels.get(y as usize * self.width as usize + x as usize).copied()
         } else {
             None
         }
@@ -125,12 +107,7 @@ impl Texture {
     /// # Panics
     /// If the coordinates are outside the texture (see [`Texture::get`]).
     pub fn set(&mut self, x: u32, y: u32, value: Rgbt) {
-        assert!(
-            x < self.width && y < self.height,
-            "texel ({x}, {y}) outside {}x{} texture",
-            self.width,
-            self.height
-        );
+        assert!(x < self.width && y < self.height, "texel ({x}, {y}) outside {}x{} texture", self.width, self.height);
         let w = self.width as usize;
         self.texels[y as usize * w + x as usize] = value;
     }
@@ -163,8 +140,7 @@ impl Texture {
     /// bare "invalid PNG signature" does not tell the user which file is broken.
     pub fn from_png(path: impl AsRef<Path>) -> Result<Texture, TextureError> {
         let path = path.as_ref();
-        let bytes =
-            std::fs::read(path).map_err(|e| file_err(path, format!("cannot read file: {e}")))?;
+        let bytes = std::fs::read(path).map_err(|e| file_err(path, format!("cannot read file: {e}")))?;
         decode_png(&bytes).map_err(|msg| file_err(path, msg))
     }
 
@@ -184,12 +160,7 @@ impl Texture {
         let raw: Vec<u8> = self.texels.iter().flatten().copied().collect();
         let mut out = Vec::new();
         PngEncoder::new_with_quality(&mut out, CompressionType::Default, FilterType::Adaptive)
-            .write_image(
-                &raw,
-                self.width,
-                self.height,
-                image::ExtendedColorType::Rgba8,
-            )
+            .write_image(&raw, self.width, self.height, image::ExtendedColorType::Rgba8)
             .map_err(|e| TextureError::Invalid(format!("cannot encode PNG: {e}")))?;
         Ok(out)
     }
@@ -209,24 +180,15 @@ fn decode_png(bytes: &[u8]) -> Result<Texture, String> {
     if bytes.is_empty() {
         return Err("not a PNG file: file is empty".into());
     }
-    let decoder =
-        PngDecoder::new(Cursor::new(bytes)).map_err(|e| format!("not a valid PNG file: {e}"))?;
+    let decoder = PngDecoder::new(Cursor::new(bytes)).map_err(|e| format!("not a valid PNG file: {e}"))?;
     let (width, height) = decoder.dimensions();
     // Check before decoding so an oversized image is refused without allocating it.
     check_size("PNG image", width, height).map_err(|e| e.to_string())?;
     let img = image::DynamicImage::from_decoder(decoder)
         .map_err(|e| format!("cannot decode PNG (truncated or corrupt?): {e}"))?;
     let rgba = img.to_rgba8();
-    let texels = rgba
-        .as_raw()
-        .chunks_exact(4)
-        .map(|c| [c[0], c[1], c[2], c[3]])
-        .collect();
-    Ok(Texture {
-        width,
-        height,
-        texels,
-    })
+    let texels = rgba.as_raw().chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect();
+    Ok(Texture { width, height, texels })
 }
 
 impl MipPyramid {
@@ -316,11 +278,7 @@ fn downsample(t: &Texture) -> Texture {
             texels.push(out);
         }
     }
-    Texture {
-        width: nw as u32,
-        height: nh as u32,
-        texels,
-    }
+    Texture { width: nw as u32, height: nh as u32, texels }
 }
 
 #[cfg(test)]
@@ -333,12 +291,7 @@ pub(crate) mod test_util {
     pub fn temp_dir(tag: &str) -> PathBuf {
         static N: AtomicU32 = AtomicU32::new(0);
         let n = N.fetch_add(1, Ordering::Relaxed);
-        let dir = std::env::temp_dir().join(format!(
-            "tex_texture_test_{}_{}_{}",
-            std::process::id(),
-            tag,
-            n
-        ));
+        let dir = std::env::temp_dir().join(format!("tex_texture_test_{}_{}_{}", std::process::id(), tag, n));
         std::fs::create_dir_all(&dir).expect("create temp dir");
         dir
     }
@@ -350,11 +303,7 @@ mod tests {
     use proptest::prelude::*;
 
     fn tex_from(width: u32, height: u32, texels: Vec<Rgbt>) -> Texture {
-        Texture {
-            width,
-            height,
-            texels,
-        }
+        Texture { width, height, texels }
     }
 
     #[test]
@@ -420,16 +369,7 @@ mod tests {
     fn mip_rounding_2x2_hand_computed() {
         // R: 1,2,2,2 -> (7+2)>>2 = 2; G: 0,0,0,1 -> (1+2)>>2 = 0; B: 0,0,0,2 -> (2+2)>>2 = 1;
         // T: 255,255,255,254 -> (1019+2)>>2 = 255.
-        let base = tex_from(
-            2,
-            2,
-            vec![
-                [1, 0, 0, 255],
-                [2, 0, 0, 255],
-                [2, 0, 0, 255],
-                [2, 1, 2, 254],
-            ],
-        );
+        let base = tex_from(2, 2, vec![[1, 0, 0, 255], [2, 0, 0, 255], [2, 0, 0, 255], [2, 1, 2, 254]]);
         let p = MipPyramid::build(base).unwrap();
         assert_eq!(p.levels[1].texels, vec![[2, 0, 1, 255]]);
     }
@@ -447,10 +387,7 @@ mod tests {
     #[test]
     fn mip_non_pow2_error_message() {
         let err = MipPyramid::build(Texture::new(100, 64, [0; 4]).unwrap()).unwrap_err();
-        assert_eq!(
-            err.to_string(),
-            "texture is 100x64: width and height must be powers of two"
-        );
+        assert_eq!(err.to_string(), "texture is 100x64: width and height must be powers of two");
         assert!(matches!(err, TextureError::Invalid(_)));
     }
 
@@ -467,16 +404,7 @@ mod tests {
         let mut t = Texture::new(7, 5, [0; 4]).unwrap();
         for y in 0..5 {
             for x in 0..7 {
-                t.set(
-                    x,
-                    y,
-                    [
-                        (x * 37) as u8,
-                        (y * 51) as u8,
-                        (x * y) as u8,
-                        (x + 250) as u8,
-                    ],
-                );
+                t.set(x, y, [(x * 37) as u8, (y * 51) as u8, (x * y) as u8, (x + 250) as u8]);
             }
         }
         t.save_png(&path).unwrap();
@@ -484,10 +412,7 @@ mod tests {
         assert_eq!(back, t);
         // Deterministic bytes: encoding twice gives the same file.
         assert_eq!(std::fs::read(&path).unwrap(), t.to_png_bytes().unwrap());
-        assert_eq!(
-            Texture::from_png_bytes(&t.to_png_bytes().unwrap()).unwrap(),
-            t
-        );
+        assert_eq!(Texture::from_png_bytes(&t.to_png_bytes().unwrap()).unwrap(), t);
         std::fs::remove_dir_all(&dir).ok();
     }
 
@@ -497,37 +422,17 @@ mod tests {
         use image::{ExtendedColorType, ImageEncoder};
         // Grey 8-bit: T becomes 255, RGB = grey.
         let mut bytes = Vec::new();
-        PngEncoder::new(&mut bytes)
-            .write_image(&[0, 100, 200, 255], 2, 2, ExtendedColorType::L8)
-            .unwrap();
+        PngEncoder::new(&mut bytes).write_image(&[0, 100, 200, 255], 2, 2, ExtendedColorType::L8).unwrap();
         let t = Texture::from_png_bytes(&bytes).unwrap();
-        assert_eq!(
-            t.texels,
-            vec![
-                [0, 0, 0, 255],
-                [100, 100, 100, 255],
-                [200, 200, 200, 255],
-                [255; 4]
-            ]
-        );
+        assert_eq!(t.texels, vec![[0, 0, 0, 255], [100, 100, 100, 255], [200, 200, 200, 255], [255; 4]]);
         // RGB 8-bit.
         let mut bytes = Vec::new();
-        PngEncoder::new(&mut bytes)
-            .write_image(&[1, 2, 3], 1, 1, ExtendedColorType::Rgb8)
-            .unwrap();
-        assert_eq!(
-            Texture::from_png_bytes(&bytes).unwrap().texels,
-            vec![[1, 2, 3, 255]]
-        );
+        PngEncoder::new(&mut bytes).write_image(&[1, 2, 3], 1, 1, ExtendedColorType::Rgb8).unwrap();
+        assert_eq!(Texture::from_png_bytes(&bytes).unwrap().texels, vec![[1, 2, 3, 255]]);
         // Grey+alpha 16-bit: 0xFFFF -> 255, 0x0000 -> 0.
         let mut bytes = Vec::new();
-        PngEncoder::new(&mut bytes)
-            .write_image(&[0xFF, 0xFF, 0, 0], 1, 1, ExtendedColorType::La16)
-            .unwrap();
-        assert_eq!(
-            Texture::from_png_bytes(&bytes).unwrap().texels,
-            vec![[255, 255, 255, 0]]
-        );
+        PngEncoder::new(&mut bytes).write_image(&[0xFF, 0xFF, 0, 0], 1, 1, ExtendedColorType::La16).unwrap();
+        assert_eq!(Texture::from_png_bytes(&bytes).unwrap().texels, vec![[255, 255, 255, 0]]);
     }
 
     #[test]
@@ -550,10 +455,7 @@ mod tests {
         assert!(e.to_string().contains("empty.png"), "{e}");
 
         let truncated = dir.join("truncated.png");
-        let good = Texture::new(64, 64, [10, 20, 30, 40])
-            .unwrap()
-            .to_png_bytes()
-            .unwrap();
+        let good = Texture::new(64, 64, [10, 20, 30, 40]).unwrap().to_png_bytes().unwrap();
         std::fs::write(&truncated, &good[..good.len() / 2]).unwrap();
         let e = Texture::from_png(&truncated).unwrap_err();
         assert!(e.to_string().contains("truncated.png"), "{e}");
@@ -566,10 +468,7 @@ mod tests {
     fn save_png_error_names_the_path() {
         let dir = test_util::temp_dir("pngsave");
         let bad = dir.join("no_such_dir").join("out.png");
-        let e = Texture::new(1, 1, [0; 4])
-            .unwrap()
-            .save_png(&bad)
-            .unwrap_err();
+        let e = Texture::new(1, 1, [0; 4]).unwrap().save_png(&bad).unwrap_err();
         assert!(e.to_string().contains("out.png"), "{e}");
         std::fs::remove_dir_all(&dir).ok();
     }

@@ -15,10 +15,7 @@ use crate::{Rgbt, Texture, TextureError};
 
 fn side(log2: u32, what: &str) -> Result<u32, TextureError> {
     if log2 > 14 {
-        return Err(TextureError::Invalid(format!(
-            "{what} is 2^{log2}: at most 2^14 = {} texels",
-            crate::MAX_SIDE
-        )));
+        return Err(TextureError::Invalid(format!("{what} is 2^{log2}: at most 2^14 = {} texels", crate::MAX_SIDE)));
     }
     Ok(1 << log2)
 }
@@ -37,17 +34,8 @@ fn unwrap_or_panic(what: &str, r: Result<Texture, TextureError>) -> Texture {
 /// # Panics
 /// If a side exceeds 2^14, the texture exceeds the texel limit, or `cell_texels` is 0
 /// (see [`try_checkerboard`]).
-pub fn checkerboard(
-    size_log2_w: u32,
-    size_log2_h: u32,
-    cell_texels: u32,
-    colour_a: Rgbt,
-    colour_b: Rgbt,
-) -> Texture {
-    unwrap_or_panic(
-        "checkerboard",
-        try_checkerboard(size_log2_w, size_log2_h, cell_texels, colour_a, colour_b),
-    )
+pub fn checkerboard(size_log2_w: u32, size_log2_h: u32, cell_texels: u32, colour_a: Rgbt, colour_b: Rgbt) -> Texture {
+    unwrap_or_panic("checkerboard", try_checkerboard(size_log2_w, size_log2_h, cell_texels, colour_a, colour_b))
 }
 
 /// [`checkerboard`] returning an error for bad parameters.
@@ -59,9 +47,7 @@ pub fn try_checkerboard(
     colour_b: Rgbt,
 ) -> Result<Texture, TextureError> {
     if cell_texels == 0 {
-        return Err(TextureError::Invalid(
-            "checkerboard cell size must be at least 1 texel".into(),
-        ));
+        return Err(TextureError::Invalid("checkerboard cell size must be at least 1 texel".into()));
     }
     let w = side(size_log2_w, "checkerboard width")?;
     let h = side(size_log2_h, "checkerboard height")?;
@@ -89,18 +75,8 @@ pub fn try_checkerboard(
 ///
 /// # Panics
 /// As [`checkerboard`], for bad sizes or `cell == 0` (see [`try_labelled_grid`]).
-pub fn labelled_grid(
-    w_log2: u32,
-    h_log2: u32,
-    cell: u32,
-    background: Rgbt,
-    line: Rgbt,
-    text_colour: Rgbt,
-) -> Texture {
-    unwrap_or_panic(
-        "labelled_grid",
-        try_labelled_grid(w_log2, h_log2, cell, background, line, text_colour),
-    )
+pub fn labelled_grid(w_log2: u32, h_log2: u32, cell: u32, background: Rgbt, line: Rgbt, text_colour: Rgbt) -> Texture {
+    unwrap_or_panic("labelled_grid", try_labelled_grid(w_log2, h_log2, cell, background, line, text_colour))
 }
 
 /// [`labelled_grid`] returning an error for bad parameters.
@@ -113,9 +89,7 @@ pub fn try_labelled_grid(
     text_colour: Rgbt,
 ) -> Result<Texture, TextureError> {
     if cell == 0 {
-        return Err(TextureError::Invalid(
-            "grid cell size must be at least 1 texel".into(),
-        ));
+        return Err(TextureError::Invalid("grid cell size must be at least 1 texel".into()));
     }
     let w = side(w_log2, "grid width")?;
     let h = side(h_log2, "grid height")?;
@@ -252,10 +226,7 @@ mod tests {
         let label_ink: usize = "1,0"
             .chars()
             .map(|c| {
-                (0..7)
-                    .flat_map(|y| (0..5).map(move |x| (x, y)))
-                    .filter(|&(x, y)| font::glyph_pixel(c, x, y))
-                    .count()
+                (0..7).flat_map(|y| (0..5).map(move |x| (x, y))).filter(|&(x, y)| font::glyph_pixel(c, x, y)).count()
             })
             .sum();
         // 32-texel cells: interior 31, label 17 wide -> scale 1.

@@ -21,13 +21,7 @@ pub struct AluConfig {
 
 impl Default for AluConfig {
     fn default() -> Self {
-        AluConfig {
-            texel_bits: 8,
-            weight_bits: 8,
-            lod_frac_bits: 8,
-            guard_bits: 4,
-            tag_bits: 16,
-        }
+        AluConfig { texel_bits: 8, weight_bits: 8, lod_frac_bits: 8, guard_bits: 4, tag_bits: 16 }
     }
 }
 
@@ -45,22 +39,13 @@ impl AluConfig {
             return bad(format!("texel_bits = {}: must be 1..=16", self.texel_bits));
         }
         if !(1..=16).contains(&self.weight_bits) {
-            return bad(format!(
-                "weight_bits = {}: must be 1..=16",
-                self.weight_bits
-            ));
+            return bad(format!("weight_bits = {}: must be 1..=16", self.weight_bits));
         }
         if !(1..=16).contains(&self.lod_frac_bits) {
-            return bad(format!(
-                "lod_frac_bits = {}: must be 1..=16",
-                self.lod_frac_bits
-            ));
+            return bad(format!("lod_frac_bits = {}: must be 1..=16", self.lod_frac_bits));
         }
         if self.guard_bits > self.weight_bits {
-            return bad(format!(
-                "guard_bits = {} exceeds weight_bits = {}",
-                self.guard_bits, self.weight_bits
-            ));
+            return bad(format!("guard_bits = {} exceeds weight_bits = {}", self.guard_bits, self.weight_bits));
         }
         if !(1..=32).contains(&self.tag_bits) {
             return bad(format!("tag_bits = {}: must be 1..=32", self.tag_bits));
@@ -111,24 +96,15 @@ pub fn stage1_rows(cfg: &AluConfig, quad: &[[u32; 4]; 4], alpha: u32, c: usize) 
     let s = cfg.weight_bits - cfg.guard_bits;
     let w = alpha as u64;
     [
-        round_shift(
-            lerp_exact(quad[0][c] as u64, quad[1][c] as u64, w, cfg.weight_bits),
-            s,
-        ),
-        round_shift(
-            lerp_exact(quad[2][c] as u64, quad[3][c] as u64, w, cfg.weight_bits),
-            s,
-        ),
+        round_shift(lerp_exact(quad[0][c] as u64, quad[1][c] as u64, w, cfg.weight_bits), s),
+        round_shift(lerp_exact(quad[2][c] as u64, quad[3][c] as u64, w, cfg.weight_bits), s),
     ]
 }
 
 /// Stage 2: the column lerp of one level, G fraction bits in and out.
 #[inline]
 pub fn stage2_level(cfg: &AluConfig, rows: [u64; 2], beta: u32) -> u64 {
-    round_shift(
-        lerp_exact(rows[0], rows[1], beta as u64, cfg.weight_bits),
-        cfg.weight_bits,
-    )
+    round_shift(lerp_exact(rows[0], rows[1], beta as u64, cfg.weight_bits), cfg.weight_bits)
 }
 
 /// Stage 3: the level lerp, exact, then the two roundings of the outputs: the texel code

@@ -34,10 +34,7 @@ fn hand_computed_half_blend() {
     // G = 4; beta = gamma = 0 keep it; 127.5 rounds half up to 128, t_ext = 2040.
     let mut t = [[[0u32; 4]; 4]; 2];
     t[0][1] = [255; 4];
-    let w = Weights {
-        alpha_f: 128,
-        ..Default::default()
-    };
+    let w = Weights { alpha_f: 128, ..Default::default() };
     let (rgbt, ext) = trilinear(&cfg(), &t, &w);
     assert_eq!(rgbt, [128; 4]);
     assert_eq!(ext, 2040);
@@ -67,10 +64,7 @@ fn error_against_f64_meets_target() {
 #[test]
 fn guard_bits_equal_to_weight_bits_make_stage1_exact() {
     // With G = W, S1 does not round, so only S2's 2^-(G+1) and the final 0.5 remain.
-    let c = AluConfig {
-        guard_bits: 8,
-        ..cfg()
-    };
+    let c = AluConfig { guard_bits: 8, ..cfg() };
     let (max, _) = measure_error(&c, 100_000, 1);
     assert!(max <= 0.5 + 0.5f64.powi(9) + 1e-12, "max {max}");
     assert!(max > 0.5, "S2 rounding should be visible: max {max}");
@@ -79,18 +73,8 @@ fn guard_bits_equal_to_weight_bits_make_stage1_exact() {
 #[test]
 fn config_validation() {
     assert!(cfg().validate().is_ok());
-    assert!(AluConfig {
-        guard_bits: 9,
-        ..cfg()
-    }
-    .validate()
-    .is_err());
-    assert!(AluConfig {
-        texel_bits: 0,
-        ..cfg()
-    }
-    .validate()
-    .is_err());
+    assert!(AluConfig { guard_bits: 9, ..cfg() }.validate().is_err());
+    assert!(AluConfig { texel_bits: 0, ..cfg() }.validate().is_err());
 }
 
 proptest! {
@@ -189,11 +173,7 @@ fn pipeline_matches_function_under_backpressure() {
     let mut received = 0u64;
     for _ in 0..20_000 {
         let d = drv.next(|r| unit::random_txn(&c, r));
-        let inp = TrilinearIn {
-            in_valid: d.in_valid,
-            txn: d.txn,
-            out_ready: d.out_ready,
-        };
+        let inp = TrilinearIn { in_valid: d.in_valid, txn: d.txn, out_ready: d.out_ready };
         let out = u.eval(&inp);
         if out.out_valid && inp.out_ready {
             let t: TrilinearTxn = sent.pop_front().expect("output without input");
@@ -215,20 +195,9 @@ fn pipeline_matches_function_under_backpressure() {
 fn latency_is_three_cycles() {
     let c = cfg();
     let mut u = TrilinearUnit::new(c);
-    let txn = TrilinearTxn {
-        tag: 0xabc,
-        ..Default::default()
-    };
-    let first = TrilinearIn {
-        in_valid: true,
-        txn,
-        out_ready: true,
-    };
-    let idle = TrilinearIn {
-        in_valid: false,
-        txn: TrilinearTxn::default(),
-        out_ready: true,
-    };
+    let txn = TrilinearTxn { tag: 0xabc, ..Default::default() };
+    let first = TrilinearIn { in_valid: true, txn, out_ready: true };
+    let idle = TrilinearIn { in_valid: false, txn: TrilinearTxn::default(), out_ready: true };
     assert!(u.eval(&first).in_ready);
     u.tick(&first);
     for cyc in 1..=3 {

@@ -69,12 +69,7 @@ pub const LATENCY: u64 = 3;
 
 impl TrilinearUnit {
     pub fn new(cfg: AluConfig) -> Self {
-        TrilinearUnit {
-            cfg,
-            s1: S1::default(),
-            s2: S2::default(),
-            s3: S3::default(),
-        }
+        TrilinearUnit { cfg, s1: S1::default(), s2: S2::default(), s3: S3::default() }
     }
 
     pub fn config(&self) -> &AluConfig {
@@ -84,25 +79,14 @@ impl TrilinearUnit {
     fn next_s1(&self, t: &TrilinearTxn, valid: bool) -> S1 {
         let mut row = [0u64; 16];
         for lvl in 0..2 {
-            let alpha = if lvl == 0 {
-                t.weights.alpha_f
-            } else {
-                t.weights.alpha_c
-            };
+            let alpha = if lvl == 0 { t.weights.alpha_f } else { t.weights.alpha_c };
             for c in 0..4 {
                 let r = stage1_rows(&self.cfg, &t.texels[lvl], alpha, c);
                 row[lvl * 8 + c] = r[0];
                 row[(lvl * 2 + 1) * 4 + c] = r[1];
             }
         }
-        S1 {
-            valid,
-            row,
-            beta_f: t.weights.beta_f,
-            beta_c: t.weights.beta_c,
-            gamma: t.weights.gamma,
-            tag: t.tag,
-        }
+        S1 { valid, row, beta_f: t.weights.beta_f, beta_c: t.weights.beta_c, gamma: t.weights.gamma, tag: t.tag }
     }
 
     fn next_s2(&self) -> S2 {
@@ -115,12 +99,7 @@ impl TrilinearUnit {
                 lev[lvl * 4 + c] = stage2_level(&self.cfg, rows, beta);
             }
         }
-        S2 {
-            valid: s1.valid,
-            lev,
-            gamma: s1.gamma,
-            tag: s1.tag,
-        }
+        S2 { valid: s1.valid, lev, gamma: s1.gamma, tag: s1.tag }
     }
 
     fn next_s3(&self) -> S3 {
@@ -134,12 +113,7 @@ impl TrilinearUnit {
                 t_ext = ext;
             }
         }
-        S3 {
-            valid: s2.valid,
-            rgbt,
-            t_ext,
-            tag: s2.tag,
-        }
+        S3 { valid: s2.valid, rgbt, t_ext, tag: s2.tag }
     }
 
     fn enables(&self, out_ready: bool) -> [bool; 3] {
@@ -180,35 +154,19 @@ impl Unit for TrilinearUnit {
     fn port_defs(&self) -> Vec<PortDef> {
         let c = &self.cfg;
         vec![
-            PortDef::input(
-                "in_valid_i",
-                1,
-                "a fragment's eight texels and weights are offered",
-            ),
+            PortDef::input("in_valid_i", 1, "a fragment's eight texels and weights are offered"),
             PortDef::output("in_ready_o", 1, "the ALU accepts this cycle"),
-            PortDef::input(
-                "texels_i",
-                32 * c.texel_bits,
-                "fine quad t00,t10,t01,t11 then coarse quad; RGBT, R low",
-            ),
+            PortDef::input("texels_i", 32 * c.texel_bits, "fine quad t00,t10,t01,t11 then coarse quad; RGBT, R low"),
             PortDef::input("alpha_f_i", c.weight_bits, "fine-level u fraction"),
             PortDef::input("beta_f_i", c.weight_bits, "fine-level v fraction"),
             PortDef::input("alpha_c_i", c.weight_bits, "coarse-level u fraction"),
             PortDef::input("beta_c_i", c.weight_bits, "coarse-level v fraction"),
-            PortDef::input(
-                "gamma_i",
-                c.lod_frac_bits,
-                "LOD fraction: weight of the coarse level",
-            ),
+            PortDef::input("gamma_i", c.lod_frac_bits, "LOD fraction: weight of the coarse level"),
             PortDef::input("tag_i", c.tag_bits, "side band carried to tag_o"),
             PortDef::output("out_valid_o", 1, "a result is offered"),
             PortDef::input("out_ready_i", 1, "the consumer accepts this cycle"),
             PortDef::output("rgbt_o", 4 * c.texel_bits, "filtered RGBT, R low"),
-            PortDef::output(
-                "t_ext_o",
-                c.ext_bits(),
-                "filtered T with guard bits, for the contour unit",
-            ),
+            PortDef::output("t_ext_o", c.ext_bits(), "filtered T with guard bits, for the contour unit"),
             PortDef::output("tag_o", c.tag_bits, "tag of the result"),
         ]
     }
@@ -279,39 +237,18 @@ impl Unit for TrilinearUnit {
         vec![
             ("s1_valid_q".into(), Bits::from_bool(self.s1.valid)),
             ("s1_row_q".into(), Self::pack_values(&self.s1.row, e)),
-            (
-                "s1_beta_f_q".into(),
-                Bits::from_u64(c.weight_bits, self.s1.beta_f as u64),
-            ),
-            (
-                "s1_beta_c_q".into(),
-                Bits::from_u64(c.weight_bits, self.s1.beta_c as u64),
-            ),
-            (
-                "s1_gamma_q".into(),
-                Bits::from_u64(c.lod_frac_bits, self.s1.gamma as u64),
-            ),
-            (
-                "s1_tag_q".into(),
-                Bits::from_u64(c.tag_bits, self.s1.tag as u64),
-            ),
+            ("s1_beta_f_q".into(), Bits::from_u64(c.weight_bits, self.s1.beta_f as u64)),
+            ("s1_beta_c_q".into(), Bits::from_u64(c.weight_bits, self.s1.beta_c as u64)),
+            ("s1_gamma_q".into(), Bits::from_u64(c.lod_frac_bits, self.s1.gamma as u64)),
+            ("s1_tag_q".into(), Bits::from_u64(c.tag_bits, self.s1.tag as u64)),
             ("s2_valid_q".into(), Bits::from_bool(self.s2.valid)),
             ("s2_lev_q".into(), Self::pack_values(&self.s2.lev, e)),
-            (
-                "s2_gamma_q".into(),
-                Bits::from_u64(c.lod_frac_bits, self.s2.gamma as u64),
-            ),
-            (
-                "s2_tag_q".into(),
-                Bits::from_u64(c.tag_bits, self.s2.tag as u64),
-            ),
+            ("s2_gamma_q".into(), Bits::from_u64(c.lod_frac_bits, self.s2.gamma as u64)),
+            ("s2_tag_q".into(), Bits::from_u64(c.tag_bits, self.s2.tag as u64)),
             ("s3_valid_q".into(), Bits::from_bool(self.s3.valid)),
             ("s3_rgbt_q".into(), Self::pack_values(&rgbt, c.texel_bits)),
             ("s3_t_ext_q".into(), Bits::from_u64(e, self.s3.t_ext as u64)),
-            (
-                "s3_tag_q".into(),
-                Bits::from_u64(c.tag_bits, self.s3.tag as u64),
-            ),
+            ("s3_tag_q".into(), Bits::from_u64(c.tag_bits, self.s3.tag as u64)),
         ]
     }
 }
@@ -351,11 +288,7 @@ pub fn random_txn(cfg: &AluConfig, rng: &mut tex_sim::SplitMix64) -> TrilinearTx
         }
         _ => {}
     }
-    TrilinearTxn {
-        texels,
-        weights,
-        tag: rng.bits(cfg.tag_bits) as u32,
-    }
+    TrilinearTxn { texels, weights, tag: rng.bits(cfg.tag_bits) as u32 }
 }
 
 /// Random traffic for the ALU: handshake phases of [`tex_sim::stim::PHASES`], random and
@@ -367,10 +300,7 @@ pub struct RandomStimulus {
 
 impl RandomStimulus {
     pub fn new(cfg: AluConfig, seed: u64) -> Self {
-        RandomStimulus {
-            cfg,
-            drv: tex_sim::stim::Driver::new(seed, 1000),
-        }
+        RandomStimulus { cfg, drv: tex_sim::stim::Driver::new(seed, 1000) }
     }
 }
 
@@ -378,11 +308,7 @@ impl tex_sim::Stimulus<TrilinearUnit> for RandomStimulus {
     fn next(&mut self) -> TrilinearIn {
         let cfg = self.cfg;
         let d = self.drv.next(|r| random_txn(&cfg, r));
-        TrilinearIn {
-            in_valid: d.in_valid,
-            txn: d.txn,
-            out_ready: d.out_ready,
-        }
+        TrilinearIn { in_valid: d.in_valid, txn: d.txn, out_ready: d.out_ready }
     }
     fn observe(&mut self, o: &TrilinearOut) {
         self.drv.observe(o.in_ready);

@@ -67,10 +67,7 @@ pub enum VectorError {
 }
 
 fn file_err(path: &Path, msg: impl Into<String>) -> VectorError {
-    VectorError::File {
-        path: path.to_path_buf(),
-        msg: msg.into(),
-    }
+    VectorError::File { path: path.to_path_buf(), msg: msg.into() }
 }
 
 /// Cycles the testbench holds reset before cycle 0.
@@ -80,12 +77,7 @@ fn fields(ports: &[PortDef], dir: Dir) -> (Vec<Field>, u32) {
     let mut lsb = 0;
     let mut out = Vec::new();
     for p in ports.iter().filter(|p| p.dir == dir) {
-        out.push(Field {
-            name: p.name.clone(),
-            lsb,
-            width: p.width,
-            meaning: p.meaning.clone(),
-        });
+        out.push(Field { name: p.name.clone(), lsb, width: p.width, meaning: p.meaning.clone() });
         lsb += p.width;
     }
     (out, lsb)
@@ -146,11 +138,7 @@ pub fn generate(unit: &mut dyn DynUnit, cycles: u64) -> VectorSet {
         expected: FileInfo { file: "expected.hex".into(), width: out_w, lines: cycles, sha256: sha256_hex(&expected), fields: out_fields },
         generator: format!("tmu vectors --unit {name} --seed {} --cycles {cycles}", unit.seed()),
     };
-    VectorSet {
-        manifest,
-        stimulus,
-        expected,
-    }
+    VectorSet { manifest, stimulus, expected }
 }
 
 impl VectorSet {
@@ -161,8 +149,7 @@ impl VectorSet {
     }
 
     pub fn write(&self, dir: &Path) -> Result<(), VectorError> {
-        fs::create_dir_all(dir)
-            .map_err(|e| file_err(dir, format!("cannot create directory: {e}")))?;
+        fs::create_dir_all(dir).map_err(|e| file_err(dir, format!("cannot create directory: {e}")))?;
         for (name, body) in [
             ("manifest.json", self.manifest_json()),
             (self.manifest.stimulus.file.as_str(), self.stimulus.clone()),
@@ -178,79 +165,52 @@ impl VectorSet {
     /// that every line is hex of the declared width.
     pub fn load(dir: &Path) -> Result<VectorSet, VectorError> {
         let mp = dir.join("manifest.json");
-        let text =
-            fs::read_to_string(&mp).map_err(|e| file_err(&mp, format!("cannot read: {e}")))?;
-        let manifest: Manifest = serde_json::from_str(&text)
-            .map_err(|e| file_err(&mp, format!("malformed manifest: {e}")))?;
+        let text = fs::read_to_string(&mp).map_err(|e| file_err(&mp, format!("cannot read: {e}")))?;
+        let manifest: Manifest =
+            serde_json::from_str(&text).map_err(|e| file_err(&mp, format!("malformed manifest: {e}")))?;
         let read = |info: &FileInfo| -> Result<String, VectorError> {
             let p = dir.join(&info.file);
-            let body =
-                fs::read_to_string(&p).map_err(|e| file_err(&p, format!("cannot read: {e}")))?;
+            let body = fs::read_to_string(&p).map_err(|e| file_err(&p, format!("cannot read: {e}")))?;
             let digits = (info.width.max(1) as usize).div_ceil(4);
             let mut n = 0u64;
             for (i, line) in body.lines().enumerate() {
                 if line.len() != digits {
                     return Err(file_err(
                         &p,
-                        format!(
-                            "line {}: expected {digits} hex digits, found {}",
-                            i + 1,
-                            line.len()
-                        ),
+                        format!("line {}: expected {digits} hex digits, found {}", i + 1, line.len()),
                     ));
                 }
                 if let Some(bad) = line.chars().find(|c| !c.is_ascii_hexdigit()) {
-                    return Err(file_err(
-                        &p,
-                        format!("line {}: '{bad}' is not a hex digit", i + 1),
-                    ));
+                    return Err(file_err(&p, format!("line {}: '{bad}' is not a hex digit", i + 1)));
                 }
-                Bits::from_hex(info.width, line)
-                    .map_err(|e| file_err(&p, format!("line {}: {e}", i + 1)))?;
+                Bits::from_hex(info.width, line).map_err(|e| file_err(&p, format!("line {}: {e}", i + 1)))?;
                 n += 1;
             }
             if n != info.lines {
-                return Err(file_err(
-                    &p,
-                    format!(
-                        "truncated or padded: {n} lines, manifest says {}",
-                        info.lines
-                    ),
-                ));
+                return Err(file_err(&p, format!("truncated or padded: {n} lines, manifest says {}", info.lines)));
             }
             let sum = sha256_hex(&body);
             if sum != info.sha256 {
                 return Err(file_err(
                     &p,
-                    format!(
-                        "SHA-256 is {sum}, manifest says {}: the file is corrupted or was edited",
-                        info.sha256
-                    ),
+                    format!("SHA-256 is {sum}, manifest says {}: the file is corrupted or was edited", info.sha256),
                 ));
             }
             let declared: u32 = info.fields.iter().map(|f| f.width).sum();
             if declared != info.width {
                 return Err(file_err(
                     &mp,
-                    format!(
-                        "fields of {} add up to {declared} bits, width says {}",
-                        info.file, info.width
-                    ),
+                    format!("fields of {} add up to {declared} bits, width says {}", info.file, info.width),
                 ));
             }
             Ok(body)
         };
         let stimulus = read(&manifest.stimulus)?;
         let expected = read(&manifest.expected)?;
-        if manifest.stimulus.lines != manifest.cycles || manifest.expected.lines != manifest.cycles
-        {
+        if manifest.stimulus.lines != manifest.cycles || manifest.expected.lines != manifest.cycles {
             return Err(file_err(&mp, "line counts disagree with cycles"));
         }
-        Ok(VectorSet {
-            manifest,
-            stimulus,
-            expected,
-        })
+        Ok(VectorSet { manifest, stimulus, expected })
     }
 
     /// Regenerates the set from its manifest (unit, config, seed, cycles).
@@ -263,13 +223,7 @@ impl VectorSet {
     /// Lines of a file split into the ports of its fields.
     pub fn rows(info: &FileInfo, body: &str) -> Vec<Vec<Bits>> {
         let widths: Vec<u32> = info.fields.iter().map(|f| f.width).collect();
-        body.lines()
-            .map(|l| {
-                Bits::from_hex(info.width, l)
-                    .expect("validated by load")
-                    .split(&widths)
-            })
-            .collect()
+        body.lines().map(|l| Bits::from_hex(info.width, l).expect("validated by load").split(&widths)).collect()
     }
 }
 
@@ -285,11 +239,7 @@ mod tests {
 
     #[test]
     fn pack_line_is_lsb_first() {
-        let ports = vec![
-            Bits::from_u64(1, 1),
-            Bits::from_u64(8, 0xab),
-            Bits::from_u64(3, 0),
-        ];
+        let ports = vec![Bits::from_u64(1, 1), Bits::from_u64(8, 0xab), Bits::from_u64(3, 0)];
         assert_eq!(pack_line(&ports, 12), "157");
     }
 
@@ -324,10 +274,7 @@ mod tests {
             assert!(e.contains("line 1") && e.contains("not a hex digit"), "{e}");
             fs::write(d.join("manifest.json"), "{\"unit\": ").unwrap();
             let e = VectorSet::load(&d).unwrap_err().to_string();
-            assert!(
-                e.contains("manifest.json") && e.contains("malformed"),
-                "{e}"
-            );
+            assert!(e.contains("manifest.json") && e.contains("malformed"), "{e}");
             let _ = fs::remove_dir_all(&d);
         }
     }

@@ -53,11 +53,7 @@ impl<U: Unit, S: Stimulus<U>> DynUnit for Session<U, S> {
         self.unit.port_defs()
     }
     fn register_defs(&self) -> Vec<(String, u32)> {
-        self.unit
-            .registers()
-            .into_iter()
-            .map(|(n, b)| (n, b.width()))
-            .collect()
+        self.unit.registers().into_iter().map(|(n, b)| (n, b.width())).collect()
     }
     fn rtl_params(&self) -> Vec<(String, u64)> {
         self.params.clone()
@@ -78,11 +74,7 @@ impl<U: Unit, S: Stimulus<U>> DynUnit for Session<U, S> {
         let i = self.stim.next();
         let o = self.unit.eval(&i);
         self.stim.observe(&o);
-        let registers = if with_registers {
-            self.unit.registers()
-        } else {
-            Vec::new()
-        };
+        let registers = if with_registers { self.unit.registers() } else { Vec::new() };
         let mut rec = CycleRecord {
             inputs: self.unit.input_ports(&i),
             outputs: self.unit.output_ports(&o),
@@ -121,10 +113,7 @@ pub fn make_unit_with(
     seed: u64,
     config: Option<&serde_json::Value>,
 ) -> Result<Box<dyn DynUnit>, UnitError> {
-    let cfg_err = |e: String| UnitError::Config {
-        unit: name.to_string(),
-        msg: e,
-    };
+    let cfg_err = |e: String| UnitError::Config { unit: name.to_string(), msg: e };
     match name {
         "trilinear" => {
             let cfg: tex_trilinear::AluConfig = match config {
@@ -196,11 +185,7 @@ pub fn make_unit_with(
                     ("ADDR_BITS".into(), cfg.addr_bits as u64),
                     ("TAG_BITS".into(), cfg.tag_bits as u64),
                 ],
-                files: vec![
-                    "rtl/tex_addr_gen.v",
-                    "rtl/tex_addr_gen_recip_rom.v",
-                    "rtl/tex_addr_gen_log2_rom.v",
-                ],
+                files: vec!["rtl/tex_addr_gen.v", "rtl/tex_addr_gen_recip_rom.v", "rtl/tex_addr_gen_log2_rom.v"],
                 config: serde_json::to_value(cfg).expect("config serialises"),
             }))
         }

@@ -46,10 +46,9 @@ pub struct Outcome {
 }
 
 pub fn load_mutants(path: &Path) -> anyhow::Result<Vec<Mutant>> {
-    let text = fs::read_to_string(path)
-        .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", path.display()))?;
-    let list: Vec<Mutant> = serde_json::from_str(&text)
-        .map_err(|e| anyhow::anyhow!("{}: malformed mutant list: {e}", path.display()))?;
+    let text = fs::read_to_string(path).map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", path.display()))?;
+    let list: Vec<Mutant> =
+        serde_json::from_str(&text).map_err(|e| anyhow::anyhow!("{}: malformed mutant list: {e}", path.display()))?;
     Ok(list)
 }
 
@@ -58,20 +57,10 @@ pub fn apply(m: &Mutant, source: &str) -> Result<String, String> {
     let hits: Vec<usize> = source.match_indices(&m.find).map(|(i, _)| i).collect();
     let at = match m.occurrence {
         None if hits.len() == 1 => hits[0],
-        None => {
-            return Err(format!(
-                "pattern occurs {} times in {} (set \"occurrence\")",
-                hits.len(),
-                m.file
-            ))
+        None => return Err(format!("pattern occurs {} times in {} (set \"occurrence\")", hits.len(), m.file)),
+        Some(k) => {
+            *hits.get(k).ok_or_else(|| format!("occurrence {k} of pattern not in {} ({} found)", m.file, hits.len()))?
         }
-        Some(k) => *hits.get(k).ok_or_else(|| {
-            format!(
-                "occurrence {k} of pattern not in {} ({} found)",
-                m.file,
-                hits.len()
-            )
-        })?,
     };
     let mut out = String::with_capacity(source.len() + m.replace.len());
     out.push_str(&source[..at]);
@@ -109,28 +98,16 @@ pub fn run_one(root: &Path, work: &Path, m: &Mutant, cycles: u64, seed: u64) -> 
         }
         fs::write(&target, mutated).map_err(|e| format!("{}: {e}", target.display()))?;
         let mut unit = tex_vectors::make_unit(&m.unit, seed).map_err(|e| e.to_string())?;
-        let mut rtl =
-            RtlModel::for_unit(unit.as_ref(), &dir).map_err(|e| format!("does not build: {e}"))?;
-        let opts = LockstepOptions {
-            cycles,
-            window: 16,
-            vcd_path: Some(dir.join("mismatch.vcd")),
-        };
+        let mut rtl = RtlModel::for_unit(unit.as_ref(), &dir).map_err(|e| format!("does not build: {e}"))?;
+        let opts = LockstepOptions { cycles, window: 16, vcd_path: Some(dir.join("mismatch.vcd")) };
         match lockstep(unit.as_mut(), &mut rtl, &opts) {
             Ok(r) => Ok(Verdict::Survived { cycles: r.cycles }),
-            Err(CosimError::Mismatch(mm)) => Ok(Verdict::Caught {
-                cycle: mm.cycle,
-                port: mm.port,
-            }),
+            Err(CosimError::Mismatch(mm)) => Ok(Verdict::Caught { cycle: mm.cycle, port: mm.port }),
             Err(e) => Err(e.to_string()),
         }
     })()
     .unwrap_or_else(Verdict::Invalid);
-    Outcome {
-        mutant: m.clone(),
-        verdict,
-        seconds: t0.elapsed().as_secs_f64(),
-    }
+    Outcome { mutant: m.clone(), verdict, seconds: t0.elapsed().as_secs_f64() }
 }
 
 /// Where mutant copies and their builds go.
@@ -139,10 +116,7 @@ pub fn work_dir() -> PathBuf {
 }
 
 pub fn summary(outcomes: &[Outcome]) -> (usize, usize) {
-    let caught = outcomes
-        .iter()
-        .filter(|o| matches!(o.verdict, Verdict::Caught { .. }))
-        .count();
+    let caught = outcomes.iter().filter(|o| matches!(o.verdict, Verdict::Caught { .. })).count();
     (caught, outcomes.len())
 }
 
@@ -153,10 +127,7 @@ pub fn describe(o: &Outcome) -> String {
         Verdict::Survived { cycles } => format!("SURVIVED {cycles} cycles"),
         Verdict::Invalid(e) => format!("INVALID  {e}"),
     };
-    format!(
-        "{:<28} {:<10} {:<16} {v}  ({:.1} s)",
-        m.id, m.unit, m.kind, o.seconds
-    )
+    format!("{:<28} {:<10} {:<16} {v}  ({:.1} s)", m.id, m.unit, m.kind, o.seconds)
 }
 
 #[cfg(test)]
