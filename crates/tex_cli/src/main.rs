@@ -1,6 +1,7 @@
 //! `tmu`: a thin front end over the crates. Every failure is one line on stderr naming the
 //! file and the problem, and a non-zero exit.
 
+mod cmd_bench;
 mod cmd_cache;
 mod cmd_scene;
 mod cmd_tradeoffs;
@@ -108,6 +109,16 @@ enum Cmd {
         #[arg(short, long)]
         out: PathBuf,
     },
+    /// Benchmarks: each cycle model against Verilator on the same inputs (ratio), and the
+    /// functional pipeline's trilinear samples per second. Medians of --repeats runs.
+    Bench {
+        #[arg(default_value = "scenes/default.json")]
+        scene: PathBuf,
+        #[arg(long, default_value_t = 200_000)]
+        cycles: usize,
+        #[arg(long, default_value_t = 5)]
+        repeats: usize,
+    },
     /// Texel-cache analysis of a scene: miss rates and fill bandwidth for every fully
     /// associative LRU size in one pass (Mattson), optional Dinero IV trace.
     Cache {
@@ -159,6 +170,7 @@ fn main() {
             cmd_units::cosim(&unit, cycles, seed, rtl_root, &vcd, junit.as_deref())
         }
         Cmd::Trace { unit, cycles, seed, out } => cmd_units::trace(&unit, cycles, seed, &out),
+        Cmd::Bench { scene, cycles, repeats } => cmd_bench::bench(&scene, cycles, repeats),
         Cmd::Cache { scene, din, compare } => cmd_cache::cache(&scene, din.as_deref(), compare),
         Cmd::Tradeoffs { scene, no_cells } => cmd_tradeoffs::tradeoffs(&scene, !no_cells),
         Cmd::RtlTables { out, check } => cmd_units::rtl_tables(&out, check),

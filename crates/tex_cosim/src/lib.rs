@@ -11,7 +11,6 @@ pub mod junit;
 
 pub use build::{build, synth_cells, verilator_version, BuildSpec};
 
-use std::collections::VecDeque;
 use std::ffi::c_void;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -224,11 +223,51 @@ struct Row {
 }
 
 /// Drives `unit` (model and its stimulus) and `rtl` in lock step from reset.
+///
+/// The fast path records nothing. On a mismatch at cycle `c` the run is repeated from
+/// reset with a fresh copy of the model (same config and seed, so the same stimulus) and
+/// the RTL, this time keeping ports and model registers of the cycles before `c` for the
+/// VCD window: recording costs nothing until something fails.
 pub fn lockstep(
     unit: &mut dyn DynUnit,
     rtl: &mut RtlModel,
     opts: &LockstepOptions,
 ) -> Result<LockstepReport, CosimError> {
+    match run_core(unit, rtl, opts.cycles, None) {
+        Ok((report, _)) => Ok(report),
+        Err(failure) => {
+            let mut mm = failure.mismatch;
+            if let Some(p) = &opts.vcd_path {
+                let mut fresh = tex_vectors::rebuild(unit).map_err(|e| CosimError::Tool(e.to_string()))?;
+                let from = mm.cycle.saturating_sub(opts.window.max(1) as u64 - 1);
+                let rows = match run_core(fresh.as_mut(), rtl, mm.cycle + 1, Some(from)) {
+                    Err(again) if again.mismatch.cycle == mm.cycle => again.rows,
+                    _ => {
+                        return Err(CosimError::Tool(format!(
+                            "{}: the mismatch at cycle {} did not reproduce on replay",
+                            mm.module, mm.cycle
+                        )))
+                    }
+                };
+                mm.vcd = Some(write_window(unit, &unit.port_defs(), &rows, from, p)?);
+            }
+            Err(CosimError::Mismatch(Box::new(mm)))
+        }
+    }
+}
+
+struct Failure {
+    mismatch: Mismatch,
+    rows: Vec<Row>,
+}
+
+/// One lock-step run; from cycle `record_from` on it keeps every row.
+fn run_core(
+    unit: &mut dyn DynUnit,
+    rtl: &mut RtlModel,
+    cycles: u64,
+    record_from: Option<u64>,
+) -> Result<(LockstepReport, Vec<Row>), Box<Failure>> {
     let ports = unit.port_defs();
     let in_idx: Vec<usize> = (0..ports.len()).filter(|&i| ports[i].dir == Dir::In).collect();
     let out_idx: Vec<usize> = (0..ports.len()).filter(|&i| ports[i].dir == Dir::Out).collect();
@@ -237,16 +276,20 @@ pub fn lockstep(
     let (ir, ov) = (pos("in_ready_o", &out_idx), pos("out_valid_o", &out_idx));
     unit.reset();
     rtl.reset(tex_vectors::RESET_CYCLES);
-    let mut ring: VecDeque<Row> = VecDeque::with_capacity(opts.window + 1);
+    let mut rows = Vec::new();
     let mut report =
         LockstepReport { module: unit.module().into(), cycles: 0, accepted: 0, delivered: 0, compared_bits: 0 };
-    for cycle in 0..opts.cycles {
-        let rec = unit.step(opts.vcd_path.is_some());
+    let mut rtl_out: Vec<Bits> = out_idx.iter().map(|&i| Bits::zero(ports[i].width)).collect();
+    for cycle in 0..cycles {
+        let record = record_from.is_some_and(|f| cycle >= f);
+        let rec = unit.step(record);
         for (k, &i) in in_idx.iter().enumerate() {
             rtl.set_port(i, &rec.inputs[k]);
         }
         rtl.eval();
-        let rtl_out: Vec<Bits> = out_idx.iter().map(|&i| rtl.get_port(i)).collect();
+        for (k, &i) in out_idx.iter().enumerate() {
+            rtl_out[k] = rtl.get_port(i);
+        }
         let bad = (0..out_idx.len()).find(|&k| rtl_out[k] != rec.outputs[k]);
         let hs = |ii: Option<usize>, oi: Option<usize>| match (ii, oi) {
             (Some(a), Some(b)) => rec.inputs[a].bit(0) && rec.outputs[b].bit(0),
@@ -256,12 +299,9 @@ pub fn lockstep(
         report.delivered += hs(or, ov) as u64;
         report.compared_bits += rtl_out.iter().map(|b| b.width() as u64).sum::<u64>();
         rtl.clock();
-        if opts.vcd_path.is_some() {
-            if ring.len() == opts.window {
-                ring.pop_front();
-            }
+        if record {
             let rtl_after = out_idx.iter().map(|&i| rtl.get_port(i)).collect();
-            ring.push_back(Row {
+            rows.push(Row {
                 inputs: rec.inputs.clone(),
                 model_out: rec.outputs.clone(),
                 model_regs: rec.registers.into_iter().map(|(_, b)| b).collect(),
@@ -271,29 +311,26 @@ pub fn lockstep(
             });
         }
         if let Some(k) = bad {
-            let vcd = match &opts.vcd_path {
-                Some(p) => Some(write_window(unit, &ports, &ring, cycle, p)?),
-                None => None,
-            };
-            return Err(CosimError::Mismatch(Box::new(Mismatch {
-                module: unit.module().into(),
+            let mismatch = Mismatch {
+                module: unit.module().to_string(),
                 cycle,
                 port: ports[out_idx[k]].name.clone(),
                 expected: rec.outputs[k].clone(),
                 got: rtl_out[k].clone(),
-                vcd,
-            })));
+                vcd: None,
+            };
+            return Err(Box::new(Failure { mismatch, rows }));
         }
         report.cycles += 1;
     }
-    Ok(report)
+    Ok((report, rows))
 }
 
 fn write_window(
     unit: &dyn DynUnit,
     ports: &[PortDef],
-    ring: &VecDeque<Row>,
-    last: u64,
+    rows: &[Row],
+    first: u64,
     path: &Path,
 ) -> Result<PathBuf, CosimError> {
     let io = |e: std::io::Error| CosimError::Tool(format!("{}: {e}", path.display()));
@@ -310,8 +347,7 @@ fn write_window(
         &[(format!("TOP.model.{module}"), model_sigs), (format!("TOP.rtl.{module}"), rtl_sigs)],
     )
     .map_err(io)?;
-    let first = last + 1 - ring.len() as u64;
-    for (n, row) in ring.iter().enumerate() {
+    for (n, row) in rows.iter().enumerate() {
         let t = (first + n as u64) * CYCLE_NS;
         let assemble = |outs: &[Bits]| {
             let (mut i, mut o) = (row.inputs.iter(), outs.iter());

@@ -192,3 +192,8 @@ pub fn make_unit_with(
         other => Err(UnitError::Unknown(other.to_string())),
     }
 }
+
+/// A fresh copy of a unit: same name, config and seed, so the same stimulus from reset.
+pub fn rebuild(unit: &dyn DynUnit) -> Result<Box<dyn DynUnit>, UnitError> {
+    make_unit_with(unit.name(), unit.seed(), Some(&unit.config_json()))
+}
