@@ -38,7 +38,7 @@ module tb_tex_addr_gen;
   parameter MANT_BITS        = 24;
   parameter RECIP_TABLE_BITS = 10;
   parameter NR_ITERS         = 1;
-  parameter LOG_TABLE_BITS   = 8;
+  parameter LOG_TABLE_BITS   = 10;
   parameter WEIGHT_BITS      = 8;
   parameter LOD_INT_BITS     = 5;
   parameter LOD_FRAC_BITS    = 8;

@@ -51,7 +51,7 @@ impl Default for AddrConfig {
             mant_bits: 24,
             recip_table_bits: 10,
             nr_iters: 1,
-            log_table_bits: 8,
+            log_table_bits: 10,
             weight_bits: 8,
             lod_int_bits: 5,
             lod_frac_bits: 8,

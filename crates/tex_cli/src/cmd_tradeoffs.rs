@@ -19,7 +19,10 @@ fn addr_cells(cfg: &AddrConfig, scratch: &Path) -> Result<u64> {
     std::fs::write(&recip, tex_addr_gen::tables::recip_rom_verilog(cfg))?;
     std::fs::write(&log2, tex_addr_gen::tables::log2_rom_verilog(cfg))?;
     let files: Vec<PathBuf> = vec![root.join("rtl/tex_addr_gen.v"), recip, log2];
+    // One plane in the table (PLANE_BITS = 0 is not a legal width, 1 is two planes): the
+    // table is the same for every row and would only slow Yosys down.
     let params = vec![
+        ("PLANE_BITS".to_string(), 1),
         ("MANT_BITS".to_string(), cfg.mant_bits as u64),
         ("RECIP_TABLE_BITS".to_string(), cfg.recip_table_bits as u64),
         ("NR_ITERS".to_string(), cfg.nr_iters as u64),
@@ -46,8 +49,11 @@ pub fn tradeoffs(scene_path: &Path, cells: bool) -> Result<()> {
     ] {
         rows.push(AddrConfig { mant_bits: mant, recip_table_bits: rt, nr_iters: nr, ..base });
     }
-    for lt in [4, 6, 10, 12] {
+    for lt in [4, 6, 8, 12] {
         rows.push(AddrConfig { log_table_bits: lt, ..base });
+    }
+    if cells {
+        println!("cells: Yosys synth of tex_addr_gen at PLANE_BITS = 1 (a 2-plane table) with these widths");
     }
     println!(
         "scene {}: {} fragments; targets: coordinate <= 2^-8 = 0.0039 texel, LOD <= 2^-6 = 0.0156 level",
