@@ -9,17 +9,55 @@ use crate::AddrConfig;
 
 /// Reciprocal seed for index `k`: `round(2^M / (1 + (k + 1/2) / 2^RT))`, in
 /// `(2^(M-1), 2^M)`.
-pub fn recip_entry(cfg: &AddrConfig, k: u32) -> u32 {
+pub fn recip_value(cfg: &AddrConfig, k: u32) -> u32 {
     let rt = cfg.recip_table_bits as i32;
     let mid = 1.0 + (k as f64 + 0.5) / 2f64.powi(rt);
     (2f64.powi(cfg.mant_bits as i32) / mid + 0.5).floor() as u32
 }
 
 /// Log2 fraction for index `k`: `round(2^L * log2(1 + (k + 1/2) / 2^LT))`, in `[0, 2^L]`.
-pub fn log2_entry(cfg: &AddrConfig, k: u32) -> u32 {
+pub fn log2_value(cfg: &AddrConfig, k: u32) -> u32 {
     let lt = cfg.log_table_bits as i32;
     let x = 1.0 + (k as f64 + 0.5) / 2f64.powi(lt);
     (x.log2() * 2f64.powi(cfg.lod_frac_bits as i32) + 0.5).floor() as u32
+}
+
+/// Both tables of one configuration, computed once.
+struct Tables {
+    key: (u32, u32, u32, u32),
+    recip: Vec<u32>,
+    log2: Vec<u32>,
+}
+
+thread_local! {
+    // The hot path looks entries up instead of evaluating f64 division and log2 per
+    // fragment; the table is rebuilt only when a different configuration asks.
+    static TABLES: std::cell::RefCell<Option<Tables>> = const { std::cell::RefCell::new(None) };
+}
+
+fn with_tables<R>(cfg: &AddrConfig, f: impl FnOnce(&Tables) -> R) -> R {
+    let key = (cfg.mant_bits, cfg.recip_table_bits, cfg.log_table_bits, cfg.lod_frac_bits);
+    TABLES.with(|t| {
+        let mut t = t.borrow_mut();
+        if t.as_ref().is_none_or(|x| x.key != key) {
+            *t = Some(Tables {
+                key,
+                recip: (0..1u32 << cfg.recip_table_bits).map(|k| recip_value(cfg, k)).collect(),
+                log2: (0..1u32 << cfg.log_table_bits).map(|k| log2_value(cfg, k)).collect(),
+            });
+        }
+        f(t.as_ref().expect("just built"))
+    })
+}
+
+/// [`recip_value`] from the cached table.
+pub fn recip_entry(cfg: &AddrConfig, k: u32) -> u32 {
+    with_tables(cfg, |t| t.recip[k as usize])
+}
+
+/// [`log2_value`] from the cached table.
+pub fn log2_entry(cfg: &AddrConfig, k: u32) -> u32 {
+    with_tables(cfg, |t| t.log2[k as usize])
 }
 
 fn rom(name: &str, what: &str, idx_bits: u32, out_bits: u32, entry: impl Fn(u32) -> u32) -> String {
@@ -45,7 +83,7 @@ pub fn recip_rom_verilog(cfg: &AddrConfig) -> String {
         ),
         cfg.recip_table_bits,
         cfg.mant_bits,
-        |k| recip_entry(cfg, k),
+        |k| recip_value(cfg, k),
     )
 }
 
@@ -59,7 +97,7 @@ pub fn log2_rom_verilog(cfg: &AddrConfig) -> String {
         ),
         cfg.log_table_bits,
         cfg.lod_frac_bits + 1,
-        |k| log2_entry(cfg, k),
+        |k| log2_value(cfg, k),
     )
 }
 

@@ -8,9 +8,19 @@ use tex_cache::{fragment_lines, fragment_reads, lru_misses, write_din, StackDist
 use tex_func::pipeline::{render, PipeConfig};
 use tex_scene::Scene;
 
-pub fn cache(scene_path: &Path, din: Option<&Path>, compare: bool) -> Result<()> {
+pub fn cache(scene_path: &Path, din: Option<&Path>, compare: bool, tile: u32) -> Result<()> {
     let scene = Scene::load(scene_path)?;
-    let pipe = render(&scene, &PipeConfig::default()).map_err(|e| anyhow!("{}: {e}", scene_path.display()))?;
+    let mut pipe = render(&scene, &PipeConfig::default()).map_err(|e| anyhow!("{}: {e}", scene_path.display()))?;
+    if tile > 1 {
+        // Tiled rasterisation: screen tiles of tile x tile pixels in raster order, pixels
+        // in raster order inside a tile (Hakura & Gupta: better texel locality).
+        let mut order: Vec<usize> = (0..pipe.fragments.len()).collect();
+        order.sort_by_key(|&k| {
+            let f = &pipe.fragments[k];
+            (f.y / tile, f.x / tile, f.y, f.x, f.layer)
+        });
+        pipe.addr = order.iter().map(|&k| pipe.addr[k]).collect();
+    }
     let frags = pipe.addr.len() as u64;
     let reads: u64 = pipe.addr.iter().map(|a| fragment_reads(a).count() as u64).sum();
     if let Some(p) = din {
@@ -34,7 +44,8 @@ pub fn cache(scene_path: &Path, din: Option<&Path>, compare: bool) -> Result<()>
         lines.len(),
         sd.cold
     );
-    println!("fully associative LRU, {line_bytes}-byte lines (one 8x8 tile):");
+    let order = if tile > 1 { format!("{tile}x{tile} screen tiles") } else { "raster order".to_string() };
+    println!("fully associative LRU, {line_bytes}-byte lines (one 8x8 texel tile), fragments in {order}:");
     println!(
         "{:>8} {:>7} {:>12} {:>10} {:>14} {:>12}",
         "size", "lines", "misses", "hit_rate", "fill_B/frag", "vs_uncached"

@@ -130,6 +130,9 @@ enum Cmd {
         /// Also run one LRU simulation per size and report the one-pass speed-up.
         #[arg(long)]
         compare: bool,
+        /// Rasterise in screen tiles of this many pixels a side (1: raster order).
+        #[arg(long, default_value_t = 1)]
+        tile: u32,
     },
     /// Speed (cell count) against error: divider and log2 precision, exact vs Z^2 LOD,
     /// eq. 7 vs eq. 5.
@@ -171,7 +174,7 @@ fn main() {
         }
         Cmd::Trace { unit, cycles, seed, out } => cmd_units::trace(&unit, cycles, seed, &out),
         Cmd::Bench { scene, cycles, repeats } => cmd_bench::bench(&scene, cycles, repeats),
-        Cmd::Cache { scene, din, compare } => cmd_cache::cache(&scene, din.as_deref(), compare),
+        Cmd::Cache { scene, din, compare, tile } => cmd_cache::cache(&scene, din.as_deref(), compare, tile),
         Cmd::Tradeoffs { scene, no_cells } => cmd_tradeoffs::tradeoffs(&scene, !no_cells),
         Cmd::RtlTables { out, check } => cmd_units::rtl_tables(&out, check),
         Cmd::Error { samples, seed } => cmd_units::error(samples, seed),

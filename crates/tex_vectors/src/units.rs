@@ -102,6 +102,14 @@ pub enum UnitError {
     Config { unit: String, msg: String },
 }
 
+/// The unit's config from JSON, or its default.
+fn parse_config<T: serde::de::DeserializeOwned + Default>(config: Option<&serde_json::Value>) -> Result<T, String> {
+    match config {
+        Some(v) => serde_json::from_value(v.clone()).map_err(|e| e.to_string()),
+        None => Ok(T::default()),
+    }
+}
+
 /// Builds a unit at its default configuration with random stimulus from `seed`.
 pub fn make_unit(name: &str, seed: u64) -> Result<Box<dyn DynUnit>, UnitError> {
     make_unit_with(name, seed, None)
@@ -116,10 +124,7 @@ pub fn make_unit_with(
     let cfg_err = |e: String| UnitError::Config { unit: name.to_string(), msg: e };
     match name {
         "trilinear" => {
-            let cfg: tex_trilinear::AluConfig = match config {
-                Some(v) => serde_json::from_value(v.clone()).map_err(|e| cfg_err(e.to_string()))?,
-                None => Default::default(),
-            };
+            let cfg: tex_trilinear::AluConfig = parse_config(config).map_err(cfg_err)?;
             cfg.validate().map_err(|e| cfg_err(e.to_string()))?;
             Ok(Box::new(Session {
                 name: "trilinear",
@@ -138,10 +143,7 @@ pub fn make_unit_with(
             }))
         }
         "contour" => {
-            let cfg: tex_contour::ContourConfig = match config {
-                Some(v) => serde_json::from_value(v.clone()).map_err(|e| cfg_err(e.to_string()))?,
-                None => Default::default(),
-            };
+            let cfg: tex_contour::ContourConfig = parse_config(config).map_err(cfg_err)?;
             cfg.validate().map_err(|e| cfg_err(e.to_string()))?;
             Ok(Box::new(Session {
                 name: "contour",
@@ -160,10 +162,7 @@ pub fn make_unit_with(
             }))
         }
         "addr_gen" => {
-            let cfg: tex_addr_gen::AddrConfig = match config {
-                Some(v) => serde_json::from_value(v.clone()).map_err(|e| cfg_err(e.to_string()))?,
-                None => Default::default(),
-            };
+            let cfg: tex_addr_gen::AddrConfig = parse_config(config).map_err(cfg_err)?;
             cfg.validate().map_err(|e| cfg_err(e.to_string()))?;
             Ok(Box::new(Session {
                 name: "addr_gen",
