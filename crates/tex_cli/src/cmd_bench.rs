@@ -76,6 +76,7 @@ fn unit_speed<U: Unit, S: Stimulus<U>>(
 }
 
 pub fn bench(scene: &Path, cycles: usize, repeats: usize) -> Result<()> {
+    crate::cmd_units::check_cycles(cycles as u64, true)?;
     let repeats = repeats.max(1);
     println!(
         "cycle models against {} on the same recorded inputs ({cycles} cycles, median of {repeats}):",

@@ -9,6 +9,21 @@ use tex_vectors::{generate, make_unit, VectorSet, UNITS};
 pub const DEFAULT_VECTOR_SEED: u64 = 2002;
 pub const DEFAULT_VECTOR_CYCLES: u64 = 4096;
 
+/// Largest cycle count of the commands that keep every cycle in memory (vectors, traces,
+/// benchmarks): beyond it a typo would exhaust memory instead of failing clearly.
+pub const MAX_STORED_CYCLES: u64 = 10_000_000;
+
+/// Rejects a cycle count of zero or one too large to hold.
+pub fn check_cycles(cycles: u64, stored: bool) -> Result<()> {
+    if cycles == 0 {
+        bail!("--cycles must be at least 1");
+    }
+    if stored && cycles > MAX_STORED_CYCLES {
+        bail!("--cycles {cycles} is more than the {MAX_STORED_CYCLES} this command keeps in memory");
+    }
+    Ok(())
+}
+
 fn unit_list(unit: &str) -> Result<Vec<&'static str>> {
     if unit == "all" {
         return Ok(UNITS.to_vec());
@@ -20,9 +35,7 @@ fn unit_list(unit: &str) -> Result<Vec<&'static str>> {
 }
 
 pub fn vectors(unit: &str, seed: u64, cycles: u64, out: &Path, check: bool) -> Result<()> {
-    if cycles == 0 {
-        bail!("--cycles must be at least 1");
-    }
+    check_cycles(cycles, true)?;
     for u in unit_list(unit)? {
         let dir = out.join(u);
         if check {
@@ -56,6 +69,7 @@ pub fn cosim(
     vcd: &Path,
     junit_path: Option<&Path>,
 ) -> Result<()> {
+    check_cycles(cycles, false)?;
     let root = rtl_root.unwrap_or_else(tex_cosim::repo_root);
     let mut cases = Vec::new();
     let mut failed = None;
@@ -94,6 +108,7 @@ pub fn cosim(
 }
 
 pub fn trace(unit: &str, cycles: u64, seed: u64, out: &Path) -> Result<()> {
+    check_cycles(cycles, true)?;
     let list = unit_list(unit)?;
     if list.len() != 1 {
         bail!("trace takes one unit, not 'all'");

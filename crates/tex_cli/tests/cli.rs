@@ -214,3 +214,15 @@ fn committed_rtl_roms_match_the_model_tables() {
         &["tex_addr_gen_recip_rom.v", "differs"],
     );
 }
+
+#[test]
+fn zero_and_huge_cycle_counts_are_rejected() {
+    let d = scratch("cycles");
+    let v = d.join("t.vcd");
+    fails_with(&tmu(&["vectors", "--cycles", "0", "--out", d.to_str().unwrap()]), &["--cycles"]);
+    fails_with(&tmu(&["trace", "--unit", "contour", "--cycles", "0", "-o", v.to_str().unwrap()]), &["--cycles"]);
+    fails_with(&tmu(&["vectors", "--cycles", "100000000000", "--out", d.to_str().unwrap()]), &["--cycles", "memory"]);
+    fails_with(&tmu(&["cosim", "--unit", "contour", "--cycles", "0"]), &["--cycles"]);
+    fails_with(&tmu(&["bench", "--cycles", "0"]), &["--cycles"]);
+    fails_with(&tmu(&["error", "--samples", "0"]), &["--samples"]);
+}
