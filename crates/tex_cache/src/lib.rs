@@ -8,6 +8,8 @@
 //! miss count of a fully-associative LRU cache of **every** size at once, which is what an
 //! architect sizing a texture cache wants, at the cost of one simulation.
 
+pub mod assoc;
+
 use std::io::{self, Write};
 use tex_addr_gen::AddrOut;
 
@@ -87,7 +89,9 @@ impl StackDistance {
         StackDistance { tree: vec![0; refs], ..Default::default() }
     }
 
-    pub fn access(&mut self, line: u64) {
+    /// Records a reference; returns its reuse distance (distinct lines used since this
+    /// line's last use), `None` on a first reference.
+    pub fn access(&mut self, line: u64) -> Option<usize> {
         if self.time >= self.tree.len() {
             // Grow by rebuilding (amortised; callers usually size it with with_capacity).
             let marks: Vec<usize> = self.last.values().copied().collect();
@@ -97,7 +101,7 @@ impl StackDistance {
             }
         }
         self.refs += 1;
-        match self.last.insert(line, self.time) {
+        let dist = match self.last.insert(line, self.time) {
             Some(prev) => {
                 // Distinct lines used after `prev`: marks in (prev, now).
                 let d = (self.prefix(self.time) - self.prefix(prev + 1)) as usize;
@@ -106,11 +110,16 @@ impl StackDistance {
                 }
                 self.hist[d] += 1;
                 self.add(prev, -1);
+                Some(d)
             }
-            None => self.cold += 1,
-        }
+            None => {
+                self.cold += 1;
+                None
+            }
+        };
         self.add(self.time, 1);
         self.time += 1;
+        dist
     }
 
     /// Misses of a fully-associative LRU cache of `lines` lines.

@@ -4,6 +4,7 @@
 use anyhow::{anyhow, Context, Result};
 use std::path::Path;
 use std::time::Instant;
+use tex_cache::assoc::{simulate, CacheConfig, Policy};
 use tex_cache::{fragment_lines, fragment_reads, lru_misses, write_din, StackDistance, LINE_TEXELS, TEXEL_BYTES};
 use tex_func::pipeline::{render, PipeConfig};
 use tex_scene::Scene;
@@ -64,6 +65,41 @@ pub fn cache(scene_path: &Path, din: Option<&Path>, compare: bool, tile: u32) ->
             100.0 * (1.0 - m as f64 / lines.len() as f64),
             fill,
             uncached / fill.max(1e-12)
+        );
+    }
+    println!(
+        "\n16 KB set-associative, 256-byte lines: misses by kind (cold / capacity / conflict), hit rate per level"
+    );
+    println!(
+        "{:>5} {:>6} {:>6} | {:>9} {:>9} {:>9} | {:>8} {:>8} {:>8} | {:>12}",
+        "ways", "policy", "halves", "cold", "capacity", "conflict", "hit", "fine", "coarse", "fill_B/frag"
+    );
+    for (ways, policy, split) in [
+        (1, Policy::Lru, false),
+        (2, Policy::Lru, false),
+        (4, Policy::Lru, false),
+        (4, Policy::Fifo, false),
+        (4, Policy::Plru, false),
+        (8, Policy::Lru, false),
+        (4, Policy::Lru, true),
+        (4, Policy::Plru, true),
+        (64, Policy::Lru, false),
+    ] {
+        let cfg = CacheConfig { size_bytes: 16 * 1024, ways, policy, split_by_level: split };
+        let st = simulate(cfg, &pipe.addr).map_err(|e| anyhow!("cache geometry: {e}"))?;
+        let rate = |h: u64, r: u64| if r == 0 { 0.0 } else { 100.0 * h as f64 / r as f64 };
+        println!(
+            "{:>5} {:>6} {:>6} | {:>9} {:>9} {:>9} | {:>7.3}% {:>7.3}% {:>7.3}% | {:>12.3}",
+            ways,
+            format!("{policy:?}"),
+            if split { 2 } else { 1 },
+            st.cold,
+            st.capacity,
+            st.conflict,
+            100.0 * st.hit_rate(),
+            rate(st.hits_by_level[0], st.refs_by_level[0]),
+            rate(st.hits_by_level[1], st.refs_by_level[1]),
+            st.bytes_filled as f64 / frags as f64
         );
     }
     if compare {
