@@ -53,8 +53,23 @@ struct RunReport {
     coordinates: tex_func::pipeline::CoordReport,
     /// The ALU and contour unit alone, fed with the reference's addresses and weights.
     units_only: tex_func::ErrorReport,
+    /// The cycle model of the whole pipeline (cache, memory, fetch): docs section 13.
+    cycle_model: CycleReport,
     eq7_vs_eq5: Eq7VsEq5,
     outputs: Vec<String>,
+}
+
+#[derive(Serialize)]
+struct CycleReport {
+    config: tex_pipe::PipeConfig,
+    stats: tex_pipe::PipeStats,
+    fragments_per_clock: f64,
+    hit_rate: f64,
+    hit_rate_fine: f64,
+    hit_rate_coarse: f64,
+    bytes_per_fragment: f64,
+    uncached_bytes_per_fragment: f64,
+    memory_bus_utilisation: f64,
 }
 
 #[derive(Serialize)]
@@ -78,6 +93,9 @@ pub fn run(scene: &Path, out_dir: &Path) -> Result<()> {
     let pipe = tex_func::pipeline::render(&s, &cfg).map_err(|e| anyhow!("{}: {e}", scene.display()))?;
     let pipe_s = t1.elapsed().as_secs_f64();
     let units = tex_func::render_fixed_units(&s, &reference, &cfg.alu, &cfg.contour);
+    let t2 = Instant::now();
+    let cycle = cycle_model(&pipe)?;
+    let cycle_s = t2.elapsed().as_secs_f64();
     let cf = tex_ref::contour_form_error(&s, None);
     let files = [
         ("reference.png", reference.pixels.clone()),
@@ -98,6 +116,7 @@ pub fn run(scene: &Path, out_dir: &Path) -> Result<()> {
         pipeline: tex_func::error_report_of(&reference, &pipe.rgbt, &pipe.pixels),
         coordinates: tex_func::pipeline::coord_report(&cfg, &reference, &pipe),
         units_only: tex_func::error_report(&reference, &units),
+        cycle_model: cycle,
         eq7_vs_eq5: Eq7VsEq5 {
             contour_fragments: cf.fragments,
             max_abs_codes: cf.max_abs,
@@ -109,7 +128,10 @@ pub fn run(scene: &Path, out_dir: &Path) -> Result<()> {
     print!("{text}");
     println!("written to   {}", out_dir.display());
     // Timings go to the terminal only: the report files are byte-identical run to run.
-    println!("time         reference {ref_s:.3} s, fixed-point pipeline {pipe_s:.3} s");
+    println!(
+        "time         reference {ref_s:.3} s, fixed-point pipeline {pipe_s:.3} s, cycle model {cycle_s:.3} s ({:.2} M cycles/s)",
+        report.cycle_model.stats.cycles as f64 / cycle_s / 1e6
+    );
     let rt = out_dir.join("report.txt");
     std::fs::write(&rt, &text).with_context(|| format!("{}: cannot write", rt.display()))?;
     let rj = out_dir.join("report.json");
@@ -117,6 +139,46 @@ pub fn run(scene: &Path, out_dir: &Path) -> Result<()> {
     json.push('\n');
     std::fs::write(&rj, json).with_context(|| format!("{}: cannot write", rj.display()))?;
     Ok(())
+}
+
+/// The pipeline's cycle model on the same fragments; its colours must equal the
+/// functional pipeline's (they are the same arithmetic), which is checked here.
+fn cycle_model(pipe: &tex_func::pipeline::PipeImage) -> Result<CycleReport> {
+    let cfg = tex_pipe::PipeConfig::default();
+    let planes: Vec<tex_addr_gen::PlaneState> = pipe.programmed.planes.iter().map(|p| p.state.clone()).collect();
+    let frags: Vec<tex_addr_gen::unit::Fragment> = pipe
+        .fragments
+        .iter()
+        .map(|f| tex_addr_gen::unit::Fragment { x: f.x, y: f.y, plane: f.plane as u32, tag: 0 })
+        .collect();
+    let bar = indicatif::ProgressBar::new(frags.len() as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("cycle model {bar:40} {pos}/{len} fragments").expect("template"),
+    );
+    if frags.len() < 1_000_000 {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let (rgbt, st) = tex_pipe::run(cfg, &planes, &pipe.programmed.memory, &frags, |n| bar.set_position(n))
+        .map_err(|e| anyhow!(e))?;
+    bar.finish_and_clear();
+    if let Some(k) = (0..rgbt.len()).find(|&k| rgbt[k] != pipe.rgbt[k]) {
+        bail!("cycle model and functional pipeline disagree at fragment {k}: {:?} vs {:?}", rgbt[k], pipe.rgbt[k]);
+    }
+    let refs = st.refs_by_level[0] + st.refs_by_level[1];
+    let hits = st.hits_by_level[0] + st.hits_by_level[1];
+    let ratio = |a: u64, b: u64| if b == 0 { 0.0 } else { a as f64 / b as f64 };
+    let reads: u64 = pipe.addr.iter().map(|a| tex_cache::fragment_reads(a).count() as u64).sum();
+    Ok(CycleReport {
+        config: cfg,
+        fragments_per_clock: ratio(st.fragments, st.cycles),
+        hit_rate: ratio(hits, refs),
+        hit_rate_fine: ratio(st.hits_by_level[0], st.refs_by_level[0]),
+        hit_rate_coarse: ratio(st.hits_by_level[1], st.refs_by_level[1]),
+        bytes_per_fragment: ratio(st.bytes_filled, st.fragments),
+        uncached_bytes_per_fragment: ratio(reads * tex_cache::TEXEL_BYTES, st.fragments),
+        memory_bus_utilisation: ratio(st.mem_busy_cycles, st.cycles),
+        stats: st,
+    })
 }
 
 fn colour_lines(s: &mut String, e: &tex_func::ErrorReport) {
@@ -150,6 +212,42 @@ fn report_text(r: &RunReport) -> String {
     ));
     s.push_str("the ALU and contour unit alone (reference addresses, weights truncated to 8 bits):\n");
     colour_lines(&mut s, &r.units_only);
+    let c = &r.cycle_model;
+    let st = &c.stats;
+    s.push_str(&format!(
+        "cycle model  {}-way {} KB cache ({:?}{}), fragment FIFO {}, memory latency {} cycles, {} B/cycle\n",
+        c.config.cache.ways,
+        c.config.cache.size_bytes / 1024,
+        c.config.cache.policy,
+        if c.config.cache.split_by_level { ", halves by level parity" } else { "" },
+        c.config.fifo_depth,
+        c.config.mem.latency,
+        c.config.mem.beat_bytes
+    ));
+    s.push_str(&format!(
+        "  {} cycles, {} fragments: {:.4} fragments/clock; colours equal the functional pipeline\n",
+        st.cycles, st.fragments, c.fragments_per_clock
+    ));
+    s.push_str(&format!(
+        "  hit rate {:.3}% (fine {:.3}%, coarse {:.3}%); misses cold {}, capacity {}, conflict {}\n",
+        100.0 * c.hit_rate,
+        100.0 * c.hit_rate_fine,
+        100.0 * c.hit_rate_coarse,
+        st.cold,
+        st.capacity,
+        st.conflict
+    ));
+    s.push_str(&format!(
+        "  filled {} bytes, {:.3} B/fragment (uncached {:.2}); memory bus busy {:.2}% of cycles\n",
+        st.bytes_filled,
+        c.bytes_per_fragment,
+        c.uncached_bytes_per_fragment,
+        100.0 * c.memory_bus_utilisation
+    ));
+    s.push_str(&format!(
+        "  stall cycles: tag stage waiting for a victim {}, for the memory queue {}, FIFO full {}; FIFO head waiting for a fill {}; fetch backpressure {}\n",
+        st.stall_victim, st.stall_mem_queue, st.stall_fifo_full, st.head_waiting_fill, st.fetch_backpressure
+    ));
     s.push_str(&format!(
         "eq. 7 vs eq. 5 in f64: {} contour fragments, max {:.3} codes, mean {:.4}\n",
         r.eq7_vs_eq5.contour_fragments, r.eq7_vs_eq5.max_abs_codes, r.eq7_vs_eq5.mean_abs_codes

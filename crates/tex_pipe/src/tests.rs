@@ -1,0 +1,38 @@
+use super::*;
+
+fn default_scene() -> (tex_scene::LoadedScene, tex_func::pipeline::PipeImage) {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let scene = tex_scene::Scene::load(root.join("scenes/default.json")).unwrap();
+    let pipe = tex_func::pipeline::render(&scene, &Default::default()).unwrap();
+    (scene, pipe)
+}
+
+#[test]
+fn cycle_pipeline_equals_the_functional_pipeline_and_meets_throughput() {
+    let (_, f) = default_scene();
+    let planes: Vec<PlaneState> = f.programmed.planes.iter().map(|p| p.state.clone()).collect();
+    let frags: Vec<Fragment> =
+        f.fragments.iter().map(|x| Fragment { x: x.x, y: x.y, plane: x.plane as u32, tag: 0 }).collect();
+    let cfg = PipeConfig::default();
+    let (rgbt, st) = run(cfg, &planes, &f.programmed.memory, &frags, |_| {}).unwrap();
+    assert_eq!(rgbt.len(), f.rgbt.len());
+    for (k, (a, b)) in rgbt.iter().zip(&f.rgbt).enumerate() {
+        assert_eq!(a, b, "fragment {k}");
+    }
+    let fpc = st.fragments as f64 / st.cycles as f64;
+    eprintln!("{st:?} fragments/clock {fpc:.4}");
+    assert!(fpc > 0.5, "{fpc}");
+}
+
+#[test]
+fn all_hits_run_at_one_fragment_per_clock() {
+    // One plane textured with a 1x1 texture: after the first miss every reference hits.
+    let (_, f) = default_scene();
+    let planes: Vec<PlaneState> = f.programmed.planes.iter().map(|p| p.state.clone()).collect();
+    let frags: Vec<Fragment> = (0..20_000u32).map(|k| Fragment { x: 300 + k % 8, y: 100, plane: 1, tag: 0 }).collect();
+    let (_, st) = run(PipeConfig::default(), &planes, &f.programmed.memory, &frags, |_| {}).unwrap();
+    let misses = st.cold + st.capacity + st.conflict;
+    // Fill latency and pipeline depth once, then one per clock.
+    let overhead = st.cycles - st.fragments;
+    assert!(overhead < 100 + 16 + 20 + 8 * misses * 16, "overhead {overhead} cycles, {misses} misses");
+}
