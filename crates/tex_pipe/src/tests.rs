@@ -36,3 +36,31 @@ fn all_hits_run_at_one_fragment_per_clock() {
     let overhead = st.cycles - st.fragments;
     assert!(overhead < 100 + 16 + 20 + 8 * misses * 16, "overhead {overhead} cycles, {misses} misses");
 }
+
+#[test]
+fn every_bundled_scene_gives_the_functional_pipeline_colours() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let mut scenes: Vec<std::path::PathBuf> = std::fs::read_dir(root.join("scenes/hard"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    scenes.sort();
+    scenes.push(root.join("scenes/default.json"));
+    assert!(scenes.len() > 10);
+    for path in scenes {
+        let scene = tex_scene::Scene::load(&path).unwrap();
+        let f = tex_func::pipeline::render(&scene, &Default::default()).unwrap();
+        let planes: Vec<PlaneState> = f.programmed.planes.iter().map(|p| p.state.clone()).collect();
+        let frags: Vec<Fragment> =
+            f.fragments.iter().map(|x| Fragment { x: x.x, y: x.y, plane: x.plane as u32, tag: 0 }).collect();
+        // A small cache and a short FIFO, so that victims are busy and the FIFO fills.
+        let cfg = PipeConfig {
+            cache: CacheConfig { size_bytes: 4096, ways: 2, policy: Policy::Plru, split_by_level: true },
+            fifo_depth: 8,
+            ..Default::default()
+        };
+        let (rgbt, _) = run(cfg, &planes, &f.programmed.memory, &frags, |_| {}).unwrap();
+        assert!(rgbt == f.rgbt, "{}: cycle model colours differ from the functional pipeline", path.display());
+    }
+}
