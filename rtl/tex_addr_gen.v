@@ -42,6 +42,9 @@
 // 8 <= MANT_BITS <= 30, 2 <= RECIP_TABLE_BITS <= 14 and < MANT_BITS, NR_ITERS in {0, 1},
 // 2 <= LOG_TABLE_BITS <= 12, 1 <= WEIGHT_BITS, LOD_FRAC_BITS <= 12, 3 <= LOD_INT_BITS <= 8,
 // 1 <= PLANE_BITS <= 6, 16 <= ADDR_BITS <= 32, 1 <= TAG_BITS <= 32.
+// Each unit is its own top level (co-simulated and synthesised alone); linting every
+// rtl/*.v in one run sees several tops, which is by design here.
+/* verilator lint_off MULTITOP */
 module tex_addr_gen #(
   parameter X_BITS           = 14,
   parameter COEF_BITS        = 32,

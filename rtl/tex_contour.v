@@ -24,6 +24,9 @@
 // (WEIGHT_BITS plays no part here and is not a parameter of this module).
 // Constraints: TEXEL_BITS >= 1, LOD_FRAC_BITS >= 1, LOD_INT_BITS >= 1, GUARD_BITS >= 0,
 // TAG_BITS >= 1 (checked at elaboration below).
+// Each unit is its own top level (co-simulated and synthesised alone); linting every
+// rtl/*.v in one run sees several tops, which is by design here.
+/* verilator lint_off MULTITOP */
 module tex_contour #(
   parameter TEXEL_BITS    = 8,
   parameter LOD_FRAC_BITS = 8,

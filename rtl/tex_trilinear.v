@@ -16,6 +16,9 @@
 //
 // Parameter constraints: TEXEL_BITS >= 1, WEIGHT_BITS >= 1, LOD_FRAC_BITS >= 1,
 // 0 <= GUARD_BITS <= WEIGHT_BITS, TAG_BITS >= 1 (checked at elaboration below).
+// Each unit is its own top level (co-simulated and synthesised alone); linting every
+// rtl/*.v in one run sees several tops, which is by design here.
+/* verilator lint_off MULTITOP */
 module tex_trilinear #(
   parameter TEXEL_BITS    = 8,
   parameter WEIGHT_BITS   = 8,
