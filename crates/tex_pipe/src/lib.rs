@@ -109,6 +109,9 @@ pub struct Pipe<'a> {
     tri: TrilinearUnit,
     con: ContourUnit,
     mem: Memory,
+    /// The (set, way) each outstanding request fills, in request order (the memory
+    /// returns lines in order).
+    fills: VecDeque<(usize, usize)>,
     cycle: u64,
     pub stats: PipeStats,
 }
@@ -202,6 +205,7 @@ impl<'a> Pipe<'a> {
             tri: TrilinearUnit::new(cfg.alu),
             con: ContourUnit::new(cfg.contour),
             mem: Memory::new(cfg.mem),
+            fills: VecDeque::new(),
             cycle: 0,
             stats: PipeStats::default(),
         })
@@ -302,7 +306,7 @@ impl<'a> Pipe<'a> {
                     Way { tag: Some(r.line), filled: false, refs: 1, data: std::mem::take(&mut set.ways[w].data) };
                 touch(set, w, policy, ways);
                 t.refs[k].way = Some(w);
-                req = Some(r.line);
+                req = Some((r.line, r.set, w));
                 self.stats.refs_by_level[r.coarse as usize] += 1;
                 match self.shadow.access(r.line) {
                     None => self.stats.cold += 1,
@@ -364,24 +368,21 @@ impl<'a> Pipe<'a> {
         self.ag.tick(&ag_in);
         if let Some(b) = self.mem.beat(now) {
             if b.last {
-                let image = self.memory_image;
-                for set in self.sets.iter_mut() {
-                    for w in set.ways.iter_mut() {
-                        if w.tag == Some(b.line) && !w.filled {
-                            let base = (b.line * LINE_TEXELS) as usize;
-                            for (k, d) in w.data.iter_mut().enumerate() {
-                                *d = image.get(base + k).copied().unwrap_or([0; 4]);
-                            }
-                            w.filled = true;
-                        }
-                    }
+                let (set, way) = self.fills.pop_front().expect("a fill for every request");
+                let w = &mut self.sets[set].ways[way];
+                debug_assert_eq!(w.tag, Some(b.line));
+                let base = (b.line * LINE_TEXELS) as usize;
+                for (k, d) in w.data.iter_mut().enumerate() {
+                    *d = self.memory_image.get(base + k).copied().unwrap_or([0; 4]);
                 }
+                w.filled = true;
             }
         }
-        if req.is_some() {
+        if let Some((_, set, way)) = req {
             self.stats.bytes_filled += tex_cache::assoc::CacheConfig::line_bytes();
+            self.fills.push_back((set, way));
         }
-        self.mem.tick(now, req);
+        self.mem.tick(now, req.map(|(line, _, _)| line));
         self.stats.mem_busy_cycles = self.mem.busy_cycles;
         self.cycle += 1;
         self.stats.cycles = self.cycle;

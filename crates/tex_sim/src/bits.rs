@@ -92,40 +92,6 @@ impl Bits {
         }
     }
 
-    /// Concatenates values, the first one in the least significant bits.
-    pub fn concat(parts: &[Bits]) -> Bits {
-        let width = parts.iter().map(|p| p.width).sum();
-        let mut out = Bits::zero(width);
-        let mut lsb = 0;
-        for p in parts {
-            for i in 0..p.width {
-                if p.bit(i) {
-                    out.set_bit(lsb + i, true);
-                }
-            }
-            lsb += p.width;
-        }
-        out
-    }
-
-    /// Splits a value into consecutive fields of the given widths, LSB first.
-    pub fn split(&self, widths: &[u32]) -> Vec<Bits> {
-        let mut lsb = 0;
-        widths
-            .iter()
-            .map(|&w| {
-                let mut b = Bits::zero(w);
-                for i in 0..w {
-                    if self.bit(lsb + i) {
-                        b.set_bit(i, true);
-                    }
-                }
-                lsb += w;
-                b
-            })
-            .collect()
-    }
-
     /// Fixed-width lower-case hex, most significant digit first (the `$readmemh` form).
     pub fn to_hex(&self) -> String {
         let digits = (self.width.max(1) as usize).div_ceil(4);
@@ -165,12 +131,6 @@ impl Bits {
         Ok(b)
     }
 
-    /// The low 64 bits.
-    pub fn low_u64(&self) -> u64 {
-        let lo = self.words[0] as u64;
-        let hi = self.words.get(1).copied().unwrap_or(0) as u64;
-        lo | (hi << 32)
-    }
 }
 
 impl fmt::Debug for Bits {
@@ -197,11 +157,7 @@ mod tests {
     }
 
     #[test]
-    fn concat_then_split() {
-        let parts = vec![Bits::from_u64(1, 1), Bits::from_u64(33, 0x1_0000_0003), Bits::from_u64(3, 5)];
-        let c = Bits::concat(&parts);
-        assert_eq!(c.width(), 37);
-        assert_eq!(c.split(&[1, 33, 3]), parts);
+    fn from_words_masks_the_top() {
         assert_eq!(Bits::from_words(4, &[0xff]).words(), &[0xf]);
     }
 }

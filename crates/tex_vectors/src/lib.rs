@@ -219,12 +219,6 @@ impl VectorSet {
         let mut unit = make_unit_with(&m.unit, m.seed, Some(&m.config))?;
         Ok(generate(unit.as_mut(), m.cycles))
     }
-
-    /// Lines of a file split into the ports of its fields.
-    pub fn rows(info: &FileInfo, body: &str) -> Vec<Vec<Bits>> {
-        let widths: Vec<u32> = info.fields.iter().map(|f| f.width).collect();
-        body.lines().map(|l| Bits::from_hex(info.width, l).expect("validated by load").split(&widths)).collect()
-    }
 }
 
 #[cfg(test)]
