@@ -19,7 +19,7 @@ fn icarus(u: &str, exp: Option<&std::path::Path>) -> (u64, u64, bool) {
         .arg(&vvp)
         .arg(format!("rtl/tb/tb_{m}.sv"))
         .arg(format!("rtl/{m}.v"))
-        .args(["-y", "rtl"]));
+        .args(["-y", "rtl", "-Irtl/tb"]));
     assert!(o.status.success(), "iverilog {m}: {}", text(&o));
     let mut c = Command::new("vvp");
     c.arg("-n").arg(&vvp);
@@ -41,7 +41,7 @@ fn verilator(u: &str) -> (u64, u64, bool) {
         .args(["-o", "tb"])
         .arg(format!("rtl/tb/tb_{m}.sv"))
         .arg(format!("rtl/{m}.v"))
-        .args(["-y", "rtl"]));
+        .args(["-y", "rtl", "-Irtl/tb"]));
     assert!(o.status.success(), "verilator --binary {m}: {}", text(&o));
     let o = run(&mut Command::new(d.join("tb")));
     let (p, f) = passed_failed(&text(&o))

@@ -130,7 +130,6 @@ impl Bits {
         }
         Ok(b)
     }
-
 }
 
 impl fmt::Debug for Bits {
