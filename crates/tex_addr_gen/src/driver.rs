@@ -287,26 +287,36 @@ pub fn program_scene(cfg: &AddrConfig, scene: &LoadedScene, layout: Layout) -> R
     Ok(ProgrammedScene { planes, memory })
 }
 
+/// A plane in viewer coordinates with no texture name (the texture is bound separately).
+pub(crate) fn spec(
+    polygon: Vec<[f64; 3]>,
+    u_axis: [f64; 3],
+    v_axis: [f64; 3],
+    anchor: [f64; 3],
+    texels_per_unit: f64,
+    wrap: [Wrap; 2],
+    contour: bool,
+) -> tex_scene::format::PlaneSpec {
+    tex_scene::format::PlaneSpec {
+        name: String::new(),
+        polygon,
+        u_axis,
+        v_axis,
+        anchor,
+        texels_per_unit,
+        texture: String::new(),
+        wrap,
+        contour,
+        blend: false,
+    }
+}
+
 /// Realistic planes for co-simulation and tests, without a scene file: a floor to the
 /// horizon (exact LOD, repeat), a wall seen close (contour, clamp, Z^2 LOD), a grazing side
 /// wall (mirror, linear layout) and a plane far from the texture origin.
 pub fn sample_planes(cfg: &AddrConfig) -> Vec<PlaneState> {
-    use tex_scene::format::{Camera, PlaneSpec};
+    use tex_scene::format::Camera;
     let cam = Camera { width: 640, height: 480, fov_y_deg: 60.0 };
-    let spec = |poly: Vec<[f64; 3]>, u: [f64; 3], v: [f64; 3], a: [f64; 3], s: f64, wrap: [Wrap; 2], contour: bool| {
-        PlaneSpec {
-            name: String::new(),
-            polygon: poly,
-            u_axis: u,
-            v_axis: v,
-            anchor: a,
-            texels_per_unit: s,
-            texture: String::new(),
-            wrap,
-            contour,
-            blend: false,
-        }
-    };
     let planes = [
         (
             spec(

@@ -20,18 +20,7 @@ fn cam() -> Camera {
 }
 
 fn plane(poly: Vec<[f64; 3]>, u: [f64; 3], v: [f64; 3], a: [f64; 3], s: f64, wrap: [Wrap; 2]) -> PlaneSpec {
-    PlaneSpec {
-        name: String::new(),
-        polygon: poly,
-        u_axis: u,
-        v_axis: v,
-        anchor: a,
-        texels_per_unit: s,
-        texture: String::new(),
-        wrap,
-        contour: false,
-        blend: false,
-    }
+    driver::spec(poly, u, v, a, s, wrap, false)
 }
 
 #[test]
