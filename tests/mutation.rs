@@ -9,7 +9,17 @@ fn every_mutant_is_caught() {
     let list = load_mutants(&root.join("tools/mutate/mutants.json")).unwrap();
     assert!(list.len() >= 20, "the mutant list shrank to {}", list.len());
     let work = work_dir();
-    let outcomes: Vec<_> = list.iter().map(|m| run_one(&root, &work, m, 20_000, 1)).collect();
+    // Two workers (the machine's cores): each mutant is a Verilator build of its own.
+    let mut outcomes: Vec<_> = std::thread::scope(|s| {
+        let halves = [0, 1].map(|w| {
+            let (root, work, list) = (&root, &work, &list);
+            s.spawn(move || {
+                list.iter().skip(w).step_by(2).map(|m| run_one(root, work, m, 20_000, 1)).collect::<Vec<_>>()
+            })
+        });
+        halves.into_iter().flat_map(|h| h.join().expect("mutant worker")).collect()
+    });
+    outcomes.sort_by_key(|o| list.iter().position(|m| m.id == o.mutant.id));
     let (caught, total) = summary(&outcomes);
     let report: Vec<String> = outcomes.iter().map(describe).collect();
     eprintln!("{}\n{caught} of {total} mutants caught", report.join("\n"));

@@ -6,28 +6,30 @@
 # modules it instantiates are read from rtl/<submodule>.v (one module per file, named
 # after it) and kept as submodules, so N, the last "Number of cells" that stat prints,
 # is the design-hierarchy total, every instance counted.
-# The units are the rtl/*.v files whose module no other rtl/*.v file instantiates; the
-# others (e.g. the generated ROMs of tex_addr_gen) are parts of a unit, synthesised with
-# it and not reported on their own (name one explicitly to synthesise it alone).
+# The units are the rtl/*.v files except the generated ROMs (rtl/*_rom.v), which are parts
+# of tex_addr_gen, synthesised with it and not reported on their own (name one explicitly
+# to synthesise it alone). A unit that instantiates others (tex_pipe) counts them too.
+#
+# The cache and the whole pipeline (tex_cache, tex_pipe) hold 128 Kbit of banks and a
+# wide tag stage: their full synthesis takes minutes on this machine, so by default they
+# are only elaborated (`hierarchy -check; proc; memory -nomap; check -assert`: Yosys
+# accepts the RTL, memories stay RAM macros) and reported as
+#   <module> elaborated cells <N>
+# `--full` synthesises them as well (memories kept as macros: `synth -run begin:fine`,
+# then the fine steps without memory_map).
 # Exits non-zero if any run fails.
 #
-# usage: tools/synth.sh [module ...]    (default: every unit in rtl/; any directory)
+# usage: tools/synth.sh [--full] [module ...]    (default: every unit; any directory)
 set -euo pipefail
 
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
-# True when module $1 is instantiated (`<module> [#(...)] <instance> (`, at the start of
-# a line) by an rtl/*.v file other than its own.
-instantiated() {
-  local m="$1" f
-  for f in rtl/*.v; do
-    [ "$f" = "rtl/$m.v" ] && continue
-    if grep -Eq "^[[:space:]]*$m([[:space:]]+|[[:space:]]*#)([A-Za-z_\\#(]|\$)" "$f"; then
-      return 0
-    fi
-  done
-  return 1
-}
+full=0
+if [ "${1:-}" = "--full" ]; then
+  full=1
+  shift
+fi
+ELAB_ONLY=" tex_cache tex_pipe "
 
 if [ "$#" -gt 0 ]; then
   tops=("$@")
@@ -38,7 +40,8 @@ else
   tops=()
   for f in "${srcs[@]}"; do
     m="$(basename "$f" .v)"
-    instantiated "$m" || tops+=("$m")
+    case "$m" in *_rom) continue ;; esac
+    tops+=("$m")
   done
 fi
 if [ "${#tops[@]}" -eq 0 ]; then
@@ -58,11 +61,21 @@ for top in "${tops[@]}"; do
     status=1
     continue
   fi
-  if yosys -q -l "$log" -p "read_verilog rtl/$top.v; hierarchy -libdir rtl -top $top; synth -top $top; tee -q -o $stat stat" \
+  label="cells"
+  flow="synth -top $top"
+  if [[ "$ELAB_ONLY" == *" $top "* ]]; then
+    if [ "$full" = 1 ]; then
+      flow="synth -top $top -run begin:fine; opt -fast -full; techmap; opt -fast; abc -fast; opt -fast"
+    else
+      label="elaborated cells"
+      flow="hierarchy -check -top $top; proc; opt_clean; memory -nomap; check -assert"
+    fi
+  fi
+  if yosys -q -l "$log" -p "read_verilog rtl/$top.v; hierarchy -libdir rtl -top $top; $flow; tee -q -o $stat stat" \
        >/dev/null 2>&1; then
     cells="$(awk '/Number of cells:/ { n = $NF } END { print n }' "$stat")"
     if [ -n "$cells" ]; then
-      echo "$top cells $cells"
+      echo "$top $label $cells"
     else
       echo "$top synth FAILED (no cell count)"
       status=1

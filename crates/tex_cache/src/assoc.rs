@@ -10,9 +10,10 @@
 //! size would miss too) or **conflict** (it would not).
 
 use crate::{StackDistance, LINE_TEXELS, TEXEL_BYTES};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Policy {
     Lru,
     Fifo,
@@ -20,7 +21,8 @@ pub enum Policy {
     Plru,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct CacheConfig {
     pub size_bytes: u64,
     pub ways: usize,

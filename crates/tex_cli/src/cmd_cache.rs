@@ -13,13 +13,7 @@ pub fn cache(scene_path: &Path, din: Option<&Path>, compare: bool, tile: u32) ->
     let scene = Scene::load(scene_path)?;
     let mut pipe = render(&scene, &PipeConfig::default()).map_err(|e| anyhow!("{}: {e}", scene_path.display()))?;
     if tile > 1 {
-        // Tiled rasterisation: screen tiles of tile x tile pixels in raster order, pixels
-        // in raster order inside a tile (Hakura & Gupta: better texel locality).
-        let mut order: Vec<usize> = (0..pipe.fragments.len()).collect();
-        order.sort_by_key(|&k| {
-            let f = &pipe.fragments[k];
-            (f.y / tile, f.x / tile, f.y, f.x, f.layer)
-        });
+        let order = tex_func::pipeline::tile_order(&pipe.fragments, tile);
         pipe.addr = order.iter().map(|&k| pipe.addr[k]).collect();
     }
     let frags = pipe.addr.len() as u64;

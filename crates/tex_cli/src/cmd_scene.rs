@@ -62,6 +62,8 @@ struct RunReport {
 #[derive(Serialize)]
 struct CycleReport {
     config: tex_pipe::PipeConfig,
+    /// Screen tile of the rasterisation order (0 or 1: raster order).
+    raster_tile: u32,
     stats: tex_pipe::PipeStats,
     fragments_per_clock: f64,
     hit_rate: f64,
@@ -79,10 +81,34 @@ struct Eq7VsEq5 {
     mean_abs_codes: f64,
 }
 
+/// `tmu run` from its command line.
+pub fn run_cmd(scene: &Path, out_dir: &Path, tile: u32, config: Option<&Path>) -> Result<()> {
+    let pipe = match config {
+        None => tex_pipe::PipeConfig::default(),
+        Some(p) => {
+            let text = std::fs::read_to_string(p).with_context(|| format!("{}: cannot read", p.display()))?;
+            let c: tex_pipe::PipeConfig =
+                serde_json::from_str(&text).with_context(|| format!("{}: not a pipeline config", p.display()))?;
+            c.validate().map_err(|e| anyhow!("{}: {e}", p.display()))?;
+            c
+        }
+    };
+    if tile > 4096 {
+        bail!("--tile {tile}: at most 4096");
+    }
+    run(scene, out_dir, &RunOptions { pipe, tile })
+}
+
+/// Options of the main job's cycle model.
+pub struct RunOptions {
+    pub pipe: tex_pipe::PipeConfig,
+    pub tile: u32,
+}
+
 /// `tmu run`: the main job. The scene through the f64 reference and through the
 /// bit-exact fixed-point pipeline, with images, a heat map of the difference and the
 /// error report. The cycle model joins it with issue 4.
-pub fn run(scene: &Path, out_dir: &Path) -> Result<()> {
+pub fn run(scene: &Path, out_dir: &Path, opt: &RunOptions) -> Result<()> {
     let s = Scene::load(scene)?;
     mkdir(out_dir)?;
     let t0 = Instant::now();
@@ -94,7 +120,7 @@ pub fn run(scene: &Path, out_dir: &Path) -> Result<()> {
     let pipe_s = t1.elapsed().as_secs_f64();
     let units = tex_func::render_fixed_units(&s, &reference, &cfg.alu, &cfg.contour);
     let t2 = Instant::now();
-    let cycle = cycle_model(&pipe)?;
+    let cycle = cycle_model(&pipe, opt.pipe, opt.tile)?;
     let cycle_s = t2.elapsed().as_secs_f64();
     let cf = tex_ref::contour_form_error(&s, None);
     let files = [
@@ -143,12 +169,12 @@ pub fn run(scene: &Path, out_dir: &Path) -> Result<()> {
 
 /// The pipeline's cycle model on the same fragments; its colours must equal the
 /// functional pipeline's (they are the same arithmetic), which is checked here.
-fn cycle_model(pipe: &tex_func::pipeline::PipeImage) -> Result<CycleReport> {
-    let cfg = tex_pipe::PipeConfig::default();
+fn cycle_model(pipe: &tex_func::pipeline::PipeImage, cfg: tex_pipe::PipeConfig, tile: u32) -> Result<CycleReport> {
     let planes: Vec<tex_addr_gen::PlaneState> = pipe.programmed.planes.iter().map(|p| p.state.clone()).collect();
-    let frags: Vec<tex_addr_gen::unit::Fragment> = pipe
-        .fragments
+    let order = tex_func::pipeline::tile_order(&pipe.fragments, tile);
+    let frags: Vec<tex_addr_gen::unit::Fragment> = order
         .iter()
+        .map(|&k| &pipe.fragments[k])
         .map(|f| tex_addr_gen::unit::Fragment { x: f.x, y: f.y, plane: f.plane as u32, tag: 0 })
         .collect();
     let bar = indicatif::ProgressBar::new(frags.len() as u64);
@@ -161,8 +187,15 @@ fn cycle_model(pipe: &tex_func::pipeline::PipeImage) -> Result<CycleReport> {
     let (rgbt, st) = tex_pipe::run(cfg, &planes, &pipe.programmed.memory, &frags, |n| bar.set_position(n))
         .map_err(|e| anyhow!(e))?;
     bar.finish_and_clear();
-    if let Some(k) = (0..rgbt.len()).find(|&k| rgbt[k] != pipe.rgbt[k]) {
-        bail!("cycle model and functional pipeline disagree at fragment {k}: {:?} vs {:?}", rgbt[k], pipe.rgbt[k]);
+    if let Some(k) = (0..rgbt.len()).find(|&k| rgbt[k] != pipe.rgbt[order[k]]) {
+        let f = &pipe.fragments[order[k]];
+        bail!(
+            "cycle model and functional pipeline disagree at pixel ({}, {}): {:?} vs {:?}",
+            f.x,
+            f.y,
+            rgbt[k],
+            pipe.rgbt[order[k]]
+        );
     }
     let refs = st.refs_by_level[0] + st.refs_by_level[1];
     let hits = st.hits_by_level[0] + st.hits_by_level[1];
@@ -170,6 +203,7 @@ fn cycle_model(pipe: &tex_func::pipeline::PipeImage) -> Result<CycleReport> {
     let reads: u64 = pipe.addr.iter().map(|a| tex_cache::fragment_reads(a).count() as u64).sum();
     Ok(CycleReport {
         config: cfg,
+        raster_tile: tile,
         fragments_per_clock: ratio(st.fragments, st.cycles),
         hit_rate: ratio(hits, refs),
         hit_rate_fine: ratio(st.hits_by_level[0], st.refs_by_level[0]),
@@ -215,14 +249,15 @@ fn report_text(r: &RunReport) -> String {
     let c = &r.cycle_model;
     let st = &c.stats;
     s.push_str(&format!(
-        "cycle model  {}-way {} KB cache ({:?}{}), fragment FIFO {}, memory latency {} cycles, {} B/cycle\n",
+        "cycle model  {}-way {} KB cache ({:?}{}), fragment FIFO {}, memory latency {} cycles, {} B/cycle, {}\n",
         c.config.cache.ways,
         c.config.cache.size_bytes / 1024,
         c.config.cache.policy,
         if c.config.cache.split_by_level { ", halves by level parity" } else { "" },
         c.config.fifo_depth,
         c.config.mem.latency,
-        c.config.mem.beat_bytes
+        tex_pipe::mem::BEAT_BYTES,
+        if c.raster_tile > 1 { format!("{0}x{0} screen tiles", c.raster_tile) } else { "raster order".into() }
     ));
     s.push_str(&format!(
         "  {} cycles, {} fragments: {:.4} fragments/clock; colours equal the functional pipeline\n",
@@ -245,8 +280,8 @@ fn report_text(r: &RunReport) -> String {
         100.0 * c.memory_bus_utilisation
     ));
     s.push_str(&format!(
-        "  stall cycles: tag stage waiting for a victim {}, for the memory queue {}, FIFO full {}; FIFO head waiting for a fill {}; fetch backpressure {}\n",
-        st.stall_victim, st.stall_mem_queue, st.stall_fifo_full, st.head_waiting_fill, st.fetch_backpressure
+        "  stall cycles: tag stage waiting for a victim {}, for the memory queue {}, behind another miss {}, FIFO full {}; FIFO head waiting for a fill {}; fetch backpressure {}\n",
+        st.stall_victim, st.stall_mem_queue, st.stall_second_miss, st.stall_fifo_full, st.head_waiting_fill, st.fetch_backpressure
     ));
     s.push_str(&format!(
         "eq. 7 vs eq. 5 in f64: {} contour fragments, max {:.3} codes, mean {:.4}\n",

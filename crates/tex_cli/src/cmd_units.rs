@@ -4,7 +4,7 @@ use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use tex_cosim::{junit, lockstep, LockstepOptions, RtlModel};
-use tex_vectors::{generate, make_unit, VectorSet, UNITS};
+use tex_vectors::{generate, make_unit_with, VectorSet, UNITS};
 
 pub const DEFAULT_VECTOR_SEED: u64 = 2002;
 pub const DEFAULT_VECTOR_CYCLES: u64 = 4096;
@@ -24,6 +24,29 @@ pub fn check_cycles(cycles: u64, stored: bool) -> Result<()> {
     Ok(())
 }
 
+/// The `--config` JSON of a unit; it needs one unit, not "all".
+fn load_config(path: Option<&Path>, units: &[&str]) -> Result<Option<serde_json::Value>> {
+    let Some(p) = path else { return Ok(None) };
+    if units.len() != 1 {
+        bail!("--config applies to one unit; name it with --unit");
+    }
+    let text = std::fs::read_to_string(p).with_context(|| format!("{}: cannot read", p.display()))?;
+    let v = serde_json::from_str(&text).with_context(|| format!("{}: not valid JSON", p.display()))?;
+    Ok(Some(v))
+}
+
+fn make(
+    u: &str,
+    seed: u64,
+    config: Option<&serde_json::Value>,
+    path: Option<&Path>,
+) -> Result<Box<dyn tex_vectors::DynUnit>> {
+    make_unit_with(u, seed, config).with_context(|| match path {
+        Some(p) => format!("{}", p.display()),
+        None => format!("unit {u}"),
+    })
+}
+
 fn unit_list(unit: &str) -> Result<Vec<&'static str>> {
     if unit == "all" {
         return Ok(UNITS.to_vec());
@@ -34,9 +57,11 @@ fn unit_list(unit: &str) -> Result<Vec<&'static str>> {
     }
 }
 
-pub fn vectors(unit: &str, seed: u64, cycles: u64, out: &Path, check: bool) -> Result<()> {
+pub fn vectors(unit: &str, seed: u64, cycles: u64, out: &Path, check: bool, config: Option<&Path>) -> Result<()> {
     check_cycles(cycles, true)?;
-    for u in unit_list(unit)? {
+    let list = unit_list(unit)?;
+    let cfg = load_config(config, &list)?;
+    for u in list {
         let dir = out.join(u);
         if check {
             let committed = VectorSet::load(&dir)?;
@@ -46,7 +71,7 @@ pub fn vectors(unit: &str, seed: u64, cycles: u64, out: &Path, check: bool) -> R
             }
             println!("{}: {} cycles regenerate byte for byte", dir.display(), committed.manifest.cycles);
         } else {
-            let mut m = make_unit(u, seed)?;
+            let mut m = make(u, seed, cfg.as_ref(), config)?;
             let set = generate(m.as_mut(), cycles);
             set.write(&dir)?;
             println!(
@@ -68,14 +93,17 @@ pub fn cosim(
     rtl_root: Option<PathBuf>,
     vcd: &Path,
     junit_path: Option<&Path>,
+    config: Option<&Path>,
 ) -> Result<()> {
     check_cycles(cycles, false)?;
+    let list = unit_list(unit)?;
+    let cfg = load_config(config, &list)?;
     let root = rtl_root.unwrap_or_else(tex_cosim::repo_root);
     let mut cases = Vec::new();
     let mut failed = None;
-    for u in unit_list(unit)? {
+    for u in list {
         let t0 = Instant::now();
-        let mut m = make_unit(u, seed)?;
+        let mut m = make(u, seed, cfg.as_ref(), config)?;
         let mut rtl = RtlModel::for_unit(m.as_ref(), &root)?;
         let build_s = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
@@ -107,13 +135,14 @@ pub fn cosim(
     Ok(())
 }
 
-pub fn trace(unit: &str, cycles: u64, seed: u64, out: &Path) -> Result<()> {
+pub fn trace(unit: &str, cycles: u64, seed: u64, out: &Path, config: Option<&Path>) -> Result<()> {
     check_cycles(cycles, true)?;
     let list = unit_list(unit)?;
     if list.len() != 1 {
         bail!("trace takes one unit, not 'all'");
     }
-    let mut m = make_unit(list[0], seed)?;
+    let cfg = load_config(config, &list)?;
+    let mut m = make(list[0], seed, cfg.as_ref(), config)?;
     let module = m.module();
     let ports = m.port_defs();
     let mut sigs: Vec<(String, u32)> = ports.iter().map(|p| (p.name.clone(), p.width)).collect();

@@ -4,6 +4,7 @@
 mod cmd_bench;
 mod cmd_cache;
 mod cmd_scene;
+mod cmd_targets;
 mod cmd_tradeoffs;
 mod cmd_units;
 
@@ -25,6 +26,12 @@ enum Cmd {
         scene: PathBuf,
         #[arg(long, default_value = "out/default")]
         out: PathBuf,
+        /// Rasterisation order of the cycle model: N x N-pixel screen tiles (0: raster order).
+        #[arg(long, default_value_t = 0)]
+        tile: u32,
+        /// Cycle-model configuration (tex_pipe::PipeConfig as JSON; default: the spec's).
+        #[arg(long)]
+        config: Option<PathBuf>,
     },
     /// The f64 reference image of a scene.
     Render {
@@ -66,7 +73,7 @@ enum Cmd {
     /// Write test vectors ($readmemh + manifest) for one unit or all, or check the
     /// committed ones regenerate byte for byte.
     Vectors {
-        /// Unit name (trilinear, contour) or "all".
+        /// Unit name (addr_gen, trilinear, contour, pipe) or "all".
         #[arg(long, default_value = "all")]
         unit: String,
         #[arg(long, default_value_t = cmd_units::DEFAULT_VECTOR_SEED)]
@@ -79,6 +86,9 @@ enum Cmd {
         /// Compare against the files in <out> instead of writing.
         #[arg(long)]
         check: bool,
+        /// The unit's config as a JSON file (its config struct; one unit only).
+        #[arg(long)]
+        config: Option<PathBuf>,
     },
     /// Lock-step co-simulation of the model against the RTL in Verilator.
     Cosim {
@@ -97,6 +107,9 @@ enum Cmd {
         /// JUnit XML report.
         #[arg(long)]
         junit: Option<PathBuf>,
+        /// The unit's config as a JSON file (its config struct; one unit only).
+        #[arg(long)]
+        config: Option<PathBuf>,
     },
     /// VCD trace of a unit model under random traffic, with the RTL's signal names.
     Trace {
@@ -108,6 +121,17 @@ enum Cmd {
         seed: u64,
         #[arg(short, long)]
         out: PathBuf,
+        /// The unit's config as a JSON file (its config struct; one unit only).
+        #[arg(long)]
+        config: Option<PathBuf>,
+    },
+    /// The cache issue's hardware targets on scenes (default: every bundled scene): cycle
+    /// model throughput at 100-cycle latency against latency 1, fill bytes per fragment.
+    Targets {
+        scenes: Vec<PathBuf>,
+        /// Rasterisation order: N x N-pixel screen tiles (0: raster order).
+        #[arg(long, default_value_t = 16)]
+        tile: u32,
     },
     /// Benchmarks: each cycle model against Verilator on the same inputs (ratio), and the
     /// functional pipeline's trilinear samples per second. Medians of --repeats runs.
@@ -163,16 +187,21 @@ enum Cmd {
 fn main() {
     let cli = Cli::parse();
     let r = match cli.cmd {
-        Cmd::Run { scene, out } => cmd_scene::run(&scene, &out),
+        Cmd::Run { scene, out, tile, config } => cmd_scene::run_cmd(&scene, &out, tile, config.as_deref()),
         Cmd::Render { scene, out, lod, contour } => cmd_scene::render(&scene, &out, lod.as_deref(), &contour),
         Cmd::Contour { text, mask, threshold, scale, downsample, spread, fill, out } => {
             cmd_scene::contour(text, mask.as_deref(), threshold, scale, downsample, spread, fill, &out)
         }
-        Cmd::Vectors { unit, seed, cycles, out, check } => cmd_units::vectors(&unit, seed, cycles, &out, check),
-        Cmd::Cosim { unit, cycles, seed, rtl_root, vcd, junit } => {
-            cmd_units::cosim(&unit, cycles, seed, rtl_root, &vcd, junit.as_deref())
+        Cmd::Vectors { unit, seed, cycles, out, check, config } => {
+            cmd_units::vectors(&unit, seed, cycles, &out, check, config.as_deref())
         }
-        Cmd::Trace { unit, cycles, seed, out } => cmd_units::trace(&unit, cycles, seed, &out),
+        Cmd::Cosim { unit, cycles, seed, rtl_root, vcd, junit, config } => {
+            cmd_units::cosim(&unit, cycles, seed, rtl_root, &vcd, junit.as_deref(), config.as_deref())
+        }
+        Cmd::Trace { unit, cycles, seed, out, config } => {
+            cmd_units::trace(&unit, cycles, seed, &out, config.as_deref())
+        }
+        Cmd::Targets { scenes, tile } => cmd_targets::targets(&scenes, tile),
         Cmd::Bench { scene, cycles, repeats } => cmd_bench::bench(&scene, cycles, repeats),
         Cmd::Cache { scene, din, compare, tile } => cmd_cache::cache(&scene, din.as_deref(), compare, tile),
         Cmd::Tradeoffs { scene, no_cells } => cmd_tradeoffs::tradeoffs(&scene, !no_cells),

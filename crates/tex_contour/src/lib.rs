@@ -128,20 +128,21 @@ pub fn contour(cfg: &ContourConfig, rgbt: [u32; 4], t_ext: u32, lod_raw: u32, co
 }
 
 /// Eq. 5-6 in f64: `T = clamp((t - 1/2) / Ps + 1/2, 0, 1)` with `Ps = 2^lod`, in codes.
+/// Both forms are evaluated in codes, `tmax/2 + (t - tmax/2) * slope`, which equals the
+/// fraction form exactly but divides by nothing: for eq. 7 with dyadic inputs the value is
+/// exact, so a tie of the hardware's rounding is a tie here too.
 pub fn eq5_f64(cfg: &ContourConfig, t_code: f64, lod: f64) -> f64 {
     let tmax = ((1u64 << cfg.texel_bits) - 1) as f64;
-    let t = t_code / tmax;
-    ((t - 0.5) * (-lod).exp2() + 0.5).clamp(0.0, 1.0) * tmax
+    (tmax / 2.0 + (t_code - tmax / 2.0) * (-lod).exp2()).clamp(0.0, tmax)
 }
 
 /// Eq. 7 in f64 (the shift form with `2^g'` replaced by `1 + g'`), in codes.
 pub fn eq7_f64(cfg: &ContourConfig, t_code: f64, lod: f64) -> f64 {
     let tmax = ((1u64 << cfg.texel_bits) - 1) as f64;
-    let t = t_code / tmax;
     let n = -lod;
     let k = n.floor();
     let g = n - k;
-    ((t - 0.5) * k.exp2() * (1.0 + g) + 0.5).clamp(0.0, 1.0) * tmax
+    (tmax / 2.0 + (t_code - tmax / 2.0) * k.exp2() * (1.0 + g)).clamp(0.0, tmax)
 }
 
 #[cfg(test)]

@@ -89,6 +89,7 @@ pub struct RtlModel {
     set: SetFn,
     get: GetFn,
     ports: Vec<PortDef>,
+    lib_path: PathBuf,
     _lib: libloading::Library,
 }
 
@@ -120,8 +121,26 @@ impl RtlModel {
             let set: SetFn = *lib.get::<SetFn>(b"tmu_set").map_err(err)?;
             let get: GetFn = *lib.get::<GetFn>(b"tmu_get").map_err(err)?;
             let handle = new();
-            Ok(RtlModel { handle, free, eval, clk, rst_n, set, get, ports, _lib: lib })
+            Ok(RtlModel {
+                handle,
+                free,
+                eval,
+                clk,
+                rst_n,
+                set,
+                get,
+                ports,
+                lib_path: lib_path.to_path_buf(),
+                _lib: lib,
+            })
         }
+    }
+
+    /// A new instance of the same model. Reset clears registers but not memories (a FIFO's
+    /// or a bank's storage, as in hardware), so a replay that must reproduce a run starts
+    /// from a fresh instance, whose memories hold what the first run's did at its start.
+    pub fn fresh(&self) -> Result<RtlModel, CosimError> {
+        RtlModel::load(&self.lib_path, self.ports.clone())
     }
 
     pub fn set_port(&mut self, idx: usize, v: &Bits) {
@@ -240,7 +259,8 @@ pub fn lockstep(
             if let Some(p) = &opts.vcd_path {
                 let mut fresh = tex_vectors::rebuild(unit).map_err(|e| CosimError::Tool(e.to_string()))?;
                 let from = mm.cycle.saturating_sub(opts.window.max(1) as u64 - 1);
-                let rows = match run_core(fresh.as_mut(), rtl, mm.cycle + 1, Some(from)) {
+                let mut rtl2 = rtl.fresh()?;
+                let rows = match run_core(fresh.as_mut(), &mut rtl2, mm.cycle + 1, Some(from)) {
                     Err(again) if again.mismatch.cycle == mm.cycle => again.rows,
                     _ => {
                         return Err(CosimError::Tool(format!(

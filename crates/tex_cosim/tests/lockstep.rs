@@ -12,7 +12,9 @@ fn every_unit_matches_its_rtl_for_1e5_cycles() {
     let root = tex_cosim::repo_root();
     let mut cases = Vec::new();
     let mut failures = Vec::new();
-    for name in tex_vectors::UNITS {
+    // The whole pipeline has its own, longer test (pipe.rs): its traffic is scenes and a
+    // memory, not only handshake phases.
+    for name in tex_vectors::UNITS.iter().filter(|n| **n != "pipe") {
         let t0 = Instant::now();
         let mut unit = tex_vectors::make_unit(name, 0xC0517 ^ name.len() as u64).unwrap();
         let result = RtlModel::for_unit(unit.as_ref(), &root).and_then(|mut rtl| {

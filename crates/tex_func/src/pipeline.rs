@@ -33,6 +33,21 @@ pub struct PipeImage {
     pub programmed: ProgrammedScene,
 }
 
+/// The order in which a tiled rasteriser emits the fragments: screen tiles of
+/// `tile x tile` pixels in raster order, pixels in raster order inside a tile, layers in
+/// order (Hakura and Gupta 1997: neighbouring pixels share texels, so a small cache holds
+/// a tile's working set). `tile <= 1` is plain raster order.
+pub fn tile_order(frags: &[Fragment], tile: u32) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..frags.len()).collect();
+    if tile > 1 {
+        order.sort_by_key(|&k| {
+            let f = &frags[k];
+            (f.y / tile, f.x / tile, f.y, f.x, f.layer)
+        });
+    }
+    order
+}
+
 /// One fragment through the ALU and contour unit, given its addresses.
 pub fn shade(cfg: &PipeConfig, memory: &[tex_texture::Rgbt], a: &AddrOut) -> [u32; 4] {
     let mut texels: Quads = [[[0; 4]; 4]; 2];

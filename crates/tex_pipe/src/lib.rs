@@ -1,31 +1,39 @@
-//! The whole texture pipeline as a cycle model (docs/ARCHITECTURE.md section 13): address
-//! generator -> texel cache tag stage -> fragment FIFO -> four-texel fetch (both levels in
-//! parallel) -> trilinear ALU -> contour unit, with the memory model on the cache's miss
-//! port. The cache follows Igehy et al.: tags are checked and lines allocated ahead of the
-//! data, fragments wait in an in-order FIFO while their lines arrive, and a per-line
-//! reference count keeps a line from being replaced while a queued fragment still needs it.
+//! The whole texture pipeline as a cycle model of `rtl/tex_pipe.v` (docs/ARCHITECTURE.md
+//! section 13): address generator -> texel cache tag stage -> fragment FIFO -> four-texel
+//! fetch (both levels in the same clock) -> trilinear ALU -> contour unit, with the memory
+//! port at the edge of the unit. The cache follows Igehy et al. 1998: tags are checked and
+//! lines allocated ahead of the data, fragments wait in an in-order FIFO while their lines
+//! arrive, and a per-line reference count keeps a line from being replaced while a queued
+//! fragment still needs it.
 //!
-//! This is the model the RTL of issue 4 will be checked against; the RTL does not exist yet.
+//! [`PipeUnit`] is a [`tex_sim::Unit`]: co-simulation drives it and the RTL from the same
+//! inputs, memory responses included ([`mem::Memory`] runs in the harness). [`run`] couples
+//! it to the memory model for a whole fragment stream.
+
+// Slot loops index several per-slot arrays by the hardware slot number k, as the RTL does.
+#![allow(clippy::needless_range_loop)]
 
 pub mod mem;
+pub mod unit;
 
-use mem::{MemConfig, Memory};
-use serde::Serialize;
+use mem::{MemConfig, MemIn, Memory, BEATS};
+use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 use tex_addr_gen::unit::{AddrGenIn, AddrGenUnit, Fragment};
-use tex_addr_gen::{AddrConfig, AddrOut, PlaneState};
-use tex_cache::assoc::{CacheConfig, Policy};
+use tex_addr_gen::{AddrConfig, AddrOut, Layout, PlaneState};
+pub use tex_cache::assoc::{CacheConfig, Policy};
 use tex_cache::{StackDistance, LINE_TEXELS};
 use tex_contour::{ContourConfig, ContourIn, ContourTxn, ContourUnit};
 use tex_sim::Unit;
 use tex_texture::Rgbt;
 use tex_trilinear::{AluConfig, TrilinearIn, TrilinearTxn, TrilinearUnit, Weights};
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct PipeConfig {
     pub addr: AddrConfig,
-    pub alu: AluConfig,
-    pub contour: ContourConfig,
+    /// The ALU's and contour unit's guard bits (sections 4, 5).
+    pub guard_bits: u32,
     pub cache: CacheConfig,
     pub fifo_depth: usize,
     pub mem: MemConfig,
@@ -35,9 +43,7 @@ impl Default for PipeConfig {
     fn default() -> Self {
         PipeConfig {
             addr: AddrConfig::default(),
-            // The ALU's tag carries {contour, lod, fragment id} to the contour unit.
-            alu: AluConfig { tag_bits: 32, ..Default::default() },
-            contour: ContourConfig::default(),
+            guard_bits: 4,
             cache: CacheConfig { size_bytes: 16 * 1024, ways: 4, policy: Policy::Lru, split_by_level: true },
             fifo_depth: 128,
             mem: MemConfig::default(),
@@ -45,10 +51,86 @@ impl Default for PipeConfig {
     }
 }
 
+impl PipeConfig {
+    /// The ALU's tag carries `{contour, lod, id}` to the contour unit.
+    pub fn alu(&self) -> AluConfig {
+        let a = &self.addr;
+        AluConfig {
+            texel_bits: 8,
+            weight_bits: a.weight_bits,
+            lod_frac_bits: a.lod_frac_bits,
+            guard_bits: self.guard_bits,
+            tag_bits: 1 + a.lod_bits() + a.tag_bits,
+        }
+    }
+
+    pub fn contour(&self) -> ContourConfig {
+        let a = &self.addr;
+        ContourConfig {
+            texel_bits: 8,
+            guard_bits: self.guard_bits,
+            lod_int_bits: a.lod_int_bits,
+            lod_frac_bits: a.lod_frac_bits,
+            tag_bits: a.tag_bits,
+        }
+    }
+
+    pub fn set_bits(&self) -> u32 {
+        self.cache.sets().trailing_zeros()
+    }
+
+    pub fn way_bits(&self) -> u32 {
+        self.cache.ways.trailing_zeros()
+    }
+
+    /// Bits of a cache entry id, `{half, set, way}`.
+    pub fn id_bits(&self) -> u32 {
+        1 + self.set_bits() + self.way_bits()
+    }
+
+    pub fn line_bits(&self) -> u32 {
+        self.addr.addr_bits - 6
+    }
+
+    /// The geometry the RTL implements (section 13.1).
+    pub fn validate(&self) -> Result<(), String> {
+        self.addr.validate().map_err(|e| e.to_string())?;
+        self.alu().validate().map_err(|e| e.to_string())?;
+        self.contour().validate().map_err(|e| e.to_string())?;
+        self.cache.validate()?;
+        self.mem.validate()?;
+        let c = &self.cache;
+        if !c.split_by_level {
+            return Err("the pipeline's cache is split by level parity (split_by_level must be true)".into());
+        }
+        if c.ways < 2 || !c.ways.is_power_of_two() || c.ways > 16 {
+            return Err(format!("{} ways: the pipeline needs a power of two from 2 to 16", c.ways));
+        }
+        if c.sets() < 2 || c.sets() > 1 << 10 {
+            return Err(format!("{} sets per half: the pipeline needs 2 to 1024", c.sets()));
+        }
+        if self.fifo_depth < 2 || !self.fifo_depth.is_power_of_two() || self.fifo_depth > 1 << 12 {
+            return Err(format!("fifo_depth {}: must be a power of two from 2 to 4096", self.fifo_depth));
+        }
+        if self.addr.addr_bits < 6 + 1 + self.set_bits() + 1 {
+            return Err(format!("{} address bits leave no tag bits", self.addr.addr_bits));
+        }
+        if 1 + self.addr.lod_bits() + self.addr.tag_bits > 32 {
+            return Err("the ALU tag {contour, lod, id} must fit 32 bits".into());
+        }
+        Ok(())
+    }
+
+    pub fn ref_bits(&self) -> u32 {
+        (self.fifo_depth as u64 + 2).next_power_of_two().trailing_zeros()
+    }
+}
+
 /// Counters of a run (section 13.5).
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct PipeStats {
     pub cycles: u64,
+    pub fragments_in: u64,
     pub fragments: u64,
     pub refs_by_level: [u64; 2],
     pub hits_by_level: [u64; 2],
@@ -57,343 +139,537 @@ pub struct PipeStats {
     pub conflict: u64,
     pub bytes_filled: u64,
     pub mem_busy_cycles: u64,
-    pub stall_victim: u64,
     pub stall_mem_queue: u64,
+    pub stall_victim: u64,
+    pub stall_second_miss: u64,
     pub stall_fifo_full: u64,
     pub head_waiting_fill: u64,
     pub fetch_backpressure: u64,
 }
 
 #[derive(Clone, Debug)]
-struct Way {
-    tag: Option<u64>,
+struct Entry {
+    tag: u64,
+    valid: bool,
     filled: bool,
     refs: u32,
-    data: Vec<Rgbt>,
+    data: Box<[Rgbt; LINE_TEXELS as usize]>,
 }
 
 #[derive(Clone, Debug)]
-struct Set {
-    ways: Vec<Way>,
-    /// Most recently used first.
-    order: Vec<usize>,
-    fifo: usize,
+struct SetState {
+    /// LRU: age per way, 0 = most recent.
+    age: Vec<u32>,
+    /// FIFO: next way to replace.
+    ptr: usize,
+    /// PLRU: heap-indexed nodes 1..ways-1; `true` = go right.
     tree: Vec<bool>,
 }
 
-#[derive(Clone, Copy, Debug)]
-struct Ref {
+/// Per-slot facts of the tag stage's fragment, fixed while it waits.
+#[derive(Clone, Copy, Debug, Default)]
+struct Slot {
+    active: bool,
+    leader: usize,
     line: u64,
-    set: usize,
-    coarse: bool,
-    way: Option<usize>,
+    /// Set index over both halves: `half * SETS + set`.
+    hs: usize,
+    tag: u64,
+    off: u32,
 }
 
 #[derive(Clone, Debug)]
-struct Tagged {
-    addr: AddrOut,
+struct TagStage {
+    a: AddrOut,
     id: u32,
-    refs: Vec<Ref>,
+    slots: [Slot; 8],
+    res: [bool; 8],
+    way: [usize; 8],
 }
 
-/// The pipeline around one scene's texel memory and plane table.
-pub struct Pipe<'a> {
+#[derive(Clone, Copy, Debug)]
+struct FifoEntry {
+    /// (hs, way, offset) per slot.
+    loc: [(usize, usize, u32); 8],
+    active: u8,
+    leader: u8,
+    weights: Weights,
+    tag: u32,
+}
+
+/// The fetch register (section 13.4).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct Fetch {
+    valid: bool,
+    half: [u8; 8],
+    bank: [u8; 8],
+    active: u8,
+    weights: Weights,
+    tag: u32,
+}
+
+/// Inputs of one cycle (ports of section 13.5).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PipeIn {
+    pub cfg_valid: bool,
+    pub cfg_addr: u32,
+    pub cfg_data: u32,
+    pub in_valid: bool,
+    pub frag: Fragment,
+    pub out_ready: bool,
+    pub mem: MemIn,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PipeOut {
+    pub in_ready: bool,
+    pub out_valid: bool,
+    pub out_rgbt: [u32; 4],
+    pub out_id: u32,
+    pub mem_req_valid: bool,
+    pub mem_req_line: u64,
+    pub mem_req_id: u32,
+}
+
+/// Everything decided combinationally in a cycle, from registers and inputs.
+struct Comb {
+    out: PipeOut,
+    c_in: ContourIn,
+    t_in: TrilinearIn,
+    ag_in: AddrGenIn,
+    hit: [Option<usize>; 8],
+    miss: Option<usize>,
+    victim: Option<usize>,
+    alloc: bool,
+    done: bool,
+    push: bool,
+    depart: bool,
+    fetch_free: bool,
+    head_ready: bool,
+}
+
+/// Bank of a texel offset within its line (section 13.1).
+pub fn bank_of(off: u32) -> u32 {
+    (((off >> 1) ^ (off >> 3)) & 1) << 1 | (off & 1)
+}
+
+/// The whole pipeline.
+pub struct PipeUnit {
     cfg: PipeConfig,
-    memory_image: &'a [Rgbt],
     ag: AddrGenUnit,
-    sets: Vec<Set>,
-    shadow: StackDistance,
-    tag_stage: Option<Tagged>,
-    fifo: VecDeque<Tagged>,
-    fetch: Option<TrilinearTxn>,
+    entries: Vec<Entry>,
+    sets: Vec<SetState>,
+    tag_stage: Option<TagStage>,
+    fifo: VecDeque<FifoEntry>,
+    beat: u64,
+    /// Bank output registers, `[half][bank]`.
+    bank_q: [[Rgbt; 4]; 2],
+    fetch: Fetch,
     tri: TrilinearUnit,
     con: ContourUnit,
-    mem: Memory,
-    /// The (set, way) each outstanding request fills, in request order (the memory
-    /// returns lines in order).
-    fills: VecDeque<(usize, usize)>,
-    cycle: u64,
+    shadow: StackDistance,
     pub stats: PipeStats,
 }
 
-fn touch(set: &mut Set, way: usize, policy: Policy, ways: usize) {
-    match policy {
-        Policy::Lru => {
-            let p = set.order.iter().position(|&w| w == way).expect("way");
-            set.order.remove(p);
-            set.order.insert(0, way);
-        }
-        Policy::Fifo => {}
-        Policy::Plru => {
-            let (mut node, mut lo, mut hi) = (1usize, 0usize, ways);
-            while hi - lo > 1 {
-                let mid = (lo + hi) / 2;
-                let right = way >= mid;
-                set.tree[node] = !right;
-                node = node * 2 + right as usize;
-                if right {
-                    lo = mid
-                } else {
-                    hi = mid
-                }
-            }
-        }
-    }
-}
-
-/// The victim among ways no queued fragment references (section 13.2).
-fn victim(set: &mut Set, policy: Policy, ways: usize) -> Option<usize> {
-    let free = |w: &Way| w.refs == 0;
-    if let Some(w) = set.ways.iter().position(|w| w.tag.is_none()) {
-        return Some(w);
-    }
-    match policy {
-        Policy::Lru => set.order.iter().rev().copied().find(|&w| free(&set.ways[w])),
-        Policy::Fifo => {
-            let w = (0..ways).map(|k| (set.fifo + k) % ways).find(|&w| free(&set.ways[w]))?;
-            set.fifo = (w + 1) % ways;
-            Some(w)
-        }
-        Policy::Plru => {
-            let (mut node, mut lo, mut hi) = (1usize, 0usize, ways);
-            while hi - lo > 1 {
-                let mid = (lo + hi) / 2;
-                let right = set.tree[node];
-                node = node * 2 + right as usize;
-                if right {
-                    lo = mid
-                } else {
-                    hi = mid
-                }
-            }
-            if free(&set.ways[lo]) {
-                Some(lo)
-            } else {
-                set.ways.iter().position(free)
-            }
-        }
-    }
-}
-
-impl<'a> Pipe<'a> {
-    pub fn new(cfg: PipeConfig, planes: &[PlaneState], memory_image: &'a [Rgbt]) -> Result<Pipe<'a>, String> {
-        cfg.cache.validate()?;
-        if cfg.fifo_depth == 0 {
-            return Err("fifo_depth must be at least 1".into());
-        }
-        let mut ag = AddrGenUnit::new(cfg.addr);
-        for (k, p) in planes.iter().enumerate() {
-            ag.load_plane(k, p);
-        }
-        let halves = if cfg.cache.split_by_level { 2 } else { 1 };
+impl PipeUnit {
+    pub fn new(cfg: PipeConfig) -> Result<PipeUnit, String> {
+        cfg.validate()?;
         let ways = cfg.cache.ways;
-        let set = Set {
-            ways: vec![Way { tag: None, filled: false, refs: 0, data: vec![[0; 4]; LINE_TEXELS as usize] }; ways],
-            order: (0..ways).collect(),
-            fifo: 0,
-            tree: vec![false; ways.max(2)],
-        };
-        Ok(Pipe {
+        let n_sets = 2 * cfg.cache.sets();
+        let entry = Entry { tag: 0, valid: false, filled: false, refs: 0, data: Box::new([[0; 4]; 64]) };
+        let set = SetState { age: (0..ways as u32).collect(), ptr: 0, tree: vec![false; ways] };
+        Ok(PipeUnit {
             cfg,
-            memory_image,
-            ag,
-            sets: vec![set; halves * cfg.cache.sets()],
-            shadow: StackDistance::new(),
+            ag: AddrGenUnit::new(cfg.addr),
+            entries: vec![entry; n_sets * ways],
+            sets: vec![set; n_sets],
             tag_stage: None,
-            fifo: VecDeque::new(),
-            fetch: None,
-            tri: TrilinearUnit::new(cfg.alu),
-            con: ContourUnit::new(cfg.contour),
-            mem: Memory::new(cfg.mem),
-            fills: VecDeque::new(),
-            cycle: 0,
+            fifo: VecDeque::with_capacity(cfg.fifo_depth),
+            beat: 0,
+            bank_q: [[[0; 4]; 4]; 2],
+            fetch: Fetch::default(),
+            tri: TrilinearUnit::new(cfg.alu()),
+            con: ContourUnit::new(cfg.contour()),
+            shadow: StackDistance::new(),
             stats: PipeStats::default(),
         })
     }
 
-    fn refs_of(&self, a: &AddrOut) -> Vec<Ref> {
-        let nsets = self.cfg.cache.sets();
-        tex_cache::assoc::fragment_refs(a)
-            .into_iter()
-            .map(|(line, level, coarse)| {
-                let half = if self.cfg.cache.split_by_level { (level & 1) as usize } else { 0 };
-                Ref { line, set: half * nsets + (line as usize & (nsets - 1)), coarse, way: None }
-            })
-            .collect()
+    pub fn config(&self) -> &PipeConfig {
+        &self.cfg
     }
 
-    /// The trilinear transaction of the FIFO head, read from the cache's data banks.
-    fn read_texels(&self, t: &Tagged) -> TrilinearTxn {
-        let mut texels = [[[0u32; 4]; 4]; 2];
-        for (k, &addr) in t.addr.addr.iter().enumerate() {
-            let coarse = k >= 4;
-            if coarse && t.addr.gamma == 0 {
-                continue;
+    /// Writes a plane straight into the address generator's table (what 33 writes on the
+    /// configuration port do).
+    pub fn load_plane(&mut self, plane: usize, p: &PlaneState) {
+        self.ag.load_plane(plane, p);
+    }
+
+    fn ways(&self) -> usize {
+        self.cfg.cache.ways
+    }
+
+    fn slots_of(&self, a: &AddrOut) -> [Slot; 8] {
+        let set_bits = self.cfg.set_bits();
+        let sets = 1usize << set_bits;
+        let mut s = [Slot::default(); 8];
+        for k in 0..8 {
+            let level = if k < 4 { a.fine } else { a.coarse };
+            let line = a.addr[k] as u64 >> 6;
+            let half = (level & 1) as usize;
+            s[k] = Slot {
+                active: k < 4 || a.gamma != 0,
+                leader: k,
+                line,
+                hs: half * sets + (line as usize & (sets - 1)),
+                tag: line >> set_bits,
+                off: a.addr[k] & 63,
+            };
+            if s[k].active {
+                if let Some(j) = (0..k).find(|&j| s[j].active && s[j].line == line && s[j].hs == s[k].hs) {
+                    s[k].leader = j;
+                }
             }
-            let line = addr as u64 / LINE_TEXELS;
-            let r =
-                t.refs.iter().find(|r| r.line == line && r.coarse == coarse).expect("every texel's line is referenced");
-            let way = &self.sets[r.set].ways[r.way.expect("resolved")];
-            texels[k / 4][k % 4] = way.data[(addr as u64 % LINE_TEXELS) as usize].map(u32::from);
         }
-        let a = &t.addr;
-        let tag = (t.id & 0xffff) | ((a.lod & 0x1fff) << 16) | ((a.contour as u32) << 29);
-        TrilinearTxn {
-            texels,
-            weights: Weights {
-                alpha_f: a.alpha_f,
-                beta_f: a.beta_f,
-                alpha_c: a.alpha_c,
-                beta_c: a.beta_c,
-                gamma: a.gamma,
-            },
-            tag,
+        s
+    }
+
+    fn victim(&self, hs: usize, hit_ways: u32) -> Option<usize> {
+        let ways = self.ways();
+        let e = &self.entries[hs * ways..(hs + 1) * ways];
+        if let Some(w) = e.iter().position(|x| !x.valid) {
+            return Some(w);
+        }
+        let ok = |w: usize| e[w].refs == 0 && hit_ways & (1 << w) == 0;
+        let st = &self.sets[hs];
+        match self.cfg.cache.policy {
+            Policy::Lru => (0..ways).filter(|&w| ok(w)).max_by_key(|&w| st.age[w]),
+            Policy::Fifo => (0..ways).map(|k| (st.ptr + k) % ways).find(|&w| ok(w)),
+            Policy::Plru => {
+                let (mut node, mut lo, mut hi) = (1usize, 0usize, ways);
+                while hi - lo > 1 {
+                    let mid = (lo + hi) / 2;
+                    let right = st.tree[node];
+                    node = node * 2 + right as usize;
+                    if right {
+                        lo = mid
+                    } else {
+                        hi = mid
+                    }
+                }
+                if ok(lo) {
+                    Some(lo)
+                } else {
+                    (0..ways).find(|&w| ok(w))
+                }
+            }
         }
     }
 
-    /// One cycle; `next` is the fragment offered to the address generator (if any).
-    /// Returns whether it was accepted, and the pipeline's output this cycle
-    /// (fragment id, RGBT).
-    pub fn step(&mut self, next: Option<Fragment>) -> (bool, Option<(u32, [u32; 4])>) {
-        let now = self.cycle;
-        let policy = self.cfg.cache.policy;
-        let ways = self.cfg.cache.ways;
-        // Back to front: who can accept this cycle.
-        let c_ready = self.con.eval(&ContourIn { out_ready: true, ..Default::default() }).in_ready;
-        let t_out = self.tri.eval(&TrilinearIn { out_ready: c_ready, ..Default::default() });
-        let f_ready = self.fetch.is_none() || t_out.in_ready;
-        let head_ready = self
-            .fifo
-            .front()
-            .is_some_and(|h| h.refs.iter().all(|r| self.sets[r.set].ways[r.way.expect("resolved")].filled));
-        let depart = head_ready && f_ready;
-        if self.fifo.front().is_some() && !head_ready {
-            self.stats.head_waiting_fill += 1;
-        } else if head_ready && !f_ready {
-            self.stats.fetch_backpressure += 1;
-        }
-        // Tag stage: resolve hits, allocate at most one miss.
-        let mut req = None;
-        let mut resolved_all = false;
-        if let Some(mut t) = self.tag_stage.take() {
-            for k in 0..t.refs.len() {
-                if t.refs[k].way.is_some() {
-                    continue;
+    fn touch(&mut self, hs: usize, way: usize) {
+        let ways = self.ways();
+        let st = &mut self.sets[hs];
+        match self.cfg.cache.policy {
+            Policy::Lru => {
+                let a = st.age[way];
+                for x in st.age.iter_mut() {
+                    if *x < a {
+                        *x += 1;
+                    }
                 }
-                let r = t.refs[k];
-                let set = &mut self.sets[r.set];
-                if let Some(w) = set.ways.iter().position(|w| w.tag == Some(r.line)) {
-                    set.ways[w].refs += 1;
-                    touch(set, w, policy, ways);
-                    t.refs[k].way = Some(w);
-                    self.stats.refs_by_level[r.coarse as usize] += 1;
-                    self.stats.hits_by_level[r.coarse as usize] += 1;
-                    self.shadow.access(r.line);
-                    continue;
-                }
-                if req.is_some() {
-                    break;
-                }
-                if !self.mem.ready() {
-                    self.stats.stall_mem_queue += 1;
-                    break;
-                }
-                let Some(w) = victim(set, policy, ways) else {
-                    self.stats.stall_victim += 1;
-                    break;
-                };
-                set.ways[w] =
-                    Way { tag: Some(r.line), filled: false, refs: 1, data: std::mem::take(&mut set.ways[w].data) };
-                touch(set, w, policy, ways);
-                t.refs[k].way = Some(w);
-                req = Some((r.line, r.set, w));
-                self.stats.refs_by_level[r.coarse as usize] += 1;
-                match self.shadow.access(r.line) {
-                    None => self.stats.cold += 1,
-                    Some(d) if d >= self.cfg.cache.lines() => self.stats.capacity += 1,
-                    Some(_) => self.stats.conflict += 1,
+                st.age[way] = 0;
+            }
+            Policy::Fifo => {}
+            Policy::Plru => {
+                let (mut node, mut lo, mut hi) = (1usize, 0usize, ways);
+                while hi - lo > 1 {
+                    let mid = (lo + hi) / 2;
+                    let right = way >= mid;
+                    st.tree[node] = !right;
+                    node = node * 2 + right as usize;
+                    if right {
+                        lo = mid
+                    } else {
+                        hi = mid
+                    }
                 }
             }
-            resolved_all = t.refs.iter().all(|r| r.way.is_some());
-            self.tag_stage = Some(t);
         }
-        let moves = resolved_all && self.fifo.len() < self.cfg.fifo_depth;
-        if resolved_all && !moves {
-            self.stats.stall_fifo_full += 1;
-        }
-        let tag_ready = self.tag_stage.is_none() || moves;
-        let ag_in = AddrGenIn {
-            in_valid: next.is_some(),
-            frag: next.unwrap_or_default(),
-            out_ready: tag_ready,
-            ..Default::default()
-        };
-        let ag_out = self.ag.eval(&ag_in);
+    }
 
-        // Contour output of this cycle, then every register at the edge.
+    fn head_ready(&self) -> bool {
+        let ways = self.ways();
+        self.fifo.front().is_some_and(|h| {
+            (0..8).all(|k| h.leader & (1 << k) == 0 || self.entries[h.loc[k].0 * ways + h.loc[k].1].filled)
+        })
+    }
+
+    fn comb(&self, i: &PipeIn) -> Comb {
+        let ways = self.ways();
+        let tb = self.cfg.addr.tag_bits;
+        let lb = self.cfg.addr.lod_bits();
+        // Back to front: contour, ALU, fetch register.
+        let c_probe = self.con.eval(&ContourIn { out_ready: i.out_ready, ..Default::default() });
+        let t_probe = self.tri.eval(&TrilinearIn { out_ready: c_probe.in_ready, ..Default::default() });
         let c_in = ContourIn {
-            in_valid: t_out.out_valid,
+            in_valid: t_probe.out_valid,
             txn: ContourTxn {
-                rgbt: t_out.rgbt,
-                t_ext: t_out.t_ext,
-                lod: (t_out.tag >> 16) & 0x1fff,
-                contour: (t_out.tag >> 29) & 1 == 1,
-                tag: t_out.tag & 0xffff,
+                rgbt: t_probe.rgbt,
+                t_ext: t_probe.t_ext,
+                lod: (t_probe.tag >> tb) & ((1 << lb) - 1),
+                contour: (t_probe.tag >> (tb + lb)) & 1 == 1,
+                tag: t_probe.tag & ((1 << tb) - 1),
             },
-            out_ready: true,
+            out_ready: i.out_ready,
         };
         let c_out = self.con.eval(&c_in);
-        let out = c_out.out_valid.then_some((c_out.tag, c_out.rgbt));
-        self.con.tick(&c_in);
-        let t_in =
-            TrilinearIn { in_valid: self.fetch.is_some(), txn: self.fetch.unwrap_or_default(), out_ready: c_ready };
-        self.tri.tick(&t_in);
-        if f_ready {
-            self.fetch = None;
-            if depart {
+        let f = &self.fetch;
+        let mut texels = [[[0u32; 4]; 4]; 2];
+        for k in 0..8 {
+            if f.active & (1 << k) != 0 {
+                texels[k / 4][k % 4] = self.bank_q[f.half[k] as usize][f.bank[k] as usize].map(u32::from);
+            }
+        }
+        let t_in = TrilinearIn {
+            in_valid: f.valid,
+            txn: TrilinearTxn { texels, weights: f.weights, tag: f.tag },
+            out_ready: c_probe.in_ready,
+        };
+        let fetch_free = !f.valid || t_probe.in_ready;
+        let head_ready = self.head_ready();
+        let depart = head_ready && fetch_free;
+
+        // Tag stage.
+        let mut hit = [None; 8];
+        let mut miss = None;
+        let mut victim = None;
+        let mut done = false;
+        if let Some(t) = &self.tag_stage {
+            for k in 0..8 {
+                let s = &t.slots[k];
+                if !s.active || s.leader != k || t.res[k] {
+                    continue;
+                }
+                let e = &self.entries[s.hs * ways..(s.hs + 1) * ways];
+                hit[k] = e.iter().position(|x| x.valid && x.tag == s.tag);
+                if hit[k].is_none() && miss.is_none() {
+                    miss = Some(k);
+                }
+            }
+            if let Some(m) = miss {
+                let hs = t.slots[m].hs;
+                let hit_ways =
+                    (0..8).filter(|&k| t.slots[k].hs == hs).filter_map(|k| hit[k]).fold(0u32, |acc, w| acc | 1 << w);
+                victim = self.victim(hs, hit_ways);
+            }
+        }
+        let req_valid = victim.is_some();
+        let alloc = req_valid && i.mem.req_ready;
+        if let Some(t) = &self.tag_stage {
+            done = (0..8).all(|k| {
+                let s = &t.slots[k];
+                !s.active || s.leader != k || t.res[k] || hit[k].is_some() || (alloc && miss == Some(k))
+            });
+        }
+        let push = done && self.fifo.len() < self.cfg.fifo_depth;
+        let free = self.tag_stage.is_none() || push;
+        let ag_in = AddrGenIn {
+            cfg_valid: i.cfg_valid,
+            cfg_addr: i.cfg_addr,
+            cfg_data: i.cfg_data,
+            in_valid: i.in_valid,
+            frag: i.frag,
+            out_ready: free,
+        };
+        let ag_out = self.ag.eval(&ag_in);
+        let (mem_req_line, mem_req_id) = match (&self.tag_stage, miss, victim) {
+            (Some(t), Some(m), Some(w)) => (t.slots[m].line, (t.slots[m].hs * ways + w) as u32),
+            _ => (0, 0),
+        };
+        let out = PipeOut {
+            in_ready: ag_out.in_ready,
+            out_valid: c_out.out_valid,
+            out_rgbt: c_out.rgbt,
+            out_id: c_out.tag,
+            mem_req_valid: req_valid,
+            mem_req_line,
+            mem_req_id,
+        };
+        Comb { out, c_in, t_in, ag_in, hit, miss, victim, alloc, done, push, depart, fetch_free, head_ready }
+    }
+
+    /// One cycle: the outputs settled for `i`, then the clock edge.
+    pub fn step(&mut self, i: &PipeIn) -> PipeOut {
+        let c = self.comb(i);
+        self.apply(i, &c);
+        c.out
+    }
+
+    fn apply(&mut self, i: &PipeIn, c: &Comb) {
+        let ways = self.ways();
+        let st = &mut self.stats;
+        st.cycles += 1;
+        st.fragments += (c.out.out_valid && i.out_ready) as u64;
+        st.fragments_in += (i.in_valid && c.out.in_ready) as u64;
+        if self.fifo.front().is_some() && !c.head_ready {
+            st.head_waiting_fill += 1;
+        } else if c.head_ready && !c.fetch_free {
+            st.fetch_backpressure += 1;
+        }
+        if c.miss.is_some() {
+            if c.victim.is_none() {
+                st.stall_victim += 1;
+            } else if !i.mem.req_ready {
+                st.stall_mem_queue += 1;
+            } else if !c.done {
+                st.stall_second_miss += 1;
+            }
+        }
+        if c.done && !c.push {
+            st.stall_fifo_full += 1;
+        }
+
+        self.con.tick(&c.c_in);
+        self.tri.tick(&c.t_in);
+
+        // Departure: bank reads, fetch register, reference counts.
+        if c.fetch_free {
+            let mut f = Fetch::default();
+            if c.depart {
                 let h = self.fifo.pop_front().expect("head");
-                self.fetch = Some(self.read_texels(&h));
-                for r in &h.refs {
-                    self.sets[r.set].ways[r.way.expect("resolved")].refs -= 1;
+                let mut read = [[false; 4]; 2];
+                for k in 0..8 {
+                    let (hs, way, off) = h.loc[k];
+                    let half = hs / self.cfg.cache.sets();
+                    let b = bank_of(off) as usize;
+                    f.half[k] = half as u8;
+                    f.bank[k] = b as u8;
+                    if h.active & (1 << k) != 0 && !read[half][b] {
+                        read[half][b] = true;
+                        self.bank_q[half][b] = self.entries[hs * ways + way].data[off as usize];
+                    }
+                    if h.leader & (1 << k) != 0 {
+                        self.entries[hs * ways + way].refs -= 1;
+                    }
                 }
+                // Banks no active slot addresses read entry 0 of their half.
+                for (half, r) in read.iter().enumerate() {
+                    for (b, done) in r.iter().enumerate() {
+                        if !done {
+                            self.bank_q[half][b] = self.bank_entry0(half, b);
+                        }
+                    }
+                }
+                f.valid = true;
+                f.active = h.active;
+                f.weights = h.weights;
+                f.tag = h.tag;
+            }
+            self.fetch = f;
+        }
+
+        // Tag stage: hits and the allocation, replacement in slot order.
+        if let Some(mut t) = self.tag_stage.take() {
+            for k in 0..8 {
+                let s = t.slots[k];
+                let way = match (c.hit[k], c.alloc && c.miss == Some(k)) {
+                    (Some(w), _) => {
+                        self.stats.hits_by_level[(k >= 4) as usize] += 1;
+                        self.shadow.access(s.line);
+                        w
+                    }
+                    (None, true) => {
+                        let w = c.victim.expect("victim");
+                        let e = &mut self.entries[s.hs * ways + w];
+                        if e.valid && self.cfg.cache.policy == Policy::Fifo {
+                            self.sets[s.hs].ptr = (w + 1) % ways;
+                        }
+                        e.tag = s.tag;
+                        e.valid = true;
+                        e.filled = false;
+                        match self.shadow.access(s.line) {
+                            None => self.stats.cold += 1,
+                            Some(d) if d >= self.cfg.cache.lines() => self.stats.capacity += 1,
+                            Some(_) => self.stats.conflict += 1,
+                        }
+                        self.stats.bytes_filled += tex_cache::assoc::CacheConfig::line_bytes();
+                        w
+                    }
+                    _ => continue,
+                };
+                self.stats.refs_by_level[(k >= 4) as usize] += 1;
+                self.entries[s.hs * ways + way].refs += 1;
+                self.touch(s.hs, way);
+                t.res[k] = true;
+                t.way[k] = way;
+            }
+            if c.push {
+                let sets = self.cfg.cache.sets();
+                let a = &t.a;
+                let mut e = FifoEntry {
+                    loc: [(0, 0, 0); 8],
+                    active: 0,
+                    leader: 0,
+                    weights: Weights {
+                        alpha_f: a.alpha_f,
+                        beta_f: a.beta_f,
+                        alpha_c: a.alpha_c,
+                        beta_c: a.beta_c,
+                        gamma: a.gamma,
+                    },
+                    tag: t.id
+                        | a.lod << self.cfg.addr.tag_bits
+                        | (a.contour as u32) << (self.cfg.addr.tag_bits + self.cfg.addr.lod_bits()),
+                };
+                for k in 0..8 {
+                    let s = &t.slots[k];
+                    e.loc[k] = (s.hs, t.way[s.leader], s.off);
+                    e.active |= (s.active as u8) << k;
+                    e.leader |= (s.active && s.leader == k) as u8 * (1 << k);
+                }
+                debug_assert!(e.loc.iter().all(|l| l.0 < 2 * sets));
+                self.fifo.push_back(e);
+            } else {
+                self.tag_stage = Some(t);
             }
         }
-        if moves {
-            self.fifo.push_back(self.tag_stage.take().expect("tag stage"));
-        }
-        if self.tag_stage.is_none() && ag_out.out_valid {
-            let refs = self.refs_of(&ag_out.out);
-            self.tag_stage = Some(Tagged { addr: ag_out.out, id: ag_out.tag, refs });
-        }
-        self.ag.tick(&ag_in);
-        if let Some(b) = self.mem.beat(now) {
-            if b.last {
-                let (set, way) = self.fills.pop_front().expect("a fill for every request");
-                let w = &mut self.sets[set].ways[way];
-                debug_assert_eq!(w.tag, Some(b.line));
-                let base = (b.line * LINE_TEXELS) as usize;
-                for (k, d) in w.data.iter_mut().enumerate() {
-                    *d = self.memory_image.get(base + k).copied().unwrap_or([0; 4]);
-                }
-                w.filled = true;
+        if self.tag_stage.is_none() {
+            let o = self.ag.eval(&c.ag_in);
+            if o.out_valid {
+                let slots = self.slots_of(&o.out);
+                self.tag_stage = Some(TagStage { a: o.out, id: o.tag, slots, res: [false; 8], way: [0; 8] });
             }
         }
-        if let Some((_, set, way)) = req {
-            self.stats.bytes_filled += tex_cache::assoc::CacheConfig::line_bytes();
-            self.fills.push_back((set, way));
+        self.ag.tick(&c.ag_in);
+
+        // Fills.
+        let m = &i.mem;
+        if m.rsp_valid {
+            let e = &mut self.entries[m.rsp_id as usize % (2 * self.cfg.cache.sets() * ways)];
+            for (k, t) in m.rsp_data.iter().enumerate() {
+                e.data[(self.beat * 4) as usize + k] = *t;
+            }
+            if m.rsp_last {
+                e.filled = true;
+                self.beat = 0;
+            } else {
+                self.beat = (self.beat + 1) % BEATS;
+            }
         }
-        self.mem.tick(now, req.map(|(line, _, _)| line));
-        self.stats.mem_busy_cycles = self.mem.busy_cycles;
-        self.cycle += 1;
-        self.stats.cycles = self.cycle;
-        if out.is_some() {
-            self.stats.fragments += 1;
-        }
-        (ag_out.in_ready && next.is_some(), out)
+    }
+
+    /// Entry 0 of a bank (set 0, way 0, texels 0..3 of the bank): what a bank no slot
+    /// addresses reads.
+    fn bank_entry0(&self, half: usize, bank: usize) -> Rgbt {
+        let e = &self.entries[half * self.cfg.cache.sets() * self.ways()];
+        let off = (0..4u32).find(|&o| bank_of(o) as usize == bank).expect("four banks");
+        e.data[off as usize]
     }
 }
 
-/// Runs a whole fragment stream; returns the colours in fragment order and the stats.
+/// Runs a whole fragment stream with every plane preloaded, the memory model on the
+/// memory port and the output always ready; returns the colours in fragment order and
+/// the counters.
 pub fn run(
     cfg: PipeConfig,
     planes: &[PlaneState],
@@ -401,31 +677,52 @@ pub fn run(
     frags: &[Fragment],
     mut progress: impl FnMut(u64),
 ) -> Result<(Vec<[u32; 4]>, PipeStats), String> {
-    let mut p = Pipe::new(cfg, planes, memory)?;
-    let mut out = Vec::with_capacity(frags.len());
+    if planes.iter().any(|p| p.layout != Layout::Tiled) {
+        return Err("the cycle model's cache banks need the tiled texture layout".into());
+    }
+    let mut p = PipeUnit::new(cfg)?;
+    for (k, pl) in planes.iter().enumerate() {
+        p.load_plane(k, pl);
+    }
+    let mut mem = Memory::new(cfg.mem, std::sync::Arc::from(memory));
+    let mut out = vec![[0u32; 4]; frags.len()];
+    let mut got = 0usize;
     let mut next = 0usize;
-    let limit = 1000 + frags.len() as u64 * (cfg.mem.latency + 64) * 8;
-    while out.len() < frags.len() {
-        let offer = frags.get(next).map(|f| Fragment { tag: next as u32 & 0xffff, ..*f });
-        let (taken, o) = p.step(offer);
-        if taken {
+    let limit = 1000 + frags.len() as u64 * (cfg.mem.latency + cfg.mem.jitter + 64) * 8;
+    let mask = (1u64 << cfg.addr.tag_bits) - 1;
+    while got < frags.len() {
+        let offer = frags.get(next).map(|f| Fragment { tag: (next as u64 & mask) as u32, ..*f });
+        let i = PipeIn {
+            in_valid: offer.is_some(),
+            frag: offer.unwrap_or_default(),
+            out_ready: true,
+            mem: mem.inputs(),
+            ..Default::default()
+        };
+        let o = p.step(&i);
+        if o.in_ready && offer.is_some() {
             next += 1;
         }
-        if let Some((_, c)) = o {
-            out.push(c);
-            if out.len() % 65536 == 0 {
-                progress(out.len() as u64);
+        mem.tick(o.mem_req_valid.then_some((o.mem_req_line, o.mem_req_id)));
+        if o.out_valid {
+            // Outputs come in order: the id is the fragment's index modulo 2^TAG_BITS.
+            debug_assert_eq!(o.out_id as u64, got as u64 & mask);
+            out[got] = o.out_rgbt;
+            got += 1;
+            if got.is_multiple_of(65536) {
+                progress(got as u64);
             }
         }
-        if p.cycle > limit {
+        if p.stats.cycles > limit {
             return Err(format!(
                 "pipeline made no progress: {} of {} fragments after {} cycles",
-                out.len(),
+                got,
                 frags.len(),
-                p.cycle
+                p.stats.cycles
             ));
         }
     }
+    p.stats.mem_busy_cycles = mem.busy_cycles;
     Ok((out, p.stats))
 }
 

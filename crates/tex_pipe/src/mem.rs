@@ -1,84 +1,150 @@
-//! The memory model (docs/ARCHITECTURE.md section 13.1): a queue of line requests, a fixed
-//! latency, and one return bus of `beat_bytes` per cycle, in order.
+//! The memory model (docs/ARCHITECTURE.md section 13.2): a queue of line requests, a
+//! latency (optionally jittered per request, still in order), and one return bus of 16
+//! bytes (four texels) per cycle. In co-simulation the harness runs this model and drives
+//! the same memory inputs into the cycle model and the RTL, so both see identical timing.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
+use std::sync::Arc;
+use tex_sim::SplitMix64;
+use tex_texture::Rgbt;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+/// Texels per beat: the return bus is 16 bytes wide.
+pub const BEAT_TEXELS: u64 = 4;
+pub const BEAT_BYTES: u64 = BEAT_TEXELS * tex_cache::TEXEL_BYTES;
+/// Beats per line.
+pub const BEATS: u64 = tex_cache::LINE_TEXELS / BEAT_TEXELS;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct MemConfig {
     /// Cycles from acceptance of a request to its first beat.
     pub latency: u64,
-    /// Bytes returned per cycle.
-    pub beat_bytes: u64,
     /// Requests outstanding at most.
     pub queue: usize,
+    /// Extra latency per request, uniform in `0..=jitter` (0: fixed latency).
+    pub jitter: u64,
+    /// Seed of the jitter draws.
+    pub seed: u64,
 }
 
 impl Default for MemConfig {
     fn default() -> Self {
-        MemConfig { latency: 100, beat_bytes: 16, queue: 16 }
+        MemConfig { latency: 100, queue: 16, jitter: 0, seed: 0 }
     }
 }
 
-/// One returned beat: which line, which beat of it, and whether it is the last.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Beat {
-    pub line: u64,
-    pub index: u64,
-    pub last: bool,
+impl MemConfig {
+    pub fn validate(&self) -> Result<(), String> {
+        if self.latency == 0 {
+            return Err(
+                "memory latency must be at least 1 cycle (a request is accepted at the end of its cycle)".into()
+            );
+        }
+        if self.queue == 0 {
+            return Err("memory queue must hold at least 1 request".into());
+        }
+        if self.latency > 1 << 20 || self.jitter > 1 << 20 {
+            return Err(format!("memory latency {} + jitter {} is beyond 2^20 cycles", self.latency, self.jitter));
+        }
+        Ok(())
+    }
+}
+
+/// The texel at a memory address: the image's, or beyond it a fixed hash of the address
+/// (random plane words in co-simulation point anywhere in the 32-bit space).
+pub fn texel_at(image: &[Rgbt], addr: u64) -> Rgbt {
+    match image.get(addr as usize) {
+        Some(t) => *t,
+        None => {
+            let h = SplitMix64::new(addr ^ 0x7e11_0000_0000).next_u64();
+            [h as u8, (h >> 8) as u8, (h >> 16) as u8, (h >> 24) as u8]
+        }
+    }
+}
+
+/// What the memory drives during one cycle.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct MemIn {
+    pub req_ready: bool,
+    pub rsp_valid: bool,
+    pub rsp_id: u32,
+    pub rsp_last: bool,
+    /// Four texels, texel `i` of the beat at offset `4j + i` of the line.
+    pub rsp_data: [Rgbt; 4],
 }
 
 #[derive(Clone, Debug)]
 pub struct Memory {
     cfg: MemConfig,
-    /// (line, first beat cycle) in request order.
-    pending: VecDeque<(u64, u64)>,
+    image: Arc<[Rgbt]>,
+    rng: SplitMix64,
+    /// (line, id, first beat cycle) in request order.
+    pending: VecDeque<(u64, u32, u64)>,
     bus_free: u64,
+    now: u64,
     pub bytes: u64,
     pub requests: u64,
     pub busy_cycles: u64,
 }
 
 impl Memory {
-    pub fn new(cfg: MemConfig) -> Memory {
-        Memory { cfg, pending: VecDeque::new(), bus_free: 0, bytes: 0, requests: 0, busy_cycles: 0 }
-    }
-
-    pub fn beats_per_line(&self) -> u64 {
-        (tex_cache::LINE_TEXELS * tex_cache::TEXEL_BYTES).div_ceil(self.cfg.beat_bytes)
-    }
-
-    /// `mem_req_ready`: a request may be accepted this cycle.
-    pub fn ready(&self) -> bool {
-        self.pending.len() < self.cfg.queue
-    }
-
-    /// The beat presented during cycle `now`, if any.
-    pub fn beat(&self, now: u64) -> Option<Beat> {
-        let &(line, first) = self.pending.front()?;
-        if now < first {
-            return None;
+    pub fn new(cfg: MemConfig, image: Arc<[Rgbt]>) -> Memory {
+        Memory {
+            cfg,
+            image,
+            rng: SplitMix64::new(cfg.seed ^ 0x3e3),
+            pending: VecDeque::new(),
+            bus_free: 0,
+            now: 0,
+            bytes: 0,
+            requests: 0,
+            busy_cycles: 0,
         }
-        let index = now - first;
-        Some(Beat { line, index, last: index + 1 == self.beats_per_line() })
     }
 
-    /// Clock edge ending cycle `now`: accept `req` (if ready) and retire the beat shown.
-    pub fn tick(&mut self, now: u64, req: Option<u64>) {
-        if let Some(b) = self.beat(now) {
+    /// The cycle about to be driven (0 = first after reset).
+    pub fn now(&self) -> u64 {
+        self.now
+    }
+
+    /// The inputs of the current cycle: depend only on the memory's state.
+    pub fn inputs(&self) -> MemIn {
+        let mut m = MemIn { req_ready: self.pending.len() < self.cfg.queue, ..Default::default() };
+        if let Some(&(line, id, first)) = self.pending.front() {
+            if self.now >= first {
+                let j = self.now - first;
+                m.rsp_valid = true;
+                m.rsp_id = id;
+                m.rsp_last = j + 1 == BEATS;
+                let base = line * tex_cache::LINE_TEXELS + j * BEAT_TEXELS;
+                for (i, t) in m.rsp_data.iter_mut().enumerate() {
+                    *t = texel_at(&self.image, base + i as u64);
+                }
+            }
+        }
+        m
+    }
+
+    /// The clock edge ending the current cycle: `req` (line, id) is a request offered
+    /// this cycle; it is accepted if the memory was ready.
+    pub fn tick(&mut self, req: Option<(u64, u32)>) {
+        let m = self.inputs();
+        if m.rsp_valid {
             self.busy_cycles += 1;
-            self.bytes += self.cfg.beat_bytes;
-            if b.last {
+            self.bytes += BEAT_BYTES;
+            if m.rsp_last {
                 self.pending.pop_front();
             }
         }
-        if let Some(line) = req {
-            debug_assert!(self.ready());
-            let first = (now + self.cfg.latency).max(self.bus_free);
-            self.bus_free = first + self.beats_per_line();
-            self.pending.push_back((line, first));
+        if let (Some((line, id)), true) = (req, m.req_ready) {
+            let x = if self.cfg.jitter > 0 { self.rng.below(self.cfg.jitter + 1) } else { 0 };
+            let first = (self.now + self.cfg.latency + x).max(self.bus_free);
+            self.bus_free = first + BEATS;
+            self.pending.push_back((line, id, first));
             self.requests += 1;
         }
+        self.now += 1;
     }
 }
 
@@ -88,23 +154,56 @@ mod tests {
 
     #[test]
     fn latency_bandwidth_and_order() {
-        let mut m = Memory::new(MemConfig { latency: 10, beat_bytes: 64, queue: 2 });
-        assert_eq!(m.beats_per_line(), 4);
-        m.tick(0, Some(7));
-        m.tick(1, Some(9));
-        assert!(!m.ready());
+        let image: Vec<Rgbt> = (0..256u32).map(|k| [k as u8, 0, 0, 1]).collect();
+        let mut m = Memory::new(MemConfig { latency: 10, queue: 2, ..Default::default() }, image.clone().into());
+        m.tick(Some((1, 7)));
+        m.tick(Some((3, 9)));
+        assert!(!m.inputs().req_ready);
         let mut seen = vec![];
-        for t in 2..40 {
-            if let Some(b) = m.beat(t) {
-                seen.push((t, b.line, b.index));
+        for t in 2..60 {
+            let i = m.inputs();
+            if i.rsp_valid {
+                seen.push((t, i.rsp_id, i.rsp_last, i.rsp_data[1][0]));
             }
-            m.tick(t, None);
+            m.tick(None);
         }
-        // Line 7: beats at 10..13; line 9 waits for the bus: 14..17.
-        assert_eq!(seen.first(), Some(&(10, 7, 0)));
-        assert_eq!(seen[4], (14, 9, 0));
-        assert_eq!(seen.len(), 8);
+        // Line 1: beats at 10..25; line 3 waits for the bus: 26..41.
+        assert_eq!(seen[0], (10, 7, false, 65));
+        assert_eq!(seen[15], (25, 7, true, 64 + 61));
+        assert_eq!(seen[16], (26, 9, false, 193));
+        assert_eq!(seen.len(), 32);
         assert_eq!(m.bytes, 512);
-        assert!(m.ready());
+        assert!(m.inputs().req_ready);
+        // Beyond the image: a hash, the same every time.
+        assert_eq!(texel_at(&image, 1 << 30), texel_at(&image, 1 << 30));
+    }
+
+    #[test]
+    fn a_request_offered_while_full_is_not_taken() {
+        let mut m = Memory::new(MemConfig { latency: 3, queue: 1, ..Default::default() }, Arc::from(vec![]));
+        m.tick(Some((0, 1)));
+        m.tick(Some((5, 2)));
+        assert_eq!(m.requests, 1);
+    }
+
+    #[test]
+    fn jitter_keeps_order_and_is_deterministic() {
+        let cfg = MemConfig { latency: 5, queue: 8, jitter: 40, seed: 3 };
+        let trace = |cfg| {
+            let mut m = Memory::new(cfg, Arc::from(vec![]));
+            let mut ids = vec![];
+            for t in 0..400u64 {
+                let i = m.inputs();
+                if i.rsp_valid && i.rsp_last {
+                    ids.push((t, i.rsp_id));
+                }
+                m.tick((t < 6).then_some((t, t as u32)));
+            }
+            ids
+        };
+        let a = trace(cfg);
+        assert_eq!(a.iter().map(|x| x.1).collect::<Vec<_>>(), vec![0, 1, 2, 3, 4, 5]);
+        assert_eq!(a, trace(cfg));
+        assert_ne!(a, trace(MemConfig { seed: 4, ..cfg }));
     }
 }

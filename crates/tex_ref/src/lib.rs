@@ -215,12 +215,15 @@ pub fn contour_eq7(t_code: f64, lod: f64) -> f64 {
 }
 
 fn contour_with_slope(t_code: f64, slope: f64) -> f64 {
-    let x = t_code / 255.0 - 0.5;
+    // 255 * ((t/255 - 1/2) * slope + 1/2), written in codes so that no division by 255
+    // rounds: with a dyadic slope (eq. 7) the value is exact, and a tie of the hardware's
+    // final rounding stays a tie here.
+    let x = t_code - 127.5;
     if x == 0.0 {
         // Exactly on the contour: one half at any slope (also an infinite one).
         return 127.5;
     }
-    255.0 * (x * slope + 0.5).clamp(0.0, 1.0)
+    (127.5 + x * slope).clamp(0.0, 255.0)
 }
 
 /// The reference for one fragment: `setup`, `pyramid` and `plane` of `frag.plane`.

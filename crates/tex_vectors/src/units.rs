@@ -92,7 +92,7 @@ impl<U: Unit, S: Stimulus<U>> DynUnit for Session<U, S> {
 }
 
 /// Short names of every unit, in pipeline order.
-pub const UNITS: &[&str] = &["addr_gen", "trilinear", "contour"];
+pub const UNITS: &[&str] = &["addr_gen", "trilinear", "contour", "pipe"];
 
 #[derive(Debug, thiserror::Error)]
 pub enum UnitError {
@@ -108,6 +108,99 @@ fn parse_config<T: serde::de::DeserializeOwned + Default>(config: Option<&serde_
         Some(v) => serde_json::from_value(v.clone()).map_err(|e| e.to_string()),
         None => Ok(T::default()),
     }
+}
+
+/// Config of the `pipe` unit's session: the pipeline's config and where its traffic
+/// comes from. Without a scene: random planes, fragments, backpressure and (with
+/// `pipe.mem.jitter`) memory latency. With a scene (a path relative to the repository
+/// root): the scene's fragments inside `window` (`[x0, y0, width, height]`, all of them
+/// without one), in raster order or with `tile > 1` in `tile x tile` screen tiles
+/// (`tex_func::pipeline::tile_order`), the output ready `ready_percent` of the cycles.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PipeSession {
+    pub pipe: tex_pipe::PipeConfig,
+    pub scene: Option<String>,
+    pub window: Option<[u32; 4]>,
+    pub tile: u32,
+    pub ready_percent: u32,
+}
+
+impl Default for PipeSession {
+    fn default() -> Self {
+        // Random traffic stresses the miss path: short, jittered memory latency so that
+        // fills overtake nothing but arrive at every phase of the tag stage; a FIFO short
+        // enough to fill up.
+        let pipe = tex_pipe::PipeConfig {
+            mem: tex_pipe::mem::MemConfig { latency: 20, queue: 8, jitter: 40, seed: 1 },
+            fifo_depth: 16,
+            ..Default::default()
+        };
+        PipeSession { pipe, scene: None, window: None, tile: 0, ready_percent: 100 }
+    }
+}
+
+/// The tex_pipe RTL parameters of a pipeline config.
+pub fn pipe_params(c: &tex_pipe::PipeConfig) -> Vec<(String, u64)> {
+    let a = &c.addr;
+    vec![
+        ("X_BITS".into(), a.x_bits as u64),
+        ("COEF_BITS".into(), a.coef_bits as u64),
+        ("ACC_BITS".into(), a.acc_bits as u64),
+        ("MANT_BITS".into(), a.mant_bits as u64),
+        ("RECIP_TABLE_BITS".into(), a.recip_table_bits as u64),
+        ("NR_ITERS".into(), a.nr_iters as u64),
+        ("LOG_TABLE_BITS".into(), a.log_table_bits as u64),
+        ("WEIGHT_BITS".into(), a.weight_bits as u64),
+        ("LOD_INT_BITS".into(), a.lod_int_bits as u64),
+        ("LOD_FRAC_BITS".into(), a.lod_frac_bits as u64),
+        ("PLANE_BITS".into(), a.plane_bits as u64),
+        ("ADDR_BITS".into(), a.addr_bits as u64),
+        ("TAG_BITS".into(), a.tag_bits as u64),
+        ("TEXEL_BITS".into(), 8),
+        ("GUARD_BITS".into(), c.guard_bits as u64),
+        ("SET_BITS".into(), c.set_bits() as u64),
+        ("WAYS".into(), c.cache.ways as u64),
+        (
+            "POLICY".into(),
+            match c.cache.policy {
+                tex_pipe::Policy::Lru => 0,
+                tex_pipe::Policy::Fifo => 1,
+                tex_pipe::Policy::Plru => 2,
+            },
+        ),
+        ("FIFO_DEPTH".into(), c.fifo_depth as u64),
+    ]
+}
+
+/// A scene's fragment stream (inside the session's window) as pipeline traffic.
+fn scene_stimulus(sc: &PipeSession, path: &str, seed: u64) -> Result<tex_pipe::unit::PipeStimulus, String> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let full = if std::path::Path::new(path).is_absolute() { path.into() } else { root.join(path) };
+    let scene = tex_scene::Scene::load(&full).map_err(|e| format!("{path}: {e}"))?;
+    let fcfg = tex_func::pipeline::PipeConfig {
+        addr: sc.pipe.addr,
+        alu: sc.pipe.alu(),
+        contour: sc.pipe.contour(),
+        ..Default::default()
+    };
+    let img = tex_func::pipeline::render(&scene, &fcfg).map_err(|e| format!("{path}: {e}"))?;
+    let inside = |f: &&tex_scene::raster::Fragment| match sc.window {
+        None => true,
+        Some([x0, y0, w, h]) => f.x >= x0 && f.x < x0.saturating_add(w) && f.y >= y0 && f.y < y0.saturating_add(h),
+    };
+    let frags: Vec<tex_addr_gen::unit::Fragment> = tex_func::pipeline::tile_order(&img.fragments, sc.tile)
+        .into_iter()
+        .map(|k| &img.fragments[k])
+        .filter(inside)
+        .map(|f| tex_addr_gen::unit::Fragment { x: f.x, y: f.y, plane: f.plane as u32, tag: 0 })
+        .collect();
+    if frags.is_empty() {
+        return Err(format!("{path}: no fragments inside the window {:?}", sc.window));
+    }
+    let planes: Vec<tex_addr_gen::PlaneState> = img.programmed.planes.iter().map(|p| p.state.clone()).collect();
+    let image: std::sync::Arc<[tex_texture::Rgbt]> = std::sync::Arc::from(img.programmed.memory.as_slice());
+    Ok(tex_pipe::unit::PipeStimulus::list(sc.pipe, seed, &planes, image, frags, sc.ready_percent))
 }
 
 /// Builds a unit at its default configuration with random stimulus from `seed`.
@@ -186,6 +279,35 @@ pub fn make_unit_with(
                 ],
                 files: vec!["rtl/tex_addr_gen.v", "rtl/tex_addr_gen_recip_rom.v", "rtl/tex_addr_gen_log2_rom.v"],
                 config: serde_json::to_value(cfg).expect("config serialises"),
+            }))
+        }
+        "pipe" => {
+            let sc: PipeSession = parse_config(config).map_err(cfg_err)?;
+            sc.pipe.validate().map_err(cfg_err)?;
+            if sc.ready_percent > 100 {
+                return Err(cfg_err(format!("ready_percent {} is above 100", sc.ready_percent)));
+            }
+            let stim = match &sc.scene {
+                None => tex_pipe::unit::PipeStimulus::random(sc.pipe, seed),
+                Some(path) => scene_stimulus(&sc, path, seed).map_err(cfg_err)?,
+            };
+            Ok(Box::new(Session {
+                name: "pipe",
+                unit: tex_pipe::PipeUnit::new(sc.pipe).map_err(cfg_err)?,
+                stim,
+                seed,
+                params: pipe_params(&sc.pipe),
+                files: vec![
+                    "rtl/tex_pipe.v",
+                    "rtl/tex_cache.v",
+                    "rtl/tex_fetch.v",
+                    "rtl/tex_addr_gen.v",
+                    "rtl/tex_addr_gen_recip_rom.v",
+                    "rtl/tex_addr_gen_log2_rom.v",
+                    "rtl/tex_trilinear.v",
+                    "rtl/tex_contour.v",
+                ],
+                config: serde_json::to_value(&sc).expect("config serialises"),
             }))
         }
         other => Err(UnitError::Unknown(other.to_string())),

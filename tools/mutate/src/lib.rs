@@ -29,6 +29,10 @@ pub struct Mutant {
     #[serde(default)]
     pub occurrence: Option<usize>,
     pub why: String,
+    /// The unit's session config (as for `make_unit_with`), when the mutant needs other
+    /// traffic or parameters than the unit's default (e.g. another replacement policy).
+    #[serde(default)]
+    pub config: Option<serde_json::Value>,
 }
 
 #[derive(Clone, Debug)]
@@ -97,7 +101,7 @@ pub fn run_one(root: &Path, work: &Path, m: &Mutant, cycles: u64, seed: u64) -> 
             return Err("mutation leaves the file unchanged".into());
         }
         fs::write(&target, mutated).map_err(|e| format!("{}: {e}", target.display()))?;
-        let mut unit = tex_vectors::make_unit(&m.unit, seed).map_err(|e| e.to_string())?;
+        let mut unit = tex_vectors::make_unit_with(&m.unit, seed, m.config.as_ref()).map_err(|e| e.to_string())?;
         let mut rtl = RtlModel::for_unit(unit.as_ref(), &dir).map_err(|e| format!("does not build: {e}"))?;
         let opts = LockstepOptions { cycles, window: 16, vcd_path: Some(dir.join("mismatch.vcd")) };
         match lockstep(unit.as_mut(), &mut rtl, &opts) {
@@ -144,6 +148,7 @@ mod tests {
             replace: "Z".into(),
             occurrence: occ,
             why: String::new(),
+            config: None,
         }
     }
 

@@ -1,0 +1,96 @@
+//! `tmu targets`: the hardware targets of the cache issue, measured with the cycle model
+//! on scenes (the RTL matches the model cycle for cycle, so these are the RTL's figures
+//! too): throughput at the memory latency of the configuration against the same run at
+//! the minimum latency of 1 cycle, and fill bandwidth against the 32 bytes per fragment
+//! of an uncached trilinear fetch.
+
+use anyhow::{anyhow, Result};
+use std::path::{Path, PathBuf};
+
+/// Default scene list: the bundled scenes.
+pub fn bundled_scenes(root: &Path) -> Result<Vec<PathBuf>> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(root.join("scenes/hard"))
+        .map_err(|e| anyhow!("scenes/hard: {e}"))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    v.sort();
+    v.insert(0, root.join("scenes/default.json"));
+    Ok(v)
+}
+
+pub fn targets(scenes: &[PathBuf], tile: u32) -> Result<()> {
+    let list = if scenes.is_empty() { bundled_scenes(Path::new("."))? } else { scenes.to_vec() };
+    let cfg = tex_pipe::PipeConfig::default();
+    let fast = tex_pipe::PipeConfig { mem: tex_pipe::mem::MemConfig { latency: 1, ..cfg.mem }, ..cfg };
+    let order = if tile > 1 { format!("{tile}x{tile} screen tiles") } else { "raster order".into() };
+    println!(
+        "default configuration ({}-way {} KB, FIFO {}, latency {}), {order}; targets: >= 97% of latency-1 throughput, >= 15x below 32 B/fragment",
+        cfg.cache.ways,
+        cfg.cache.size_bytes / 1024,
+        cfg.fifo_depth,
+        cfg.mem.latency
+    );
+    println!(
+        "{:<28} {:>9} {:>10} {:>10} {:>7} {:>8} {:>8} {:>7}  verdict",
+        "scene", "fragments", "frag/clk", "lat1 f/c", "ratio", "hit %", "B/frag", "saving"
+    );
+    let mut worst: Option<(f64, f64)> = None;
+    for path in &list {
+        let s = tex_scene::Scene::load(path)?;
+        let pipe =
+            tex_func::pipeline::render(&s, &Default::default()).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+        let planes: Vec<tex_addr_gen::PlaneState> = pipe.programmed.planes.iter().map(|p| p.state.clone()).collect();
+        let frags: Vec<tex_addr_gen::unit::Fragment> = tex_func::pipeline::tile_order(&pipe.fragments, tile)
+            .into_iter()
+            .map(|k| &pipe.fragments[k])
+            .map(|f| tex_addr_gen::unit::Fragment { x: f.x, y: f.y, plane: f.plane as u32, tag: 0 })
+            .collect();
+        let run = |c| tex_pipe::run(c, &planes, &pipe.programmed.memory, &frags, |_| {}).map_err(|e| anyhow!(e));
+        let (_, a) = run(cfg)?;
+        let (_, b) = run(fast)?;
+        let fpc = |s: &tex_pipe::PipeStats| s.fragments as f64 / s.cycles as f64;
+        let ratio = fpc(&a) / fpc(&b);
+        let refs = a.refs_by_level[0] + a.refs_by_level[1];
+        let hits = a.hits_by_level[0] + a.hits_by_level[1];
+        let bpf = a.bytes_filled as f64 / a.fragments.max(1) as f64;
+        let saving = if bpf > 0.0 { 32.0 / bpf } else { f64::INFINITY };
+        let mut why = Vec::new();
+        if ratio < 0.97 {
+            why.push(format!(
+                "throughput {:.1} points short ({} cycles with the FIFO head waiting for a fill)",
+                100.0 * (0.97 - ratio),
+                a.head_waiting_fill
+            ));
+        }
+        let cold_bpf = (a.cold * tex_cache::assoc::CacheConfig::line_bytes()) as f64 / a.fragments.max(1) as f64;
+        if saving < 15.0 {
+            let cause = if cold_bpf > 32.0 / 15.0 {
+                format!("cold misses alone fill {cold_bpf:.2} B/fragment: every distinct line once")
+            } else {
+                format!("capacity {} and conflict {} misses", a.capacity, a.conflict)
+            };
+            why.push(format!("bandwidth {:.1}x, short of 15x ({cause})", saving));
+        }
+        let verdict = if why.is_empty() { "met".to_string() } else { why.join(", ") };
+        let name = path.strip_prefix(".").unwrap_or(path).display().to_string();
+        println!(
+            "{:<28} {:>9} {:>10.4} {:>10.4} {:>6.1}% {:>8.3} {:>8.3} {:>6.1}x  {verdict}",
+            name.trim_start_matches("scenes/"),
+            a.fragments,
+            fpc(&a),
+            fpc(&b),
+            100.0 * ratio,
+            100.0 * hits as f64 / refs.max(1) as f64,
+            bpf,
+            saving
+        );
+        let w = worst.get_or_insert((ratio, saving));
+        w.0 = w.0.min(ratio);
+        w.1 = w.1.min(saving);
+    }
+    if let Some((r, s)) = worst {
+        println!("worst: throughput ratio {:.1}%, bandwidth saving {:.1}x", 100.0 * r, s);
+    }
+    Ok(())
+}

@@ -1,0 +1,134 @@
+//! Lock-step co-simulation of the whole pipeline (`rtl/tex_pipe.v`) against its cycle
+//! model: every output, the memory request port included, compared on every cycle. The
+//! harness's memory model answers the memory port of both. Traffic: random planes and
+//! fragments with random gaps, output backpressure and jittered memory latency, at three
+//! cache geometries (one per replacement policy); and every bundled scene's whole fragment
+//! stream, at the default configuration with fixed latency and with jitter and
+//! backpressure. Fails (never skips) when Verilator is missing. JUnit XML in
+//! target/junit/cosim-pipe.xml.
+
+use std::time::Instant;
+use tex_cosim::{junit, lockstep, LockstepOptions, RtlModel};
+use tex_vectors::PipeSession;
+
+fn run_case(
+    name: &str,
+    sc: &PipeSession,
+    seed: u64,
+    cycles: u64,
+    expect: Option<u64>,
+    cases: &mut Vec<junit::Case>,
+) -> Option<String> {
+    let t0 = Instant::now();
+    let root = tex_cosim::repo_root();
+    let cfg = serde_json::to_value(sc).unwrap();
+    let result = tex_vectors::make_unit_with("pipe", seed, Some(&cfg))
+        .map_err(|e| tex_cosim::CosimError::Tool(e.to_string()))
+        .and_then(|mut unit| {
+            let mut rtl = RtlModel::for_unit(unit.as_ref(), &root)?;
+            let opts = LockstepOptions {
+                cycles,
+                window: 48,
+                vcd_path: Some(tex_cosim::cache_dir().join(format!("mismatch-pipe-{name}.vcd"))),
+            };
+            lockstep(unit.as_mut(), &mut rtl, &opts)
+        });
+    let failure = match &result {
+        Ok(r) => {
+            eprintln!(
+                "{name}: {} cycles, {} fragments in, {} out, {:.1} s",
+                r.cycles,
+                r.accepted,
+                r.delivered,
+                t0.elapsed().as_secs_f64()
+            );
+            match expect {
+                // A scene: every fragment comes out.
+                Some(n) => (r.delivered != n).then(|| format!("{name}: {} of {n} fragments delivered", r.delivered)),
+                // Random traffic must move fragments through the whole pipeline.
+                None => {
+                    (r.delivered < cycles / 100).then(|| format!("{name}: only {} fragments delivered", r.delivered))
+                }
+            }
+        }
+        Err(e) => Some(format!("{name}: {e}")),
+    };
+    cases.push(junit::Case {
+        name: format!("pipe_{name}"),
+        seconds: t0.elapsed().as_secs_f64(),
+        failure: failure.clone(),
+    });
+    failure
+}
+
+fn write_junit(cases: &[junit::Case], file: &str) {
+    let dir = tex_cosim::cache_dir().join("../junit");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join(file), junit::to_xml("cosim-pipe", cases)).unwrap();
+}
+
+#[test]
+fn pipe_matches_its_rtl_on_random_traffic_at_three_geometries() {
+    let mut cases = Vec::new();
+    let mut failures = Vec::new();
+    let base = PipeSession::default();
+    let mut fifo = base.clone();
+    fifo.pipe.cache =
+        tex_pipe::CacheConfig { size_bytes: 8192, ways: 2, policy: tex_pipe::Policy::Fifo, split_by_level: true };
+    fifo.pipe.fifo_depth = 4;
+    fifo.pipe.mem.queue = 3;
+    let mut plru = base.clone();
+    plru.pipe.cache =
+        tex_pipe::CacheConfig { size_bytes: 16384, ways: 8, policy: tex_pipe::Policy::Plru, split_by_level: true };
+    plru.pipe.mem = tex_pipe::mem::MemConfig { latency: 2, queue: 16, jitter: 8, seed: 9 };
+    for (name, sc, seed) in [("random_lru", &base, 11), ("random_fifo", &fifo, 12), ("random_plru", &plru, 13)] {
+        failures.extend(run_case(name, sc, seed, 100_000, None, &mut cases));
+    }
+    write_junit(&cases, "cosim-pipe-random.xml");
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn pipe_matches_its_rtl_on_every_bundled_scene() {
+    let root = tex_cosim::repo_root();
+    let mut scenes: Vec<String> = std::fs::read_dir(root.join("scenes/hard"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .map(|p| format!("scenes/hard/{}", p.file_name().unwrap().to_string_lossy()))
+        .collect();
+    scenes.sort();
+    scenes.push("scenes/default.json".into());
+    assert!(scenes.len() > 10);
+    let mut cases = Vec::new();
+    let mut failures = Vec::new();
+    for (k, path) in scenes.iter().enumerate() {
+        // The default configuration, fixed latency, output always ready (the run of
+        // `tmu run`); every other scene also with jitter and 70% output readiness.
+        let plain = PipeSession {
+            pipe: tex_pipe::PipeConfig::default(),
+            scene: Some(path.clone()),
+            window: None,
+            tile: 0,
+            ready_percent: 100,
+        };
+        let mut rough = plain.clone();
+        rough.pipe.mem.jitter = 150;
+        rough.ready_percent = 70;
+        let stem = path.trim_start_matches("scenes/").replace(['/', '.'], "_");
+        // Enough cycles for the whole stream (the stimulus stops offering at its end).
+        let n = scene_fragments(path);
+        let cycles = n * 5 / 4 + 20_000;
+        failures.extend(run_case(&format!("{stem}_plain"), &plain, 1, cycles, Some(n), &mut cases));
+        if k % 2 == 0 {
+            failures.extend(run_case(&format!("{stem}_rough"), &rough, 2, cycles * 2, Some(n), &mut cases));
+        }
+    }
+    write_junit(&cases, "cosim-pipe-scenes.xml");
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+fn scene_fragments(path: &str) -> u64 {
+    let scene = tex_scene::Scene::load(tex_cosim::repo_root().join(path)).unwrap();
+    tex_func::pipeline::render(&scene, &Default::default()).unwrap().fragments.len() as u64
+}

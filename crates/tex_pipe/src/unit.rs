@@ -1,0 +1,297 @@
+//! `PipeUnit` seen from its ports (docs/ARCHITECTURE.md section 13.5), and the stimulus
+//! that drives it in co-simulation and vectors: the plane table written through the
+//! configuration port, a fragment stream (random, or a scene's), output backpressure, and
+//! the memory model answering the memory port. Because the stimulus computes the memory
+//! inputs from its own model of the memory, the cycle model and the RTL see identical
+//! memory timing and data.
+
+use crate::mem::{MemConfig, Memory};
+use crate::{PipeConfig, PipeIn, PipeOut, PipeUnit};
+use std::sync::Arc;
+use tex_addr_gen::unit::{encode_plane, Fragment};
+use tex_addr_gen::{PlaneState, PLANE_WORDS};
+use tex_sim::{Bits, PortDef, SplitMix64, Stimulus, Unit};
+use tex_texture::Rgbt;
+
+fn texels(ts: &[Rgbt]) -> Bits {
+    let mut b = Bits::zero(32 * ts.len() as u32);
+    for (k, t) in ts.iter().enumerate() {
+        b.set_field(32 * k as u32, 32, u32::from_le_bytes(*t) as u64);
+    }
+    b
+}
+
+fn rgbt(c: [u32; 4]) -> Bits {
+    let mut b = Bits::zero(32);
+    for (k, v) in c.iter().enumerate() {
+        b.set_field(8 * k as u32, 8, *v as u64 & 0xff);
+    }
+    b
+}
+
+impl Unit for PipeUnit {
+    type Inputs = PipeIn;
+    type Outputs = PipeOut;
+
+    fn module_name(&self) -> &'static str {
+        "tex_pipe"
+    }
+
+    fn port_defs(&self) -> Vec<PortDef> {
+        let c = &self.cfg;
+        let a = &c.addr;
+        vec![
+            PortDef::input("cfg_valid_i", 1, "write cfg_data_i to the plane table"),
+            PortDef::input("cfg_addr_i", a.plane_bits + 6, "{plane, word}"),
+            PortDef::input("cfg_data_i", 32, "table word"),
+            PortDef::input("in_valid_i", 1, "a fragment is offered"),
+            PortDef::output("in_ready_o", 1, "the pipeline accepts this cycle"),
+            PortDef::input("x_i", a.x_bits, "pixel column"),
+            PortDef::input("y_i", a.x_bits, "pixel row"),
+            PortDef::input("plane_i", a.plane_bits, "plane table entry"),
+            PortDef::input("tag_i", a.tag_bits, "fragment id"),
+            PortDef::output("out_valid_o", 1, "a filtered texel is offered"),
+            PortDef::input("out_ready_i", 1, "the consumer accepts this cycle"),
+            PortDef::output("out_rgbt_o", 32, "RGBT, R in the low byte"),
+            PortDef::output("out_id_o", a.tag_bits, "fragment id"),
+            PortDef::output("mem_req_valid_o", 1, "a line is requested"),
+            PortDef::input("mem_req_ready_i", 1, "the memory accepts a request"),
+            PortDef::output("mem_req_line_o", c.line_bits(), "line address (texel address >> 6)"),
+            PortDef::output("mem_req_id_o", c.id_bits(), "cache entry the line fills"),
+            PortDef::input("mem_rsp_valid_i", 1, "a beat is presented"),
+            PortDef::input("mem_rsp_id_i", c.id_bits(), "the beat's request id"),
+            PortDef::input("mem_rsp_last_i", 1, "last beat of the line"),
+            PortDef::input("mem_rsp_data_i", 128, "four texels"),
+        ]
+    }
+
+    fn reset(&mut self) {
+        *self = PipeUnit::new(self.cfg).expect("a unit's config stays valid");
+    }
+
+    fn eval(&self, i: &PipeIn) -> PipeOut {
+        self.comb(i).out
+    }
+
+    fn tick(&mut self, i: &PipeIn) {
+        let c = self.comb(i);
+        self.apply(i, &c);
+    }
+
+    fn input_ports(&self, i: &PipeIn) -> Vec<Bits> {
+        let c = &self.cfg;
+        let a = &c.addr;
+        vec![
+            Bits::from_bool(i.cfg_valid),
+            Bits::from_u64(a.plane_bits + 6, i.cfg_addr as u64),
+            Bits::from_u64(32, i.cfg_data as u64),
+            Bits::from_bool(i.in_valid),
+            Bits::from_u64(a.x_bits, i.frag.x as u64),
+            Bits::from_u64(a.x_bits, i.frag.y as u64),
+            Bits::from_u64(a.plane_bits, i.frag.plane as u64),
+            Bits::from_u64(a.tag_bits, i.frag.tag as u64),
+            Bits::from_bool(i.out_ready),
+            Bits::from_bool(i.mem.req_ready),
+            Bits::from_bool(i.mem.rsp_valid),
+            Bits::from_u64(c.id_bits(), i.mem.rsp_id as u64),
+            Bits::from_bool(i.mem.rsp_last),
+            texels(&i.mem.rsp_data),
+        ]
+    }
+
+    fn output_ports(&self, o: &PipeOut) -> Vec<Bits> {
+        let c = &self.cfg;
+        vec![
+            Bits::from_bool(o.in_ready),
+            Bits::from_bool(o.out_valid),
+            rgbt(o.out_rgbt),
+            Bits::from_u64(c.addr.tag_bits, o.out_id as u64),
+            Bits::from_bool(o.mem_req_valid),
+            Bits::from_u64(c.line_bits(), o.mem_req_line),
+            Bits::from_u64(c.id_bits(), o.mem_req_id as u64),
+        ]
+    }
+
+    fn registers(&self) -> Vec<(String, Bits)> {
+        let c = &self.cfg;
+        let t = self.tag_stage.as_ref();
+        let mask = |f: &dyn Fn(usize) -> bool| Bits::from_u64(8, (0..8).filter(|&k| f(k)).fold(0, |m, k| m | 1 << k));
+        let depth_bits = (c.fifo_depth as u64 + 1).next_power_of_two().trailing_zeros();
+        let mut bank = Vec::new();
+        for h in &self.bank_q {
+            bank.extend_from_slice(h);
+        }
+        vec![
+            ("tag_valid_q".into(), Bits::from_bool(t.is_some())),
+            ("tag_res_q".into(), mask(&|k| t.is_some_and(|t| t.res[k]))),
+            ("fifo_count_q".into(), Bits::from_u64(depth_bits, self.fifo.len() as u64)),
+            ("beat_q".into(), Bits::from_u64(4, self.beat)),
+            ("bank_q".into(), texels(&bank)),
+            ("fetch_valid_q".into(), Bits::from_bool(self.fetch.valid)),
+            ("fetch_active_q".into(), Bits::from_u64(8, self.fetch.active as u64)),
+            ("fetch_tag_q".into(), Bits::from_u64(c.alu().tag_bits, self.fetch.tag as u64)),
+        ]
+    }
+}
+
+/// Where the fragments come from.
+pub enum Source {
+    /// Random fragments from `tex_sim::stim::Driver` phases (gaps and backpressure).
+    Random(tex_sim::stim::Driver<Fragment>),
+    /// A fixed list (a scene's), offered back to back; the output is ready
+    /// `ready_percent` of the cycles.
+    List { frags: Vec<Fragment>, next: usize, ready_percent: u32 },
+}
+
+/// Co-simulation and vector traffic for the whole pipeline.
+pub struct PipeStimulus {
+    cfg: PipeConfig,
+    rng: SplitMix64,
+    program: Vec<(u32, u32)>,
+    cycle: usize,
+    source: Source,
+    mem: Memory,
+    last: PipeIn,
+    late_writes: bool,
+}
+
+impl PipeStimulus {
+    /// Random traffic: the sample planes (and one plane of random words, rewritten now
+    /// and then during the run) over a memory of hashed texels.
+    pub fn random(cfg: PipeConfig, seed: u64) -> PipeStimulus {
+        let mut rng = SplitMix64::new(seed ^ 0x919e);
+        let n = 1u32 << cfg.addr.plane_bits;
+        let planes = tex_addr_gen::driver::sample_planes(&cfg.addr);
+        let mut program = Vec::new();
+        for p in 0..n {
+            let words = match planes.get(p as usize) {
+                Some(ps) if p < n - 1 || n == 1 => encode_plane(ps),
+                _ => {
+                    let mut w = [0u32; PLANE_WORDS];
+                    for x in w.iter_mut() {
+                        *x = rng.next_u64() as u32;
+                    }
+                    w
+                }
+            };
+            for (k, w) in words.iter().enumerate() {
+                program.push(((p << 6) | k as u32, *w));
+            }
+        }
+        let drv = tex_sim::stim::Driver::new(seed, 3000);
+        PipeStimulus::new(cfg, seed, program, Source::Random(drv), Arc::from(vec![]), true)
+    }
+
+    /// A scene's fragments over its texel memory.
+    pub fn list(
+        cfg: PipeConfig,
+        seed: u64,
+        planes: &[PlaneState],
+        image: Arc<[Rgbt]>,
+        frags: Vec<Fragment>,
+        ready_percent: u32,
+    ) -> PipeStimulus {
+        let mut program = Vec::new();
+        for (p, ps) in planes.iter().enumerate() {
+            for (k, w) in encode_plane(ps).iter().enumerate() {
+                program.push((((p as u32) << 6) | k as u32, *w));
+            }
+        }
+        let source = Source::List { frags, next: 0, ready_percent };
+        PipeStimulus::new(cfg, seed, program, source, image, false)
+    }
+
+    fn new(
+        cfg: PipeConfig,
+        seed: u64,
+        program: Vec<(u32, u32)>,
+        source: Source,
+        image: Arc<[Rgbt]>,
+        late_writes: bool,
+    ) -> PipeStimulus {
+        let mem_cfg = MemConfig { seed: cfg.mem.seed ^ seed, ..cfg.mem };
+        PipeStimulus {
+            cfg,
+            rng: SplitMix64::new(seed ^ 0x5717),
+            program,
+            cycle: 0,
+            source,
+            mem: Memory::new(mem_cfg, image),
+            last: PipeIn::default(),
+            late_writes,
+        }
+    }
+
+    /// Fragments of a list source not yet accepted (0 for random traffic).
+    pub fn remaining(&self) -> usize {
+        match &self.source {
+            Source::List { frags, next, .. } => frags.len() - next,
+            Source::Random(_) => 0,
+        }
+    }
+
+    pub fn memory(&self) -> &Memory {
+        &self.mem
+    }
+}
+
+impl Stimulus<PipeUnit> for PipeStimulus {
+    fn next(&mut self) -> PipeIn {
+        let c = self.cfg.addr;
+        let k = self.cycle;
+        self.cycle += 1;
+        let mut i = PipeIn { mem: self.mem.inputs(), ..Default::default() };
+        if k < self.program.len() {
+            let (a, d) = self.program[k];
+            i.cfg_valid = true;
+            i.cfg_addr = a;
+            i.cfg_data = d;
+            i.out_ready = true;
+            self.last = i;
+            return i;
+        }
+        match &mut self.source {
+            Source::Random(drv) => {
+                let d = drv.next(|r| Fragment {
+                    x: match r.below(8) {
+                        0 => r.bits(c.x_bits) as u32,
+                        _ => r.below(640) as u32,
+                    },
+                    y: match r.below(8) {
+                        0 => r.bits(c.x_bits) as u32,
+                        _ => r.below(480) as u32,
+                    },
+                    plane: r.bits(c.plane_bits) as u32,
+                    tag: r.bits(c.tag_bits) as u32,
+                });
+                i.in_valid = d.in_valid;
+                i.frag = d.txn;
+                i.out_ready = d.out_ready;
+            }
+            Source::List { frags, next, ready_percent } => {
+                if let Some(f) = frags.get(*next) {
+                    i.in_valid = true;
+                    i.frag = Fragment { tag: (*next as u64 & ((1u64 << c.tag_bits) - 1)) as u32, ..*f };
+                }
+                i.out_ready = self.rng.chance(*ready_percent);
+            }
+        }
+        if self.late_writes && self.rng.chance(1) {
+            let plane = (1u32 << c.plane_bits) - 1;
+            i.cfg_valid = true;
+            i.cfg_addr = plane << 6 | self.rng.below(PLANE_WORDS as u64) as u32;
+            i.cfg_data = self.rng.next_u64() as u32;
+        }
+        self.last = i;
+        i
+    }
+
+    fn observe(&mut self, o: &PipeOut) {
+        let i = self.last;
+        match &mut self.source {
+            Source::Random(drv) => drv.observe(o.in_ready),
+            Source::List { next, .. } => *next += (i.in_valid && o.in_ready) as usize,
+        }
+        self.mem.tick(o.mem_req_valid.then_some((o.mem_req_line, o.mem_req_id)));
+    }
+}

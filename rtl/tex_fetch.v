@@ -1,0 +1,183 @@
+// tex_fetch: four-texel fetch of the texture unit, both levels in one clock
+// (docs/ARCHITECTURE.md, section 13.4).
+//
+// The FIFO head departs when it is ready (every leader's line filled, from tex_cache) and
+// the fetch register is free (empty or the ALU accepts):
+//   free   = !fetch_valid_q || out_ready_i,   depart = head_ready_i && free,  pop_o = depart.
+// On a departing edge each of the eight banks (half h, bank b; index h*4 + b) reads, into
+// its output register in tex_cache (rd_en_o = depart), entry {set, way, o[5:2]} of the
+// first active slot k with half_k = h and b(o_k) = {o_k[1]^o_k[3], o_k[0]} = b, entry 0
+// if there is none. When the fetch register is free it loads at the edge:
+// fetch_valid_q <= depart; per slot the half, the bank and the active bit, the weights
+// and the tag: the head's values when departing, zero otherwise; it holds when not free.
+// The ALU transaction: texel k = active_q[k] ? bank_data_i of (half_q[k], bank_q[k]) : 0,
+// at texels_o[k*4T +: 4T] (slot k = 4*lvl + q, the order tex_trilinear's texels_i takes),
+// the weights and the tag from the fetch register, out_valid_o = fetch_valid_q.
+//
+// Head fields, slot k at [k*width +: width]: head_id_i = {half, set, way}
+// (SET_BITS + log2(WAYS) + 1 bits), head_off_i = addr[5:0]. TAG_BITS is the width of the
+// tag carried unchanged (the ALU tag {contour, lod, id} in tex_pipe).
+//
+// Reset clears the fetch register.
+//
+// Parameter constraints (checked at elaboration below): WAYS a power of two >= 2,
+// SET_BITS >= 1, TEXEL_BITS, WEIGHT_BITS, LOD_FRAC_BITS, TAG_BITS >= 1.
+module tex_fetch #(
+  parameter TEXEL_BITS    = 8,
+  parameter WEIGHT_BITS   = 8,
+  parameter LOD_FRAC_BITS = 8,
+  parameter SET_BITS      = 3,
+  parameter WAYS          = 4,
+  parameter TAG_BITS      = 30
+) (
+  input  wire                                   clk_i,
+  input  wire                                   rst_ni,
+  // FIFO head (tex_cache).
+  input  wire                                   head_ready_i,
+  input  wire [8*(SET_BITS+$clog2(WAYS)+1)-1:0] head_id_i,
+  input  wire [8*6-1:0]                         head_off_i,
+  input  wire [7:0]                             head_active_i,
+  input  wire [WEIGHT_BITS-1:0]                 head_alpha_f_i,
+  input  wire [WEIGHT_BITS-1:0]                 head_beta_f_i,
+  input  wire [WEIGHT_BITS-1:0]                 head_alpha_c_i,
+  input  wire [WEIGHT_BITS-1:0]                 head_beta_c_i,
+  input  wire [LOD_FRAC_BITS-1:0]               head_gamma_i,
+  input  wire [TAG_BITS-1:0]                    head_tag_i,
+  output wire                                   pop_o,
+  // Bank read port (tex_cache), bank (h, b) at index h*4 + b.
+  output wire                                   rd_en_o,
+  output wire [8*(SET_BITS+$clog2(WAYS)+4)-1:0] rd_addr_o,
+  input  wire [32*TEXEL_BITS-1:0]               bank_data_i,
+  // ALU transaction (tex_trilinear).
+  output wire                                   out_valid_o,
+  input  wire                                   out_ready_i,
+  output wire [32*TEXEL_BITS-1:0]               texels_o,
+  output wire [WEIGHT_BITS-1:0]                 alpha_f_o,
+  output wire [WEIGHT_BITS-1:0]                 beta_f_o,
+  output wire [WEIGHT_BITS-1:0]                 alpha_c_o,
+  output wire [WEIGHT_BITS-1:0]                 beta_c_o,
+  output wire [LOD_FRAC_BITS-1:0]               gamma_o,
+  output wire [TAG_BITS-1:0]                    tag_o
+);
+
+  localparam T   = TEXEL_BITS;
+  localparam W   = WEIGHT_BITS;
+  localparam L   = LOD_FRAC_BITS;
+  localparam SB  = SET_BITS;
+  localparam WB  = $clog2(WAYS);
+  localparam IDB = SB + WB + 1;          // {half, set, way}
+  localparam BAB = SB + WB + 4;          // bank address {set, way, o[5:2]}
+
+  // Elaboration-time parameter check: an illegal combination instantiates a module that
+  // does not exist, which every tool reports as an error naming the problem.
+  generate
+    if (WAYS < 2 || (WAYS & (WAYS - 1)) != 0 || SB < 1 || T < 1 || W < 1 || L < 1 ||
+        TAG_BITS < 1)
+    begin : g_param_error
+      tex_fetch_illegal_parameters_see_header_constraints u_param_error ();
+    end
+  endgenerate
+
+  // ---------------------------------------------------------------------------------
+  // Handshake: the fetch register is one stage between the FIFO head and the ALU.
+  // ---------------------------------------------------------------------------------
+  reg  fetch_valid_q;
+  wire free;
+  wire depart;
+
+  assign free    = !fetch_valid_q || out_ready_i;
+  assign depart  = head_ready_i && free;
+  assign pop_o   = depart;
+  assign rd_en_o = depart;
+
+  // Per-slot decode of the head: half, bank b(o), bank address {set, way, o[5:2]}.
+  wire [7:0]      head_half;
+  wire [8*2-1:0]  head_bank;
+  wire [8*BAB-1:0] head_baddr;
+
+  genvar k, bi;
+  generate
+    for (k = 0; k < 8; k = k + 1) begin : g_slot
+      wire [IDB-1:0] id;
+      wire [5:0]     o;
+      assign id = head_id_i[k*IDB +: IDB];
+      assign o  = head_off_i[k*6 +: 6];
+      assign head_half[k]            = id[IDB-1];
+      assign head_bank[k*2 +: 2]     = {o[1] ^ o[3], o[0]};
+      assign head_baddr[k*BAB +: BAB] = {id[IDB-2:0], o[5:2]};
+    end
+  endgenerate
+
+  // Bank (h, b) reads the entry of the first active slot with that half and bank.
+  generate
+    for (bi = 0; bi < 8; bi = bi + 1) begin : g_bank
+      localparam [2:0] HB = bi;       // {h, b}
+      reg [BAB-1:0] addr;
+      always @* begin : p_addr
+        integer i;
+        addr = {BAB{1'b0}};
+        for (i = 7; i >= 0; i = i - 1)
+          if (head_active_i[i] && {head_half[i], head_bank[i*2 +: 2]} == HB)
+            addr = head_baddr[i*BAB +: BAB];
+      end
+      assign rd_addr_o[bi*BAB +: BAB] = addr;
+    end
+  endgenerate
+
+  // ---------------------------------------------------------------------------------
+  // Fetch register: the head's values when departing, zero when free but not departing.
+  // ---------------------------------------------------------------------------------
+  reg  [7:0]          half_q;
+  reg  [8*2-1:0]      bank_q;
+  reg  [7:0]          active_q;
+  reg  [W-1:0]        alpha_f_q;
+  reg  [W-1:0]        beta_f_q;
+  reg  [W-1:0]        alpha_c_q;
+  reg  [W-1:0]        beta_c_q;
+  reg  [L-1:0]        gamma_q;
+  reg  [TAG_BITS-1:0] tag_q;
+
+  always @(posedge clk_i or negedge rst_ni) begin
+    if (!rst_ni) begin
+      fetch_valid_q <= 1'b0;
+      half_q        <= 8'd0;
+      bank_q        <= 16'd0;
+      active_q      <= 8'd0;
+      alpha_f_q     <= {W{1'b0}};
+      beta_f_q      <= {W{1'b0}};
+      alpha_c_q     <= {W{1'b0}};
+      beta_c_q      <= {W{1'b0}};
+      gamma_q       <= {L{1'b0}};
+      tag_q         <= {TAG_BITS{1'b0}};
+    end else if (free) begin
+      fetch_valid_q <= depart;
+      half_q        <= depart ? head_half      : 8'd0;
+      bank_q        <= depart ? head_bank      : 16'd0;
+      active_q      <= depart ? head_active_i  : 8'd0;
+      alpha_f_q     <= depart ? head_alpha_f_i : {W{1'b0}};
+      beta_f_q      <= depart ? head_beta_f_i  : {W{1'b0}};
+      alpha_c_q     <= depart ? head_alpha_c_i : {W{1'b0}};
+      beta_c_q      <= depart ? head_beta_c_i  : {W{1'b0}};
+      gamma_q       <= depart ? head_gamma_i   : {L{1'b0}};
+      tag_q         <= depart ? head_tag_i     : {TAG_BITS{1'b0}};
+    end
+  end
+
+  // ALU texel k: the registered output of bank (half_q[k], bank_q[k]), or 0 when inactive.
+  generate
+    for (k = 0; k < 8; k = k + 1) begin : g_texel
+      wire [2:0] sel;
+      assign sel = {half_q[k], bank_q[k*2 +: 2]};
+      assign texels_o[k*4*T +: 4*T] = active_q[k] ? bank_data_i[sel*4*T +: 4*T] : {4*T{1'b0}};
+    end
+  endgenerate
+
+  assign out_valid_o = fetch_valid_q;
+  assign alpha_f_o   = alpha_f_q;
+  assign beta_f_o    = beta_f_q;
+  assign alpha_c_o   = alpha_c_q;
+  assign beta_c_o    = beta_c_q;
+  assign gamma_o     = gamma_q;
+  assign tag_o       = tag_q;
+
+endmodule
