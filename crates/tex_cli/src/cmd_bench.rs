@@ -27,6 +27,7 @@ fn unit_speed<U: Unit, S: Stimulus<U>>(
     mut stim: S,
     cycles: usize,
     repeats: usize,
+    config: Option<serde_json::Value>,
 ) -> Result<(f64, f64)> {
     unit.reset();
     let mut inputs = Vec::with_capacity(cycles);
@@ -50,7 +51,7 @@ fn unit_speed<U: Unit, S: Stimulus<U>>(
         model_t.push(t0.elapsed().as_secs_f64());
     }
     std::hint::black_box(sink);
-    let dynu = tex_vectors::make_unit(name, 1)?;
+    let dynu = tex_vectors::make_unit_with(name, 1, config.as_ref())?;
     let mut rtl = RtlModel::for_unit(dynu.as_ref(), &tex_cosim::repo_root())?;
     let ports = unit.port_defs();
     let in_idx: Vec<usize> = (0..ports.len()).filter(|&i| ports[i].dir == Dir::In).collect();
@@ -92,6 +93,7 @@ pub fn bench(scene: &Path, cycles: usize, repeats: usize) -> Result<()> {
                 tex_addr_gen::unit::RandomStimulus::new(c, 1),
                 cycles,
                 repeats,
+                None,
             )?
         }),
         ("trilinear", {
@@ -102,6 +104,7 @@ pub fn bench(scene: &Path, cycles: usize, repeats: usize) -> Result<()> {
                 tex_trilinear::unit::RandomStimulus::new(c, 1),
                 cycles,
                 repeats,
+                None,
             )?
         }),
         ("contour", {
@@ -112,6 +115,28 @@ pub fn bench(scene: &Path, cycles: usize, repeats: usize) -> Result<()> {
                 tex_contour::unit::RandomStimulus::new(c, 1),
                 cycles,
                 repeats,
+                None,
+            )?
+        }),
+        ("pipe", {
+            // The whole pipeline on the bench scene's fragments (16x16 screen tiles, the
+            // main job's order), default configuration, memory model on the port.
+            let sc = tex_vectors::PipeSession {
+                pipe: tex_pipe::PipeConfig::default(),
+                scene: Some(std::path::absolute(scene)?.display().to_string()),
+                window: None,
+                tile: 16,
+                ready_percent: 100,
+            };
+            let cfg = serde_json::to_value(&sc)?;
+            let stim = tex_vectors::units::pipe_stimulus(&sc).map_err(|e| anyhow!("{}: {e}", scene.display()))?;
+            unit_speed(
+                "pipe",
+                tex_pipe::PipeUnit::new(sc.pipe).map_err(|e| anyhow!(e))?,
+                stim,
+                cycles,
+                repeats,
+                Some(cfg),
             )?
         }),
     ];

@@ -82,7 +82,13 @@ struct Eq7VsEq5 {
 }
 
 /// `tmu run` from its command line.
-pub fn run_cmd(scene: &Path, out_dir: &Path, tile: u32, config: Option<&Path>) -> Result<()> {
+pub fn run_cmd(
+    scene: &Path,
+    out_dir: &Path,
+    tile: u32,
+    config: Option<&Path>,
+    vcd: Option<(std::path::PathBuf, u64, u64)>,
+) -> Result<()> {
     let pipe = match config {
         None => tex_pipe::PipeConfig::default(),
         Some(p) => {
@@ -96,7 +102,25 @@ pub fn run_cmd(scene: &Path, out_dir: &Path, tile: u32, config: Option<&Path>) -
     if tile > 4096 {
         bail!("--tile {tile}: at most 4096");
     }
-    run(scene, out_dir, &RunOptions { pipe, tile })
+    if let Some((_, _, n)) = &vcd {
+        crate::cmd_units::check_cycles(*n, true)?;
+    }
+    run(scene, out_dir, &RunOptions { pipe, tile })?;
+    if let Some((path, from, cycles)) = vcd {
+        // The same scene, configuration and order through the pipeline unit's session
+        // (the plane table goes in through the configuration port, then the fragments).
+        let sc = tex_vectors::PipeSession {
+            pipe,
+            scene: Some(std::path::absolute(scene)?.display().to_string()),
+            window: None,
+            tile,
+            ready_percent: 100,
+        };
+        let cfg = serde_json::to_value(&sc)?;
+        let m = tex_vectors::make_unit_with("pipe", 1, Some(&cfg)).map_err(|e| anyhow!("{e}"))?;
+        crate::cmd_units::write_trace(m, cycles, from, &path)?;
+    }
+    Ok(())
 }
 
 /// Options of the main job's cycle model.
@@ -273,10 +297,11 @@ fn report_text(r: &RunReport) -> String {
         st.conflict
     ));
     s.push_str(&format!(
-        "  filled {} bytes, {:.3} B/fragment (uncached {:.2}); memory bus busy {:.2}% of cycles\n",
+        "  filled {} bytes, {:.3} B/fragment (uncached {:.2} with the coarse skip, 32 without: {:.1}x saved); memory bus busy {:.2}% of cycles\n",
         st.bytes_filled,
         c.bytes_per_fragment,
         c.uncached_bytes_per_fragment,
+        if c.bytes_per_fragment > 0.0 { 32.0 / c.bytes_per_fragment } else { f64::INFINITY },
         100.0 * c.memory_bus_utilisation
     ));
     s.push_str(&format!(

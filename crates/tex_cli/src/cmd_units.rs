@@ -8,6 +8,8 @@ use tex_vectors::{generate, make_unit_with, VectorSet, UNITS};
 
 pub const DEFAULT_VECTOR_SEED: u64 = 2002;
 pub const DEFAULT_VECTOR_CYCLES: u64 = 4096;
+/// The session of the committed `vectors/pipe/`, relative to the repository root.
+pub const PIPE_VECTOR_CONFIG: &str = "tools/vectors_pipe.json";
 
 /// Largest cycle count of the commands that keep every cycle in memory (vectors, traces,
 /// benchmarks): beyond it a typo would exhaust memory instead of failing clearly.
@@ -71,7 +73,14 @@ pub fn vectors(unit: &str, seed: u64, cycles: u64, out: &Path, check: bool, conf
             }
             println!("{}: {} cycles regenerate byte for byte", dir.display(), committed.manifest.cycles);
         } else {
-            let mut m = make(u, seed, cfg.as_ref(), config)?;
+            // The pipeline's vectors are a scene's (tools/vectors_pipe.json) unless a
+            // config is given: its random traffic is for co-simulation.
+            let pipe_default = tex_cosim::repo_root().join(PIPE_VECTOR_CONFIG);
+            let (cfg_u, path_u) = match (&cfg, u) {
+                (None, "pipe") => (load_config(Some(&pipe_default), &[u])?, Some(pipe_default.as_path())),
+                _ => (cfg.clone(), config),
+            };
+            let mut m = make(u, seed, cfg_u.as_ref(), path_u)?;
             let set = generate(m.as_mut(), cycles);
             set.write(&dir)?;
             println!(
@@ -135,14 +144,24 @@ pub fn cosim(
     Ok(())
 }
 
-pub fn trace(unit: &str, cycles: u64, seed: u64, out: &Path, config: Option<&Path>) -> Result<()> {
+pub fn trace(unit: &str, cycles: u64, from: u64, seed: u64, out: &Path, config: Option<&Path>) -> Result<()> {
     check_cycles(cycles, true)?;
     let list = unit_list(unit)?;
     if list.len() != 1 {
         bail!("trace takes one unit, not 'all'");
     }
     let cfg = load_config(config, &list)?;
-    let mut m = make(list[0], seed, cfg.as_ref(), config)?;
+    let m = make(list[0], seed, cfg.as_ref(), config)?;
+    write_trace(m, cycles, from, out)
+}
+
+/// A VCD of `cycles` cycles of a unit's model from cycle `from` on (cycle 0 is the first
+/// after reset; the cycles before the window run without recording, and the window keeps
+/// its true times, `10 ns` per cycle).
+pub fn write_trace(mut m: Box<dyn tex_vectors::DynUnit>, cycles: u64, from: u64, out: &Path) -> Result<()> {
+    if from > 1 << 40 {
+        bail!("--from {from}: beyond 2^40 cycles");
+    }
     let module = m.module();
     let ports = m.port_defs();
     let mut sigs: Vec<(String, u32)> = ports.iter().map(|p| (p.name.clone(), p.width)).collect();
@@ -169,7 +188,10 @@ pub fn trace(unit: &str, cycles: u64, seed: u64, out: &Path, config: Option<&Pat
         v.extend(regs);
         v
     };
-    for c in 0..cycles {
+    for _ in 0..from {
+        m.step(false);
+    }
+    for c in from..from + cycles {
         let r = m.step(true);
         let t = c * tex_sim::trace::CYCLE_NS;
         let regs: Vec<tex_sim::Bits> = r.registers.iter().map(|(_, b)| b.clone()).collect();
@@ -180,7 +202,7 @@ pub fn trace(unit: &str, cycles: u64, seed: u64, out: &Path, config: Option<&Pat
         rec.sample(t + tex_sim::trace::CYCLE_NS / 2, &assemble(&r.inputs, &outs2, regs2)).map_err(io)?;
     }
     rec.finish().map_err(io)?;
-    println!("{}: {cycles} cycles of {module}", out.display());
+    println!("{}: {cycles} cycles of {module} from cycle {from}", out.display());
     Ok(())
 }
 

@@ -27,11 +27,21 @@ enum Cmd {
         #[arg(long, default_value = "out/default")]
         out: PathBuf,
         /// Rasterisation order of the cycle model: N x N-pixel screen tiles (0: raster order).
-        #[arg(long, default_value_t = 0)]
+        #[arg(long, default_value_t = 16)]
         tile: u32,
         /// Cycle-model configuration (tex_pipe::PipeConfig as JSON; default: the spec's).
         #[arg(long)]
         config: Option<PathBuf>,
+        /// Also write a VCD of the cycle model (the whole pipeline's ports and registers,
+        /// the plane table written through its port first) over a window of cycles.
+        #[arg(long)]
+        vcd: Option<PathBuf>,
+        /// First cycle of the VCD window.
+        #[arg(long, default_value_t = 0)]
+        vcd_from: u64,
+        /// Cycles in the VCD window.
+        #[arg(long, default_value_t = 2000)]
+        vcd_cycles: u64,
     },
     /// The f64 reference image of a scene.
     Render {
@@ -117,6 +127,9 @@ enum Cmd {
         unit: String,
         #[arg(long, default_value_t = 200)]
         cycles: u64,
+        /// First cycle of the window (the cycles before it run unrecorded).
+        #[arg(long, default_value_t = 0)]
+        from: u64,
         #[arg(long, default_value_t = 1)]
         seed: u64,
         #[arg(short, long)]
@@ -187,7 +200,10 @@ enum Cmd {
 fn main() {
     let cli = Cli::parse();
     let r = match cli.cmd {
-        Cmd::Run { scene, out, tile, config } => cmd_scene::run_cmd(&scene, &out, tile, config.as_deref()),
+        Cmd::Run { scene, out, tile, config, vcd, vcd_from, vcd_cycles } => {
+            let vcd = vcd.map(|p| (p, vcd_from, vcd_cycles));
+            cmd_scene::run_cmd(&scene, &out, tile, config.as_deref(), vcd)
+        }
         Cmd::Render { scene, out, lod, contour } => cmd_scene::render(&scene, &out, lod.as_deref(), &contour),
         Cmd::Contour { text, mask, threshold, scale, downsample, spread, fill, out } => {
             cmd_scene::contour(text, mask.as_deref(), threshold, scale, downsample, spread, fill, &out)
@@ -198,8 +214,8 @@ fn main() {
         Cmd::Cosim { unit, cycles, seed, rtl_root, vcd, junit, config } => {
             cmd_units::cosim(&unit, cycles, seed, rtl_root, &vcd, junit.as_deref(), config.as_deref())
         }
-        Cmd::Trace { unit, cycles, seed, out, config } => {
-            cmd_units::trace(&unit, cycles, seed, &out, config.as_deref())
+        Cmd::Trace { unit, cycles, from, seed, out, config } => {
+            cmd_units::trace(&unit, cycles, from, seed, &out, config.as_deref())
         }
         Cmd::Targets { scenes, tile } => cmd_targets::targets(&scenes, tile),
         Cmd::Bench { scene, cycles, repeats } => cmd_bench::bench(&scene, cycles, repeats),

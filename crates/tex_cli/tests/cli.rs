@@ -226,3 +226,63 @@ fn zero_and_huge_cycle_counts_are_rejected() {
     fails_with(&tmu(&["bench", "--cycles", "0"]), &["--cycles"]);
     fails_with(&tmu(&["error", "--samples", "0"]), &["--samples"]);
 }
+
+#[test]
+fn main_job_reports_the_cycle_model_and_writes_a_vcd_window() {
+    let d = scratch("run_vcd");
+    let v = d.join("w.vcd");
+    let o = tmu(&[
+        "run",
+        "scenes/hard/grazing_89_9.json",
+        "--out",
+        d.to_str().unwrap(),
+        "--vcd",
+        v.to_str().unwrap(),
+        "--vcd-from",
+        "300",
+        "--vcd-cycles",
+        "50",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    for s in ["fragments/clock", "hit rate", "cold", "B/fragment", "memory bus busy", "stall cycles", "M cycles/s"] {
+        assert!(out.contains(s), "report lacks '{s}':\n{out}");
+    }
+    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("report.json")).unwrap()).unwrap();
+    let c = &r["cycle_model"];
+    assert_eq!(c["stats"]["fragments"], r["fragments"]);
+    assert_eq!(c["raster_tile"], 16);
+    let vcd = std::fs::read_to_string(&v).unwrap();
+    for name in ["$scope module tex_pipe", " mem_req_valid_o ", " fifo_count_q ", "#3000", "#3495"] {
+        assert!(vcd.contains(name), "VCD lacks {name}");
+    }
+    assert!(!vcd.contains("#2995\n"), "the window starts at cycle 300");
+}
+
+#[test]
+fn bad_pipeline_configs_are_rejected() {
+    let d = scratch("pipe_cfg");
+    let write = |name: &str, body: &str| {
+        let p = d.join(name);
+        std::fs::write(&p, body).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let three_ways =
+        write("w3.json", r#"{"cache":{"size_bytes":12288,"ways":3,"policy":"lru","split_by_level":true}}"#);
+    fails_with(&tmu(&["run", "scenes/hard/grazing_89_9.json", "--config", &three_ways]), &["w3.json", "ways"]);
+    let zero_latency = write("l0.json", r#"{"mem":{"latency":0}}"#);
+    fails_with(&tmu(&["run", "scenes/hard/grazing_89_9.json", "--config", &zero_latency]), &["l0.json", "latency"]);
+    let typo = write("typo.json", r#"{"fifo_dpeth":8}"#);
+    fails_with(&tmu(&["run", "scenes/hard/grazing_89_9.json", "--config", &typo]), &["typo.json", "fifo_dpeth"]);
+    let truncated = write("trunc.json", r#"{"scene":"scenes/default.json","#);
+    fails_with(&tmu(&["cosim", "--unit", "pipe", "--config", &truncated]), &["trunc.json", "JSON"]);
+    let no_scene = write("nos.json", r#"{"scene":"scenes/nope.json"}"#);
+    fails_with(
+        &tmu(&["vectors", "--unit", "pipe", "--config", &no_scene, "--out", d.to_str().unwrap()]),
+        &["nope.json"],
+    );
+    let empty = write("empty.json", r#"{"scene":"scenes/default.json","window":[0,0,0,0]}"#);
+    fails_with(&tmu(&["trace", "--unit", "pipe", "--config", &empty, "-o", "x.vcd"]), &["no fragments"]);
+    fails_with(&tmu(&["vectors", "--config", &empty, "--out", d.to_str().unwrap()]), &["--config", "--unit"]);
+    fails_with(&tmu(&["run", "scenes/hard/grazing_89_9.json", "--tile", "100000"]), &["--tile"]);
+}

@@ -140,6 +140,12 @@ impl Default for PipeSession {
     }
 }
 
+/// The traffic of a scene session (seed 1), for benchmarks that drive the model directly.
+pub fn pipe_stimulus(sc: &PipeSession) -> Result<tex_pipe::unit::PipeStimulus, String> {
+    let path = sc.scene.as_deref().ok_or("the session has no scene")?;
+    scene_stimulus(sc, path, 1)
+}
+
 /// The tex_pipe RTL parameters of a pipeline config.
 pub fn pipe_params(c: &tex_pipe::PipeConfig) -> Vec<(String, u64)> {
     let a = &c.addr;
