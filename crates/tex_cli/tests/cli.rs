@@ -253,7 +253,7 @@ fn main_job_reports_the_cycle_model_and_writes_a_vcd_window() {
     assert_eq!(c["stats"]["fragments"], r["fragments"]);
     assert_eq!(c["raster_tile"], 16);
     let vcd = std::fs::read_to_string(&v).unwrap();
-    for name in ["$scope module tex_pipe", " mem_req_valid_o ", " fifo_count_q ", "#3000", "#3495"] {
+    for name in ["$scope module tex_pipe", " mem_req_valid_o ", " cache_count_q ", "#3000", "#3495"] {
         assert!(vcd.contains(name), "VCD lacks {name}");
     }
     assert!(!vcd.contains("#2995\n"), "the window starts at cycle 300");

@@ -121,13 +121,15 @@ impl Unit for PipeUnit {
         for h in &self.bank_q {
             bank.extend_from_slice(h);
         }
+        // Named `<instance>_<register>` after the RTL's `u_<instance>.<register>`
+        // (tex_pipe.v instantiates u_cache and u_fetch).
         vec![
-            ("tag_valid_q".into(), Bits::from_bool(t.is_some())),
-            ("tag_res_q".into(), mask(&|k| t.is_some_and(|t| t.res[k]))),
-            ("fifo_count_q".into(), Bits::from_u64(depth_bits, self.fifo.len() as u64)),
-            ("beat_q".into(), Bits::from_u64(4, self.beat)),
-            ("bank_q".into(), texels(&bank)),
-            ("fetch_valid_q".into(), Bits::from_bool(self.fetch.valid)),
+            ("cache_valid_q".into(), Bits::from_bool(t.is_some())),
+            ("cache_res_q".into(), mask(&|k| t.is_some_and(|t| t.res[k]))),
+            ("cache_count_q".into(), Bits::from_u64(depth_bits, self.fifo.len() as u64)),
+            ("cache_beat_q".into(), Bits::from_u64(4, self.beat)),
+            ("cache_bank_q".into(), texels(&bank)),
+            ("fetch_fetch_valid_q".into(), Bits::from_bool(self.fetch.valid)),
             ("fetch_active_q".into(), Bits::from_u64(8, self.fetch.active as u64)),
             ("fetch_tag_q".into(), Bits::from_u64(c.alu().tag_bits, self.fetch.tag as u64)),
         ]
