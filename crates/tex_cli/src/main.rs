@@ -4,6 +4,7 @@
 mod cmd_bench;
 mod cmd_cache;
 mod cmd_scene;
+mod cmd_sweep;
 mod cmd_targets;
 mod cmd_tradeoffs;
 mod cmd_units;
@@ -146,6 +147,25 @@ enum Cmd {
         #[arg(long, default_value_t = 16)]
         tile: u32,
     },
+    /// The cycle model over a grid of cache geometries on a scene: throughput, hit rate,
+    /// misses by kind, fill bandwidth (timed counterpart of `tmu cache`).
+    Sweep {
+        #[arg(default_value = "scenes/default.json")]
+        scene: PathBuf,
+        #[arg(long, default_value_t = 16)]
+        tile: u32,
+        /// Cache sizes in KB.
+        #[arg(long, default_value = "4,8,16,32")]
+        sizes: String,
+        #[arg(long, default_value = "2,4,8")]
+        ways: String,
+        /// Replacement policies: lru, fifo, plru.
+        #[arg(long, default_value = "lru,fifo,plru")]
+        policies: String,
+        /// Memory latency in cycles.
+        #[arg(long, default_value_t = 100)]
+        latency: u64,
+    },
     /// Benchmarks: each cycle model against Verilator on the same inputs (ratio), and the
     /// functional pipeline's trilinear samples per second. Medians of --repeats runs.
     Bench {
@@ -218,6 +238,9 @@ fn main() {
             cmd_units::trace(&unit, cycles, from, seed, &out, config.as_deref())
         }
         Cmd::Targets { scenes, tile } => cmd_targets::targets(&scenes, tile),
+        Cmd::Sweep { scene, tile, sizes, ways, policies, latency } => {
+            cmd_sweep::sweep(&scene, tile, &sizes, &ways, &policies, latency)
+        }
         Cmd::Bench { scene, cycles, repeats } => cmd_bench::bench(&scene, cycles, repeats),
         Cmd::Cache { scene, din, compare, tile } => cmd_cache::cache(&scene, din.as_deref(), compare, tile),
         Cmd::Tradeoffs { scene, no_cells } => cmd_tradeoffs::tradeoffs(&scene, !no_cells),

@@ -286,3 +286,15 @@ fn bad_pipeline_configs_are_rejected() {
     fails_with(&tmu(&["vectors", "--config", &empty, "--out", d.to_str().unwrap()]), &["--config", "--unit"]);
     fails_with(&tmu(&["run", "scenes/hard/grazing_89_9.json", "--tile", "100000"]), &["--tile"]);
 }
+
+#[test]
+fn sweep_runs_a_grid_and_rejects_bad_lists() {
+    let o = tmu(&["sweep", "scenes/hard/grazing_89_9.json", "--sizes", "4,16", "--ways", "2,3", "--policies", "lru"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(out.lines().filter(|l| l.trim_end().ends_with('x')).count(), 2, "{out}");
+    assert!(out.contains("skipped 4 KB 3-way lru"), "{out}");
+    fails_with(&tmu(&["sweep", "scenes/hard/grazing_89_9.json", "--ways", "two"]), &["--ways"]);
+    fails_with(&tmu(&["sweep", "scenes/hard/grazing_89_9.json", "--policies", "random"]), &["--policies"]);
+    fails_with(&tmu(&["sweep", "scenes/hard/grazing_89_9.json", "--ways", "3"]), &["no valid configuration"]);
+}
