@@ -26,6 +26,11 @@
 // texel i (at [4T*i +: 4T]) is offset o = 4*beat_q + i of the line, so it goes to bank
 // b(o) = {o[1]^o[3], o[0]} = {i[1]^beat_q[1], i[0]} of the id's half at entry
 // {set, way, beat_q}. The last beat sets filled of the id's entry at its edge.
+// TC1 fills (13.8): a beat flagged mem_rsp_tc1_i holds two 4x4 blocks (rows 0-3 of the
+// line for beat 0, rows 4-7 for beat 1). The decoder takes it into dec_buf_q and writes
+// one pseudo-beat of four decoded texels per cycle for 8 cycles (pseudo-beats 8*beat ..
+// 8*beat + 7, each written like a plain beat), holding mem_rsp_ready_o low meanwhile;
+// the line is filled at the edge that writes pseudo-beat 15.
 //
 // FIFO: FIFO_DEPTH entries of per-slot (half, set, way, addr[5:0]) (a non-leader carries
 // its leader's way), the active and leader masks, the weights, gamma and the ALU tag
@@ -51,8 +56,9 @@
 //
 // Parameter constraints (checked at elaboration below): WAYS a power of two >= 2,
 // FIFO_DEPTH a power of two >= 2, POLICY in {0, 1, 2}, SET_BITS >= 1,
-// ADDR_BITS >= SET_BITS + 7 (a tag of at least one bit), TEXEL_BITS, WEIGHT_BITS,
-// LOD_INT_BITS, LOD_FRAC_BITS, TAG_BITS >= 1.
+// ADDR_BITS >= SET_BITS + 7 (a tag of at least one bit), TEXEL_BITS = 8 (a 16-byte beat
+// is four RGBT8 texels or 16 TC1 bytes), WEIGHT_BITS, LOD_INT_BITS, LOD_FRAC_BITS,
+// TAG_BITS >= 1.
 module tex_cache #(
   parameter ADDR_BITS     = 32,
   parameter WEIGHT_BITS   = 8,
@@ -89,7 +95,9 @@ module tex_cache #(
   input  wire                                          mem_rsp_valid_i,
   input  wire [SET_BITS+$clog2(WAYS):0]                mem_rsp_id_i,
   input  wire                                          mem_rsp_last_i,
+  input  wire                                          mem_rsp_tc1_i,
   input  wire [16*TEXEL_BITS-1:0]                      mem_rsp_data_i,
+  output wire                                          mem_rsp_ready_o,
   // FIFO head (slot k's field at [k*width +: width]).
   output wire                                          head_valid_o,
   output wire                                          head_ready_o,
@@ -153,7 +161,7 @@ module tex_cache #(
   generate
     if (WAYS < 2 || (WAYS & (WAYS - 1)) != 0 || FIFO_DEPTH < 2 ||
         (FIFO_DEPTH & (FIFO_DEPTH - 1)) != 0 || POLICY < 0 || POLICY > 2 || SB < 1 ||
-        AW < SB + 7 || T < 1 || W < 1 || L < 1 || LOD_INT_BITS < 1 || TAG_BITS < 1)
+        AW < SB + 7 || T != 8 || W < 1 || L < 1 || LOD_INT_BITS < 1 || TAG_BITS < 1)
     begin : g_param_error
       tex_cache_illegal_parameters_see_header_constraints u_param_error ();
     end
@@ -684,16 +692,101 @@ module tex_cache #(
   assign head_tag_o     = head[E_TAG +: ATB];
 
   // ---------------------------------------------------------------------------------
-  // Fills: beat counter.
+  // Fills: beat counter and the TC1 decoder.
   // ---------------------------------------------------------------------------------
-  reg  [3:0] beat_q;
-  wire       fill_last;
-  assign fill_last = mem_rsp_valid_i && mem_rsp_last_i;
+  reg  [3:0]     beat_q;
+  reg  [3:0]     dec_cnt_q;     // pseudo-beats left to write from dec_buf_q (0..8)
+  reg  [3:0]     dec_pb_q;      // the next pseudo-beat (0..15)
+  reg  [127:0]   dec_buf_q;     // the TC1 beat: block bx at [64*bx +: 64]
+  reg  [IDB-1:0] dec_id_q;
+  wire           rsp_ready;
+  wire           rsp_take;
+  wire           dec_busy;
+  wire           plain_take;
+  wire           tc1_take;
+  wire           fill_last;
+  wire [IDB-1:0] fill_id;
+  wire           fill_wr;       // a plain beat or a pseudo-beat is written this cycle
+  wire [3:0]     fill_beat;     // which (pseudo-)beat of the line
+  wire [16*T-1:0] fill_data;    // its four texels, texel i at [4T*i +: 4T]
+
+  assign rsp_ready       = (dec_cnt_q == 4'd0);
+  assign dec_busy        = !rsp_ready;
+  assign rsp_take        = mem_rsp_valid_i && rsp_ready;
+  assign plain_take      = rsp_take && !mem_rsp_tc1_i;
+  assign tc1_take        = rsp_take && mem_rsp_tc1_i;
+  assign mem_rsp_ready_o = rsp_ready;
+  assign fill_last = (plain_take && mem_rsp_last_i) || (dec_busy && dec_pb_q == 4'd15);
+  assign fill_id   = dec_busy ? dec_id_q : mem_rsp_id_i;
+  assign fill_wr   = plain_take || dec_busy;
+  assign fill_beat = dec_busy ? dec_pb_q : beat_q;
 
   always @(posedge clk_i or negedge rst_ni) begin
-    if (!rst_ni)              beat_q <= 4'd0;
-    else if (mem_rsp_valid_i) beat_q <= mem_rsp_last_i ? 4'd0 : beat_q + 4'd1;
+    if (!rst_ni) begin
+      beat_q    <= 4'd0;
+      dec_cnt_q <= 4'd0;
+      dec_pb_q  <= 4'd0;
+      dec_buf_q <= 128'd0;
+      dec_id_q  <= {IDB{1'b0}};
+    end else begin
+      if (rsp_take) beat_q <= mem_rsp_last_i ? 4'd0 : beat_q + 4'd1;
+      if (tc1_take) begin
+        dec_buf_q <= mem_rsp_data_i;
+        dec_cnt_q <= 4'd8;
+        dec_pb_q  <= {beat_q[0], 3'b000};
+        dec_id_q  <= mem_rsp_id_i;
+      end else if (dec_busy) begin
+        dec_cnt_q <= dec_cnt_q - 4'd1;
+        dec_pb_q  <= dec_pb_q + 4'd1;
+      end
+    end
   end
+
+  // Pseudo-beat pb = offsets 4pb .. 4pb+3: row ty = pb >> 1 of block bx = pb[0], its row
+  // y = pb[2:1] inside the block, texels x = 0..3. One palette per cycle.
+  wire [63:0]  dec_blk;
+  wire [15:0]  dec_c0;
+  wire [15:0]  dec_c1;
+  wire [31:0]  dec_idx;
+  wire [1:0]   dec_y;
+  wire [23:0]  pal_a;           // {B, G, R} of c0, expanded 565 -> 888
+  wire [23:0]  pal_b;
+  wire [16*T-1:0] dec_texels;
+
+  assign dec_blk = dec_pb_q[0] ? dec_buf_q[127:64] : dec_buf_q[63:0];
+  assign dec_c0  = dec_blk[15:0];
+  assign dec_c1  = dec_blk[31:16];
+  assign dec_idx = dec_blk[63:32];
+  assign dec_y   = dec_pb_q[2:1];
+  assign pal_a = {dec_c0[4:0], dec_c0[4:2], dec_c0[10:5], dec_c0[10:9], dec_c0[15:11], dec_c0[15:13]};
+  assign pal_b = {dec_c1[4:0], dec_c1[4:2], dec_c1[10:5], dec_c1[10:9], dec_c1[15:11], dec_c1[15:13]};
+
+  genvar di, dc;
+  generate
+    for (di = 0; di < 4; di = di + 1) begin : g_dec
+      wire [1:0]  sel;
+      wire [23:0] rgb;
+      assign sel = dec_idx[2*(4*dec_y + di) +: 2];
+      for (dc = 0; dc < 3; dc = dc + 1) begin : g_ch
+        wire [10:0] a;
+        wire [10:0] b;
+        wire [10:0] m2;          // (5a + 3b + 4) >> 3 before the shift
+        wire [10:0] m3;          // (3a + 5b + 4) >> 3 before the shift
+        assign a  = {3'b000, pal_a[8*dc +: 8]};
+        assign b  = {3'b000, pal_b[8*dc +: 8]};
+        assign m2 = 11'd5 * a + 11'd3 * b + 11'd4;
+        assign m3 = 11'd3 * a + 11'd5 * b + 11'd4;
+        wire unused_round;       // the three bits the >> 3 drops
+        assign unused_round = ^{m2[2:0], m3[2:0]};
+        assign rgb[8*dc +: 8] = (sel == 2'd0) ? a[7:0] :
+                                (sel == 2'd1) ? b[7:0] :
+                                (sel == 2'd2) ? m2[10:3] : m3[10:3];
+      end
+      assign dec_texels[4*T*di +: 4*T] = {8'hff, rgb};
+    end
+  endgenerate
+
+  assign fill_data = dec_busy ? dec_texels : mem_rsp_data_i;
 
   // ---------------------------------------------------------------------------------
   // Cache state next values: allocation (victim takes m's tag, valid, not filled), last
@@ -706,7 +799,7 @@ module tex_cache #(
     filled_d    = filled_q;
     for (e = 0; e < NE; e = e + 1) begin
       // A line being filled has refs != 0, so it is never the victim in the same cycle.
-      if (fill_last && mem_rsp_id_i == e[IDB-1:0]) filled_d[e] = 1'b1;
+      if (fill_last && fill_id == e[IDB-1:0]) filled_d[e] = 1'b1;
       if (alloc && vic_id == e[IDB-1:0]) begin
         tag_d[e*TGW +: TGW] = ctag_m;
         tag_valid_d[e]      = 1'b1;
@@ -748,8 +841,8 @@ module tex_cache #(
   end
 
   // ---------------------------------------------------------------------------------
-  // Data banks: bank (h, b), index h*4 + b. Beat texel i goes to bank {i[1]^beat_q[1],
-  // i[0]}, so bank b takes texel b (beat_q[1] = 0) or b ^ 2 (beat_q[1] = 1).
+  // Data banks: bank (h, b), index h*4 + b. Texel i of (pseudo-)beat j goes to bank
+  // {i[1]^j[1], i[0]}, so bank b takes texel b (j[1] = 0) or b ^ 2 (j[1] = 1).
   // ---------------------------------------------------------------------------------
   generate
     for (bi = 0; bi < 8; bi = bi + 1) begin : g_bank
@@ -762,10 +855,10 @@ module tex_cache #(
       wire [4*T-1:0] wr_data;
       wire [BAB-1:0] rd_addr;
 
-      assign wr_en   = mem_rsp_valid_i && (mem_rsp_id_i[IDB-1] == H[0]);
-      assign wr_addr = {mem_rsp_id_i[IDB-2:0], beat_q};
-      assign wr_data = beat_q[1] ? mem_rsp_data_i[(B ^ 2)*4*T +: 4*T]
-                                 : mem_rsp_data_i[B*4*T +: 4*T];
+      assign wr_en   = fill_wr && (fill_id[IDB-1] == H[0]);
+      assign wr_addr = {fill_id[IDB-2:0], fill_beat};
+      assign wr_data = fill_beat[1] ? fill_data[(B ^ 2)*4*T +: 4*T]
+                                    : fill_data[B*4*T +: 4*T];
       assign rd_addr = rd_addr_i[bi*BAB +: BAB];
 
       always @(posedge clk_i) begin

@@ -51,7 +51,9 @@ module tex_pipe #(
   input  wire                              mem_rsp_valid_i,
   input  wire [SET_BITS+$clog2(WAYS):0]    mem_rsp_id_i,
   input  wire                              mem_rsp_last_i,
-  input  wire [16*TEXEL_BITS-1:0]          mem_rsp_data_i
+  input  wire                              mem_rsp_tc1_i,
+  input  wire [16*TEXEL_BITS-1:0]          mem_rsp_data_i,
+  output wire                              mem_rsp_ready_o
 );
 
   localparam AW  = ADDR_BITS;
@@ -191,7 +193,9 @@ module tex_pipe #(
     .mem_rsp_valid_i (mem_rsp_valid_i),
     .mem_rsp_id_i    (mem_rsp_id_i),
     .mem_rsp_last_i  (mem_rsp_last_i),
+    .mem_rsp_tc1_i   (mem_rsp_tc1_i),
     .mem_rsp_data_i  (mem_rsp_data_i),
+    .mem_rsp_ready_o (mem_rsp_ready_o),
     .head_valid_o    (head_valid),
     .head_ready_o    (head_ready),
     .head_id_o       (head_id),

@@ -7,9 +7,10 @@
 // Files: one packed hex word per line, cycle 0 first.
 //   stimulus word, LSB first: cfg_valid_i, cfg_addr_i, cfg_data_i, in_valid_i, x_i, y_i,
 //                             plane_i, tag_i, out_ready_i, mem_req_ready_i,
-//                             mem_rsp_valid_i, mem_rsp_id_i, mem_rsp_last_i, mem_rsp_data_i
+//                             mem_rsp_valid_i, mem_rsp_id_i, mem_rsp_last_i, mem_rsp_tc1_i,
+//                             mem_rsp_data_i
 //   expected word, LSB first: in_ready_o, out_valid_o, out_rgbt_o, out_id_o,
-//                             mem_req_valid_o, mem_req_line_o, mem_req_id_o
+//                             mem_req_valid_o, mem_req_line_o, mem_req_id_o, mem_rsp_ready_o
 // Plusargs, timing and the pass/fail protocol: rtl/tb/tb_vectors.svh (as every unit's
 // testbench). The parameters must be those of vectors/pipe/manifest.json.
 module tb_tex_pipe;
@@ -55,7 +56,8 @@ module tb_tex_pipe;
   localparam I_MRSP_VAL  = I_MREQ_RDY + 1;
   localparam I_MRSP_ID   = I_MRSP_VAL + 1;
   localparam I_MRSP_LAST = I_MRSP_ID + IDW;
-  localparam I_MRSP_DATA = I_MRSP_LAST + 1;
+  localparam I_MRSP_TC1  = I_MRSP_LAST + 1;
+  localparam I_MRSP_DATA = I_MRSP_TC1 + 1;
   localparam IN_W        = I_MRSP_DATA + 16*T;
 
   // Expected field offsets.
@@ -66,7 +68,8 @@ module tb_tex_pipe;
   localparam O_MREQ_VAL = O_ID + TAG_BITS;
   localparam O_MREQ_LN  = O_MREQ_VAL + 1;
   localparam O_MREQ_ID  = O_MREQ_LN + LNW;
-  localparam OUT_W      = O_MREQ_ID + IDW;
+  localparam O_MRSP_RDY = O_MREQ_ID + IDW;
+  localparam OUT_W      = O_MRSP_RDY + 1;
 
   reg              clk;
   reg              rst_n;
@@ -80,6 +83,7 @@ module tb_tex_pipe;
   wire                mreq_valid;
   wire [LNW-1:0]      mreq_line;
   wire [IDW-1:0]      mreq_id;
+  wire                mrsp_ready;
   wire [OUT_W-1:0]    got;
 
   tex_pipe #(
@@ -112,10 +116,12 @@ module tb_tex_pipe;
     .mem_rsp_valid_i(stim[I_MRSP_VAL]),
     .mem_rsp_id_i   (stim[I_MRSP_ID +: IDW]),
     .mem_rsp_last_i (stim[I_MRSP_LAST]),
-    .mem_rsp_data_i (stim[I_MRSP_DATA +: 16*T])
+    .mem_rsp_tc1_i  (stim[I_MRSP_TC1]),
+    .mem_rsp_data_i (stim[I_MRSP_DATA +: 16*T]),
+    .mem_rsp_ready_o(mrsp_ready)
   );
 
-  assign got = {mreq_id, mreq_line, mreq_valid, id, rgbt, out_valid, in_ready};
+  assign got = {mrsp_ready, mreq_id, mreq_line, mreq_valid, id, rgbt, out_valid, in_ready};
 
   // Optional waveform: +vcd=<path> dumps the DUT.
   string vcd_path;
@@ -145,6 +151,7 @@ module tb_tex_pipe;
       check_field(i, "mem_req_valid_o", field(expv, O_MREQ_VAL, 1),    field(got, O_MREQ_VAL, 1));
       check_field(i, "mem_req_line_o",  field(expv, O_MREQ_LN, LNW),   field(got, O_MREQ_LN, LNW));
       check_field(i, "mem_req_id_o",    field(expv, O_MREQ_ID, IDW),   field(got, O_MREQ_ID, IDW));
+      check_field(i, "mem_rsp_ready_o", field(expv, O_MRSP_RDY, 1),    field(got, O_MRSP_RDY, 1));
       if (bad != 0) failed = failed + 1;
       else          passed = passed + 1;
     end

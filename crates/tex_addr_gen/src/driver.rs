@@ -232,8 +232,12 @@ pub fn plane_state(
 #[derive(Clone, Debug)]
 pub struct ProgrammedScene {
     pub planes: Vec<DriverPlane>,
-    /// Texel memory, indexed by texel address.
+    /// Texel memory, indexed by texel address. Lines of compressed textures hold their
+    /// decoded texels (what a fill decompresses), so the functional pipeline sees exactly
+    /// what the cache does.
     pub memory: Vec<Rgbt>,
+    /// The TC1 bytes of every compressed line, by line address (texel address >> 6).
+    pub tc1: std::collections::BTreeMap<u64, [u8; tex_texture::tc1::LINE_BYTES]>,
 }
 
 /// Lays out the scene's textures (in name order, each at a 64-texel-aligned base) and
@@ -248,7 +252,8 @@ pub fn program_scene(cfg: &AddrConfig, scene: &LoadedScene, layout: Layout) -> R
     }
     let mut bases = Vec::with_capacity(scene.pyramids.len());
     let mut memory: Vec<Rgbt> = Vec::new();
-    for pyr in &scene.pyramids {
+    let mut tc1 = std::collections::BTreeMap::new();
+    for (ti, pyr) in scene.pyramids.iter().enumerate() {
         let base = memory.len() as u64;
         let t = pyr.base();
         let (lw, lh) = (t.width.trailing_zeros(), t.height.trailing_zeros());
@@ -269,6 +274,19 @@ pub fn program_scene(cfg: &AddrConfig, scene: &LoadedScene, layout: Layout) -> R
         bases.push(base);
         let pad = memory.len().next_multiple_of(64);
         memory.resize(pad, [0; 4]);
+        if scene.scene.compressed.contains(&scene.texture_names[ti]) {
+            if layout != Layout::Tiled {
+                return Err(DriverError("compressed textures need the tiled layout (a line is one 8x8 tile)".into()));
+            }
+            for line in base / 64..memory.len() as u64 / 64 {
+                let at = (line * 64) as usize;
+                let bytes = tex_texture::tc1::encode_line(&memory[at..at + 64]);
+                for o in 0..64 {
+                    memory[at + o] = tex_texture::tc1::decode_line_texel(&bytes, o);
+                }
+                tc1.insert(line, bytes);
+            }
+        }
     }
     let mut planes = Vec::with_capacity(scene.scene.planes.len());
     for (k, spec) in scene.scene.planes.iter().enumerate() {
@@ -284,7 +302,7 @@ pub fn program_scene(cfg: &AddrConfig, scene: &LoadedScene, layout: Layout) -> R
             .map_err(|e| DriverError(format!("planes[{k}]: {e}")))?;
         planes.push(dp);
     }
-    Ok(ProgrammedScene { planes, memory })
+    Ok(ProgrammedScene { planes, memory, tc1 })
 }
 
 /// A plane in viewer coordinates with no texture name (the texture is bound separately).

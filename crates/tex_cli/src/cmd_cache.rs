@@ -9,9 +9,15 @@ use tex_cache::{fragment_lines, fragment_reads, lru_misses, write_din, StackDist
 use tex_func::pipeline::{render, PipeConfig};
 use tex_scene::Scene;
 
-pub fn cache(scene_path: &Path, din: Option<&Path>, compare: bool, tile: u32) -> Result<()> {
+pub fn cache(scene_path: &Path, din: Option<&Path>, compare: bool, tile: u32, layout: &str) -> Result<()> {
+    let layout = match layout {
+        "tiled" => tex_addr_gen::Layout::Tiled,
+        "linear" => tex_addr_gen::Layout::Linear,
+        o => anyhow::bail!("--layout {o}: expected tiled or linear"),
+    };
     let scene = Scene::load(scene_path)?;
-    let mut pipe = render(&scene, &PipeConfig::default()).map_err(|e| anyhow!("{}: {e}", scene_path.display()))?;
+    let cfg = PipeConfig { layout, ..Default::default() };
+    let mut pipe = render(&scene, &cfg).map_err(|e| anyhow!("{}: {e}", scene_path.display()))?;
     if tile > 1 {
         let order = tex_func::pipeline::tile_order(&pipe.fragments, tile);
         pipe.addr = order.iter().map(|&k| pipe.addr[k]).collect();
@@ -40,7 +46,11 @@ pub fn cache(scene_path: &Path, din: Option<&Path>, compare: bool, tile: u32) ->
         sd.cold
     );
     let order = if tile > 1 { format!("{tile}x{tile} screen tiles") } else { "raster order".to_string() };
-    println!("fully associative LRU, {line_bytes}-byte lines (one 8x8 texel tile), fragments in {order}:");
+    let what = match layout {
+        tex_addr_gen::Layout::Tiled => "one 8x8 texel tile",
+        tex_addr_gen::Layout::Linear => "64 texels of a row, linear layout",
+    };
+    println!("fully associative LRU, {line_bytes}-byte lines ({what}), fragments in {order}:");
     println!(
         "{:>8} {:>7} {:>12} {:>10} {:>14} {:>12}",
         "size", "lines", "misses", "hit_rate", "fill_B/frag", "vs_uncached"

@@ -194,7 +194,6 @@ pub fn run(scene: &Path, out_dir: &Path, opt: &RunOptions) -> Result<()> {
 /// The pipeline's cycle model on the same fragments; its colours must equal the
 /// functional pipeline's (they are the same arithmetic), which is checked here.
 fn cycle_model(pipe: &tex_func::pipeline::PipeImage, cfg: tex_pipe::PipeConfig, tile: u32) -> Result<CycleReport> {
-    let planes: Vec<tex_addr_gen::PlaneState> = pipe.programmed.planes.iter().map(|p| p.state.clone()).collect();
     let order = tex_func::pipeline::tile_order(&pipe.fragments, tile);
     let frags: Vec<tex_addr_gen::unit::Fragment> = order
         .iter()
@@ -208,8 +207,7 @@ fn cycle_model(pipe: &tex_func::pipeline::PipeImage, cfg: tex_pipe::PipeConfig, 
     if frags.len() < 1_000_000 {
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
-    let (rgbt, st) = tex_pipe::run(cfg, &planes, &pipe.programmed.memory, &frags, |n| bar.set_position(n))
-        .map_err(|e| anyhow!(e))?;
+    let (rgbt, st) = tex_pipe::run(cfg, &pipe.programmed, &frags, |n| bar.set_position(n)).map_err(|e| anyhow!(e))?;
     bar.finish_and_clear();
     if let Some(k) = (0..rgbt.len()).find(|&k| rgbt[k] != pipe.rgbt[order[k]]) {
         let f = &pipe.fragments[order[k]];

@@ -45,23 +45,21 @@ pub fn sweep(scene: &Path, tile: u32, sizes: &str, ways: &str, policies: &str, l
     }
     let s = tex_scene::Scene::load(scene)?;
     let pipe = tex_func::pipeline::render(&s, &Default::default()).map_err(|e| anyhow!("{}: {e}", scene.display()))?;
-    let planes: Vec<tex_addr_gen::PlaneState> = pipe.programmed.planes.iter().map(|p| p.state.clone()).collect();
     let frags: Vec<tex_addr_gen::unit::Fragment> = tex_func::pipeline::tile_order(&pipe.fragments, tile)
         .into_iter()
         .map(|k| &pipe.fragments[k])
         .map(|f| tex_addr_gen::unit::Fragment { x: f.x, y: f.y, plane: f.plane as u32, tag: 0 })
         .collect();
-    let mem = &pipe.programmed.memory;
     let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).min(grid.len());
     let results: Vec<Result<tex_pipe::PipeStats, String>> = std::thread::scope(|sc| {
         let hs: Vec<_> = (0..threads)
             .map(|t| {
-                let (grid, planes, frags) = (&grid, &planes, &frags);
+                let (grid, programmed, frags) = (&grid, &pipe.programmed, &frags);
                 sc.spawn(move || {
                     grid.iter()
                         .enumerate()
                         .filter(|(i, _)| i % threads == t)
-                        .map(|(i, c)| (i, tex_pipe::run(*c, planes, mem, frags, |_| {}).map(|r| r.1)))
+                        .map(|(i, c)| (i, tex_pipe::run(*c, programmed, frags, |_| {}).map(|r| r.1)))
                         .collect::<Vec<_>>()
                 })
             })

@@ -9,13 +9,16 @@ use std::path::{Path, PathBuf};
 
 /// Default scene list: the bundled scenes.
 pub fn bundled_scenes(root: &Path) -> Result<Vec<PathBuf>> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(root.join("scenes/hard"))
-        .map_err(|e| anyhow!("scenes/hard: {e}"))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "json"))
-        .collect();
-    v.sort();
-    v.insert(0, root.join("scenes/default.json"));
+    let mut v: Vec<PathBuf> = Vec::new();
+    for d in ["scenes", "scenes/hard"] {
+        let rd = std::fs::read_dir(root.join(d)).map_err(|e| anyhow!("{d}: {e}"))?;
+        let mut here: Vec<PathBuf> = rd
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "json"))
+            .collect();
+        here.sort();
+        v.extend(here);
+    }
     Ok(v)
 }
 
@@ -40,13 +43,12 @@ pub fn targets(scenes: &[PathBuf], tile: u32) -> Result<()> {
         let s = tex_scene::Scene::load(path)?;
         let pipe =
             tex_func::pipeline::render(&s, &Default::default()).map_err(|e| anyhow!("{}: {e}", path.display()))?;
-        let planes: Vec<tex_addr_gen::PlaneState> = pipe.programmed.planes.iter().map(|p| p.state.clone()).collect();
         let frags: Vec<tex_addr_gen::unit::Fragment> = tex_func::pipeline::tile_order(&pipe.fragments, tile)
             .into_iter()
             .map(|k| &pipe.fragments[k])
             .map(|f| tex_addr_gen::unit::Fragment { x: f.x, y: f.y, plane: f.plane as u32, tag: 0 })
             .collect();
-        let run = |c| tex_pipe::run(c, &planes, &pipe.programmed.memory, &frags, |_| {}).map_err(|e| anyhow!(e));
+        let run = |c| tex_pipe::run(c, &pipe.programmed, &frags, |_| {}).map_err(|e| anyhow!(e));
         let (_, a) = run(cfg)?;
         let (_, b) = run(fast)?;
         let fpc = |s: &tex_pipe::PipeStats| s.fragments as f64 / s.cycles as f64;

@@ -190,6 +190,10 @@ enum Cmd {
         /// Rasterise in screen tiles of this many pixels a side (1: raster order).
         #[arg(long, default_value_t = 1)]
         tile: u32,
+        /// Texture layout in memory: tiled (8x8 tiles, a line is one tile) or linear (a
+        /// line is 64 consecutive texels of a row).
+        #[arg(long, default_value = "tiled")]
+        layout: String,
     },
     /// Speed (cell count) against error: divider and log2 precision, exact vs Z^2 LOD,
     /// eq. 7 vs eq. 5.
@@ -218,6 +222,12 @@ enum Cmd {
 }
 
 fn main() {
+    // A closed stdout (`tmu ... | head`) ends the program quietly, as for any Unix tool,
+    // instead of a panic on the next print: restore the default SIGPIPE action.
+    // SAFETY: called first in main, before any thread exists; SIG_DFL is a valid action.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let r = match cli.cmd {
         Cmd::Run { scene, out, tile, config, vcd, vcd_from, vcd_cycles } => {
@@ -242,7 +252,9 @@ fn main() {
             cmd_sweep::sweep(&scene, tile, &sizes, &ways, &policies, latency)
         }
         Cmd::Bench { scene, cycles, repeats } => cmd_bench::bench(&scene, cycles, repeats),
-        Cmd::Cache { scene, din, compare, tile } => cmd_cache::cache(&scene, din.as_deref(), compare, tile),
+        Cmd::Cache { scene, din, compare, tile, layout } => {
+            cmd_cache::cache(&scene, din.as_deref(), compare, tile, &layout)
+        }
         Cmd::Tradeoffs { scene, no_cells } => cmd_tradeoffs::tradeoffs(&scene, !no_cells),
         Cmd::RtlTables { out, check } => cmd_units::rtl_tables(&out, check),
         Cmd::Error { samples, seed } => cmd_units::error(samples, seed),

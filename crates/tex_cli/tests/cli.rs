@@ -297,4 +297,5 @@ fn sweep_runs_a_grid_and_rejects_bad_lists() {
     fails_with(&tmu(&["sweep", "scenes/hard/grazing_89_9.json", "--ways", "two"]), &["--ways"]);
     fails_with(&tmu(&["sweep", "scenes/hard/grazing_89_9.json", "--policies", "random"]), &["--policies"]);
     fails_with(&tmu(&["sweep", "scenes/hard/grazing_89_9.json", "--ways", "3"]), &["no valid configuration"]);
+    fails_with(&tmu(&["cache", "scenes/hard/grazing_89_9.json", "--layout", "morton"]), &["--layout"]);
 }

@@ -3,8 +3,8 @@
 //! harness's memory model answers the memory port of both. Traffic: random planes and
 //! fragments with random gaps, output backpressure and jittered memory latency, at three
 //! cache geometries (one per replacement policy); and every bundled scene's whole fragment
-//! stream, at the default configuration with fixed latency and with jitter and
-//! backpressure. Fails (never skips) when Verilator is missing. JUnit XML in
+//! stream (the TC1-compressed one included), at the default configuration with fixed
+//! latency and with jitter and backpressure. Fails (never skips) when Verilator is missing. JUnit XML in
 //! target/junit/cosim-pipe.xml.
 
 use std::time::Instant;
@@ -91,14 +91,18 @@ fn pipe_matches_its_rtl_on_random_traffic_at_three_geometries() {
 #[test]
 fn pipe_matches_its_rtl_on_every_bundled_scene() {
     let root = tex_cosim::repo_root();
-    let mut scenes: Vec<String> = std::fs::read_dir(root.join("scenes/hard"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "json"))
-        .map(|p| format!("scenes/hard/{}", p.file_name().unwrap().to_string_lossy()))
+    let mut scenes: Vec<String> = ["scenes", "scenes/hard"]
+        .iter()
+        .flat_map(|d| {
+            std::fs::read_dir(root.join(d))
+                .unwrap()
+                .map(|e| e.unwrap().path())
+                .filter(|p| p.extension().is_some_and(|x| x == "json"))
+                .map(move |p| format!("{d}/{}", p.file_name().unwrap().to_string_lossy()))
+        })
         .collect();
     scenes.sort();
-    scenes.push("scenes/default.json".into());
+    assert!(scenes.iter().any(|p| p == "scenes/default_tc1.json"));
     assert!(scenes.len() > 10);
     let mut cases = Vec::new();
     let mut failures = Vec::new();

@@ -229,6 +229,8 @@ pub struct PipeOut {
     pub mem_req_valid: bool,
     pub mem_req_line: u64,
     pub mem_req_id: u32,
+    /// The cache takes the memory's beat this cycle (low while it decodes a TC1 beat).
+    pub mem_rsp_ready: bool,
 }
 
 /// Everything decided combinationally in a cycle, from registers and inputs.
@@ -262,6 +264,12 @@ pub struct PipeUnit {
     tag_stage: Option<TagStage>,
     fifo: VecDeque<FifoEntry>,
     beat: u64,
+    /// TC1 decoder (section 13.8): pseudo-beats left to write from `dec_buf`, the next
+    /// pseudo-beat, the beat's 16 bytes and the entry they fill.
+    dec_cnt: u32,
+    dec_pb: u32,
+    dec_buf: [u8; 16],
+    dec_id: usize,
     /// Bank output registers, `[half][bank]`.
     bank_q: [[Rgbt; 4]; 2],
     fetch: Fetch,
@@ -286,6 +294,10 @@ impl PipeUnit {
             tag_stage: None,
             fifo: VecDeque::with_capacity(cfg.fifo_depth),
             beat: 0,
+            dec_cnt: 0,
+            dec_pb: 0,
+            dec_buf: [0; 16],
+            dec_id: 0,
             bank_q: [[[0; 4]; 4]; 2],
             fetch: Fetch::default(),
             tri: TrilinearUnit::new(cfg.alu()),
@@ -494,6 +506,7 @@ impl PipeUnit {
             mem_req_valid: req_valid,
             mem_req_line,
             mem_req_id,
+            mem_rsp_ready: self.dec_cnt == 0,
         };
         Comb { out, c_in, t_in, ag_in, hit, miss, victim, alloc, done, push, depart, fetch_free, head_ready }
     }
@@ -592,7 +605,6 @@ impl PipeUnit {
                             Some(d) if d >= self.cfg.cache.lines() => self.stats.capacity += 1,
                             Some(_) => self.stats.conflict += 1,
                         }
-                        self.stats.bytes_filled += tex_cache::assoc::CacheConfig::line_bytes();
                         w
                     }
                     _ => continue,
@@ -642,19 +654,44 @@ impl PipeUnit {
         }
         self.ag.tick(&c.ag_in);
 
-        // Fills.
-        let m = &i.mem;
-        if m.rsp_valid {
-            let e = &mut self.entries[m.rsp_id as usize % (2 * self.cfg.cache.sets() * ways)];
-            for (k, t) in m.rsp_data.iter().enumerate() {
-                e.data[(self.beat * 4) as usize + k] = *t;
+        // Fills: a plain beat writes its four texels; a TC1 beat is held in the decoder,
+        // which writes one pseudo-beat of four decoded texels per cycle (section 13.8).
+        let n_entries = 2 * self.cfg.cache.sets() * ways;
+        if self.dec_cnt > 0 {
+            let pb = self.dec_pb as usize;
+            let e = &mut self.entries[self.dec_id];
+            for i in 0..4 {
+                let o = 4 * pb + i;
+                let blk = &self.dec_buf[8 * (pb & 1)..8 * (pb & 1) + 8];
+                e.data[o] = tex_texture::tc1::decode_texel(blk, i, (pb >> 1) & 3);
             }
-            if m.rsp_last {
+            if pb == 15 {
                 e.filled = true;
-                self.beat = 0;
-            } else {
-                self.beat = (self.beat + 1) % BEATS;
             }
+            self.dec_pb += 1;
+            self.dec_cnt -= 1;
+        }
+        let m = &i.mem;
+        if m.rsp_valid && c.out.mem_rsp_ready {
+            self.stats.bytes_filled += mem::BEAT_BYTES;
+            let id = m.rsp_id as usize % n_entries;
+            if m.rsp_tc1 {
+                for (k, t) in m.rsp_data.iter().enumerate() {
+                    self.dec_buf[4 * k..4 * k + 4].copy_from_slice(t);
+                }
+                self.dec_cnt = 8;
+                self.dec_pb = 8 * (self.beat as u32 & 1);
+                self.dec_id = id;
+            } else {
+                let e = &mut self.entries[id];
+                for (k, t) in m.rsp_data.iter().enumerate() {
+                    e.data[(self.beat * 4) as usize + k] = *t;
+                }
+                if m.rsp_last {
+                    e.filled = true;
+                }
+            }
+            self.beat = if m.rsp_last { 0 } else { (self.beat + 1) % BEATS };
         }
     }
 
@@ -672,11 +709,11 @@ impl PipeUnit {
 /// the counters.
 pub fn run(
     cfg: PipeConfig,
-    planes: &[PlaneState],
-    memory: &[Rgbt],
+    scene: &tex_addr_gen::driver::ProgrammedScene,
     frags: &[Fragment],
     mut progress: impl FnMut(u64),
 ) -> Result<(Vec<[u32; 4]>, PipeStats), String> {
+    let planes: Vec<PlaneState> = scene.planes.iter().map(|p| p.state.clone()).collect();
     if planes.iter().any(|p| p.layout != Layout::Tiled) {
         return Err("the cycle model's cache banks need the tiled texture layout".into());
     }
@@ -684,7 +721,8 @@ pub fn run(
     for (k, pl) in planes.iter().enumerate() {
         p.load_plane(k, pl);
     }
-    let mut mem = Memory::new(cfg.mem, std::sync::Arc::from(memory));
+    let mut mem =
+        Memory::new(cfg.mem, std::sync::Arc::from(scene.memory.as_slice()), std::sync::Arc::new(scene.tc1.clone()));
     let mut out = vec![[0u32; 4]; frags.len()];
     let mut got = 0usize;
     let mut next = 0usize;
@@ -703,7 +741,7 @@ pub fn run(
         if o.in_ready && offer.is_some() {
             next += 1;
         }
-        mem.tick(o.mem_req_valid.then_some((o.mem_req_line, o.mem_req_id)));
+        mem.tick(o.mem_req_valid.then_some((o.mem_req_line, o.mem_req_id)), o.mem_rsp_ready);
         if o.out_valid {
             // Outputs come in order: the id is the fragment's index modulo 2^TAG_BITS.
             debug_assert_eq!(o.out_id as u64, got as u64 & mask);

@@ -1,10 +1,11 @@
 //! The memory model (docs/ARCHITECTURE.md section 13.2): a queue of line requests, a
 //! latency (optionally jittered per request, still in order), and one return bus of 16
-//! bytes (four texels) per cycle. In co-simulation the harness runs this model and drives
+//! bytes (four texels) per cycle that the cache may hold (`mem_rsp_ready_o`). A line of a
+//! compressed texture returns as its two TC1 beats (section 13.8), flagged. In co-simulation the harness runs this model and drives
 //! the same memory inputs into the cycle model and the RTL, so both see identical timing.
 
 use serde::{Deserialize, Serialize};
-use std::collections::VecDeque;
+use std::collections::{BTreeMap, VecDeque};
 use std::sync::Arc;
 use tex_sim::SplitMix64;
 use tex_texture::Rgbt;
@@ -14,6 +15,11 @@ pub const BEAT_TEXELS: u64 = 4;
 pub const BEAT_BYTES: u64 = BEAT_TEXELS * tex_cache::TEXEL_BYTES;
 /// Beats per line.
 pub const BEATS: u64 = tex_cache::LINE_TEXELS / BEAT_TEXELS;
+/// Beats per TC1 line.
+pub const TC1_BEATS: u64 = (tex_texture::tc1::LINE_BYTES as u64) / BEAT_BYTES;
+
+/// TC1 bytes of the compressed lines, by line address.
+pub type Tc1Lines = BTreeMap<u64, [u8; tex_texture::tc1::LINE_BYTES]>;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -70,7 +76,10 @@ pub struct MemIn {
     pub rsp_valid: bool,
     pub rsp_id: u32,
     pub rsp_last: bool,
-    /// Four texels, texel `i` of the beat at offset `4j + i` of the line.
+    /// The beat is TC1 (bytes `16j .. 16j + 15` of the compressed line).
+    pub rsp_tc1: bool,
+    /// Four texels, texel `i` of the beat at offset `4j + i` of the line (or, for TC1,
+    /// the beat's 16 bytes in the same little-endian packing).
     pub rsp_data: [Rgbt; 4],
 }
 
@@ -78,10 +87,17 @@ pub struct MemIn {
 pub struct Memory {
     cfg: MemConfig,
     image: Arc<[Rgbt]>,
+    tc1: Arc<Tc1Lines>,
+    /// Lines beyond the image are TC1 for one in four line addresses (hashed bytes), so
+    /// random traffic exercises the decoder too.
+    random_tc1: bool,
     rng: SplitMix64,
     /// (line, id, first beat cycle) in request order.
     pending: VecDeque<(u64, u32, u64)>,
-    bus_free: u64,
+    /// Beats of the front request taken so far.
+    taken: u64,
+    /// No beat is presented before this cycle: the one after the last beat taken.
+    free_at: u64,
     now: u64,
     pub bytes: u64,
     pub requests: u64,
@@ -89,18 +105,43 @@ pub struct Memory {
 }
 
 impl Memory {
-    pub fn new(cfg: MemConfig, image: Arc<[Rgbt]>) -> Memory {
+    pub fn new(cfg: MemConfig, image: Arc<[Rgbt]>, tc1: Arc<Tc1Lines>) -> Memory {
         Memory {
             cfg,
             image,
+            tc1,
+            random_tc1: false,
             rng: SplitMix64::new(cfg.seed ^ 0x3e3),
             pending: VecDeque::new(),
-            bus_free: 0,
+            taken: 0,
+            free_at: 0,
             now: 0,
             bytes: 0,
             requests: 0,
             busy_cycles: 0,
         }
+    }
+
+    /// Makes one in four lines beyond the image TC1 (random bytes, fixed per line).
+    pub fn with_random_tc1(mut self) -> Memory {
+        self.random_tc1 = true;
+        self
+    }
+
+    fn tc1_line(&self, line: u64) -> Option<[u8; tex_texture::tc1::LINE_BYTES]> {
+        if let Some(b) = self.tc1.get(&line) {
+            return Some(*b);
+        }
+        let beyond = line * tex_cache::LINE_TEXELS >= self.image.len() as u64;
+        let mut r = SplitMix64::new(line ^ 0x7c1_0000_0000);
+        if !(self.random_tc1 && beyond && r.next_u64() & 3 == 0) {
+            return None;
+        }
+        let mut b = [0u8; tex_texture::tc1::LINE_BYTES];
+        for chunk in b.chunks_mut(8) {
+            chunk.copy_from_slice(&r.next_u64().to_le_bytes());
+        }
+        Some(b)
     }
 
     /// The cycle about to be driven (0 = first after reset).
@@ -112,14 +153,26 @@ impl Memory {
     pub fn inputs(&self) -> MemIn {
         let mut m = MemIn { req_ready: self.pending.len() < self.cfg.queue, ..Default::default() };
         if let Some(&(line, id, first)) = self.pending.front() {
-            if self.now >= first {
-                let j = self.now - first;
+            if self.now >= first && self.now >= self.free_at {
+                let j = self.taken;
                 m.rsp_valid = true;
                 m.rsp_id = id;
-                m.rsp_last = j + 1 == BEATS;
-                let base = line * tex_cache::LINE_TEXELS + j * BEAT_TEXELS;
-                for (i, t) in m.rsp_data.iter_mut().enumerate() {
-                    *t = texel_at(&self.image, base + i as u64);
+                match self.tc1_line(line) {
+                    Some(bytes) => {
+                        m.rsp_tc1 = true;
+                        m.rsp_last = j + 1 == TC1_BEATS;
+                        for (i, t) in m.rsp_data.iter_mut().enumerate() {
+                            let at = (16 * j) as usize + 4 * i;
+                            t.copy_from_slice(&bytes[at..at + 4]);
+                        }
+                    }
+                    None => {
+                        m.rsp_last = j + 1 == BEATS;
+                        let base = line * tex_cache::LINE_TEXELS + j * BEAT_TEXELS;
+                        for (i, t) in m.rsp_data.iter_mut().enumerate() {
+                            *t = texel_at(&self.image, base + i as u64);
+                        }
+                    }
                 }
             }
         }
@@ -127,21 +180,23 @@ impl Memory {
     }
 
     /// The clock edge ending the current cycle: `req` (line, id) is a request offered
-    /// this cycle; it is accepted if the memory was ready.
-    pub fn tick(&mut self, req: Option<(u64, u32)>) {
+    /// this cycle, accepted if the memory was ready; the beat presented (if any) is taken
+    /// when `rsp_ready`.
+    pub fn tick(&mut self, req: Option<(u64, u32)>, rsp_ready: bool) {
         let m = self.inputs();
-        if m.rsp_valid {
+        if m.rsp_valid && rsp_ready {
             self.busy_cycles += 1;
             self.bytes += BEAT_BYTES;
+            self.taken += 1;
+            self.free_at = self.now + 1;
             if m.rsp_last {
                 self.pending.pop_front();
+                self.taken = 0;
             }
         }
         if let (Some((line, id)), true) = (req, m.req_ready) {
             let x = if self.cfg.jitter > 0 { self.rng.below(self.cfg.jitter + 1) } else { 0 };
-            let first = (self.now + self.cfg.latency + x).max(self.bus_free);
-            self.bus_free = first + BEATS;
-            self.pending.push_back((line, id, first));
+            self.pending.push_back((line, id, self.now + self.cfg.latency + x));
             self.requests += 1;
         }
         self.now += 1;
@@ -155,9 +210,13 @@ mod tests {
     #[test]
     fn latency_bandwidth_and_order() {
         let image: Vec<Rgbt> = (0..256u32).map(|k| [k as u8, 0, 0, 1]).collect();
-        let mut m = Memory::new(MemConfig { latency: 10, queue: 2, ..Default::default() }, image.clone().into());
-        m.tick(Some((1, 7)));
-        m.tick(Some((3, 9)));
+        let mut m = Memory::new(
+            MemConfig { latency: 10, queue: 2, ..Default::default() },
+            image.clone().into(),
+            Default::default(),
+        );
+        m.tick(Some((1, 7)), true);
+        m.tick(Some((3, 9)), true);
         assert!(!m.inputs().req_ready);
         let mut seen = vec![];
         for t in 2..60 {
@@ -165,7 +224,7 @@ mod tests {
             if i.rsp_valid {
                 seen.push((t, i.rsp_id, i.rsp_last, i.rsp_data[1][0]));
             }
-            m.tick(None);
+            m.tick(None, true);
         }
         // Line 1: beats at 10..25; line 3 waits for the bus: 26..41.
         assert_eq!(seen[0], (10, 7, false, 65));
@@ -180,9 +239,13 @@ mod tests {
 
     #[test]
     fn a_request_offered_while_full_is_not_taken() {
-        let mut m = Memory::new(MemConfig { latency: 3, queue: 1, ..Default::default() }, Arc::from(vec![]));
-        m.tick(Some((0, 1)));
-        m.tick(Some((5, 2)));
+        let mut m = Memory::new(
+            MemConfig { latency: 3, queue: 1, ..Default::default() },
+            Arc::from(vec![]),
+            Default::default(),
+        );
+        m.tick(Some((0, 1)), true);
+        m.tick(Some((5, 2)), true);
         assert_eq!(m.requests, 1);
     }
 
@@ -190,14 +253,14 @@ mod tests {
     fn jitter_keeps_order_and_is_deterministic() {
         let cfg = MemConfig { latency: 5, queue: 8, jitter: 40, seed: 3 };
         let trace = |cfg| {
-            let mut m = Memory::new(cfg, Arc::from(vec![]));
+            let mut m = Memory::new(cfg, Arc::from(vec![]), Default::default());
             let mut ids = vec![];
             for t in 0..400u64 {
                 let i = m.inputs();
                 if i.rsp_valid && i.rsp_last {
                     ids.push((t, i.rsp_id));
                 }
-                m.tick((t < 6).then_some((t, t as u32)));
+                m.tick((t < 6).then_some((t, t as u32)), true);
             }
             ids
         };
@@ -205,5 +268,30 @@ mod tests {
         assert_eq!(a.iter().map(|x| x.1).collect::<Vec<_>>(), vec![0, 1, 2, 3, 4, 5]);
         assert_eq!(a, trace(cfg));
         assert_ne!(a, trace(MemConfig { seed: 4, ..cfg }));
+    }
+
+    #[test]
+    fn a_beat_waits_for_ready_and_tc1_lines_are_two_beats() {
+        let mut tc1 = Tc1Lines::new();
+        tc1.insert(4, [7u8; 32]);
+        let mut m =
+            Memory::new(MemConfig { latency: 2, queue: 4, ..Default::default() }, Arc::from(vec![]), Arc::new(tc1));
+        m.tick(Some((4, 1)), true);
+        m.tick(Some((5, 2)), true);
+        let mut seen = vec![];
+        for t in 2..40u64 {
+            let i = m.inputs();
+            // Not ready in cycles 3..6: the second TC1 beat is held.
+            let ready = !(3..7).contains(&t);
+            if i.rsp_valid && ready {
+                seen.push((t, i.rsp_id, i.rsp_tc1, i.rsp_last));
+            }
+            m.tick(None, ready);
+        }
+        assert_eq!(seen[0], (2, 1, true, false));
+        assert_eq!(seen[1], (7, 1, true, true));
+        assert_eq!(seen[2], (8, 2, false, false));
+        assert_eq!(seen.len(), 2 + 16);
+        assert_eq!(m.bytes, 32 + 256);
     }
 }

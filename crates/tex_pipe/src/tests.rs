@@ -11,11 +11,10 @@ fn default_scene() -> (tex_scene::LoadedScene, tex_func::pipeline::PipeImage) {
 #[test]
 fn cycle_pipeline_equals_the_functional_pipeline_and_meets_throughput() {
     let (_, f) = default_scene();
-    let planes: Vec<PlaneState> = f.programmed.planes.iter().map(|p| p.state.clone()).collect();
     let frags: Vec<Fragment> =
         f.fragments.iter().map(|x| Fragment { x: x.x, y: x.y, plane: x.plane as u32, tag: 0 }).collect();
     let cfg = PipeConfig::default();
-    let (rgbt, st) = run(cfg, &planes, &f.programmed.memory, &frags, |_| {}).unwrap();
+    let (rgbt, st) = run(cfg, &f.programmed, &frags, |_| {}).unwrap();
     assert_eq!(rgbt.len(), f.rgbt.len());
     for (k, (a, b)) in rgbt.iter().zip(&f.rgbt).enumerate() {
         assert_eq!(a, b, "fragment {k}");
@@ -29,9 +28,8 @@ fn cycle_pipeline_equals_the_functional_pipeline_and_meets_throughput() {
 fn all_hits_run_at_one_fragment_per_clock() {
     // One plane textured with a 1x1 texture: after the first miss every reference hits.
     let (_, f) = default_scene();
-    let planes: Vec<PlaneState> = f.programmed.planes.iter().map(|p| p.state.clone()).collect();
     let frags: Vec<Fragment> = (0..20_000u32).map(|k| Fragment { x: 300 + k % 8, y: 100, plane: 1, tag: 0 }).collect();
-    let (_, st) = run(PipeConfig::default(), &planes, &f.programmed.memory, &frags, |_| {}).unwrap();
+    let (_, st) = run(PipeConfig::default(), &f.programmed, &frags, |_| {}).unwrap();
     let misses = st.cold + st.capacity + st.conflict;
     // Fill latency and pipeline depth once, then one per clock.
     let overhead = st.cycles - st.fragments;
@@ -41,18 +39,18 @@ fn all_hits_run_at_one_fragment_per_clock() {
 #[test]
 fn every_bundled_scene_gives_the_functional_pipeline_colours() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let mut scenes: Vec<std::path::PathBuf> = std::fs::read_dir(root.join("scenes/hard"))
-        .unwrap()
+    let mut scenes: Vec<std::path::PathBuf> = ["scenes", "scenes/hard"]
+        .iter()
+        .flat_map(|d| std::fs::read_dir(root.join(d)).unwrap())
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|x| x == "json"))
         .collect();
     scenes.sort();
-    scenes.push(root.join("scenes/default.json"));
+    assert!(scenes.iter().any(|p| p.ends_with("default_tc1.json")));
     assert!(scenes.len() > 10);
     for path in scenes {
         let scene = tex_scene::Scene::load(&path).unwrap();
         let f = tex_func::pipeline::render(&scene, &Default::default()).unwrap();
-        let planes: Vec<PlaneState> = f.programmed.planes.iter().map(|p| p.state.clone()).collect();
         let frags: Vec<Fragment> =
             f.fragments.iter().map(|x| Fragment { x: x.x, y: x.y, plane: x.plane as u32, tag: 0 }).collect();
         // A small cache and a short FIFO, so that victims are busy and the FIFO fills.
@@ -61,7 +59,7 @@ fn every_bundled_scene_gives_the_functional_pipeline_colours() {
             fifo_depth: 8,
             ..Default::default()
         };
-        let (rgbt, _) = run(cfg, &planes, &f.programmed.memory, &frags, |_| {}).unwrap();
+        let (rgbt, _) = run(cfg, &f.programmed, &frags, |_| {}).unwrap();
         assert!(rgbt == f.rgbt, "{}: cycle model colours differ from the functional pipeline", path.display());
     }
 }

@@ -58,9 +58,11 @@ impl Unit for PipeUnit {
             PortDef::input("mem_req_ready_i", 1, "the memory accepts a request"),
             PortDef::output("mem_req_line_o", c.line_bits(), "line address (texel address >> 6)"),
             PortDef::output("mem_req_id_o", c.id_bits(), "cache entry the line fills"),
+            PortDef::output("mem_rsp_ready_o", 1, "the cache takes the beat (low while decoding TC1)"),
             PortDef::input("mem_rsp_valid_i", 1, "a beat is presented"),
             PortDef::input("mem_rsp_id_i", c.id_bits(), "the beat's request id"),
             PortDef::input("mem_rsp_last_i", 1, "last beat of the line"),
+            PortDef::input("mem_rsp_tc1_i", 1, "the beat is TC1-compressed"),
             PortDef::input("mem_rsp_data_i", 128, "four texels"),
         ]
     }
@@ -95,6 +97,7 @@ impl Unit for PipeUnit {
             Bits::from_bool(i.mem.rsp_valid),
             Bits::from_u64(c.id_bits(), i.mem.rsp_id as u64),
             Bits::from_bool(i.mem.rsp_last),
+            Bits::from_bool(i.mem.rsp_tc1),
             texels(&i.mem.rsp_data),
         ]
     }
@@ -109,6 +112,7 @@ impl Unit for PipeUnit {
             Bits::from_bool(o.mem_req_valid),
             Bits::from_u64(c.line_bits(), o.mem_req_line),
             Bits::from_u64(c.id_bits(), o.mem_req_id as u64),
+            Bits::from_bool(o.mem_rsp_ready),
         ]
     }
 
@@ -181,7 +185,10 @@ impl PipeStimulus {
             }
         }
         let drv = tex_sim::stim::Driver::new(seed, 3000);
-        PipeStimulus::new(cfg, seed, program, Source::Random(drv), Arc::from(vec![]), true)
+        let mut s =
+            PipeStimulus::new(cfg, seed, program, Source::Random(drv), Arc::from(vec![]), Default::default(), true);
+        s.mem = s.mem.with_random_tc1();
+        s
     }
 
     /// A scene's fragments over its texel memory.
@@ -190,6 +197,7 @@ impl PipeStimulus {
         seed: u64,
         planes: &[PlaneState],
         image: Arc<[Rgbt]>,
+        tc1: Arc<crate::mem::Tc1Lines>,
         frags: Vec<Fragment>,
         ready_percent: u32,
     ) -> PipeStimulus {
@@ -200,7 +208,7 @@ impl PipeStimulus {
             }
         }
         let source = Source::List { frags, next: 0, ready_percent };
-        PipeStimulus::new(cfg, seed, program, source, image, false)
+        PipeStimulus::new(cfg, seed, program, source, image, tc1, false)
     }
 
     fn new(
@@ -209,6 +217,7 @@ impl PipeStimulus {
         program: Vec<(u32, u32)>,
         source: Source,
         image: Arc<[Rgbt]>,
+        tc1: Arc<crate::mem::Tc1Lines>,
         late_writes: bool,
     ) -> PipeStimulus {
         let mem_cfg = MemConfig { seed: cfg.mem.seed ^ seed, ..cfg.mem };
@@ -218,7 +227,7 @@ impl PipeStimulus {
             program,
             cycle: 0,
             source,
-            mem: Memory::new(mem_cfg, image),
+            mem: Memory::new(mem_cfg, image, tc1),
             last: PipeIn::default(),
             late_writes,
         }
@@ -294,6 +303,6 @@ impl Stimulus<PipeUnit> for PipeStimulus {
             Source::Random(drv) => drv.observe(o.in_ready),
             Source::List { next, .. } => *next += (i.in_valid && o.in_ready) as usize,
         }
-        self.mem.tick(o.mem_req_valid.then_some((o.mem_req_line, o.mem_req_id)));
+        self.mem.tick(o.mem_req_valid.then_some((o.mem_req_line, o.mem_req_id)), o.mem_rsp_ready);
     }
 }

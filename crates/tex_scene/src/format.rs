@@ -36,6 +36,11 @@ pub struct Scene {
     /// Named texture sources; planes refer to them by name. Built in name order (see
     /// [`crate::LoadedScene::texture_names`] for the resulting indices).
     pub textures: BTreeMap<String, TextureSpec>,
+    /// Names of textures the texel memory holds in the compressed TC1 format
+    /// (`tex_texture::tc1`, docs/ARCHITECTURE.md section 13.8): 8:1, lossy, opaque colour
+    /// only, so not contour textures. Default: none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub compressed: Vec<String>,
     /// Textured convex planar polygons, in viewer coordinates.
     pub planes: Vec<PlaneSpec>,
 }

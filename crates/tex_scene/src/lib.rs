@@ -65,6 +65,8 @@
 //!     mask (inside where luminance * alpha >= threshold).
 //!
 //!   `log2_*` are at most 12 for procedural textures.
+//! - `compressed` (optional): names of textures the texel memory stores in the TC1 format
+//!   (`tex_texture::tc1`, docs/ARCHITECTURE.md section 13.8); not contour textures.
 //! - `planes`: each a convex polygon in viewer coordinates:
 //!   - `name` (optional): free text;
 //!   - `polygon`: at least 3 vertices, either winding, convex, non-degenerate, every

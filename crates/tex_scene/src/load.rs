@@ -318,6 +318,17 @@ fn validate(scene: &Scene, file: &Path, extra: &BTreeMap<String, MipPyramid>) ->
         }
     }
 
+    for (k, name) in scene.compressed.iter().enumerate() {
+        let p = format!("compressed[{k}]");
+        match scene.textures.get(name) {
+            None => return Err(c.err(p, format!("unknown texture {name:?}"))),
+            Some(TextureSpec::ContourText(_) | TextureSpec::ContourPng(_)) => {
+                return Err(c.err(p, format!("{name:?} is a contour texture: TC1 keeps no T channel")))
+            }
+            Some(_) if scene.compressed[..k].contains(name) => return Err(c.err(p, format!("{name:?} listed twice"))),
+            Some(_) => {}
+        }
+    }
     if scene.planes.len() > MAX_PLANES {
         return Err(c.err("planes", format!("{} planes, at most {MAX_PLANES}", scene.planes.len())));
     }

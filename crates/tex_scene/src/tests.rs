@@ -258,6 +258,21 @@ fn other_plane_errors() {
     expect_err(&v, ErrorKind::Invalid, "planes[0].texture", "unknown texture \"nope\" (defined: checker)");
 }
 
+#[test]
+fn compressed_texture_list_is_checked() {
+    let mut v = base();
+    v["compressed"] = json!(["nope"]);
+    expect_err(&v, ErrorKind::Invalid, "compressed[0]", "unknown texture \"nope\"");
+    let mut v = base();
+    v["compressed"] = json!(["checker", "checker"]);
+    expect_err(&v, ErrorKind::Invalid, "compressed[1]", "listed twice");
+    let mut v = base();
+    v["textures"]["sdf"] =
+        json!({ "contour_text": { "text": "A", "scale": 4, "downsample": 4, "spread": 2.0, "fill": [0, 0, 0] } });
+    v["compressed"] = json!(["sdf"]);
+    expect_err(&v, ErrorKind::Invalid, "compressed[0]", "contour texture");
+}
+
 fn tmp_dir(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("tex_scene_test_{tag}_{}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();

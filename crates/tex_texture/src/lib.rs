@@ -16,6 +16,7 @@ use std::path::{Path, PathBuf};
 pub mod contour;
 pub mod font;
 pub mod procedural;
+pub mod tc1;
 
 /// One texel: R, G, B, T (transparency) as 8-bit UNORM codes, in that order.
 pub type Rgbt = [u8; 4];

@@ -206,7 +206,8 @@ fn scene_stimulus(sc: &PipeSession, path: &str, seed: u64) -> Result<tex_pipe::u
     }
     let planes: Vec<tex_addr_gen::PlaneState> = img.programmed.planes.iter().map(|p| p.state.clone()).collect();
     let image: std::sync::Arc<[tex_texture::Rgbt]> = std::sync::Arc::from(img.programmed.memory.as_slice());
-    Ok(tex_pipe::unit::PipeStimulus::list(sc.pipe, seed, &planes, image, frags, sc.ready_percent))
+    let tc1 = std::sync::Arc::new(img.programmed.tc1.clone());
+    Ok(tex_pipe::unit::PipeStimulus::list(sc.pipe, seed, &planes, image, tc1, frags, sc.ready_percent))
 }
 
 /// Builds a unit at its default configuration with random stimulus from `seed`.
