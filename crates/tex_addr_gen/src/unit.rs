@@ -393,27 +393,52 @@ pub struct RandomStimulus {
     cycle: usize,
 }
 
+/// The plane-table writes `(address, word)` of random co-simulation traffic: the driver's
+/// sample planes in every entry but the last, which gets random words (so fragments of
+/// that plane see arbitrary descriptors). Shared with the whole pipeline's stimulus.
+pub fn random_program(cfg: &AddrConfig, rng: &mut SplitMix64) -> Vec<(u32, u32)> {
+    let n = 1u32 << cfg.plane_bits;
+    let planes = crate::driver::sample_planes(cfg);
+    let mut program = Vec::new();
+    for p in 0..n {
+        let words = match planes.get(p as usize) {
+            Some(ps) if p < n - 1 || n == 1 => encode_plane(ps),
+            _ => {
+                let mut w = [0u32; PLANE_WORDS];
+                for x in w.iter_mut() {
+                    *x = rng.next_u64() as u32;
+                }
+                w
+            }
+        };
+        for (k, w) in words.iter().enumerate() {
+            program.push(((p << 6) | k as u32, *w));
+        }
+    }
+    program
+}
+
+/// A random fragment: mostly inside a 640x480 screen, one in eight coordinates over the
+/// whole `x_bits` range, any plane and tag.
+pub fn random_fragment(cfg: &AddrConfig, r: &mut SplitMix64) -> Fragment {
+    Fragment {
+        x: match r.below(8) {
+            0 => r.bits(cfg.x_bits) as u32,
+            _ => r.below(640) as u32,
+        },
+        y: match r.below(8) {
+            0 => r.bits(cfg.x_bits) as u32,
+            _ => r.below(480) as u32,
+        },
+        plane: r.bits(cfg.plane_bits) as u32,
+        tag: r.bits(cfg.tag_bits) as u32,
+    }
+}
+
 impl RandomStimulus {
     pub fn new(cfg: AddrConfig, seed: u64) -> Self {
         let mut rng = SplitMix64::new(seed ^ 0xadd7);
-        let n = 1u32 << cfg.plane_bits;
-        let planes = crate::driver::sample_planes(&cfg);
-        let mut program = Vec::new();
-        for p in 0..n {
-            let words = match planes.get(p as usize) {
-                Some(ps) if p < n - 1 || n == 1 => encode_plane(ps),
-                _ => {
-                    let mut w = [0u32; PLANE_WORDS];
-                    for x in w.iter_mut() {
-                        *x = rng.next_u64() as u32;
-                    }
-                    w
-                }
-            };
-            for (k, w) in words.iter().enumerate() {
-                program.push(((p << 6) | k as u32, *w));
-            }
-        }
+        let program = random_program(&cfg, &mut rng);
         RandomStimulus { cfg, rng, drv: tex_sim::stim::Driver::new(seed, 1000), program, cycle: 0 }
     }
 }
@@ -434,18 +459,7 @@ impl Stimulus<AddrGenUnit> for RandomStimulus {
                 out_ready: true,
             };
         }
-        let d = self.drv.next(|r| Fragment {
-            x: match r.below(8) {
-                0 => r.bits(c.x_bits) as u32,
-                _ => r.below(640) as u32,
-            },
-            y: match r.below(8) {
-                0 => r.bits(c.x_bits) as u32,
-                _ => r.below(480) as u32,
-            },
-            plane: r.bits(c.plane_bits) as u32,
-            tag: r.bits(c.tag_bits) as u32,
-        });
+        let d = self.drv.next(|r| random_fragment(&c, r));
         // Late writes go to the last plane only (random words), so the realistic planes
         // stay intact; fragments of that plane see its words change under them. Half of
         // them hit the descriptor, LOD and W words with values biased to the corners

@@ -195,11 +195,7 @@ pub fn run(scene: &Path, out_dir: &Path, opt: &RunOptions) -> Result<()> {
 /// functional pipeline's (they are the same arithmetic), which is checked here.
 fn cycle_model(pipe: &tex_func::pipeline::PipeImage, cfg: tex_pipe::PipeConfig, tile: u32) -> Result<CycleReport> {
     let order = tex_func::pipeline::tile_order(&pipe.fragments, tile);
-    let frags: Vec<tex_addr_gen::unit::Fragment> = order
-        .iter()
-        .map(|&k| &pipe.fragments[k])
-        .map(|f| tex_addr_gen::unit::Fragment { x: f.x, y: f.y, plane: f.plane as u32, tag: 0 })
-        .collect();
+    let frags = tex_func::pipeline::addr_gen_fragments(&pipe.fragments, &order);
     let bar = indicatif::ProgressBar::new(frags.len() as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("cycle model {bar:40} {pos}/{len} fragments").expect("template"),

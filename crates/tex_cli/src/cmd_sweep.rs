@@ -45,11 +45,8 @@ pub fn sweep(scene: &Path, tile: u32, sizes: &str, ways: &str, policies: &str, l
     }
     let s = tex_scene::Scene::load(scene)?;
     let pipe = tex_func::pipeline::render(&s, &Default::default()).map_err(|e| anyhow!("{}: {e}", scene.display()))?;
-    let frags: Vec<tex_addr_gen::unit::Fragment> = tex_func::pipeline::tile_order(&pipe.fragments, tile)
-        .into_iter()
-        .map(|k| &pipe.fragments[k])
-        .map(|f| tex_addr_gen::unit::Fragment { x: f.x, y: f.y, plane: f.plane as u32, tag: 0 })
-        .collect();
+    let order = tex_func::pipeline::tile_order(&pipe.fragments, tile);
+    let frags = tex_func::pipeline::addr_gen_fragments(&pipe.fragments, &order);
     let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).min(grid.len());
     let results: Vec<Result<tex_pipe::PipeStats, String>> = std::thread::scope(|sc| {
         let hs: Vec<_> = (0..threads)

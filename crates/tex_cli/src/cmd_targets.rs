@@ -43,11 +43,8 @@ pub fn targets(scenes: &[PathBuf], tile: u32) -> Result<()> {
         let s = tex_scene::Scene::load(path)?;
         let pipe =
             tex_func::pipeline::render(&s, &Default::default()).map_err(|e| anyhow!("{}: {e}", path.display()))?;
-        let frags: Vec<tex_addr_gen::unit::Fragment> = tex_func::pipeline::tile_order(&pipe.fragments, tile)
-            .into_iter()
-            .map(|k| &pipe.fragments[k])
-            .map(|f| tex_addr_gen::unit::Fragment { x: f.x, y: f.y, plane: f.plane as u32, tag: 0 })
-            .collect();
+        let order = tex_func::pipeline::tile_order(&pipe.fragments, tile);
+        let frags = tex_func::pipeline::addr_gen_fragments(&pipe.fragments, &order);
         let run = |c| tex_pipe::run(c, &pipe.programmed, &frags, |_| {}).map_err(|e| anyhow!(e));
         let (_, a) = run(cfg)?;
         let (_, b) = run(fast)?;

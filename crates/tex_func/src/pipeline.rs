@@ -48,6 +48,16 @@ pub fn tile_order(frags: &[Fragment], tile: u32) -> Vec<usize> {
     order
 }
 
+/// The address generator's input for each fragment of `order` (tag 0: a driver numbers
+/// them).
+pub fn addr_gen_fragments(frags: &[Fragment], order: &[usize]) -> Vec<tex_addr_gen::unit::Fragment> {
+    order
+        .iter()
+        .map(|&k| &frags[k])
+        .map(|f| tex_addr_gen::unit::Fragment { x: f.x, y: f.y, plane: f.plane as u32, tag: 0 })
+        .collect()
+}
+
 /// One fragment through the ALU and contour unit, given its addresses.
 pub fn shade(cfg: &PipeConfig, memory: &[tex_texture::Rgbt], a: &AddrOut) -> [u32; 4] {
     let mut texels: Quads = [[[0; 4]; 4]; 2];

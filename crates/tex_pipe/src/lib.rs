@@ -120,10 +120,6 @@ impl PipeConfig {
         }
         Ok(())
     }
-
-    pub fn ref_bits(&self) -> u32 {
-        (self.fifo_depth as u64 + 2).next_power_of_two().trailing_zeros()
-    }
 }
 
 /// Counters of a run (section 13.5).

@@ -11,8 +11,7 @@ fn default_scene() -> (tex_scene::LoadedScene, tex_func::pipeline::PipeImage) {
 #[test]
 fn cycle_pipeline_equals_the_functional_pipeline_and_meets_throughput() {
     let (_, f) = default_scene();
-    let frags: Vec<Fragment> =
-        f.fragments.iter().map(|x| Fragment { x: x.x, y: x.y, plane: x.plane as u32, tag: 0 }).collect();
+    let frags = tex_func::pipeline::addr_gen_fragments(&f.fragments, &tex_func::pipeline::tile_order(&f.fragments, 0));
     let cfg = PipeConfig::default();
     let (rgbt, st) = run(cfg, &f.programmed, &frags, |_| {}).unwrap();
     assert_eq!(rgbt.len(), f.rgbt.len());
@@ -33,6 +32,7 @@ fn all_hits_run_at_one_fragment_per_clock() {
     let misses = st.cold + st.capacity + st.conflict;
     // Fill latency and pipeline depth once, then one per clock.
     let overhead = st.cycles - st.fragments;
+    eprintln!("{} fragments in {} cycles, {misses} misses", st.fragments, st.cycles);
     assert!(overhead < 100 + 16 + 20 + 8 * misses * 16, "overhead {overhead} cycles, {misses} misses");
 }
 
@@ -51,8 +51,8 @@ fn every_bundled_scene_gives_the_functional_pipeline_colours() {
     for path in scenes {
         let scene = tex_scene::Scene::load(&path).unwrap();
         let f = tex_func::pipeline::render(&scene, &Default::default()).unwrap();
-        let frags: Vec<Fragment> =
-            f.fragments.iter().map(|x| Fragment { x: x.x, y: x.y, plane: x.plane as u32, tag: 0 }).collect();
+        let frags =
+            tex_func::pipeline::addr_gen_fragments(&f.fragments, &tex_func::pipeline::tile_order(&f.fragments, 0));
         // A small cache and a short FIFO, so that victims are busy and the FIFO fills.
         let cfg = PipeConfig {
             cache: CacheConfig { size_bytes: 4096, ways: 2, policy: Policy::Plru, split_by_level: true },

@@ -40,16 +40,14 @@ impl Unit for PipeUnit {
     fn port_defs(&self) -> Vec<PortDef> {
         let c = &self.cfg;
         let a = &c.addr;
-        vec![
-            PortDef::input("cfg_valid_i", 1, "write cfg_data_i to the plane table"),
-            PortDef::input("cfg_addr_i", a.plane_bits + 6, "{plane, word}"),
-            PortDef::input("cfg_data_i", 32, "table word"),
-            PortDef::input("in_valid_i", 1, "a fragment is offered"),
-            PortDef::output("in_ready_o", 1, "the pipeline accepts this cycle"),
-            PortDef::input("x_i", a.x_bits, "pixel column"),
-            PortDef::input("y_i", a.x_bits, "pixel row"),
-            PortDef::input("plane_i", a.plane_bits, "plane table entry"),
-            PortDef::input("tag_i", a.tag_bits, "fragment id"),
+        // The plane-table and fragment ports are the address generator's own (up to
+        // tag_i); tag_i is the fragment id here.
+        let mut v: Vec<PortDef> = self.ag.port_defs().into_iter().take_while(|p| p.name != "out_valid_o").collect();
+        debug_assert_eq!(v.last().map(|p| p.name.as_str()), Some("tag_i"));
+        if let Some(t) = v.last_mut() {
+            t.meaning = "fragment id".into();
+        }
+        v.extend([
             PortDef::output("out_valid_o", 1, "a filtered texel is offered"),
             PortDef::input("out_ready_i", 1, "the consumer accepts this cycle"),
             PortDef::output("out_rgbt_o", 32, "RGBT, R in the low byte"),
@@ -64,7 +62,8 @@ impl Unit for PipeUnit {
             PortDef::input("mem_rsp_last_i", 1, "last beat of the line"),
             PortDef::input("mem_rsp_tc1_i", 1, "the beat is TC1-compressed"),
             PortDef::input("mem_rsp_data_i", 128, "four texels"),
-        ]
+        ]);
+        v
     }
 
     fn reset(&mut self) {
@@ -82,24 +81,26 @@ impl Unit for PipeUnit {
 
     fn input_ports(&self, i: &PipeIn) -> Vec<Bits> {
         let c = &self.cfg;
-        let a = &c.addr;
-        vec![
-            Bits::from_bool(i.cfg_valid),
-            Bits::from_u64(a.plane_bits + 6, i.cfg_addr as u64),
-            Bits::from_u64(32, i.cfg_data as u64),
-            Bits::from_bool(i.in_valid),
-            Bits::from_u64(a.x_bits, i.frag.x as u64),
-            Bits::from_u64(a.x_bits, i.frag.y as u64),
-            Bits::from_u64(a.plane_bits, i.frag.plane as u64),
-            Bits::from_u64(a.tag_bits, i.frag.tag as u64),
-            Bits::from_bool(i.out_ready),
+        // The address generator's inputs, in its order, end with out_ready_i: the pipe's
+        // first nine inputs are exactly those.
+        let ag = tex_addr_gen::unit::AddrGenIn {
+            cfg_valid: i.cfg_valid,
+            cfg_addr: i.cfg_addr,
+            cfg_data: i.cfg_data,
+            in_valid: i.in_valid,
+            frag: i.frag,
+            out_ready: i.out_ready,
+        };
+        let mut v = self.ag.input_ports(&ag);
+        v.extend([
             Bits::from_bool(i.mem.req_ready),
             Bits::from_bool(i.mem.rsp_valid),
             Bits::from_u64(c.id_bits(), i.mem.rsp_id as u64),
             Bits::from_bool(i.mem.rsp_last),
             Bits::from_bool(i.mem.rsp_tc1),
             texels(&i.mem.rsp_data),
-        ]
+        ]);
+        v
     }
 
     fn output_ports(&self, o: &PipeOut) -> Vec<Bits> {
@@ -169,24 +170,7 @@ impl PipeStimulus {
     /// and then during the run) over a memory of hashed texels.
     pub fn random(cfg: PipeConfig, seed: u64) -> PipeStimulus {
         let mut rng = SplitMix64::new(seed ^ 0x919e);
-        let n = 1u32 << cfg.addr.plane_bits;
-        let planes = tex_addr_gen::driver::sample_planes(&cfg.addr);
-        let mut program = Vec::new();
-        for p in 0..n {
-            let words = match planes.get(p as usize) {
-                Some(ps) if p < n - 1 || n == 1 => encode_plane(ps),
-                _ => {
-                    let mut w = [0u32; PLANE_WORDS];
-                    for x in w.iter_mut() {
-                        *x = rng.next_u64() as u32;
-                    }
-                    w
-                }
-            };
-            for (k, w) in words.iter().enumerate() {
-                program.push(((p << 6) | k as u32, *w));
-            }
-        }
+        let program = tex_addr_gen::unit::random_program(&cfg.addr, &mut rng);
         let drv = tex_sim::stim::Driver::new(seed, 3000);
         let mut s =
             PipeStimulus::new(cfg, seed, program, Source::Random(drv), Arc::from(vec![]), Default::default(), true);
@@ -266,18 +250,7 @@ impl Stimulus<PipeUnit> for PipeStimulus {
         }
         match &mut self.source {
             Source::Random(drv) => {
-                let d = drv.next(|r| Fragment {
-                    x: match r.below(8) {
-                        0 => r.bits(c.x_bits) as u32,
-                        _ => r.below(640) as u32,
-                    },
-                    y: match r.below(8) {
-                        0 => r.bits(c.x_bits) as u32,
-                        _ => r.below(480) as u32,
-                    },
-                    plane: r.bits(c.plane_bits) as u32,
-                    tag: r.bits(c.tag_bits) as u32,
-                });
+                let d = drv.next(|r| tex_addr_gen::unit::random_fragment(&c, r));
                 i.in_valid = d.in_valid;
                 i.frag = d.txn;
                 i.out_ready = d.out_ready;

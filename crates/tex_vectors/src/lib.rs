@@ -13,7 +13,7 @@ use sha2::{Digest, Sha256};
 use std::fs;
 use std::path::{Path, PathBuf};
 use tex_sim::{Bits, Dir, PortDef};
-pub use units::{make_unit, make_unit_with, pipe_params, rebuild, CycleRecord, DynUnit, PipeSession, UNITS};
+pub use units::{make_unit, make_unit_with, rebuild, CycleRecord, DynUnit, PipeSession, UNITS};
 
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

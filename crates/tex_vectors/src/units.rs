@@ -128,9 +128,8 @@ pub struct PipeSession {
 
 impl Default for PipeSession {
     fn default() -> Self {
-        // Random traffic stresses the miss path: short, jittered memory latency so that
-        // fills overtake nothing but arrive at every phase of the tag stage; a FIFO short
-        // enough to fill up.
+        // Random traffic stresses the miss path: a short, jittered memory latency, so fills
+        // arrive at every phase of the tag stage, and a FIFO short enough to fill up.
         let pipe = tex_pipe::PipeConfig {
             mem: tex_pipe::mem::MemConfig { latency: 20, queue: 8, jitter: 40, seed: 1 },
             fifo_depth: 16,
@@ -146,9 +145,8 @@ pub fn pipe_stimulus(sc: &PipeSession) -> Result<tex_pipe::unit::PipeStimulus, S
     scene_stimulus(sc, path, 1)
 }
 
-/// The tex_pipe RTL parameters of a pipeline config.
-pub fn pipe_params(c: &tex_pipe::PipeConfig) -> Vec<(String, u64)> {
-    let a = &c.addr;
+/// The tex_addr_gen RTL parameters of an address-generator config.
+fn addr_gen_params(a: &tex_addr_gen::AddrConfig) -> Vec<(String, u64)> {
     vec![
         ("X_BITS".into(), a.x_bits as u64),
         ("COEF_BITS".into(), a.coef_bits as u64),
@@ -163,6 +161,14 @@ pub fn pipe_params(c: &tex_pipe::PipeConfig) -> Vec<(String, u64)> {
         ("PLANE_BITS".into(), a.plane_bits as u64),
         ("ADDR_BITS".into(), a.addr_bits as u64),
         ("TAG_BITS".into(), a.tag_bits as u64),
+    ]
+}
+
+/// The tex_pipe RTL parameters of a pipeline config: the address generator's, then the
+/// datapath's and the cache's.
+pub fn pipe_params(c: &tex_pipe::PipeConfig) -> Vec<(String, u64)> {
+    let mut v = addr_gen_params(&c.addr);
+    v.extend::<[(String, u64); 6]>([
         ("TEXEL_BITS".into(), 8),
         ("GUARD_BITS".into(), c.guard_bits as u64),
         ("SET_BITS".into(), c.set_bits() as u64),
@@ -176,7 +182,8 @@ pub fn pipe_params(c: &tex_pipe::PipeConfig) -> Vec<(String, u64)> {
             },
         ),
         ("FIFO_DEPTH".into(), c.fifo_depth as u64),
-    ]
+    ]);
+    v
 }
 
 /// A scene's fragment stream (inside the session's window) as pipeline traffic.
@@ -191,16 +198,13 @@ fn scene_stimulus(sc: &PipeSession, path: &str, seed: u64) -> Result<tex_pipe::u
         ..Default::default()
     };
     let img = tex_func::pipeline::render(&scene, &fcfg).map_err(|e| format!("{path}: {e}"))?;
-    let inside = |f: &&tex_scene::raster::Fragment| match sc.window {
+    let inside = |f: &tex_addr_gen::unit::Fragment| match sc.window {
         None => true,
         Some([x0, y0, w, h]) => f.x >= x0 && f.x < x0.saturating_add(w) && f.y >= y0 && f.y < y0.saturating_add(h),
     };
-    let frags: Vec<tex_addr_gen::unit::Fragment> = tex_func::pipeline::tile_order(&img.fragments, sc.tile)
-        .into_iter()
-        .map(|k| &img.fragments[k])
-        .filter(inside)
-        .map(|f| tex_addr_gen::unit::Fragment { x: f.x, y: f.y, plane: f.plane as u32, tag: 0 })
-        .collect();
+    let order = tex_func::pipeline::tile_order(&img.fragments, sc.tile);
+    let mut frags = tex_func::pipeline::addr_gen_fragments(&img.fragments, &order);
+    frags.retain(inside);
     if frags.is_empty() {
         return Err(format!("{path}: no fragments inside the window {:?}", sc.window));
     }
@@ -269,21 +273,7 @@ pub fn make_unit_with(
                 unit: tex_addr_gen::unit::AddrGenUnit::new(cfg),
                 stim: tex_addr_gen::unit::RandomStimulus::new(cfg, seed),
                 seed,
-                params: vec![
-                    ("X_BITS".into(), cfg.x_bits as u64),
-                    ("COEF_BITS".into(), cfg.coef_bits as u64),
-                    ("ACC_BITS".into(), cfg.acc_bits as u64),
-                    ("MANT_BITS".into(), cfg.mant_bits as u64),
-                    ("RECIP_TABLE_BITS".into(), cfg.recip_table_bits as u64),
-                    ("NR_ITERS".into(), cfg.nr_iters as u64),
-                    ("LOG_TABLE_BITS".into(), cfg.log_table_bits as u64),
-                    ("WEIGHT_BITS".into(), cfg.weight_bits as u64),
-                    ("LOD_INT_BITS".into(), cfg.lod_int_bits as u64),
-                    ("LOD_FRAC_BITS".into(), cfg.lod_frac_bits as u64),
-                    ("PLANE_BITS".into(), cfg.plane_bits as u64),
-                    ("ADDR_BITS".into(), cfg.addr_bits as u64),
-                    ("TAG_BITS".into(), cfg.tag_bits as u64),
-                ],
+                params: addr_gen_params(&cfg),
                 files: vec!["rtl/tex_addr_gen.v", "rtl/tex_addr_gen_recip_rom.v", "rtl/tex_addr_gen_log2_rom.v"],
                 config: serde_json::to_value(cfg).expect("config serialises"),
             }))
