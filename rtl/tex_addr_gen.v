@@ -12,17 +12,17 @@
 //   S3  r = NR_ITERS ? (r0 * (2^(2M) - m*r0)) >> (2M-1) : r0; fine, coarse, gamma, lod
 //   S4  pu = acc_u * r, pv = acc_v * r (P_BITS two's complement)
 //   S5  level coordinates of both levels and both axes, weights, wrapped indices
-//   S6  the eight texel addresses (tiled or linear)
+//   S6  the eight texel addresses (eq. 8 grid offsets; tiled, linear or Morton)
 //
 // Plane table: 2^PLANE_BITS planes of 33 words, plain registers written at the rising edge
 // by the configuration port (every stage reads the old contents at that edge); reset
 // clears it. Only the bits a stage can use are stored (the model's decode_plane: A, B low
-// COEF_BITS, C low ACC_BITS of the word pair, lod_k low LODK_BITS, word 13 bits 22..0, f4
+// COEF_BITS, C low ACC_BITS of the word pair, lod_k low LODK_BITS, word 13 bits 28..0, f4
 // low S_BITS of words 14-15, word 16, level bases low ADDR_BITS). Words 33..63 are ignored.
 // Each stage reads the table combinationally with the plane id of its own registers:
 //   S1 plane_i (A, B, C, f4, cx2, cy2), S2 s1_plane_q (lod_k, lod_exact),
 //   S3 s2_plane_q (log2_w, log2_h), S5 s4_plane_q (uv_shift, log2_w/h, wrap modes),
-//   S6 s5_plane_q (level_base, layout, log2_w, contour).
+//   S6 s5_plane_q (level_base, layout, log2_w, log2_h, d_u, d_v, contour).
 //
 // Arithmetic note: as in the other units every signed value is held as its two's
 // complement in a vector of stated width and computed modulo 2^width with unsigned
@@ -83,6 +83,7 @@ module tex_addr_gen #(
   output wire [3:0]                            fine_o,
   output wire [3:0]                            coarse_o,
   output wire                                  contour_o,
+  output wire [1:0]                            layout_o,
   output wire [TAG_BITS-1:0]                   tag_o
 );
 
@@ -108,6 +109,7 @@ module tex_addr_gen #(
   localparam LW  = LI + L;         // LOD width
   localparam IB  = 15;             // wrapped index (4-bit log2 fields: up to 2^15 texels)
   localparam NLV = 16;             // levels, level bases per plane
+  localparam DSW = 29;             // descriptor: word 13 bits 28..0
 
   // S1: |2x - cx2| < 2^DXW (2x < 2^(X+1), cx2 < 2^16).
   localparam DXW  = (X + 1 > 16) ? X + 1 : 16;
@@ -246,7 +248,7 @@ module tex_addr_gen #(
   wire [NPL*6*CB-1:0]  tab_ab;      // au, bu, av, bv, aw, bw (field k at k*CB)
   wire [NPL*3*AB-1:0]  tab_c;       // cu, cv, cw
   wire [NPL*LKB-1:0]   tab_lodk;
-  wire [NPL*23-1:0]    tab_desc;    // word 13 bits 22..0
+  wire [NPL*DSW-1:0]   tab_desc;    // word 13 bits 28..0
   wire [NPL*SB-1:0]    tab_f4;
   wire [NPL*32-1:0]    tab_cxy;     // word 16: cx2 low, cy2 high
   wire [NPL*NLV*AW-1:0] tab_base;   // level bases, low ADDR_BITS
@@ -265,7 +267,7 @@ module tex_addr_gen #(
       localparam [PB-1:0] PL = pl;
       wire              wr;
       reg  [LKB-1:0]    lodk_q;
-      reg  [22:0]       desc_q;
+      reg  [DSW-1:0]    desc_q;
       reg  [31:0]       cxy_q;
       reg  [FLO-1:0]    f4_lo_q;
 
@@ -307,12 +309,12 @@ module tex_addr_gen #(
       always @(posedge clk_i or negedge rst_ni) begin
         if (!rst_ni) begin
           lodk_q  <= {LKB{1'b0}};
-          desc_q  <= 23'd0;
+          desc_q  <= {DSW{1'b0}};
           f4_lo_q <= {FLO{1'b0}};
           cxy_q   <= 32'd0;
         end else if (wr) begin
           if (cfg_word == 6'd12) lodk_q  <= cfg_data_i[LKB-1:0];
-          if (cfg_word == 6'd13) desc_q  <= cfg_data_i[22:0];
+          if (cfg_word == 6'd13) desc_q  <= cfg_data_i[DSW-1:0];
           if (cfg_word == 6'd14) f4_lo_q <= cfg_data_i[FLO-1:0];
           if (cfg_word == 6'd16) cxy_q   <= cfg_data_i;
         end
@@ -340,7 +342,7 @@ module tex_addr_gen #(
       end
 
       assign tab_lodk[pl*LKB +: LKB] = lodk_q;
-      assign tab_desc[pl*23 +: 23]   = desc_q;
+      assign tab_desc[pl*DSW +: DSW] = desc_q;
       assign tab_cxy[pl*32 +: 32]    = cxy_q;
     end
   endgenerate
@@ -515,7 +517,7 @@ module tex_addr_gen #(
   assign s2_log2w = {1'b0, s2_we, {L{1'b0}}} + {{WEW{1'b0}}, s2_wlog};
   assign s2_log2s = {1'b0, s2_se, {L{1'b0}}} + {{SEW{1'b0}}, s2_slog};
   assign s2_lodk  = tab_lodk[s1_plane_q*LKB +: LKB];
-  assign s2_exact = tab_desc[s1_plane_q*23 + 21];
+  assign s2_exact = tab_desc[s1_plane_q*DSW + 21];
 
   // |lod_k| <= 2^(11+L), 2 LOG2(w) < 2^(7+L), LOG2(s) < 2^(6+L): the sum fits LODK_BITS + 1
   // bits, so the saturation to LODR_BITS never acts and the modular sum is exact.
@@ -598,7 +600,7 @@ module tex_addr_gen #(
     end
   endgenerate
 
-  wire [22:0]      s3_desc;
+  wire [DSW-1:0]   s3_desc;
   wire [3:0]       s3_last;      // max(log2_w, log2_h)
   wire             s3_mag;       // lod_raw < 0
   wire [LRB-L-1:0] s3_int;       // lod_raw >> L
@@ -606,7 +608,7 @@ module tex_addr_gen #(
   wire             s3_top;       // fine == last
   wire             s3_lod_ok;    // lod_raw fits LI + L bits
 
-  assign s3_desc     = tab_desc[s2_plane_q*23 +: 23];
+  assign s3_desc     = tab_desc[s2_plane_q*DSW +: DSW];
   assign s3_last     = (s3_desc[11:8] > s3_desc[15:12]) ? s3_desc[11:8] : s3_desc[15:12];
   assign s3_mag      = s2_lod_raw_q[LRB-1];
   assign s3_int      = s2_lod_raw_q[LRB-1:L];
@@ -619,7 +621,7 @@ module tex_addr_gen #(
   assign s3_lod_d    = s3_lod_ok ? s2_lod_raw_q[LW-1:0] : (s3_mag ? LOD_MIN : LOD_MAX);
 
   wire unused_s3;   // descriptor fields read by later stages from their own plane
-  assign unused_s3 = ^{s3_desc[22:16], s3_desc[7:0]};
+  assign unused_s3 = ^{s3_desc[DSW-1:16], s3_desc[7:0]};
 
   always @(posedge clk_i or negedge rst_ni) begin
     if (!rst_ni) begin
@@ -718,11 +720,11 @@ module tex_addr_gen #(
   wire [4*IB-1:0]     s5_iv_d;
   wire [4*W-1:0]      s5_frac_d;    // (level*2 + axis)*W: alpha_f, beta_f, alpha_c, beta_c
 
-  wire [22:0]         s5_desc;
-  assign s5_desc = tab_desc[s4_plane_q*23 +: 23];
+  wire [DSW-1:0]      s5_desc;
+  assign s5_desc = tab_desc[s4_plane_q*DSW +: DSW];
 
   wire unused_s5;   // descriptor fields of other stages
-  assign unused_s5 = ^s5_desc[22:20];
+  assign unused_s5 = ^s5_desc[DSW-1:20];
 
   genvar lvl, ax;
   generate
@@ -815,12 +817,31 @@ module tex_addr_gen #(
   end
 
   // ---------------------------------------------------------------------------------
-  // Stage 6: texel addresses (s5_plane_q), modulo 2^ADDR_BITS.
-  //   tiled  off = ((((iv >> 3) << max(lw-3, 0)) + (iu >> 3)) << 6) + ((iv & 7) << 3) + (iu & 7)
-  //   linear off = (iv << lw) + iu
-  // split as base + row(iv) + col(iu). The indices come from stage 5, which may have seen
-  // other plane contents (a plane rewritten in flight), so nothing assumes iu < 2^lw.
+  // Stage 6: texel addresses (s5_plane_q), modulo 2^ADDR_BITS. Eq. 8's grid offsets first
+  // move each index to its storage position, su = (iu - (d_u >> level)) mod 2^lw (the same
+  // for v with lh), then
+  //   tiled  off = ((((sv >> 3) << max(lw-3, 0)) + (su >> 3)) << 6) + ((sv & 7) << 3) + (su & 7)
+  //   linear off = (sv << lw) + su
+  //   Morton off = (ilv(su, sv) mod 2^(2n)) | (((su | sv) >> n) << 2n), n = min(lw, lh)
+  // tiled and linear split as row(sv) + col(su). The indices come from stage 5, which may
+  // have seen other plane contents (a plane rewritten in flight): the mod 2^lw keeps
+  // every index inside its level.
   // ---------------------------------------------------------------------------------
+  localparam OW = (AW > 2*IB) ? AW : 2*IB;   // Morton offset width
+
+  // Bit interleave: u in the even bits, v in the odd bits.
+  function [2*IB-1:0] ilv;
+    input [IB-1:0] u;
+    input [IB-1:0] v;
+    integer b;
+    begin
+      for (b = 0; b < IB; b = b + 1) begin
+        ilv[2*b]     = u[b];
+        ilv[2*b + 1] = v[b];
+      end
+    end
+  endfunction
+
   reg  [TAG_BITS-1:0] s6_tag_q;
   reg  [8*AW-1:0]     s6_addr_q;
   reg  [W-1:0]        s6_alpha_f_q;
@@ -832,47 +853,77 @@ module tex_addr_gen #(
   reg  [3:0]          s6_fine_q;
   reg  [3:0]          s6_coarse_q;
   reg                 s6_contour_q;
+  reg  [1:0]          s6_layout_q;
   wire [8*AW-1:0]     s6_addr_d;
 
-  wire [22:0]         s6_desc;
+  wire [DSW-1:0]      s6_desc;
   wire [3:0]          s6_log2_w;
+  wire [3:0]          s6_log2_h;
   wire                s6_linear;
-  assign s6_desc   = tab_desc[s5_plane_q*23 +: 23];
+  wire                s6_morton;
+  wire [1:0]          s6_layout;  // 0 tiled, 1 linear, 2 Morton (field codes 2 and 3)
+  wire [1:0]          s6_du;
+  wire [1:0]          s6_dv;
+  assign s6_desc   = tab_desc[s5_plane_q*DSW +: DSW];
   assign s6_log2_w = s6_desc[11:8];
-  assign s6_linear = s6_desc[22];
+  assign s6_log2_h = s6_desc[15:12];
+  assign s6_morton = s6_desc[23];
+  assign s6_linear = !s6_morton && s6_desc[22];
+  assign s6_layout = {s6_morton, s6_linear};
+  assign s6_du     = s6_desc[26:25];
+  assign s6_dv     = s6_desc[28:27];
 
   wire unused_s6;   // descriptor fields of other stages
-  assign unused_s6 = ^{s6_desc[21], s6_desc[19:12], s6_desc[7:0]};
+  assign unused_s6 = ^{s6_desc[24], s6_desc[21], s6_desc[19:16], s6_desc[7:0]};
 
   genvar du, dv;
   generate
     for (lvl = 0; lvl < 2; lvl = lvl + 1) begin : g_s6_lvl
       wire [3:0]    level;
       wire [3:0]    lw;       // max(log2_w - level, 0)
+      wire [3:0]    lh;       // max(log2_h - level, 0)
+      wire [3:0]    n;        // min(lw, lh)
+      wire [4:0]    n2;       // 2n
       wire [3:0]    ltu;      // max(lw - 3, 0)
       wire [4:0]    rsh;      // ltu + 6
+      wire [IB-1:0] mask_u;   // 2^lw - 1
+      wire [IB-1:0] mask_v;   // 2^lh - 1
+      wire [IB-1:0] dl_u;     // d_u >> level
+      wire [IB-1:0] dl_v;
       wire [AW-1:0] base;
-      assign level = (lvl == 0) ? s5_fine_q : s5_coarse_q;
-      assign lw    = (s6_log2_w > level) ? s6_log2_w - level : 4'd0;
-      assign ltu   = (lw > 4'd3) ? lw - 4'd3 : 4'd0;
-      assign rsh   = {1'b0, ltu} + 5'd6;
-      assign base  = tab_base[{s5_plane_q, level}*AW +: AW];
+      assign level  = (lvl == 0) ? s5_fine_q : s5_coarse_q;
+      assign lw     = (s6_log2_w > level) ? s6_log2_w - level : 4'd0;
+      assign lh     = (s6_log2_h > level) ? s6_log2_h - level : 4'd0;
+      assign n      = (lw < lh) ? lw : lh;
+      assign n2     = {n, 1'b0};
+      assign ltu    = (lw > 4'd3) ? lw - 4'd3 : 4'd0;
+      assign rsh    = {1'b0, ltu} + 5'd6;
+      assign mask_u = ~({IB{1'b1}} << lw);
+      assign mask_v = ~({IB{1'b1}} << lh);
+      assign dl_u   = (level == 4'd0) ? {{(IB-2){1'b0}}, s6_du}
+                    : (level == 4'd1) ? {{(IB-1){1'b0}}, s6_du[1]} : {IB{1'b0}};
+      assign dl_v   = (level == 4'd0) ? {{(IB-2){1'b0}}, s6_dv}
+                    : (level == 4'd1) ? {{(IB-1){1'b0}}, s6_dv[1]} : {IB{1'b0}};
+      assign base   = tab_base[{s5_plane_q, level}*AW +: AW];
       for (dv = 0; dv < 2; dv = dv + 1) begin : g_dv
-        wire [IB-1:0] iv;
-        wire [AW-1:0] row;    // base + row part of iv
-        assign iv  = s5_iv_q[(2*lvl + dv)*IB +: IB];
-        assign row = base + (s6_linear
-                     ? ({{(AW-IB){1'b0}}, iv} << lw)
-                     : (({{(AW-IB+3){1'b0}}, iv[IB-1:3]} << rsh)
-                        | {{(AW-6){1'b0}}, iv[2:0], 3'b000}));
+        wire [IB-1:0] sv;
+        wire [AW-1:0] row;    // row part of sv
+        assign sv  = (s5_iv_q[(2*lvl + dv)*IB +: IB] - dl_v) & mask_v;
+        assign row = s6_linear
+                     ? ({{(AW-IB){1'b0}}, sv} << lw)
+                     : (({{(AW-IB+3){1'b0}}, sv[IB-1:3]} << rsh)
+                        | {{(AW-6){1'b0}}, sv[2:0], 3'b000});
         for (du = 0; du < 2; du = du + 1) begin : g_du
-          wire [IB-1:0] iu;
-          wire [AW-1:0] col;  // column part of iu
-          assign iu  = s5_iu_q[(2*lvl + du)*IB +: IB];
-          assign col = s6_linear
-                     ? {{(AW-IB){1'b0}}, iu}
-                     : (({{(AW-IB+3){1'b0}}, iu[IB-1:3]} << 6) | {{(AW-3){1'b0}}, iu[2:0]});
-          assign s6_addr_d[(4*lvl + 2*dv + du)*AW +: AW] = row + col;
+          wire [IB-1:0] su;
+          wire [AW-1:0] col;  // column part of su
+          wire [OW-1:0] moff; // Morton offset
+          assign su   = (s5_iu_q[(2*lvl + du)*IB +: IB] - dl_u) & mask_u;
+          assign col  = s6_linear
+                      ? {{(AW-IB){1'b0}}, su}
+                      : (({{(AW-IB+3){1'b0}}, su[IB-1:3]} << 6) | {{(AW-3){1'b0}}, su[2:0]});
+          assign moff = ({{(OW-2*IB){1'b0}}, ilv(su, sv) & ~({(2*IB){1'b1}} << n2)})
+                      | ({{(OW-IB){1'b0}}, (su | sv) >> n} << n2);
+          assign s6_addr_d[(4*lvl + 2*dv + du)*AW +: AW] = base + (s6_morton ? moff[AW-1:0] : row + col);
         end
       end
     end
@@ -892,6 +943,7 @@ module tex_addr_gen #(
       s6_fine_q    <= 4'd0;
       s6_coarse_q  <= 4'd0;
       s6_contour_q <= 1'b0;
+      s6_layout_q  <= 2'd0;
     end else if (en_6) begin
       s6_valid_q   <= s5_valid_q;
       s6_tag_q     <= s5_tag_q;
@@ -905,6 +957,7 @@ module tex_addr_gen #(
       s6_fine_q    <= s5_fine_q;
       s6_coarse_q  <= s5_coarse_q;
       s6_contour_q <= s6_desc[20];
+      s6_layout_q  <= s6_layout;
     end
   end
 
@@ -919,6 +972,7 @@ module tex_addr_gen #(
   assign fine_o      = s6_fine_q;
   assign coarse_o    = s6_coarse_q;
   assign contour_o   = s6_contour_q;
+  assign layout_o    = s6_layout_q;
   assign tag_o       = s6_tag_q;
 
 endmodule

@@ -86,6 +86,7 @@ module tex_cache #(
   input  wire [3:0]                                    fine_i,
   input  wire [3:0]                                    coarse_i,
   input  wire                                          contour_i,
+  input  wire [1:0]                                    layout_i,
   input  wire [TAG_BITS-1:0]                           id_i,
   // Memory port (section 13.2).
   output wire                                          mem_req_valid_o,
@@ -110,6 +111,7 @@ module tex_cache #(
   output wire [WEIGHT_BITS-1:0]                        head_beta_c_o,
   output wire [LOD_FRAC_BITS-1:0]                      head_gamma_o,
   output wire [LOD_INT_BITS+LOD_FRAC_BITS+TAG_BITS:0]  head_tag_o,
+  output wire                                          head_morton_o,
   input  wire                                          pop_i,
   // Bank read port (bank (h, b) at index h*4 + b).
   input  wire                                          rd_en_i,
@@ -148,7 +150,8 @@ module tex_cache #(
   localparam E_BC  = E_AC + W;
   localparam E_G   = E_BC + W;                      // L
   localparam E_TAG = E_G + L;                       // ATB
-  localparam EW    = E_TAG + ATB;                   // entry width
+  localparam E_MOR = E_TAG + ATB;                   // 1: the Morton bank function
+  localparam EW    = E_MOR + 1;                     // entry width
 
   localparam [CB-1:0] DEPTH_C = FIFO_DEPTH[CB-1:0];
   localparam [CB-1:0] ONE_CB  = 1;
@@ -224,10 +227,12 @@ module tex_cache #(
   reg  [NE-1:0]     tag_valid_q;
   reg  [NE-1:0]     filled_q;
   reg  [NE*RB-1:0]  refs_q;
+  reg  [NE-1:0]     morton_q;    // the line's layout is Morton (bank function, decoder)
   reg  [NE*TGW-1:0] tag_d;
   reg  [NE-1:0]     tag_valid_d;
   reg  [NE-1:0]     filled_d;
   reg  [NE*RB-1:0]  refs_d;
+  reg  [NE-1:0]     morton_d;
 
   // ---------------------------------------------------------------------------------
   // Tag stage registers.
@@ -243,14 +248,16 @@ module tex_cache #(
   reg                 half_f_q;    // fine level & 1 (the only level bit the cache uses)
   reg                 half_c_q;    // coarse level & 1
   reg                 contour_q;
+  reg                 ts_morton_q; // the fragment's plane has the Morton layout
   reg  [TAG_BITS-1:0] id_q;
   reg  [7:0]          res_q;
   reg  [8*WB-1:0]     way_q;
   reg  [7:0]          res_d;
   reg  [8*WB-1:0]     way_d;
 
-  wire unused_levels;          // the levels matter only through their parity (13.1)
-  assign unused_levels = ^{fine_i[3:1], coarse_i[3:1]};
+  wire unused_levels;          // the levels matter only through their parity (13.1), the
+                               // layout only through its Morton bit
+  assign unused_levels = ^{fine_i[3:1], coarse_i[3:1], layout_i[0]};
 
   // Per-slot decode of the tag stage's fragment.
   wire [7:0]       half_v;     // half of slot k
@@ -605,6 +612,7 @@ module tex_cache #(
   assign entry_d[E_BC +: W]    = beta_c_q;
   assign entry_d[E_G +: L]     = gamma_q;
   assign entry_d[E_TAG +: ATB] = {contour_q, lod_q, id_q};
+  assign entry_d[E_MOR]        = ts_morton_q;
 
   always @(posedge clk_i or negedge rst_ni) begin
     if (!rst_ni) begin
@@ -619,6 +627,7 @@ module tex_cache #(
       half_f_q  <= 1'b0;
       half_c_q  <= 1'b0;
       contour_q <= 1'b0;
+      ts_morton_q <= 1'b0;
       id_q      <= {TAG_BITS{1'b0}};
       res_q     <= 8'd0;
       way_q     <= {8*WB{1'b0}};
@@ -634,6 +643,7 @@ module tex_cache #(
       half_f_q  <= fine_i[0];
       half_c_q  <= coarse_i[0];
       contour_q <= contour_i;
+      ts_morton_q <= layout_i[1];
       id_q      <= id_i;
       res_q     <= 8'd0;
       way_q     <= {8*WB{1'b0}};
@@ -690,6 +700,7 @@ module tex_cache #(
   assign head_beta_c_o  = head[E_BC +: W];
   assign head_gamma_o   = head[E_G +: L];
   assign head_tag_o     = head[E_TAG +: ATB];
+  assign head_morton_o  = head[E_MOR];
 
   // ---------------------------------------------------------------------------------
   // Fills: beat counter and the TC1 decoder.
@@ -742,18 +753,22 @@ module tex_cache #(
     end
   end
 
-  // Pseudo-beat pb = offsets 4pb .. 4pb+3: row ty = pb >> 1 of block bx = pb[0], its row
-  // y = pb[2:1] inside the block, texels x = 0..3. One palette per cycle.
+  // Pseudo-beat pb = offsets 4pb .. 4pb+3 of the line. Tiled: row ty = pb >> 1 of block
+  // bx = pb[0], its row y = pb[2:1] inside the block, texel i at x = i. Morton (the
+  // line's morton_q): block bx = pb[2], texel i at x = {pb[0], i[0]}, y = {pb[1], i[1]}.
+  // The block row by = pb[3] is the beat in both. One palette per cycle.
   wire [63:0]  dec_blk;
   wire [15:0]  dec_c0;
   wire [15:0]  dec_c1;
   wire [31:0]  dec_idx;
   wire [1:0]   dec_y;
+  wire         dec_morton;
   wire [23:0]  pal_a;           // {B, G, R} of c0, expanded 565 -> 888
   wire [23:0]  pal_b;
   wire [16*T-1:0] dec_texels;
 
-  assign dec_blk = dec_pb_q[0] ? dec_buf_q[127:64] : dec_buf_q[63:0];
+  assign dec_morton = morton_q[dec_id_q];
+  assign dec_blk = (dec_morton ? dec_pb_q[2] : dec_pb_q[0]) ? dec_buf_q[127:64] : dec_buf_q[63:0];
   assign dec_c0  = dec_blk[15:0];
   assign dec_c1  = dec_blk[31:16];
   assign dec_idx = dec_blk[63:32];
@@ -764,9 +779,14 @@ module tex_cache #(
   genvar di, dc;
   generate
     for (di = 0; di < 4; di = di + 1) begin : g_dec
+      localparam [1:0] DI = di;
       wire [1:0]  sel;
+      wire [1:0]  x;
+      wire [1:0]  y;
       wire [23:0] rgb;
-      assign sel = dec_idx[2*(4*dec_y + di) +: 2];
+      assign x   = dec_morton ? {dec_pb_q[0], DI[0]} : DI;
+      assign y   = dec_morton ? {dec_pb_q[1], DI[1]} : dec_y;
+      assign sel = dec_idx[{y, x, 1'b0} +: 2];
       for (dc = 0; dc < 3; dc = dc + 1) begin : g_ch
         wire [10:0] a;
         wire [10:0] b;
@@ -797,6 +817,7 @@ module tex_cache #(
     tag_d       = tag_q;
     tag_valid_d = tag_valid_q;
     filled_d    = filled_q;
+    morton_d    = morton_q;
     for (e = 0; e < NE; e = e + 1) begin
       // A line being filled has refs != 0, so it is never the victim in the same cycle.
       if (fill_last && fill_id == e[IDB-1:0]) filled_d[e] = 1'b1;
@@ -804,6 +825,7 @@ module tex_cache #(
         tag_d[e*TGW +: TGW] = ctag_m;
         tag_valid_d[e]      = 1'b1;
         filled_d[e]         = 1'b0;
+        morton_d[e]         = ts_morton_q;
       end
     end
   end
@@ -832,18 +854,24 @@ module tex_cache #(
       tag_valid_q <= {NE{1'b0}};
       filled_q    <= {NE{1'b0}};
       refs_q      <= {NE*RB{1'b0}};
+      morton_q    <= {NE{1'b0}};
     end else begin
       tag_q       <= tag_d;
       tag_valid_q <= tag_valid_d;
       filled_q    <= filled_d;
       refs_q      <= refs_d;
+      morton_q    <= morton_d;
     end
   end
 
   // ---------------------------------------------------------------------------------
   // Data banks: bank (h, b), index h*4 + b. Texel i of (pseudo-)beat j goes to bank
-  // {i[1]^j[1], i[0]}, so bank b takes texel b (j[1] = 0) or b ^ 2 (j[1] = 1).
+  // {i[1]^j[1], i[0]} of a tiled line, so bank b takes texel b (j[1] = 0) or b ^ 2
+  // (j[1] = 1); of a Morton line (the filled entry's morton_q) to bank i.
   // ---------------------------------------------------------------------------------
+  wire fill_morton;
+  assign fill_morton = morton_q[fill_id];
+
   generate
     for (bi = 0; bi < 8; bi = bi + 1) begin : g_bank
       localparam H = bi / 4;
@@ -857,8 +885,8 @@ module tex_cache #(
 
       assign wr_en   = fill_wr && (fill_id[IDB-1] == H[0]);
       assign wr_addr = {fill_id[IDB-2:0], fill_beat};
-      assign wr_data = fill_beat[1] ? fill_data[(B ^ 2)*4*T +: 4*T]
-                                    : fill_data[B*4*T +: 4*T];
+      assign wr_data = (fill_beat[1] && !fill_morton) ? fill_data[(B ^ 2)*4*T +: 4*T]
+                                                      : fill_data[B*4*T +: 4*T];
       assign rd_addr = rd_addr_i[bi*BAB +: BAB];
 
       always @(posedge clk_i) begin

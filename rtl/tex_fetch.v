@@ -6,8 +6,9 @@
 //   free   = !fetch_valid_q || out_ready_i,   depart = head_ready_i && free,  pop_o = depart.
 // On a departing edge each of the eight banks (half h, bank b; index h*4 + b) reads, into
 // its output register in tex_cache (rd_en_o = depart), entry {set, way, o[5:2]} of the
-// first active slot k with half_k = h and b(o_k) = {o_k[1]^o_k[3], o_k[0]} = b, entry 0
-// if there is none. When the fetch register is free it loads at the edge:
+// first active slot k with half_k = h and b(o_k) = b, entry 0 if there is none; the bank
+// function is b(o) = {o[1]^o[3], o[0]} for a tiled plane, {o[1], o[0]} for a Morton one
+// (head_morton_i). When the fetch register is free it loads at the edge:
 // fetch_valid_q <= depart; per slot the half, the bank and the active bit, the weights
 // and the tag: the head's values when departing, zero otherwise; it holds when not free.
 // The ALU transaction: texel k = active_q[k] ? bank_data_i of (half_q[k], bank_q[k]) : 0,
@@ -43,6 +44,7 @@ module tex_fetch #(
   input  wire [WEIGHT_BITS-1:0]                 head_beta_c_i,
   input  wire [LOD_FRAC_BITS-1:0]               head_gamma_i,
   input  wire [TAG_BITS-1:0]                    head_tag_i,
+  input  wire                                   head_morton_i,
   output wire                                   pop_o,
   // Bank read port (tex_cache), bank (h, b) at index h*4 + b.
   output wire                                   rd_en_o,
@@ -103,7 +105,7 @@ module tex_fetch #(
       assign id = head_id_i[k*IDB +: IDB];
       assign o  = head_off_i[k*6 +: 6];
       assign head_half[k]            = id[IDB-1];
-      assign head_bank[k*2 +: 2]     = {o[1] ^ o[3], o[0]};
+      assign head_bank[k*2 +: 2]     = {o[1] ^ (o[3] && !head_morton_i), o[0]};
       assign head_baddr[k*BAB +: BAB] = {id[IDB-2:0], o[5:2]};
     end
   endgenerate

@@ -93,6 +93,7 @@ module tex_pipe #(
   wire [3:0]          ag_fine;
   wire [3:0]          ag_coarse;
   wire                ag_contour;
+  wire [1:0]          ag_layout;
   wire [TAG_BITS-1:0] ag_id;
 
   tex_addr_gen #(
@@ -133,6 +134,7 @@ module tex_pipe #(
     .fine_o      (ag_fine),
     .coarse_o    (ag_coarse),
     .contour_o   (ag_contour),
+    .layout_o    (ag_layout),
     .tag_o       (ag_id)
   );
 
@@ -151,6 +153,7 @@ module tex_pipe #(
   wire [W-1:0]        head_beta_c;
   wire [L-1:0]        head_gamma;
   wire [ATB-1:0]      head_tag;
+  wire                head_morton;
   wire                pop;
   wire                rd_en;
   wire [8*BAB-1:0]    rd_addr;
@@ -185,6 +188,7 @@ module tex_pipe #(
     .fine_i          (ag_fine),
     .coarse_i        (ag_coarse),
     .contour_i       (ag_contour),
+    .layout_i        (ag_layout),
     .id_i            (ag_id),
     .mem_req_valid_o (mem_req_valid_o),
     .mem_req_ready_i (mem_req_ready_i),
@@ -207,6 +211,7 @@ module tex_pipe #(
     .head_beta_c_o   (head_beta_c),
     .head_gamma_o    (head_gamma),
     .head_tag_o      (head_tag),
+    .head_morton_o   (head_morton),
     .pop_i           (pop),
     .rd_en_i         (rd_en),
     .rd_addr_i       (rd_addr),
@@ -246,6 +251,7 @@ module tex_pipe #(
     .head_beta_c_i  (head_beta_c),
     .head_gamma_i   (head_gamma),
     .head_tag_i     (head_tag),
+    .head_morton_i  (head_morton),
     .pop_o          (pop),
     .rd_en_o        (rd_en),
     .rd_addr_o      (rd_addr),

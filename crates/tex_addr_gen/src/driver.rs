@@ -68,6 +68,8 @@ pub fn level_layout(log2_w: u32, log2_h: u32, layout: Layout, base: u64) -> ([u3
         at += match layout {
             Layout::Tiled => (1u64 << lw.saturating_sub(3)) * (1u64 << lh.saturating_sub(3)) * 64,
             Layout::Linear => 1u64 << (lw + lh),
+            // Whole lines, as tiled: a line never holds two levels.
+            Layout::Morton => (1u64 << (lw + lh)).next_multiple_of(64),
         };
     }
     (bases, at - base)
@@ -111,6 +113,8 @@ pub struct PlaneTexture<'a> {
     pub layout: Layout,
     /// Texel address of level 0.
     pub base: u64,
+    /// Eq. 8's grid offsets `[d_u, d_v]` the texture was stored with (0 unless compressed).
+    pub d: [u32; 2],
 }
 
 /// Programs one plane of a `width x height` screen.
@@ -121,7 +125,7 @@ pub fn plane_state(
     height: u32,
     tex: &PlaneTexture,
 ) -> Result<DriverPlane, DriverError> {
-    let PlaneTexture { pyramid, wrap, contour, layout, base } = *tex;
+    let PlaneTexture { pyramid, wrap, contour, layout, base, d } = *tex;
     let base_tex = pyramid.base();
     let log2_w = base_tex.width.trailing_zeros();
     let log2_h = base_tex.height.trailing_zeros();
@@ -143,6 +147,8 @@ pub fn plane_state(
             wrap_v,
             contour,
             layout,
+            d_u: d[0],
+            d_v: d[1],
             level_base,
             cx2: width - 1,
             cy2: height - 1,
@@ -223,6 +229,8 @@ pub fn plane_state(
         wrap_v,
         contour,
         layout,
+        d_u: d[0],
+        d_v: d[1],
         level_base,
     };
     Ok(DriverPlane { state, u_shift: shifts[0], v_shift: shifts[1] })
@@ -238,6 +246,20 @@ pub struct ProgrammedScene {
     pub memory: Vec<Rgbt>,
     /// The TC1 bytes of every compressed line, by line address (texel address >> 6).
     pub tc1: std::collections::BTreeMap<u64, [u8; tex_texture::tc1::LINE_BYTES]>,
+    /// Per compressed texture (scene texture index): eq. 8's grid offsets `[d_u, d_v]` the
+    /// encoder chose, and the squared colour error of its TC1 texels with them and with
+    /// `d = 0` (summed over R, G, B and every stored texel).
+    pub compressed: Vec<CompressedTexture>,
+}
+
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct CompressedTexture {
+    pub texture: usize,
+    pub d: [u32; 2],
+    pub sq_error: u64,
+    pub sq_error_d0: u64,
+    /// Texels stored (all levels, padding included).
+    pub texels: u64,
 }
 
 /// Lays out the scene's textures (in name order, each at a 64-texel-aligned base) and
@@ -251,8 +273,10 @@ pub fn program_scene(cfg: &AddrConfig, scene: &LoadedScene, layout: Layout) -> R
         )));
     }
     let mut bases = Vec::with_capacity(scene.pyramids.len());
+    let mut offsets = Vec::with_capacity(scene.pyramids.len());
     let mut memory: Vec<Rgbt> = Vec::new();
     let mut tc1 = std::collections::BTreeMap::new();
+    let mut compressed_list = Vec::new();
     for (ti, pyr) in scene.pyramids.iter().enumerate() {
         let base = memory.len() as u64;
         let t = pyr.base();
@@ -261,32 +285,54 @@ pub fn program_scene(cfg: &AddrConfig, scene: &LoadedScene, layout: Layout) -> R
         if base + used > 1u64 << cfg.addr_bits.min(40) {
             return Err(DriverError("textures do not fit the texel address space".into()));
         }
-        memory.resize((base + used) as usize, [0; 4]);
-        for (l, tex) in pyr.levels.iter().enumerate() {
-            let probe = PlaneState { log2_w: lw, log2_h: lh, layout, level_base: lb, ..Default::default() };
-            for y in 0..tex.height {
-                for x in 0..tex.width {
-                    let a = crate::texel_address(cfg, &probe, l as u32, x, y) as usize;
-                    memory[a] = tex.texels[(y * tex.width + x) as usize];
+        let end = (base + used).next_multiple_of(64) as usize;
+        memory.resize(end, [0; 4]);
+        let probe = PlaneState { log2_w: lw, log2_h: lh, layout, level_base: lb, ..Default::default() };
+        let mut d = [0, 0];
+        let compressed = scene.scene.compressed.contains(&scene.texture_names[ti]);
+        if compressed {
+            if layout == Layout::Linear {
+                return Err(DriverError(
+                    "compressed textures need the tiled or Morton layout (a line is 8x8 texels)".into(),
+                ));
+            }
+            // Eq. 8's grid offsets: the encoder tries the 16 positions of the 4x4 block grid
+            // against the texel grid and keeps the one with the least squared error.
+            let mut best: Option<(u64, [u32; 2])> = None;
+            let mut err_d0 = 0;
+            for dv in 0..4 {
+                for du in 0..4 {
+                    let p = PlaneState { d_u: du, d_v: dv, ..probe.clone() };
+                    store_texture(cfg, pyr, &p, &mut memory);
+                    let (_, err) = compress_lines(&mut memory[base as usize..end], layout, false);
+                    if (du, dv) == (0, 0) {
+                        err_d0 = err;
+                    }
+                    if best.is_none_or(|(e, _)| err < e) {
+                        best = Some((err, [du, dv]));
+                    }
                 }
+            }
+            let (err, best_d) = best.expect("16 candidates");
+            d = best_d;
+            compressed_list.push(CompressedTexture {
+                texture: ti,
+                d,
+                sq_error: err,
+                sq_error_d0: err_d0,
+                texels: end as u64 - base,
+            });
+        }
+        let p = PlaneState { d_u: d[0], d_v: d[1], ..probe };
+        store_texture(cfg, pyr, &p, &mut memory);
+        if compressed {
+            let (lines, _) = compress_lines(&mut memory[base as usize..end], layout, true);
+            for (k, bytes) in lines.into_iter().enumerate() {
+                tc1.insert(base / 64 + k as u64, bytes);
             }
         }
         bases.push(base);
-        let pad = memory.len().next_multiple_of(64);
-        memory.resize(pad, [0; 4]);
-        if scene.scene.compressed.contains(&scene.texture_names[ti]) {
-            if layout != Layout::Tiled {
-                return Err(DriverError("compressed textures need the tiled layout (a line is one 8x8 tile)".into()));
-            }
-            for line in base / 64..memory.len() as u64 / 64 {
-                let at = (line * 64) as usize;
-                let bytes = tex_texture::tc1::encode_line(&memory[at..at + 64]);
-                for o in 0..64 {
-                    memory[at + o] = tex_texture::tc1::decode_line_texel(&bytes, o);
-                }
-                tc1.insert(line, bytes);
-            }
-        }
+        offsets.push(d);
     }
     let mut planes = Vec::with_capacity(scene.scene.planes.len());
     for (k, spec) in scene.scene.planes.iter().enumerate() {
@@ -297,12 +343,50 @@ pub fn program_scene(cfg: &AddrConfig, scene: &LoadedScene, layout: Layout) -> R
             contour: spec.contour,
             layout,
             base: bases[ti],
+            d: offsets[ti],
         };
         let dp = plane_state(cfg, &scene.setups[k], scene.width(), scene.height(), &tex)
             .map_err(|e| DriverError(format!("planes[{k}]: {e}")))?;
         planes.push(dp);
     }
-    Ok(ProgrammedScene { planes, memory, tc1 })
+    Ok(ProgrammedScene { planes, memory, tc1, compressed: compressed_list })
+}
+
+/// Writes every level of `pyr` into `memory` at the addresses plane `p` gives them.
+fn store_texture(cfg: &AddrConfig, pyr: &MipPyramid, p: &PlaneState, memory: &mut [Rgbt]) {
+    for (l, tex) in pyr.levels.iter().enumerate() {
+        for y in 0..tex.height {
+            for x in 0..tex.width {
+                let a = crate::texel_address(cfg, p, l as u32, x, y) as usize;
+                memory[a] = tex.texels[(y * tex.width + x) as usize];
+            }
+        }
+    }
+}
+
+/// TC1-encodes whole lines of `texels` (64-aligned); returns the lines' bytes and the
+/// squared error of the decoded texels; `write` replaces the texels by the decoded ones.
+fn compress_lines(texels: &mut [Rgbt], layout: Layout, write: bool) -> (Vec<[u8; tex_texture::tc1::LINE_BYTES]>, u64) {
+    use tex_texture::tc1;
+    let morton = layout == Layout::Morton;
+    let mut lines = Vec::with_capacity(texels.len() / 64);
+    let mut err = 0u64;
+    for line in texels.chunks_exact_mut(64) {
+        let mut square = [[0u8; 4]; 64];
+        for (o, t) in line.iter().enumerate() {
+            square[tc1::line_position(o, morton)] = *t;
+        }
+        let bytes = tc1::encode_line(&square);
+        for (o, t) in line.iter_mut().enumerate() {
+            let dec = tc1::decode_line_texel(&bytes, tc1::line_position(o, morton));
+            err += (0..3).map(|c| (dec[c] as i64 - t[c] as i64).pow(2) as u64).sum::<u64>();
+            if write {
+                *t = dec;
+            }
+        }
+        lines.push(bytes);
+    }
+    (lines, err)
 }
 
 /// A plane in viewer coordinates with no texture name (the texture is bound separately).
@@ -331,7 +415,8 @@ pub(crate) fn spec(
 
 /// Realistic planes for co-simulation and tests, without a scene file: a floor to the
 /// horizon (exact LOD, repeat), a wall seen close (contour, clamp, Z^2 LOD), a grazing side
-/// wall (mirror, linear layout) and a plane far from the texture origin.
+/// wall (mirror, linear layout) and a plane far from the texture origin (Morton layout,
+/// grid offsets 3, 1).
 pub fn sample_planes(cfg: &AddrConfig) -> Vec<PlaneState> {
     use tex_scene::format::Camera;
     let cam = Camera { width: 640, height: 480, fov_y_deg: 60.0 };
@@ -394,7 +479,7 @@ pub fn sample_planes(cfg: &AddrConfig) -> Vec<PlaneState> {
             LodMode::Exact,
             8,
             8,
-            Layout::Tiled,
+            Layout::Morton,
         ),
     ];
     let mut out = Vec::new();
@@ -403,7 +488,9 @@ pub fn sample_planes(cfg: &AddrConfig) -> Vec<PlaneState> {
         let setup = PlaneSetup::new(&cam, mode, 0.0, &s);
         let tex = tex_texture::Texture::new(1 << lw, 1 << lh, [0; 4]).expect("small texture");
         let pyr = MipPyramid::build(tex).expect("power of two");
-        let tex = PlaneTexture { pyramid: &pyr, wrap: s.wrap, contour: s.contour, layout, base };
+        // The Morton plane also carries grid offsets (as a compressed texture would).
+        let d = if layout == Layout::Morton { [3, 1] } else { [0, 0] };
+        let tex = PlaneTexture { pyramid: &pyr, wrap: s.wrap, contour: s.contour, layout, base, d };
         if let Ok(dp) = plane_state(cfg, &setup, cam.width, cam.height, &tex) {
             out.push(dp.state);
         }

@@ -166,12 +166,28 @@ impl WrapMode {
 
 /// Texture memory layout of a plane's texture.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
 pub enum Layout {
     /// 8x8-texel tiles, tiles row-major, texels row-major inside a tile.
     #[default]
     Tiled = 0,
     /// Row-major texels.
     Linear = 1,
+    /// Z order (Morton) over the whole level: texel `(u, v)` at the bit interleave of `u`
+    /// and `v` (u in the even bits) over `min(lw, lh)` bits, the longer axis's remaining bits
+    /// above. Every aligned 8x8 block is one line, and the line's sets follow Z order too.
+    Morton = 2,
+}
+
+impl Layout {
+    /// The 2-bit field of word 13 (`layout[23:22]`): 0 tiled, 1 linear, 2 and 3 Morton.
+    pub fn from_code(c: u32) -> Layout {
+        match c & 3 {
+            0 => Layout::Tiled,
+            1 => Layout::Linear,
+            _ => Layout::Morton,
+        }
+    }
 }
 
 /// One plane of the hardware plane table, in the hardware's number formats.
@@ -204,6 +220,11 @@ pub struct PlaneState {
     pub wrap_v: WrapMode,
     pub contour: bool,
     pub layout: Layout,
+    /// Eq. 8's grid offsets (0..3): texel `i` of level `l` is stored at position
+    /// `(i - (d >> l)) mod 2^lw` of its axis, so the compressed 4x4 block grid starts at
+    /// texel `d >> l` of the level. 0 for uncompressed textures.
+    pub d_u: u32,
+    pub d_v: u32,
     /// Texel address of each level's first texel.
     pub level_base: [u32; LEVELS],
 }
@@ -453,17 +474,37 @@ pub fn s5(cfg: &AddrConfig, p: &PlaneState, d: &S4) -> S5 {
     }
 }
 
-/// Texel address of texel `(iu, iv)` of `level` (eq. 8 with d = 0: the tiled address).
+/// Bit interleave of the low 16 bits of `u` (even bits) and `v` (odd bits).
+pub fn interleave(u: u32, v: u32) -> u64 {
+    let spread = |x: u32| {
+        let mut x = x as u64 & 0xffff;
+        x = (x | x << 8) & 0x00ff_00ff;
+        x = (x | x << 4) & 0x0f0f_0f0f;
+        x = (x | x << 2) & 0x3333_3333;
+        (x | x << 1) & 0x5555_5555
+    };
+    spread(u) | spread(v) << 1
+}
+
+/// Texel address of texel `(iu, iv)` of `level` (eq. 8, section 10.3 S6): the indices are
+/// moved to their storage positions by the grid offsets, then laid out.
 pub fn texel_address(cfg: &AddrConfig, p: &PlaneState, level: u32, iu: u32, iv: u32) -> u32 {
     let lw = p.log2_w.saturating_sub(level);
+    let lh = p.log2_h.saturating_sub(level);
     let base = p.level_base[level as usize] as u64;
+    let su = iu.wrapping_sub(p.d_u.checked_shr(level).unwrap_or(0)) & mask(lw) as u32;
+    let sv = iv.wrapping_sub(p.d_v.checked_shr(level).unwrap_or(0)) & mask(lh) as u32;
     let off = match p.layout {
         Layout::Tiled => {
             let ltu = lw.saturating_sub(3);
-            let tile = (((iv >> 3) as u64) << ltu) + (iu >> 3) as u64;
-            (tile << 6) + (((iv & 7) as u64) << 3) + (iu & 7) as u64
+            let tile = (((sv >> 3) as u64) << ltu) + (su >> 3) as u64;
+            (tile << 6) + (((sv & 7) as u64) << 3) + (su & 7) as u64
         }
-        Layout::Linear => ((iv as u64) << lw) + iu as u64,
+        Layout::Linear => ((sv as u64) << lw) + su as u64,
+        Layout::Morton => {
+            let n = lw.min(lh);
+            (interleave(su, sv) & mask(2 * n)) | (((su | sv) >> n) as u64) << (2 * n)
+        }
     };
     ((base + off) & mask(cfg.addr_bits)) as u32
 }
@@ -482,6 +523,8 @@ pub struct AddrOut {
     pub fine: u32,
     pub coarse: u32,
     pub contour: bool,
+    /// The plane's layout (the cache's bank function depends on it, section 13.1).
+    pub layout: Layout,
 }
 
 /// Stage 6: the eight addresses.
@@ -505,6 +548,7 @@ pub fn s6(cfg: &AddrConfig, p: &PlaneState, e: &S5) -> AddrOut {
         fine: e.fine,
         coarse: e.coarse,
         contour: p.contour,
+        layout: p.layout,
     }
 }
 

@@ -105,6 +105,80 @@ fn tiled_layout_reduces_to_the_plain_tiled_address() {
     assert_eq!(banks.len(), 4);
 }
 
+#[test]
+fn every_layout_and_grid_offset_is_a_permutation_of_each_level() {
+    let c = cfg();
+    for layout in [Layout::Tiled, Layout::Linear, Layout::Morton] {
+        for (lw, lh) in [(5, 4), (3, 6), (0, 3), (6, 0), (2, 2)] {
+            let (lb, used) = level_layout(lw, lh, layout, 128);
+            for d in [[0, 0], [1, 2], [3, 3]] {
+                let p = PlaneState {
+                    log2_w: lw,
+                    log2_h: lh,
+                    layout,
+                    d_u: d[0],
+                    d_v: d[1],
+                    level_base: lb,
+                    ..Default::default()
+                };
+                let mut seen = std::collections::HashSet::new();
+                for l in 0..=lw.max(lh) {
+                    let end = if l == lw.max(lh) { 128 + used } else { lb[l as usize + 1] as u64 };
+                    for y in 0..(1u32 << lh.saturating_sub(l)) {
+                        for x in 0..(1u32 << lw.saturating_sub(l)) {
+                            let a = texel_address(&c, &p, l, x, y);
+                            assert!(a >= lb[l as usize] && (a as u64) < end, "{layout:?} {lw}x{lh} d {d:?} level {l}");
+                            assert!(seen.insert(a), "{layout:?} {lw}x{lh} d {d:?}: address {a} used twice");
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn grid_offsets_move_texels_to_their_storage_positions() {
+    let c = cfg();
+    let (lb, _) = level_layout(5, 4, Layout::Tiled, 0);
+    let p0 = PlaneState { log2_w: 5, log2_h: 4, layout: Layout::Tiled, level_base: lb, ..Default::default() };
+    let p = PlaneState { d_u: 3, d_v: 2, ..p0.clone() };
+    // Level 0: texel (i, j) is stored where texel (i - 3, j - 2) is without offsets.
+    assert_eq!(texel_address(&c, &p, 0, 9, 10), texel_address(&c, &p0, 0, 6, 8));
+    assert_eq!(texel_address(&c, &p, 0, 1, 0), texel_address(&c, &p0, 0, 30, 14));
+    // Level 1 uses d >> 1, level 2 none.
+    assert_eq!(texel_address(&c, &p, 1, 5, 5), texel_address(&c, &p0, 1, 4, 4));
+    assert_eq!(texel_address(&c, &p, 2, 5, 3), texel_address(&c, &p0, 2, 5, 3));
+}
+
+#[test]
+fn morton_footprints_and_beats_are_bank_conflict_free() {
+    let c = cfg();
+    for (lw, lh) in [(8, 8), (8, 3), (2, 7), (0, 5), (6, 0)] {
+        let (lb, _) = level_layout(lw, lh, Layout::Morton, 0);
+        let p = PlaneState { log2_w: lw, log2_h: lh, layout: Layout::Morton, level_base: lb, ..Default::default() };
+        // Texel (5, 6) of a 256x256 level: interleave u = 101, v = 110 -> 11 10 01 = 0x39.
+        if (lw, lh) == (8, 8) {
+            assert_eq!(texel_address(&c, &p, 0, 5, 6), 0b11_10_01);
+        }
+        let (w, h) = (1u32 << lw, 1u32 << lh);
+        for y in 0..h.min(40) {
+            for x in 0..w.min(40) {
+                // Bank {o1, o0} of the four texels of the (repeat-wrapped) footprint.
+                let banks: std::collections::HashSet<(u32, u32)> = [(0, 0), (1, 0), (0, 1), (1, 1)]
+                    .iter()
+                    .map(|&(dx, dy)| {
+                        let a = texel_address(&c, &p, 0, (x + dx) % w, (y + dy) % h);
+                        (a & 3, a)
+                    })
+                    .collect();
+                let distinct_banks: std::collections::HashSet<u32> = banks.iter().map(|b| b.0).collect();
+                assert_eq!(distinct_banks.len(), banks.len(), "{lw}x{lh} footprint at ({x}, {y})");
+            }
+        }
+    }
+}
+
 /// f64 level coordinate of pixel (i, j) on `setup` after the driver's re-anchoring.
 fn ref_coord(setup: &PlaneSetup, dp: &driver::DriverPlane, i: u32, j: u32, level: u32) -> Option<(f64, f64, f64)> {
     let [uw, vw, w] = setup.uvw(i as f64, j as f64);
@@ -164,7 +238,14 @@ fn fixed_point_coordinates_and_lod_meet_the_targets_on_a_floor_and_a_tilted_plan
         for mode in [LodMode::Exact, LodMode::Z2] {
             let setup = PlaneSetup::new(&cam(), mode, 0.0, spec);
             let pyr = pyramid(8, 8);
-            let tex = PlaneTexture { pyramid: &pyr, wrap: spec.wrap, contour: false, layout: Layout::Tiled, base: 0 };
+            let tex = PlaneTexture {
+                pyramid: &pyr,
+                wrap: spec.wrap,
+                contour: false,
+                layout: Layout::Tiled,
+                base: 0,
+                d: [0, 0],
+            };
             let dp = plane_state(&c, &setup, 640, 480, &tex).unwrap();
             let (mut worst_c, mut worst_l, mut n) = (0.0f64, 0.0f64, 0);
             let (mut wmin, mut wmax) = (f64::INFINITY, 0.0f64);
@@ -251,7 +332,7 @@ proptest! {
     #[test]
     fn every_address_lies_inside_its_level(
         n in arb_unit_vec(), t in arb_unit_vec(), dist in -50.0f64..50.0, s in 0.01f64..500.0,
-        lw in 0u32..=12, lh in 0u32..=12, wu in 0u32..3, wv in 0u32..3, linear in any::<bool>(),
+        lw in 0u32..=12, lh in 0u32..=12, wu in 0u32..3, wv in 0u32..3, lay in 0u32..3, du in 0u32..4, dv in 0u32..4,
         exact in any::<bool>(), bias in -8.0f64..8.0, px in proptest::collection::vec((any::<u16>(), any::<u16>()), 64),
     ) {
         // U, V orthonormal and perpendicular to n.
@@ -262,10 +343,10 @@ proptest! {
         let code = |w: u32| [Wrap::Repeat, Wrap::Mirror, Wrap::Clamp][w as usize];
         let spec = plane(poly, u, v, a, s, [code(wu), code(wv)]);
         let setup = PlaneSetup::new(&cam(), if exact { LodMode::Exact } else { LodMode::Z2 }, bias, &spec);
-        let layout = if linear { Layout::Linear } else { Layout::Tiled };
+        let layout = Layout::from_code(lay);
         let c = cfg();
         let pyr = pyramid(lw, lh);
-        let tex = PlaneTexture { pyramid: &pyr, wrap: spec.wrap, contour: false, layout, base: 4096 };
+        let tex = PlaneTexture { pyramid: &pyr, wrap: spec.wrap, contour: false, layout, base: 4096, d: [du, dv] };
         let Ok(dp) = plane_state(&c, &setup, 640, 480, &tex) else { return Ok(()); };
         let (lb, used) = level_layout(lw, lh, layout, 4096);
         for (x, y) in px {

@@ -27,7 +27,9 @@ pub fn encode_plane(p: &PlaneState) -> [u32; PLANE_WORDS] {
         | (p.wrap_v as u32) << 18
         | (p.contour as u32) << 20
         | (p.lod_exact as u32) << 21
-        | (p.layout as u32) << 22;
+        | (p.layout as u32) << 22
+        | (p.d_u & 3) << 25
+        | (p.d_v & 3) << 27;
     w[14] = p.f4 as u32;
     w[15] = (p.f4 >> 32) as u32;
     w[16] = (p.cx2 & 0xffff) | (p.cy2 & 0xffff) << 16;
@@ -63,7 +65,9 @@ pub fn decode_plane(cfg: &AddrConfig, w: &[u32; PLANE_WORDS]) -> PlaneState {
         wrap_v: WrapMode::from_code(d >> 18),
         contour: (d >> 20) & 1 == 1,
         lod_exact: (d >> 21) & 1 == 1,
-        layout: if (d >> 22) & 1 == 1 { Layout::Linear } else { Layout::Tiled },
+        layout: Layout::from_code(d >> 22),
+        d_u: (d >> 25) & 3,
+        d_v: (d >> 27) & 3,
         f4: c64(14) & ((1u64 << (cfg.s_bits())) - 1),
         cx2: w[16] & 0xffff,
         cy2: w[16] >> 16,
@@ -202,6 +206,7 @@ impl Unit for AddrGenUnit {
             PortDef::output("fine_o", 4, "fine level"),
             PortDef::output("coarse_o", 4, "coarse level"),
             PortDef::output("contour_o", 1, "the plane's texture is a contour texture"),
+            PortDef::output("layout_o", 2, "the plane's texture layout: 0 tiled, 1 linear, 2 Morton"),
             PortDef::output("tag_o", c.tag_bits, "tag of the result"),
         ]
     }
@@ -292,6 +297,7 @@ impl Unit for AddrGenUnit {
             Bits::from_u64(4, o.out.fine as u64),
             Bits::from_u64(4, o.out.coarse as u64),
             Bits::from_bool(o.out.contour),
+            Bits::from_u64(2, o.out.layout as u64),
             Bits::from_u64(c.tag_bits, o.tag as u64),
         ]
     }
@@ -374,6 +380,7 @@ impl Unit for AddrGenUnit {
             "s6_fine_q",
             "s6_coarse_q",
             "s6_contour_q",
+            "s6_layout_q",
         ];
         for (n, b) in names.iter().zip(o.into_iter().skip(2)) {
             r.push((n.to_string(), b));

@@ -127,6 +127,7 @@ pub fn bench(scene: &Path, cycles: usize, repeats: usize) -> Result<()> {
                 window: None,
                 tile: 16,
                 ready_percent: 100,
+                layout: Default::default(),
             };
             let cfg = serde_json::to_value(&sc)?;
             let stim = tex_vectors::units::pipe_stimulus(&sc).map_err(|e| anyhow!("{}: {e}", scene.display()))?;

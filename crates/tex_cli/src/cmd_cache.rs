@@ -13,7 +13,8 @@ pub fn cache(scene_path: &Path, din: Option<&Path>, compare: bool, tile: u32, la
     let layout = match layout {
         "tiled" => tex_addr_gen::Layout::Tiled,
         "linear" => tex_addr_gen::Layout::Linear,
-        o => anyhow::bail!("--layout {o}: expected tiled or linear"),
+        "morton" => tex_addr_gen::Layout::Morton,
+        o => anyhow::bail!("--layout {o}: expected tiled, linear or morton"),
     };
     let scene = Scene::load(scene_path)?;
     let cfg = PipeConfig { layout, ..Default::default() };
@@ -49,6 +50,7 @@ pub fn cache(scene_path: &Path, din: Option<&Path>, compare: bool, tile: u32, la
     let what = match layout {
         tex_addr_gen::Layout::Tiled => "one 8x8 texel tile",
         tex_addr_gen::Layout::Linear => "64 texels of a row, linear layout",
+        tex_addr_gen::Layout::Morton => "one aligned 8x8 block, Morton (Z-order) layout",
     };
     println!("fully associative LRU, {line_bytes}-byte lines ({what}), fragments in {order}:");
     println!(

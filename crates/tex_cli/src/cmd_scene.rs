@@ -48,6 +48,8 @@ struct RunReport {
     planes: usize,
     fragments: usize,
     config: tex_func::pipeline::PipeConfig,
+    /// TC1 textures: eq. 8's grid offsets the encoder chose and the compression error.
+    compressed: Vec<CompressedReport>,
     /// The whole fixed-point pipeline (address generator, memory, ALU, contour unit).
     pipeline: tex_func::ErrorReport,
     coordinates: tex_func::pipeline::CoordReport,
@@ -57,6 +59,16 @@ struct RunReport {
     cycle_model: CycleReport,
     eq7_vs_eq5: Eq7VsEq5,
     outputs: Vec<String>,
+}
+
+#[derive(Serialize)]
+struct CompressedReport {
+    texture: String,
+    d_u: u32,
+    d_v: u32,
+    /// RMS colour error of the stored TC1 texels (R, G, B; LSB), and with d = 0.
+    rms_error: f64,
+    rms_error_d0: f64,
 }
 
 #[derive(Serialize)]
@@ -87,8 +99,15 @@ pub fn run_cmd(
     out_dir: &Path,
     tile: u32,
     config: Option<&Path>,
+    layout: &str,
     vcd: Option<(std::path::PathBuf, u64, u64)>,
 ) -> Result<()> {
+    let layout = match layout {
+        "tiled" => tex_addr_gen::Layout::Tiled,
+        "morton" => tex_addr_gen::Layout::Morton,
+        "linear" => bail!("--layout linear: the cycle model's banks serve the tiled and Morton layouts only (2x2 footprints of a linear layout collide in them; `tmu cache --layout linear` compares it untimed)"),
+        o => bail!("--layout {o}: expected tiled or morton"),
+    };
     let pipe = match config {
         None => tex_pipe::PipeConfig::default(),
         Some(p) => {
@@ -105,7 +124,7 @@ pub fn run_cmd(
     if let Some((_, _, n)) = &vcd {
         crate::cmd_units::check_cycles(*n, true)?;
     }
-    run(scene, out_dir, &RunOptions { pipe, tile })?;
+    run(scene, out_dir, &RunOptions { pipe, tile, layout })?;
     if let Some((path, from, cycles)) = vcd {
         // The same scene, configuration and order through the pipeline unit's session
         // (the plane table goes in through the configuration port, then the fragments).
@@ -115,6 +134,7 @@ pub fn run_cmd(
             window: None,
             tile,
             ready_percent: 100,
+            layout,
         };
         let cfg = serde_json::to_value(&sc)?;
         let m = tex_vectors::make_unit_with("pipe", 1, Some(&cfg)).map_err(|e| anyhow!("{e}"))?;
@@ -127,6 +147,7 @@ pub fn run_cmd(
 pub struct RunOptions {
     pub pipe: tex_pipe::PipeConfig,
     pub tile: u32,
+    pub layout: tex_addr_gen::Layout,
 }
 
 /// `tmu run`: the main job. The scene through the f64 reference and through the
@@ -138,7 +159,7 @@ pub fn run(scene: &Path, out_dir: &Path, opt: &RunOptions) -> Result<()> {
     let t0 = Instant::now();
     let reference = tex_ref::render(&s, &RefOptions { contour: ContourForm::Eq5, lod_mode: None });
     let ref_s = t0.elapsed().as_secs_f64();
-    let cfg = tex_func::pipeline::PipeConfig::default();
+    let cfg = tex_func::pipeline::PipeConfig { layout: opt.layout, ..Default::default() };
     let t1 = Instant::now();
     let pipe = tex_func::pipeline::render(&s, &cfg).map_err(|e| anyhow!("{}: {e}", scene.display()))?;
     let pipe_s = t1.elapsed().as_secs_f64();
@@ -163,6 +184,21 @@ pub fn run(scene: &Path, out_dir: &Path, opt: &RunOptions) -> Result<()> {
         planes: s.scene.planes.len(),
         fragments: reference.fragments.len(),
         config: cfg,
+        compressed: pipe
+            .programmed
+            .compressed
+            .iter()
+            .map(|c| {
+                let rms = |e: u64| (e as f64 / (3 * c.texels.max(1)) as f64).sqrt();
+                CompressedReport {
+                    texture: s.texture_names[c.texture].clone(),
+                    d_u: c.d[0],
+                    d_v: c.d[1],
+                    rms_error: rms(c.sq_error),
+                    rms_error_d0: rms(c.sq_error_d0),
+                }
+            })
+            .collect(),
         pipeline: tex_func::error_report_of(&reference, &pipe.rgbt, &pipe.pixels),
         coordinates: tex_func::pipeline::coord_report(&cfg, &reference, &pipe),
         units_only: tex_func::error_report(&reference, &units),
@@ -251,6 +287,13 @@ fn report_text(r: &RunReport) -> String {
     s.push_str(&format!("fragments    {}\n", r.fragments));
     s.push_str("reference    f64, exact eq. 5 contour\n");
     s.push_str("pipeline     bit-exact address generator -> texel memory -> trilinear ALU -> contour unit (eq. 7)\n");
+    s.push_str(&format!("layout       {:?}\n", r.config.layout).to_lowercase());
+    for c in &r.compressed {
+        s.push_str(&format!(
+            "TC1          {}: grid offsets d_u {}, d_v {} (eq. 8), RMS colour error {:.3} LSB ({:.3} with d = 0)\n",
+            c.texture, c.d_u, c.d_v, c.rms_error, c.rms_error_d0
+        ));
+    }
     s.push_str("colour error of the pipeline against the reference, per fragment (LSB):\n");
     colour_lines(&mut s, &r.pipeline);
     let c = &r.coordinates;

@@ -15,7 +15,20 @@ fn parse_list<T>(s: &str, what: &str, f: impl Fn(&str) -> Option<T>) -> Result<V
     }
 }
 
-pub fn sweep(scene: &Path, tile: u32, sizes: &str, ways: &str, policies: &str, latency: u64) -> Result<()> {
+pub fn sweep(
+    scene: &Path,
+    tile: u32,
+    sizes: &str,
+    ways: &str,
+    policies: &str,
+    latency: u64,
+    layout: &str,
+) -> Result<()> {
+    let layout = match layout {
+        "tiled" => tex_addr_gen::Layout::Tiled,
+        "morton" => tex_addr_gen::Layout::Morton,
+        o => bail!("--layout {o}: expected tiled or morton (the cycle model's banks do not serve linear)"),
+    };
     let sizes = parse_list(sizes, "sizes", |x| x.parse::<u64>().ok().filter(|&k| (1..=1 << 16).contains(&k)))?;
     let ways = parse_list(ways, "ways", |x| x.parse::<usize>().ok())?;
     let policies = parse_list(policies, "policies", |x| match x {
@@ -44,7 +57,8 @@ pub fn sweep(scene: &Path, tile: u32, sizes: &str, ways: &str, policies: &str, l
         bail!("no valid configuration in the grid ({})", skipped.join("; "));
     }
     let s = tex_scene::Scene::load(scene)?;
-    let pipe = tex_func::pipeline::render(&s, &Default::default()).map_err(|e| anyhow!("{}: {e}", scene.display()))?;
+    let fcfg = tex_func::pipeline::PipeConfig { layout, ..Default::default() };
+    let pipe = tex_func::pipeline::render(&s, &fcfg).map_err(|e| anyhow!("{}: {e}", scene.display()))?;
     let order = tex_func::pipeline::tile_order(&pipe.fragments, tile);
     let frags = tex_func::pipeline::addr_gen_fragments(&pipe.fragments, &order);
     let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).min(grid.len());
@@ -67,9 +81,10 @@ pub fn sweep(scene: &Path, tile: u32, sizes: &str, ways: &str, policies: &str, l
     });
     let order = if tile > 1 { format!("{tile}x{tile} screen tiles") } else { "raster order".into() };
     println!(
-        "{}: {} fragments, {order}, memory latency {latency}, FIFO {}, halves by level parity",
+        "{}: {} fragments, {order}, {} layout, memory latency {latency}, FIFO {}, halves by level parity",
         scene.display(),
         frags.len(),
+        format!("{layout:?}").to_lowercase(),
         base.fifo_depth
     );
     println!(

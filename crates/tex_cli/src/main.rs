@@ -33,6 +33,10 @@ enum Cmd {
         /// Cycle-model configuration (tex_pipe::PipeConfig as JSON; default: the spec's).
         #[arg(long)]
         config: Option<PathBuf>,
+        /// Texture layout in memory: tiled (8x8 tiles) or morton (Z order); the cycle
+        /// model's banks do not serve the linear layout.
+        #[arg(long, default_value = "tiled")]
+        layout: String,
         /// Also write a VCD of the cycle model (the whole pipeline's ports and registers,
         /// the plane table written through its port first) over a window of cycles.
         #[arg(long)]
@@ -165,6 +169,9 @@ enum Cmd {
         /// Memory latency in cycles.
         #[arg(long, default_value_t = 100)]
         latency: u64,
+        /// Texture layout: tiled or morton.
+        #[arg(long, default_value = "tiled")]
+        layout: String,
     },
     /// Benchmarks: each cycle model against Verilator on the same inputs (ratio), and the
     /// functional pipeline's trilinear samples per second. Medians of --repeats runs.
@@ -190,8 +197,8 @@ enum Cmd {
         /// Rasterise in screen tiles of this many pixels a side (1: raster order).
         #[arg(long, default_value_t = 1)]
         tile: u32,
-        /// Texture layout in memory: tiled (8x8 tiles, a line is one tile) or linear (a
-        /// line is 64 consecutive texels of a row).
+        /// Texture layout in memory: tiled (8x8 tiles, a line is one tile), morton (Z order;
+        /// a line is an aligned 8x8 block) or linear (a line is 64 consecutive texels of a row).
         #[arg(long, default_value = "tiled")]
         layout: String,
     },
@@ -230,9 +237,9 @@ fn main() {
     }
     let cli = Cli::parse();
     let r = match cli.cmd {
-        Cmd::Run { scene, out, tile, config, vcd, vcd_from, vcd_cycles } => {
+        Cmd::Run { scene, out, tile, config, layout, vcd, vcd_from, vcd_cycles } => {
             let vcd = vcd.map(|p| (p, vcd_from, vcd_cycles));
-            cmd_scene::run_cmd(&scene, &out, tile, config.as_deref(), vcd)
+            cmd_scene::run_cmd(&scene, &out, tile, config.as_deref(), &layout, vcd)
         }
         Cmd::Render { scene, out, lod, contour } => cmd_scene::render(&scene, &out, lod.as_deref(), &contour),
         Cmd::Contour { text, mask, threshold, scale, downsample, spread, fill, out } => {
@@ -248,8 +255,8 @@ fn main() {
             cmd_units::trace(&unit, cycles, from, seed, &out, config.as_deref())
         }
         Cmd::Targets { scenes, tile } => cmd_targets::targets(&scenes, tile),
-        Cmd::Sweep { scene, tile, sizes, ways, policies, latency } => {
-            cmd_sweep::sweep(&scene, tile, &sizes, &ways, &policies, latency)
+        Cmd::Sweep { scene, tile, sizes, ways, policies, latency, layout } => {
+            cmd_sweep::sweep(&scene, tile, &sizes, &ways, &policies, latency, &layout)
         }
         Cmd::Bench { scene, cycles, repeats } => cmd_bench::bench(&scene, cycles, repeats),
         Cmd::Cache { scene, din, compare, tile, layout } => {

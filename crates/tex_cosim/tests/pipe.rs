@@ -3,8 +3,8 @@
 //! harness's memory model answers the memory port of both. Traffic: random planes and
 //! fragments with random gaps, output backpressure and jittered memory latency, at three
 //! cache geometries (one per replacement policy); and every bundled scene's whole fragment
-//! stream (the TC1-compressed one included), at the default configuration with fixed
-//! latency and with jitter and backpressure. Fails (never skips) when Verilator is missing. JUnit XML in
+//! stream (the TC1-compressed ones included), at the default configuration with fixed
+//! latency, tiled, and with jitter, backpressure and the Morton layout. Fails (never skips) when Verilator is missing. JUnit XML in
 //! target/junit/cosim-pipe.xml.
 
 use std::time::Instant;
@@ -103,6 +103,8 @@ fn pipe_matches_its_rtl_on_every_bundled_scene() {
         .collect();
     scenes.sort();
     assert!(scenes.iter().any(|p| p == "scenes/default_tc1.json"));
+    // offset_tc1 (TC1 with grid offsets) must get a Morton (rough) run: even position.
+    assert_eq!(scenes.iter().position(|p| p == "scenes/offset_tc1.json").map(|k| k % 2), Some(0));
     assert!(scenes.len() > 10);
     let mut cases = Vec::new();
     let mut failures = Vec::new();
@@ -115,10 +117,14 @@ fn pipe_matches_its_rtl_on_every_bundled_scene() {
             window: None,
             tile: 0,
             ready_percent: 100,
+            layout: tex_addr_gen::Layout::Tiled,
         };
+        // The rough runs store the textures in the Morton layout (its bank function, its
+        // TC1 texel positions).
         let mut rough = plain.clone();
         rough.pipe.mem.jitter = 150;
         rough.ready_percent = 70;
+        rough.layout = tex_addr_gen::Layout::Morton;
         let stem = path.trim_start_matches("scenes/").replace(['/', '.'], "_");
         // Enough cycles for the whole stream (the stimulus stops offering at its end).
         let n = scene_fragments(path);

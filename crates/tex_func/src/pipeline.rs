@@ -17,7 +17,7 @@ pub struct PipeConfig {
     pub addr: AddrConfig,
     pub alu: AluConfig,
     pub contour: ContourConfig,
-    #[serde(skip)]
+    /// How the driver stores the textures (tiled, linear or Morton; section 10.3).
     pub layout: Layout,
 }
 

@@ -149,6 +149,10 @@ struct Entry {
     valid: bool,
     filled: bool,
     refs: u32,
+    /// The line was allocated by a Morton-layout fragment: its fills use the Morton bank
+    /// function (section 13.1) and TC1 texel positions (13.8).
+    morton: bool,
+    /// Texels by line offset (the banks hold them at `bank_of(offset, morton)`).
     data: Box<[Rgbt; LINE_TEXELS as usize]>,
 }
 
@@ -191,6 +195,8 @@ struct FifoEntry {
     leader: u8,
     weights: Weights,
     tag: u32,
+    /// The fragment's plane has the Morton layout (its bank function).
+    morton: bool,
 }
 
 /// The fetch register (section 13.4).
@@ -246,9 +252,18 @@ struct Comb {
     head_ready: bool,
 }
 
-/// Bank of a texel offset within its line (section 13.1).
-pub fn bank_of(off: u32) -> u32 {
-    (((off >> 1) ^ (off >> 3)) & 1) << 1 | (off & 1)
+/// Bank of a texel offset within its line (section 13.1): `{o1 ^ o3, o0}` in the tiled
+/// layout, `{o1, o0}` in the Morton layout.
+pub fn bank_of(off: u32, morton: bool) -> u32 {
+    (((off >> 1) ^ (off >> 3 & !morton as u32)) & 1) << 1 | (off & 1)
+}
+
+/// The line offset whose texel bank `bank` holds at the bank entry of offset `off`, in a
+/// line filled with the given layout's bank function (a fragment reading a line filled
+/// under the other layout reads what the banks hold, as the RTL does).
+fn stored_offset(off: u32, bank: u32, line_morton: bool) -> usize {
+    let j = off & !3;
+    (0..4).map(|i| j + i).find(|&o| bank_of(o, line_morton) == bank).expect("four banks") as usize
 }
 
 /// The whole pipeline.
@@ -280,7 +295,7 @@ impl PipeUnit {
         cfg.validate()?;
         let ways = cfg.cache.ways;
         let n_sets = 2 * cfg.cache.sets();
-        let entry = Entry { tag: 0, valid: false, filled: false, refs: 0, data: Box::new([[0; 4]; 64]) };
+        let entry = Entry { tag: 0, valid: false, filled: false, refs: 0, morton: false, data: Box::new([[0; 4]; 64]) };
         let set = SetState { age: (0..ways as u32).collect(), ptr: 0, tree: vec![false; ways] };
         Ok(PipeUnit {
             cfg,
@@ -550,12 +565,13 @@ impl PipeUnit {
                 for k in 0..8 {
                     let (hs, way, off) = h.loc[k];
                     let half = hs / self.cfg.cache.sets();
-                    let b = bank_of(off) as usize;
+                    let b = bank_of(off, h.morton) as usize;
                     f.half[k] = half as u8;
                     f.bank[k] = b as u8;
                     if h.active & (1 << k) != 0 && !read[half][b] {
                         read[half][b] = true;
-                        self.bank_q[half][b] = self.entries[hs * ways + way].data[off as usize];
+                        let e = &self.entries[hs * ways + way];
+                        self.bank_q[half][b] = e.data[stored_offset(off, b as u32, e.morton)];
                     }
                     if h.leader & (1 << k) != 0 {
                         self.entries[hs * ways + way].refs -= 1;
@@ -596,6 +612,7 @@ impl PipeUnit {
                         e.tag = s.tag;
                         e.valid = true;
                         e.filled = false;
+                        e.morton = t.a.layout == Layout::Morton;
                         match self.shadow.access(s.line) {
                             None => self.stats.cold += 1,
                             Some(d) if d >= self.cfg.cache.lines() => self.stats.capacity += 1,
@@ -628,6 +645,7 @@ impl PipeUnit {
                     tag: t.id
                         | a.lod << self.cfg.addr.tag_bits
                         | (a.contour as u32) << (self.cfg.addr.tag_bits + self.cfg.addr.lod_bits()),
+                    morton: a.layout == Layout::Morton,
                 };
                 for k in 0..8 {
                     let s = &t.slots[k];
@@ -658,8 +676,13 @@ impl PipeUnit {
             let e = &mut self.entries[self.dec_id];
             for i in 0..4 {
                 let o = 4 * pb + i;
-                let blk = &self.dec_buf[8 * (pb & 1)..8 * (pb & 1) + 8];
-                e.data[o] = tex_texture::tc1::decode_texel(blk, i, (pb >> 1) & 3);
+                // The texel's place in the 8x8 square: block bx = tx >> 2 (by = ty >> 2 is
+                // the beat), position (tx & 3, ty & 3) inside it.
+                let sq = tex_texture::tc1::line_position(o, e.morton);
+                let (tx, ty) = (sq % 8, sq / 8);
+                let bx = tx >> 2;
+                let blk = &self.dec_buf[8 * bx..8 * bx + 8];
+                e.data[o] = tex_texture::tc1::decode_texel(blk, tx & 3, ty & 3);
             }
             if pb == 15 {
                 e.filled = true;
@@ -695,8 +718,7 @@ impl PipeUnit {
     /// addresses reads.
     fn bank_entry0(&self, half: usize, bank: usize) -> Rgbt {
         let e = &self.entries[half * self.cfg.cache.sets() * self.ways()];
-        let off = (0..4u32).find(|&o| bank_of(o) as usize == bank).expect("four banks");
-        e.data[off as usize]
+        e.data[stored_offset(0, bank as u32, e.morton)]
     }
 }
 
@@ -710,8 +732,8 @@ pub fn run(
     mut progress: impl FnMut(u64),
 ) -> Result<(Vec<[u32; 4]>, PipeStats), String> {
     let planes: Vec<PlaneState> = scene.planes.iter().map(|p| p.state.clone()).collect();
-    if planes.iter().any(|p| p.layout != Layout::Tiled) {
-        return Err("the cycle model's cache banks need the tiled texture layout".into());
+    if planes.iter().any(|p| p.layout == Layout::Linear) {
+        return Err("the cycle model's cache banks need the tiled or Morton texture layout (linear 2x2 footprints collide in the banks)".into());
     }
     let mut p = PipeUnit::new(cfg)?;
     for (k, pl) in planes.iter().enumerate() {

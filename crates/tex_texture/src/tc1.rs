@@ -108,6 +108,19 @@ pub fn encode_line(texels: &[Rgbt]) -> [u8; LINE_BYTES] {
     out
 }
 
+/// Position `8 ty + tx` in its 8x8 line of the texel at line offset `o` (0..64): the
+/// identity in the tiled layout; in the Morton layout `tx = {o4, o2, o0}`,
+/// `ty = {o5, o3, o1}`. A TC1 line's blocks are always those of the 8x8 square.
+pub fn line_position(o: usize, morton: bool) -> usize {
+    if !morton {
+        return o;
+    }
+    let bit = |k: usize| (o >> k) & 1;
+    let tx = bit(4) << 2 | bit(2) << 1 | bit(0);
+    let ty = bit(5) << 2 | bit(3) << 1 | bit(1);
+    8 * ty + tx
+}
+
 /// Texel at offset `o = 8 ty + tx` (0..64) of a TC1 line.
 pub fn decode_line_texel(line: &[u8], o: usize) -> Rgbt {
     let (tx, ty) = (o % 8, o / 8);

@@ -115,7 +115,8 @@ fn parse_config<T: serde::de::DeserializeOwned + Default>(config: Option<&serde_
 /// `pipe.mem.jitter`) memory latency. With a scene (a path relative to the repository
 /// root): the scene's fragments inside `window` (`[x0, y0, width, height]`, all of them
 /// without one), in raster order or with `tile > 1` in `tile x tile` screen tiles
-/// (`tex_func::pipeline::tile_order`), the output ready `ready_percent` of the cycles.
+/// (`tex_func::pipeline::tile_order`), the output ready `ready_percent` of the cycles;
+/// the scene's textures are stored in `layout` ("tiled" or "morton").
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PipeSession {
@@ -124,6 +125,7 @@ pub struct PipeSession {
     pub window: Option<[u32; 4]>,
     pub tile: u32,
     pub ready_percent: u32,
+    pub layout: tex_addr_gen::Layout,
 }
 
 impl Default for PipeSession {
@@ -135,7 +137,7 @@ impl Default for PipeSession {
             fifo_depth: 16,
             ..Default::default()
         };
-        PipeSession { pipe, scene: None, window: None, tile: 0, ready_percent: 100 }
+        PipeSession { pipe, scene: None, window: None, tile: 0, ready_percent: 100, layout: Default::default() }
     }
 }
 
@@ -195,7 +197,7 @@ fn scene_stimulus(sc: &PipeSession, path: &str, seed: u64) -> Result<tex_pipe::u
         addr: sc.pipe.addr,
         alu: sc.pipe.alu(),
         contour: sc.pipe.contour(),
-        ..Default::default()
+        layout: sc.layout,
     };
     let img = tex_func::pipeline::render(&scene, &fcfg).map_err(|e| format!("{path}: {e}"))?;
     let inside = |f: &tex_addr_gen::unit::Fragment| match sc.window {
