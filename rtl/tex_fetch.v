@@ -1,25 +1,35 @@
 // tex_fetch: four-texel fetch of the texture unit, both levels in one clock
 // (docs/ARCHITECTURE.md, section 13.4).
 //
-// The FIFO head departs when it is ready (every leader's line filled, from tex_cache) and
-// the fetch register is free (empty or the ALU accepts):
-//   free   = !fetch_valid_q || out_ready_i,   depart = head_ready_i && free,  pop_o = depart.
-// On a departing edge each of the eight banks (half h, bank b; index h*4 + b) reads, into
-// its output register in tex_cache (rd_en_o = depart), entry {set, way, o[5:2]} of the
-// first active slot k with half_k = h and b(o_k) = b, entry 0 if there is none; the bank
-// function is b(o) = {o[1]^o[3], o[0]} for a tiled plane, {o[1], o[0]} for a Morton one
-// (head_morton_i). When the fetch register is free it loads at the edge:
-// fetch_valid_q <= depart; per slot the half, the bank and the active bit, the weights
-// and the tag: the head's values when departing, zero otherwise; it holds when not free.
-// The ALU transaction: texel k = active_q[k] ? bank_data_i of (half_q[k], bank_q[k]) : 0,
-// at texels_o[k*4T +: 4T] (slot k = 4*lvl + q, the order tex_trilinear's texels_i takes),
-// the weights and the tag from the fetch register, out_valid_o = fetch_valid_q.
+// The FIFO head is read in rounds; a round goes when the head is ready (every leader's
+// line filled, from tex_cache) and the fetch register is free (empty or the ALU accepts):
+//   free = !fetch_valid_q || out_ready_i,   go = head_ready_i && free,   rd_en_o = go.
+// A round's pending slots are the head's active slots not served by an earlier round of
+// the same head (srv_q while busy_q, none otherwise). Each of the eight banks (half h,
+// bank b; index h*4 + b) reads, into its output register in tex_cache, entry
+// {set, way, o[5:2]} of the first pending slot k with half_k = h and b(o_k) = b, entry 0
+// if there is none; the bank function is b(o) = {o[1]^o[3], o[0]} for a tiled or linear
+// plane, {o[1], o[0]} for a Morton one (head_morton_i). A pending slot is served by the
+// round when its bank reads its entry. The round is the head's last (done) when it serves
+// every pending slot: the tiled and Morton layouts never need a second round; a linear
+// footprint whose rows share a bank needs two (bank conflicts).
+// At a round's edge: hold_q[k] <= the bank output of slot k for every slot served by the
+// previous round (fresh_q, while busy_q), srv_q <= pending-served | srv_q, and
+//   done:     pop_o (the head leaves the FIFO), busy_q <= 0, the fetch register loads
+//             fetch_valid_q = 1, per slot the half, the bank, the active bit and
+//             fresh_q[k] = served by this round; the weights and the tag;
+//   not done: busy_q <= 1, the fetch register loads zeros (fetch_valid_q = 0).
+// When free without a round the fetch register loads zeros; it holds when not free.
+// The ALU transaction: texel k = !active_q[k] ? 0 : fresh_q[k] ? bank_data_i of
+// (half_q[k], bank_q[k]) : hold_q[k], at texels_o[k*4T +: 4T] (slot k = 4*lvl + q, the
+// order tex_trilinear's texels_i takes), the weights and the tag from the fetch register,
+// out_valid_o = fetch_valid_q.
 //
 // Head fields, slot k at [k*width +: width]: head_id_i = {half, set, way}
 // (SET_BITS + log2(WAYS) + 1 bits), head_off_i = addr[5:0]. TAG_BITS is the width of the
 // tag carried unchanged (the ALU tag {contour, lod, id} in tex_pipe).
 //
-// Reset clears the fetch register.
+// Reset clears the fetch register and the round state.
 //
 // Parameter constraints (checked at elaboration below): WAYS a power of two >= 2,
 // SET_BITS >= 1, TEXEL_BITS, WEIGHT_BITS, LOD_FRAC_BITS, TAG_BITS >= 1.
@@ -83,14 +93,21 @@ module tex_fetch #(
   // ---------------------------------------------------------------------------------
   // Handshake: the fetch register is one stage between the FIFO head and the ALU.
   // ---------------------------------------------------------------------------------
-  reg  fetch_valid_q;
-  wire free;
-  wire depart;
+  reg            fetch_valid_q;
+  reg            busy_q;       // a head with bank conflicts is between its rounds
+  reg  [7:0]     srv_q;        // its slots served by the rounds so far
+  wire           free;
+  wire           go;
+  wire           done;
+  wire [7:0]     pending;
+  wire [7:0]     served;       // pending slots this round's reads serve
 
   assign free    = !fetch_valid_q || out_ready_i;
-  assign depart  = head_ready_i && free;
-  assign pop_o   = depart;
-  assign rd_en_o = depart;
+  assign go      = head_ready_i && free;
+  assign pending = head_active_i & ~(busy_q ? srv_q : 8'd0);
+  assign done    = (pending & ~served) == 8'd0;
+  assign pop_o   = go && done;
+  assign rd_en_o = go;
 
   // Per-slot decode of the head: half, bank b(o), bank address {set, way, o[5:2]}.
   wire [7:0]      head_half;
@@ -110,7 +127,8 @@ module tex_fetch #(
     end
   endgenerate
 
-  // Bank (h, b) reads the entry of the first active slot with that half and bank.
+  // Bank (h, b) reads the entry of the first pending slot with that half and bank.
+  wire [8*BAB-1:0] raddr;
   generate
     for (bi = 0; bi < 8; bi = bi + 1) begin : g_bank
       localparam [2:0] HB = bi;       // {h, b}
@@ -119,32 +137,47 @@ module tex_fetch #(
         integer i;
         addr = {BAB{1'b0}};
         for (i = 7; i >= 0; i = i - 1)
-          if (head_active_i[i] && {head_half[i], head_bank[i*2 +: 2]} == HB)
+          if (pending[i] && {head_half[i], head_bank[i*2 +: 2]} == HB)
             addr = head_baddr[i*BAB +: BAB];
       end
-      assign rd_addr_o[bi*BAB +: BAB] = addr;
+      assign raddr[bi*BAB +: BAB] = addr;
+    end
+    for (k = 0; k < 8; k = k + 1) begin : g_served
+      wire [2:0] hb;
+      assign hb = {head_half[k], head_bank[k*2 +: 2]};
+      assign served[k] = pending[k] && (raddr[hb*BAB +: BAB] == head_baddr[k*BAB +: BAB]);
     end
   endgenerate
+  assign rd_addr_o = raddr;
 
   // ---------------------------------------------------------------------------------
-  // Fetch register: the head's values when departing, zero when free but not departing.
+  // Fetch register: the head's values after its last round, zero otherwise when free;
+  // hold_q keeps the texels of the earlier rounds.
   // ---------------------------------------------------------------------------------
   reg  [7:0]          half_q;
   reg  [8*2-1:0]      bank_q;
   reg  [7:0]          active_q;
+  reg  [7:0]          fresh_q;      // slot k's texel is in the bank output registers
+  reg  [32*T-1:0]     hold_q;       // slot k's texel from an earlier round
   reg  [W-1:0]        alpha_f_q;
   reg  [W-1:0]        beta_f_q;
   reg  [W-1:0]        alpha_c_q;
   reg  [W-1:0]        beta_c_q;
   reg  [L-1:0]        gamma_q;
   reg  [TAG_BITS-1:0] tag_q;
+  wire                last;         // the head's last round goes this cycle
+
+  assign last = go && done;
 
   always @(posedge clk_i or negedge rst_ni) begin
     if (!rst_ni) begin
       fetch_valid_q <= 1'b0;
+      busy_q        <= 1'b0;
+      srv_q         <= 8'd0;
       half_q        <= 8'd0;
       bank_q        <= 16'd0;
       active_q      <= 8'd0;
+      fresh_q       <= 8'd0;
       alpha_f_q     <= {W{1'b0}};
       beta_f_q      <= {W{1'b0}};
       alpha_c_q     <= {W{1'b0}};
@@ -152,25 +185,36 @@ module tex_fetch #(
       gamma_q       <= {L{1'b0}};
       tag_q         <= {TAG_BITS{1'b0}};
     end else if (free) begin
-      fetch_valid_q <= depart;
-      half_q        <= depart ? head_half      : 8'd0;
-      bank_q        <= depart ? head_bank      : 16'd0;
-      active_q      <= depart ? head_active_i  : 8'd0;
-      alpha_f_q     <= depart ? head_alpha_f_i : {W{1'b0}};
-      beta_f_q      <= depart ? head_beta_f_i  : {W{1'b0}};
-      alpha_c_q     <= depart ? head_alpha_c_i : {W{1'b0}};
-      beta_c_q      <= depart ? head_beta_c_i  : {W{1'b0}};
-      gamma_q       <= depart ? head_gamma_i   : {L{1'b0}};
-      tag_q         <= depart ? head_tag_i     : {TAG_BITS{1'b0}};
+      fetch_valid_q <= last;
+      busy_q        <= go && !done;
+      srv_q         <= go ? ((busy_q ? srv_q : 8'd0) | served) : srv_q;
+      half_q        <= go ? head_half      : 8'd0;
+      bank_q        <= go ? head_bank      : 16'd0;
+      active_q      <= last ? head_active_i  : 8'd0;
+      fresh_q       <= go ? served         : 8'd0;
+      alpha_f_q     <= last ? head_alpha_f_i : {W{1'b0}};
+      beta_f_q      <= last ? head_beta_f_i  : {W{1'b0}};
+      alpha_c_q     <= last ? head_alpha_c_i : {W{1'b0}};
+      beta_c_q      <= last ? head_beta_c_i  : {W{1'b0}};
+      gamma_q       <= last ? head_gamma_i   : {L{1'b0}};
+      tag_q         <= last ? head_tag_i     : {TAG_BITS{1'b0}};
     end
   end
 
-  // ALU texel k: the registered output of bank (half_q[k], bank_q[k]), or 0 when inactive.
+  // The bank output of each slot (half_q, bank_q); hold_q captures it for the slots the
+  // previous round served when the next round of the same head goes.
+  wire [32*T-1:0] slot_bank;
   generate
     for (k = 0; k < 8; k = k + 1) begin : g_texel
       wire [2:0] sel;
       assign sel = {half_q[k], bank_q[k*2 +: 2]};
-      assign texels_o[k*4*T +: 4*T] = active_q[k] ? bank_data_i[sel*4*T +: 4*T] : {4*T{1'b0}};
+      assign slot_bank[k*4*T +: 4*T] = bank_data_i[sel*4*T +: 4*T];
+      always @(posedge clk_i or negedge rst_ni) begin
+        if (!rst_ni)                         hold_q[k*4*T +: 4*T] <= {4*T{1'b0}};
+        else if (go && busy_q && fresh_q[k]) hold_q[k*4*T +: 4*T] <= slot_bank[k*4*T +: 4*T];
+      end
+      assign texels_o[k*4*T +: 4*T] = !active_q[k] ? {4*T{1'b0}}
+                                    : fresh_q[k]   ? slot_bank[k*4*T +: 4*T] : hold_q[k*4*T +: 4*T];
     end
   endgenerate
 

@@ -9,13 +9,18 @@ use tex_cache::{fragment_lines, fragment_reads, lru_misses, write_din, StackDist
 use tex_func::pipeline::{render, PipeConfig};
 use tex_scene::Scene;
 
-pub fn cache(scene_path: &Path, din: Option<&Path>, compare: bool, tile: u32, layout: &str) -> Result<()> {
-    let layout = match layout {
+/// `--layout`: how the driver stores the textures.
+pub fn parse_layout(s: &str) -> Result<tex_addr_gen::Layout> {
+    Ok(match s {
         "tiled" => tex_addr_gen::Layout::Tiled,
         "linear" => tex_addr_gen::Layout::Linear,
         "morton" => tex_addr_gen::Layout::Morton,
         o => anyhow::bail!("--layout {o}: expected tiled, linear or morton"),
-    };
+    })
+}
+
+pub fn cache(scene_path: &Path, din: Option<&Path>, compare: bool, tile: u32, layout: &str) -> Result<()> {
+    let layout = parse_layout(layout)?;
     let scene = Scene::load(scene_path)?;
     let cfg = PipeConfig { layout, ..Default::default() };
     let mut pipe = render(&scene, &cfg).map_err(|e| anyhow!("{}: {e}", scene_path.display()))?;

@@ -102,12 +102,7 @@ pub fn run_cmd(
     layout: &str,
     vcd: Option<(std::path::PathBuf, u64, u64)>,
 ) -> Result<()> {
-    let layout = match layout {
-        "tiled" => tex_addr_gen::Layout::Tiled,
-        "morton" => tex_addr_gen::Layout::Morton,
-        "linear" => bail!("--layout linear: the cycle model's banks serve the tiled and Morton layouts only (2x2 footprints of a linear layout collide in them; `tmu cache --layout linear` compares it untimed)"),
-        o => bail!("--layout {o}: expected tiled or morton"),
-    };
+    let layout = crate::cmd_cache::parse_layout(layout)?;
     let pipe = match config {
         None => tex_pipe::PipeConfig::default(),
         Some(p) => {
@@ -342,8 +337,14 @@ fn report_text(r: &RunReport) -> String {
         100.0 * c.memory_bus_utilisation
     ));
     s.push_str(&format!(
-        "  stall cycles: tag stage waiting for a victim {}, for the memory queue {}, behind another miss {}, FIFO full {}; FIFO head waiting for a fill {}; fetch backpressure {}\n",
-        st.stall_victim, st.stall_mem_queue, st.stall_second_miss, st.stall_fifo_full, st.head_waiting_fill, st.fetch_backpressure
+        "  stall cycles: tag stage waiting for a victim {}, for the memory queue {}, behind another miss {}, FIFO full {}; FIFO head waiting for a fill {}; fetch backpressure {}, extra rounds for bank conflicts {}\n",
+        st.stall_victim,
+        st.stall_mem_queue,
+        st.stall_second_miss,
+        st.stall_fifo_full,
+        st.head_waiting_fill,
+        st.fetch_backpressure,
+        st.fetch_bank_conflicts
     ));
     s.push_str(&format!(
         "eq. 7 vs eq. 5 in f64: {} contour fragments, max {:.3} codes, mean {:.4}\n",

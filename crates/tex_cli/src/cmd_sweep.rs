@@ -24,11 +24,7 @@ pub fn sweep(
     latency: u64,
     layout: &str,
 ) -> Result<()> {
-    let layout = match layout {
-        "tiled" => tex_addr_gen::Layout::Tiled,
-        "morton" => tex_addr_gen::Layout::Morton,
-        o => bail!("--layout {o}: expected tiled or morton (the cycle model's banks do not serve linear)"),
-    };
+    let layout = crate::cmd_cache::parse_layout(layout)?;
     let sizes = parse_list(sizes, "sizes", |x| x.parse::<u64>().ok().filter(|&k| (1..=1 << 16).contains(&k)))?;
     let ways = parse_list(ways, "ways", |x| x.parse::<usize>().ok())?;
     let policies = parse_list(policies, "policies", |x| match x {

@@ -33,8 +33,8 @@ enum Cmd {
         /// Cycle-model configuration (tex_pipe::PipeConfig as JSON; default: the spec's).
         #[arg(long)]
         config: Option<PathBuf>,
-        /// Texture layout in memory: tiled (8x8 tiles) or morton (Z order); the cycle
-        /// model's banks do not serve the linear layout.
+        /// Texture layout in memory: tiled (8x8 tiles), morton (Z order) or linear (rows;
+        /// its 2x2 footprints collide in the cache banks and take two fetch rounds).
         #[arg(long, default_value = "tiled")]
         layout: String,
         /// Also write a VCD of the cycle model (the whole pipeline's ports and registers,
@@ -169,7 +169,7 @@ enum Cmd {
         /// Memory latency in cycles.
         #[arg(long, default_value_t = 100)]
         latency: u64,
-        /// Texture layout: tiled or morton.
+        /// Texture layout: tiled, morton or linear.
         #[arg(long, default_value = "tiled")]
         layout: String,
     },

@@ -297,5 +297,20 @@ fn sweep_runs_a_grid_and_rejects_bad_lists() {
     fails_with(&tmu(&["sweep", "scenes/hard/grazing_89_9.json", "--ways", "two"]), &["--ways"]);
     fails_with(&tmu(&["sweep", "scenes/hard/grazing_89_9.json", "--policies", "random"]), &["--policies"]);
     fails_with(&tmu(&["sweep", "scenes/hard/grazing_89_9.json", "--ways", "3"]), &["no valid configuration"]);
-    fails_with(&tmu(&["cache", "scenes/hard/grazing_89_9.json", "--layout", "morton"]), &["--layout"]);
+    fails_with(&tmu(&["cache", "scenes/hard/grazing_89_9.json", "--layout", "zorder"]), &["--layout"]);
+    fails_with(&tmu(&["run", "scenes/hard/grazing_89_9.json", "--layout", "rows"]), &["--layout"]);
+    fails_with(&tmu(&["sweep", "scenes/hard/grazing_89_9.json", "--layout", ""]), &["--layout"]);
+    // Every layout runs through the cycle model, and the colours equal the functional
+    // pipeline's (the main job checks it).
+    for layout in ["morton", "linear"] {
+        let dir = std::env::temp_dir().join(format!("tmu-layout-{layout}-{}", std::process::id()));
+        let o = tmu(&["run", "scenes/hard/grazing_89_9.json", "--out", dir.to_str().unwrap(), "--layout", layout]);
+        assert!(o.status.success(), "{layout}: {}", String::from_utf8_lossy(&o.stderr));
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            out.contains(&format!("layout       {layout}")) && out.contains("colours equal the functional pipeline"),
+            "{out}"
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
 }

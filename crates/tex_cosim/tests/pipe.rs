@@ -4,7 +4,7 @@
 //! fragments with random gaps, output backpressure and jittered memory latency, at three
 //! cache geometries (one per replacement policy); and every bundled scene's whole fragment
 //! stream (the TC1-compressed ones included), at the default configuration with fixed
-//! latency, tiled, and with jitter, backpressure and the Morton layout. Fails (never skips) when Verilator is missing. JUnit XML in
+//! latency, tiled, and with jitter, backpressure and the Morton or linear layout. Fails (never skips) when Verilator is missing. JUnit XML in
 //! target/junit/cosim-pipe.xml.
 
 use std::time::Instant;
@@ -120,18 +120,23 @@ fn pipe_matches_its_rtl_on_every_bundled_scene() {
             layout: tex_addr_gen::Layout::Tiled,
         };
         // The rough runs store the textures in the Morton layout (its bank function, its
-        // TC1 texel positions).
+        // TC1 texel positions) or the linear one (bank conflicts, fetch rounds): Morton
+        // for every other one and for TC1 scenes (TC1 needs 8x8 lines).
         let mut rough = plain.clone();
         rough.pipe.mem.jitter = 150;
         rough.ready_percent = 70;
-        rough.layout = tex_addr_gen::Layout::Morton;
+        let tc1 = !tex_scene::Scene::load(root.join(path)).unwrap().scene.compressed.is_empty();
+        rough.layout =
+            if tc1 || (k / 2) % 2 == 1 { tex_addr_gen::Layout::Morton } else { tex_addr_gen::Layout::Linear };
         let stem = path.trim_start_matches("scenes/").replace(['/', '.'], "_");
         // Enough cycles for the whole stream (the stimulus stops offering at its end).
         let n = scene_fragments(path);
         let cycles = n * 5 / 4 + 20_000;
         failures.extend(run_case(&format!("{stem}_plain"), &plain, 1, cycles, Some(n), &mut cases));
         if k % 2 == 0 {
-            failures.extend(run_case(&format!("{stem}_rough"), &rough, 2, cycles * 2, Some(n), &mut cases));
+            let name = format!("{stem}_rough_{}", format!("{:?}", rough.layout).to_lowercase());
+            // Linear fetches take up to two rounds a fragment.
+            failures.extend(run_case(&name, &rough, 2, cycles * 4, Some(n), &mut cases));
         }
     }
     write_junit(&cases, "cosim-pipe-scenes.xml");

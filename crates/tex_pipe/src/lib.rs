@@ -141,6 +141,8 @@ pub struct PipeStats {
     pub stall_fifo_full: u64,
     pub head_waiting_fill: u64,
     pub fetch_backpressure: u64,
+    /// Extra fetch rounds of heads whose slots collide in a bank (linear layout).
+    pub fetch_bank_conflicts: u64,
 }
 
 #[derive(Clone, Debug)]
@@ -199,15 +201,27 @@ struct FifoEntry {
     morton: bool,
 }
 
-/// The fetch register (section 13.4).
+/// The fetch register and the round state (section 13.4).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 struct Fetch {
     valid: bool,
     half: [u8; 8],
     bank: [u8; 8],
     active: u8,
+    /// Slot k's texel is in the bank output registers (else in `hold`).
+    fresh: u8,
     weights: Weights,
     tag: u32,
+    /// A head with bank conflicts is between its rounds.
+    busy: bool,
+}
+
+/// One round of the fetch for the FIFO head (section 13.4): the slots still pending,
+/// the ones this round serves, and each bank's entry `(hs, way, offset >> 2)`.
+struct Round {
+    pending: u8,
+    served: u8,
+    addr: [[Option<(usize, usize, u32)>; 4]; 2],
 }
 
 /// Inputs of one cycle (ports of section 13.5).
@@ -247,7 +261,9 @@ struct Comb {
     alloc: bool,
     done: bool,
     push: bool,
-    depart: bool,
+    /// The round that goes this cycle (head ready, fetch register free) is the head's last.
+    last: bool,
+    round: Option<Round>,
     fetch_free: bool,
     head_ready: bool,
 }
@@ -284,6 +300,9 @@ pub struct PipeUnit {
     /// Bank output registers, `[half][bank]`.
     bank_q: [[Rgbt; 4]; 2],
     fetch: Fetch,
+    /// Slots served by the rounds so far (`srv_q`) and the texels of earlier rounds.
+    srv: u8,
+    hold: [Rgbt; 8],
     tri: TrilinearUnit,
     con: ContourUnit,
     shadow: StackDistance,
@@ -311,6 +330,8 @@ impl PipeUnit {
             dec_id: 0,
             bank_q: [[[0; 4]; 4]; 2],
             fetch: Fetch::default(),
+            srv: 0,
+            hold: [[0; 4]; 8],
             tri: TrilinearUnit::new(cfg.alu()),
             con: ContourUnit::new(cfg.contour()),
             shadow: StackDistance::new(),
@@ -420,6 +441,28 @@ impl PipeUnit {
         }
     }
 
+    /// The next fetch round of the FIFO head.
+    fn round(&self) -> Option<Round> {
+        let h = self.fifo.front()?;
+        let sets = self.cfg.cache.sets();
+        let pending = h.active & !if self.fetch.busy { self.srv } else { 0 };
+        let mut r = Round { pending, served: 0, addr: [[None; 4]; 2] };
+        let key = |k: usize| {
+            let (hs, way, off) = h.loc[k];
+            (hs / sets, bank_of(off, h.morton) as usize, (hs, way, off >> 2))
+        };
+        for k in 0..8 {
+            if pending & (1 << k) != 0 {
+                let (half, b, e) = key(k);
+                let a = r.addr[half][b].get_or_insert(e);
+                if *a == e {
+                    r.served |= 1 << k;
+                }
+            }
+        }
+        Some(r)
+    }
+
     fn head_ready(&self) -> bool {
         let ways = self.ways();
         self.fifo.front().is_some_and(|h| {
@@ -450,7 +493,12 @@ impl PipeUnit {
         let mut texels = [[[0u32; 4]; 4]; 2];
         for k in 0..8 {
             if f.active & (1 << k) != 0 {
-                texels[k / 4][k % 4] = self.bank_q[f.half[k] as usize][f.bank[k] as usize].map(u32::from);
+                let t = if f.fresh & (1 << k) != 0 {
+                    self.bank_q[f.half[k] as usize][f.bank[k] as usize]
+                } else {
+                    self.hold[k]
+                };
+                texels[k / 4][k % 4] = t.map(u32::from);
             }
         }
         let t_in = TrilinearIn {
@@ -460,7 +508,9 @@ impl PipeUnit {
         };
         let fetch_free = !f.valid || t_probe.in_ready;
         let head_ready = self.head_ready();
-        let depart = head_ready && fetch_free;
+        let go = head_ready && fetch_free;
+        let round = if go { self.round() } else { None };
+        let last = round.as_ref().is_some_and(|r| r.pending & !r.served == 0);
 
         // Tag stage.
         let mut hit = [None; 8];
@@ -519,7 +569,7 @@ impl PipeUnit {
             mem_req_id,
             mem_rsp_ready: self.dec_cnt == 0,
         };
-        Comb { out, c_in, t_in, ag_in, hit, miss, victim, alloc, done, push, depart, fetch_free, head_ready }
+        Comb { out, c_in, t_in, ag_in, hit, miss, victim, alloc, done, push, last, round, fetch_free, head_ready }
     }
 
     /// One cycle: the outputs settled for `i`, then the clock edge.
@@ -556,39 +606,54 @@ impl PipeUnit {
         self.con.tick(&c.c_in);
         self.tri.tick(&c.t_in);
 
-        // Departure: bank reads, fetch register, reference counts.
+        // Fetch rounds: bank reads, fetch register, reference counts (section 13.4).
         if c.fetch_free {
             let mut f = Fetch::default();
-            if c.depart {
-                let h = self.fifo.pop_front().expect("head");
-                let mut read = [[false; 4]; 2];
-                for k in 0..8 {
-                    let (hs, way, off) = h.loc[k];
-                    let half = hs / self.cfg.cache.sets();
-                    let b = bank_of(off, h.morton) as usize;
-                    f.half[k] = half as u8;
-                    f.bank[k] = b as u8;
-                    if h.active & (1 << k) != 0 && !read[half][b] {
-                        read[half][b] = true;
-                        let e = &self.entries[hs * ways + way];
-                        self.bank_q[half][b] = e.data[stored_offset(off, b as u32, e.morton)];
-                    }
-                    if h.leader & (1 << k) != 0 {
-                        self.entries[hs * ways + way].refs -= 1;
-                    }
-                }
-                // Banks no active slot addresses read entry 0 of their half.
-                for (half, r) in read.iter().enumerate() {
-                    for (b, done) in r.iter().enumerate() {
-                        if !done {
-                            self.bank_q[half][b] = self.bank_entry0(half, b);
+            if let Some(r) = &c.round {
+                let h = *self.fifo.front().expect("head");
+                // The previous round's texels move to the hold registers.
+                if self.fetch.busy {
+                    for k in 0..8 {
+                        if self.fetch.fresh & (1 << k) != 0 {
+                            self.hold[k] = self.bank_q[self.fetch.half[k] as usize][self.fetch.bank[k] as usize];
                         }
                     }
                 }
-                f.valid = true;
-                f.active = h.active;
-                f.weights = h.weights;
-                f.tag = h.tag;
+                for (half, banks) in r.addr.iter().enumerate() {
+                    for (b, a) in banks.iter().enumerate() {
+                        self.bank_q[half][b] = match *a {
+                            Some((hs, way, j)) => {
+                                let e = &self.entries[hs * ways + way];
+                                e.data[stored_offset(j << 2, b as u32, e.morton)]
+                            }
+                            // Banks no pending slot addresses read entry 0 of their half.
+                            None => self.bank_entry0(half, b),
+                        };
+                    }
+                }
+                for k in 0..8 {
+                    let (hs, _, off) = h.loc[k];
+                    f.half[k] = (hs / self.cfg.cache.sets()) as u8;
+                    f.bank[k] = bank_of(off, h.morton) as u8;
+                }
+                f.fresh = r.served;
+                self.srv = if self.fetch.busy { self.srv } else { 0 } | r.served;
+                if c.last {
+                    self.fifo.pop_front();
+                    for k in 0..8 {
+                        let (hs, way, _) = h.loc[k];
+                        if h.leader & (1 << k) != 0 {
+                            self.entries[hs * ways + way].refs -= 1;
+                        }
+                    }
+                    f.valid = true;
+                    f.active = h.active;
+                    f.weights = h.weights;
+                    f.tag = h.tag;
+                } else {
+                    f.busy = true;
+                    self.stats.fetch_bank_conflicts += 1;
+                }
             }
             self.fetch = f;
         }
@@ -732,9 +797,6 @@ pub fn run(
     mut progress: impl FnMut(u64),
 ) -> Result<(Vec<[u32; 4]>, PipeStats), String> {
     let planes: Vec<PlaneState> = scene.planes.iter().map(|p| p.state.clone()).collect();
-    if planes.iter().any(|p| p.layout == Layout::Linear) {
-        return Err("the cycle model's cache banks need the tiled or Morton texture layout (linear 2x2 footprints collide in the banks)".into());
-    }
     let mut p = PipeUnit::new(cfg)?;
     for (k, pl) in planes.iter().enumerate() {
         p.load_plane(k, pl);

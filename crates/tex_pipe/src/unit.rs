@@ -139,6 +139,9 @@ impl Unit for PipeUnit {
             ("cache_dec_id_q".into(), Bits::from_u64(c.id_bits(), self.dec_id as u64)),
             ("fetch_fetch_valid_q".into(), Bits::from_bool(self.fetch.valid)),
             ("fetch_active_q".into(), Bits::from_u64(8, self.fetch.active as u64)),
+            ("fetch_fresh_q".into(), Bits::from_u64(8, self.fetch.fresh as u64)),
+            ("fetch_busy_q".into(), Bits::from_bool(self.fetch.busy)),
+            ("fetch_srv_q".into(), Bits::from_u64(8, self.srv as u64)),
             ("fetch_tag_q".into(), Bits::from_u64(c.alu().tag_bits, self.fetch.tag as u64)),
         ]
     }
