@@ -114,6 +114,22 @@ pub fn run_one(root: &Path, work: &Path, m: &Mutant, cycles: u64, seed: u64) -> 
     Outcome { mutant: m.clone(), verdict, seconds: t0.elapsed().as_secs_f64() }
 }
 
+/// The unmutated RTL under a mutant's traffic and config must pass, or a "catch" under
+/// that config would prove nothing (the mismatch would be the config's, not the
+/// mutant's). Returns the error of a failing baseline.
+pub fn baseline(
+    root: &Path,
+    unit: &str,
+    config: Option<&serde_json::Value>,
+    cycles: u64,
+    seed: u64,
+) -> Result<(), String> {
+    let mut u = tex_vectors::make_unit_with(unit, seed, config).map_err(|e| e.to_string())?;
+    let mut rtl = RtlModel::for_unit(u.as_ref(), root).map_err(|e| format!("does not build: {e}"))?;
+    let opts = LockstepOptions { cycles, window: 16, vcd_path: None };
+    lockstep(u.as_mut(), &mut rtl, &opts).map(|_| ()).map_err(|e| format!("{unit} baseline {config:?}: {e}"))
+}
+
 /// Where mutant copies and their builds go.
 pub fn work_dir() -> PathBuf {
     tex_cosim::cache_dir().join("../mutants")
