@@ -41,7 +41,7 @@
 // 4 <= X_BITS <= 15, 8 <= COEF_BITS <= 32, COEF_BITS + X_BITS + 2 <= ACC_BITS <= 62,
 // 8 <= MANT_BITS <= 30, 2 <= RECIP_TABLE_BITS <= 14 and < MANT_BITS, NR_ITERS in {0, 1},
 // 2 <= LOG_TABLE_BITS <= 12, 1 <= WEIGHT_BITS, LOD_FRAC_BITS <= 12, 3 <= LOD_INT_BITS <= 8,
-// 1 <= PLANE_BITS <= 6, 16 <= ADDR_BITS <= 32, 1 <= TAG_BITS <= 32.
+// 1 <= PLANE_BITS <= 6, 16 <= ADDR_BITS <= 32, 1 <= TAG_BITS <= 32, 2 <= TILE_BITS <= 4.
 // Each unit is its own top level (co-simulated and synthesised alone); linting every
 // rtl/*.v in one run sees several tops, which is by design here.
 /* verilator lint_off MULTITOP */
@@ -58,7 +58,8 @@ module tex_addr_gen #(
   parameter LOD_FRAC_BITS    = 8,
   parameter PLANE_BITS       = 3,
   parameter ADDR_BITS        = 32,
-  parameter TAG_BITS         = 16
+  parameter TAG_BITS         = 16,
+  parameter TILE_BITS        = 3
 ) (
   input  wire                                  clk_i,
   input  wire                                  rst_ni,
@@ -110,6 +111,9 @@ module tex_addr_gen #(
   localparam IB  = 15;             // wrapped index (4-bit log2 fields: up to 2^15 texels)
   localparam NLV = 16;             // levels, level bases per plane
   localparam DSW = 29;             // descriptor: word 13 bits 28..0
+  localparam TB  = TILE_BITS;      // tiles of 2^TB x 2^TB texels
+  localparam integer TB2I = 2*TB;  // log2 of the texels of a tile
+  localparam [4:0] TB2 = TB2I[4:0];
 
   // S1: |2x - cx2| < 2^DXW (2x < 2^(X+1), cx2 < 2^16).
   localparam DXW  = (X + 1 > 16) ? X + 1 : 16;
@@ -154,7 +158,8 @@ module tex_addr_gen #(
     if (X < 4 || X > 15 || CB < 8 || CB > 32 || AB < CB + X + 2 || AB > 62 ||
         M < 8 || M > 30 || RT < 2 || RT > 14 || RT >= M || NR_ITERS < 0 || NR_ITERS > 1 ||
         LT < 2 || LT > 12 || W < 1 || W > 12 || L < 1 || L > 12 || LI < 3 || LI > 8 ||
-        PB < 1 || PB > 6 || AW < 16 || AW > 32 || TAG_BITS < 1 || TAG_BITS > 32)
+        PB < 1 || PB > 6 || AW < 16 || AW > 32 || TAG_BITS < 1 || TAG_BITS > 32 ||
+        TB < 2 || TB > 4)
     begin : g_param_error
       tex_addr_gen_illegal_parameters_see_header_constraints u_param_error ();
     end
@@ -820,7 +825,8 @@ module tex_addr_gen #(
   // Stage 6: texel addresses (s5_plane_q), modulo 2^ADDR_BITS. Eq. 8's grid offsets first
   // move each index to its storage position, su = (iu - (d_u >> level)) mod 2^lw (the same
   // for v with lh), then
-  //   tiled  off = ((((sv >> 3) << max(lw-3, 0)) + (su >> 3)) << 6) + ((sv & 7) << 3) + (su & 7)
+  //   tiled  off = ((((sv >> T) << max(lw-T, 0)) + (su >> T)) << 2T) + ((sv mod 2^T) << T)
+  //                + (su mod 2^T), T = TILE_BITS
   //   linear off = (sv << lw) + su
   //   Morton off = (ilv(su, sv) mod 2^(2n)) | (((su | sv) >> n) << 2n), n = min(lw, lh)
   // tiled and linear split as row(sv) + col(su). The indices come from stage 5, which may
@@ -884,8 +890,8 @@ module tex_addr_gen #(
       wire [3:0]    lh;       // max(log2_h - level, 0)
       wire [3:0]    n;        // min(lw, lh)
       wire [4:0]    n2;       // 2n
-      wire [3:0]    ltu;      // max(lw - 3, 0)
-      wire [4:0]    rsh;      // ltu + 6
+      wire [3:0]    ltu;      // max(lw - T, 0)
+      wire [4:0]    rsh;      // ltu + 2T
       wire [IB-1:0] mask_u;   // 2^lw - 1
       wire [IB-1:0] mask_v;   // 2^lh - 1
       wire [IB-1:0] dl_u;     // d_u >> level
@@ -896,8 +902,8 @@ module tex_addr_gen #(
       assign lh     = (s6_log2_h > level) ? s6_log2_h - level : 4'd0;
       assign n      = (lw < lh) ? lw : lh;
       assign n2     = {n, 1'b0};
-      assign ltu    = (lw > 4'd3) ? lw - 4'd3 : 4'd0;
-      assign rsh    = {1'b0, ltu} + 5'd6;
+      assign ltu    = (lw > TB[3:0]) ? lw - TB[3:0] : 4'd0;
+      assign rsh    = {1'b0, ltu} + TB2;
       assign mask_u = ~({IB{1'b1}} << lw);
       assign mask_v = ~({IB{1'b1}} << lh);
       assign dl_u   = (level == 4'd0) ? {{(IB-2){1'b0}}, s6_du}
@@ -911,8 +917,8 @@ module tex_addr_gen #(
         assign sv  = (s5_iv_q[(2*lvl + dv)*IB +: IB] - dl_v) & mask_v;
         assign row = s6_linear
                      ? ({{(AW-IB){1'b0}}, sv} << lw)
-                     : (({{(AW-IB+3){1'b0}}, sv[IB-1:3]} << rsh)
-                        | {{(AW-6){1'b0}}, sv[2:0], 3'b000});
+                     : (({{(AW-IB+TB){1'b0}}, sv[IB-1:TB]} << rsh)
+                        | {{(AW-2*TB){1'b0}}, sv[TB-1:0], {TB{1'b0}}});
         for (du = 0; du < 2; du = du + 1) begin : g_du
           wire [IB-1:0] su;
           wire [AW-1:0] col;  // column part of su
@@ -920,7 +926,7 @@ module tex_addr_gen #(
           assign su   = (s5_iu_q[(2*lvl + du)*IB +: IB] - dl_u) & mask_u;
           assign col  = s6_linear
                       ? {{(AW-IB){1'b0}}, su}
-                      : (({{(AW-IB+3){1'b0}}, su[IB-1:3]} << 6) | {{(AW-3){1'b0}}, su[2:0]});
+                      : (({{(AW-IB+TB){1'b0}}, su[IB-1:TB]} << (2*TB)) | {{(AW-TB){1'b0}}, su[TB-1:0]});
           assign moff = ({{(OW-2*IB){1'b0}}, ilv(su, sv) & ~({(2*IB){1'b1}} << n2)})
                       | ({{(OW-IB){1'b0}}, (su | sv) >> n} << n2);
           assign s6_addr_d[(4*lvl + 2*dv + du)*AW +: AW] = base + (s6_morton ? moff[AW-1:0] : row + col);

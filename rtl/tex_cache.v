@@ -22,6 +22,10 @@
 // count_q < FIFO_DEPTH. The stage is free when empty or the fragment enters, and then
 // loads the address generator's outputs (valid included), clearing res_q and way_q.
 //
+// Lines (13.1): a line is one tile of 2^TILE_BITS x 2^TILE_BITS texels (OB = 2*TILE_BITS
+// offset bits, 2^(OB-2) beats); below, "o[5:2]" and "beat_q[1]" are written for the
+// default 8x8 tiles: in general o[OB-1:2] and beat_q[TILE_BITS-2] (o[TILE_BITS] is the
+// texel row's parity).
 // Fills (13.2, 13.3): beat_q counts the beats of a line (cleared by the last beat). Beat
 // texel i (at [4T*i +: 4T]) is offset o = 4*beat_q + i of the line, so it goes to bank
 // b(o) = {o[1]^o[3], o[0]} = {i[1]^beat_q[1], i[0]} of the id's half at entry
@@ -40,7 +44,7 @@
 // edge (a way may be hit and released in the same cycle).
 //
 // Banks: 2 halves x 4 banks, bank (h, b) at index h*4 + b of rd_addr_i / bank_data_o, each
-// SETS*WAYS*16 entries of 4T bits, entry {set, way, o[5:2]}; one write port (fills) and one
+// SETS*WAYS*2^(OB-2) entries of 4T bits, entry {set, way, o[OB-1:2]}; one write port (fills) and one
 // synchronous read port: if (rd_en_i) bank_q <= mem[rd_addr] (held otherwise).
 //
 // Reset clears every register (valid, data and cache state: tags invalid, refs, counts,
@@ -55,8 +59,9 @@
 // head_tag_o = {contour, lod, id}, 1 + LOD_INT_BITS + LOD_FRAC_BITS + TAG_BITS bits.
 //
 // Parameter constraints (checked at elaboration below): WAYS a power of two >= 2,
-// FIFO_DEPTH a power of two >= 2, POLICY in {0, 1, 2}, SET_BITS >= 1,
-// ADDR_BITS >= SET_BITS + 7 (a tag of at least one bit), TEXEL_BITS = 8 (a 16-byte beat
+// FIFO_DEPTH a power of two >= 2, POLICY in {0, 1, 2}, SET_BITS >= 1, 2 <= TILE_BITS <= 4
+// (TC1 beats are decoded only with TILE_BITS = 3),
+// ADDR_BITS >= SET_BITS + 2*TILE_BITS + 1 (a tag of at least one bit), TEXEL_BITS = 8 (a 16-byte beat
 // is four RGBT8 texels or 16 TC1 bytes), WEIGHT_BITS, LOD_INT_BITS, LOD_FRAC_BITS,
 // TAG_BITS >= 1.
 module tex_cache #(
@@ -69,7 +74,8 @@ module tex_cache #(
   parameter SET_BITS      = 3,
   parameter WAYS          = 4,
   parameter POLICY        = 0,
-  parameter FIFO_DEPTH    = 128
+  parameter FIFO_DEPTH    = 128,
+  parameter TILE_BITS     = 3
 ) (
   input  wire                                          clk_i,
   input  wire                                          rst_ni,
@@ -91,7 +97,7 @@ module tex_cache #(
   // Memory port (section 13.2).
   output wire                                          mem_req_valid_o,
   input  wire                                          mem_req_ready_i,
-  output wire [ADDR_BITS-7:0]                          mem_req_line_o,
+  output wire [ADDR_BITS-2*TILE_BITS-1:0]              mem_req_line_o,
   output wire [SET_BITS+$clog2(WAYS):0]                mem_req_id_o,
   input  wire                                          mem_rsp_valid_i,
   input  wire [SET_BITS+$clog2(WAYS):0]                mem_rsp_id_i,
@@ -103,7 +109,7 @@ module tex_cache #(
   output wire                                          head_valid_o,
   output wire                                          head_ready_o,
   output wire [8*(SET_BITS+$clog2(WAYS)+1)-1:0]        head_id_o,
-  output wire [8*6-1:0]                                head_off_o,
+  output wire [8*2*TILE_BITS-1:0]                      head_off_o,
   output wire [7:0]                                    head_active_o,
   output wire [WEIGHT_BITS-1:0]                        head_alpha_f_o,
   output wire [WEIGHT_BITS-1:0]                        head_beta_f_o,
@@ -115,7 +121,7 @@ module tex_cache #(
   input  wire                                          pop_i,
   // Bank read port (bank (h, b) at index h*4 + b).
   input  wire                                          rd_en_i,
-  input  wire [8*(SET_BITS+$clog2(WAYS)+4)-1:0]        rd_addr_i,
+  input  wire [8*(SET_BITS+$clog2(WAYS)+2*TILE_BITS-2)-1:0] rd_addr_i,
   output wire [32*TEXEL_BITS-1:0]                      bank_data_o
 );
 
@@ -130,19 +136,23 @@ module tex_cache #(
   localparam NS   = 2 << SB;                        // sets of both halves
   localparam NE   = NS * WAYS;                      // cache entries (lines)
   localparam IDB  = HSB + WB;                       // ID_BITS: {half, set, way}
-  localparam LB   = AW - 6;                         // LINE_BITS
+  localparam TB   = TILE_BITS;                      // tiles of 2^TB x 2^TB texels
+  localparam OB   = 2 * TB;                         // offset bits of a texel in its line
+  localparam BTB  = OB - 2;                         // beat bits: 2^BTB beats a line
+  localparam LB   = AW - OB;                        // LINE_BITS
   localparam TGW  = LB - SB;                        // tag bits
   localparam RB   = $clog2(FIFO_DEPTH + 2);         // REF_BITS
   localparam CB   = $clog2(FIFO_DEPTH + 1);         // FIFO count bits
   localparam PB   = $clog2(FIFO_DEPTH);             // FIFO pointer bits
   localparam ATB  = 1 + LW + TAG_BITS;              // ALU tag {contour, lod, id}
-  localparam BAB  = SB + WB + 4;                    // bank address {set, way, o[5:2]}
-  localparam BD   = 1 << BAB;                       // bank depth
+  localparam BAB  = SB + WB + BTB;                  // bank address {set, way, o[OB-1:2]}
+  localparam [0:0] TC1_ON = (TB == 3);              // the TC1 decoder (8x8 lines only)
+  localparam integer BD = 1 << BAB;                 // bank depth
 
   // FIFO entry layout (field offsets).
   localparam E_ID  = 0;                             // 8 x IDB
   localparam E_OFF = E_ID + 8*IDB;                  // 8 x 6
-  localparam E_ACT = E_OFF + 8*6;                   // 8
+  localparam E_ACT = E_OFF + 8*OB;                  // 8
   localparam E_LDR = E_ACT + 8;                     // 8
   localparam E_AF  = E_LDR + 8;                     // W
   localparam E_BF  = E_AF + W;
@@ -158,13 +168,14 @@ module tex_cache #(
   localparam [PB-1:0] ONE_PB  = 1;
   localparam [RB-1:0] ONE_RB  = 1;
   localparam [WB-1:0] ONE_WB  = 1;
+  localparam [BTB-1:0] ONE_BT = 1;
 
   // Elaboration-time parameter check: an illegal combination instantiates a module that
   // does not exist, which every tool reports as an error naming the problem.
   generate
     if (WAYS < 2 || (WAYS & (WAYS - 1)) != 0 || FIFO_DEPTH < 2 ||
         (FIFO_DEPTH & (FIFO_DEPTH - 1)) != 0 || POLICY < 0 || POLICY > 2 || SB < 1 ||
-        AW < SB + 7 || T != 8 || W < 1 || L < 1 || LOD_INT_BITS < 1 || TAG_BITS < 1)
+        TB < 2 || TB > 4 || AW < SB + OB + 1 || T != 8 || W < 1 || L < 1 || LOD_INT_BITS < 1 || TAG_BITS < 1)
     begin : g_param_error
       tex_cache_illegal_parameters_see_header_constraints u_param_error ();
     end
@@ -264,7 +275,7 @@ module tex_cache #(
   wire [8*LB-1:0]  line_v;
   wire [8*HSB-1:0] hs_v;       // {half, set}
   wire [8*TGW-1:0] ctag_v;     // tag of the line
-  wire [8*6-1:0]   off_v;      // addr[5:0]
+  wire [8*OB-1:0]  off_v;      // addr[OB-1:0]
   wire [7:0]       active_v;
   reg  [7:0]       leader_v;
   reg  [8*3-1:0]   ldr_v;      // slot of k's leader (k itself for a leader or inactive slot)
@@ -279,12 +290,12 @@ module tex_cache #(
       wire [WAYS*TGW-1:0] stags;   // the tags of the slot's set
       wire [WAYS-1:0]     stv;     // their tag_valid bits
       assign a  = addr_q[k*AW +: AW];
-      assign ln = a[AW-1:6];
+      assign ln = a[AW-1:OB];
       assign line_v[k*LB +: LB]    = ln;
       assign half_v[k]             = (k < 4) ? half_f_q : half_c_q;
       assign hs_v[k*HSB +: HSB]    = {half_v[k], ln[SB-1:0]};
       assign ctag_v[k*TGW +: TGW]  = ln[LB-1:SB];
-      assign off_v[k*6 +: 6]       = a[5:0];
+      assign off_v[k*OB +: OB]     = a[OB-1:0];
       // The coarse quad is skipped when gamma = 0; an empty stage has no slots.
       assign active_v[k]           = valid_q && ((k < 4) || (gamma_q != {L{1'b0}}));
       assign stags = tag_q[hs_v[k*HSB +: HSB]*WAYS*TGW +: WAYS*TGW];
@@ -601,7 +612,7 @@ module tex_cache #(
       assign ld = ldr_v[k*3 +: 3];
       assign ew = way_d[ld*WB +: WB];
       assign entry_d[E_ID + k*IDB +: IDB] = {hs_v[k*HSB +: HSB], ew};
-      assign entry_d[E_OFF + k*6 +: 6]    = off_v[k*6 +: 6];
+      assign entry_d[E_OFF + k*OB +: OB]  = off_v[k*OB +: OB];
     end
   endgenerate
   assign entry_d[E_ACT +: 8]   = active_v;
@@ -692,7 +703,7 @@ module tex_cache #(
   assign head_valid_o   = (count_q != {CB{1'b0}});
   assign head_ready_o   = head_valid_o && head_filled;
   assign head_id_o      = head[E_ID +: 8*IDB];
-  assign head_off_o     = head[E_OFF +: 8*6];
+  assign head_off_o     = head[E_OFF +: 8*OB];
   assign head_active_o  = head[E_ACT +: 8];
   assign head_alpha_f_o = head[E_AF +: W];
   assign head_beta_f_o  = head[E_BF +: W];
@@ -705,7 +716,7 @@ module tex_cache #(
   // ---------------------------------------------------------------------------------
   // Fills: beat counter and the TC1 decoder.
   // ---------------------------------------------------------------------------------
-  reg  [3:0]     beat_q;
+  reg  [BTB-1:0] beat_q;
   reg  [3:0]     dec_cnt_q;     // pseudo-beats left to write from dec_buf_q (0..8)
   reg  [3:0]     dec_pb_q;      // the next pseudo-beat (0..15)
   reg  [127:0]   dec_buf_q;     // the TC1 beat: block bx at [64*bx +: 64]
@@ -718,29 +729,36 @@ module tex_cache #(
   wire           fill_last;
   wire [IDB-1:0] fill_id;
   wire           fill_wr;       // a plain beat or a pseudo-beat is written this cycle
-  wire [3:0]     fill_beat;     // which (pseudo-)beat of the line
+  wire [BTB-1:0] fill_beat;     // which (pseudo-)beat of the line
   wire [16*T-1:0] fill_data;    // its four texels, texel i at [4T*i +: 4T]
 
   assign rsp_ready       = (dec_cnt_q == 4'd0);
   assign dec_busy        = !rsp_ready;
   assign rsp_take        = mem_rsp_valid_i && rsp_ready;
-  assign plain_take      = rsp_take && !mem_rsp_tc1_i;
-  assign tc1_take        = rsp_take && mem_rsp_tc1_i;
+  // Without the decoder (TILE_BITS != 3) a beat flagged TC1 is taken as a plain one.
+  assign tc1_take        = rsp_take && mem_rsp_tc1_i && TC1_ON;
+  assign plain_take      = rsp_take && !tc1_take;
   assign mem_rsp_ready_o = rsp_ready;
   assign fill_last = (plain_take && mem_rsp_last_i) || (dec_busy && dec_pb_q == 4'd15);
   assign fill_id   = dec_busy ? dec_id_q : mem_rsp_id_i;
   assign fill_wr   = plain_take || dec_busy;
-  assign fill_beat = dec_busy ? dec_pb_q : beat_q;
+  generate
+    if (BTB == 4) begin : g_fill_beat_tc1
+      assign fill_beat = dec_busy ? dec_pb_q : beat_q;
+    end else begin : g_fill_beat
+      assign fill_beat = beat_q;
+    end
+  endgenerate
 
   always @(posedge clk_i or negedge rst_ni) begin
     if (!rst_ni) begin
-      beat_q    <= 4'd0;
+      beat_q    <= {BTB{1'b0}};
       dec_cnt_q <= 4'd0;
       dec_pb_q  <= 4'd0;
       dec_buf_q <= 128'd0;
       dec_id_q  <= {IDB{1'b0}};
     end else begin
-      if (rsp_take) beat_q <= mem_rsp_last_i ? 4'd0 : beat_q + 4'd1;
+      if (rsp_take) beat_q <= mem_rsp_last_i ? {BTB{1'b0}} : beat_q + ONE_BT;
       if (tc1_take) begin
         dec_buf_q <= mem_rsp_data_i;
         dec_cnt_q <= 4'd8;
@@ -885,7 +903,7 @@ module tex_cache #(
 
       assign wr_en   = fill_wr && (fill_id[IDB-1] == H[0]);
       assign wr_addr = {fill_id[IDB-2:0], fill_beat};
-      assign wr_data = (fill_beat[1] && !fill_morton) ? fill_data[(B ^ 2)*4*T +: 4*T]
+      assign wr_data = (fill_beat[TB-2] && !fill_morton) ? fill_data[(B ^ 2)*4*T +: 4*T]
                                                       : fill_data[B*4*T +: 4*T];
       assign rd_addr = rd_addr_i[bi*BAB +: BAB];
 

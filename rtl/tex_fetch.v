@@ -7,9 +7,10 @@
 // A round's pending slots are the head's active slots not served by an earlier round of
 // the same head (srv_q while busy_q, none otherwise). Each of the eight banks (half h,
 // bank b; index h*4 + b) reads, into its output register in tex_cache, entry
-// {set, way, o[5:2]} of the first pending slot k with half_k = h and b(o_k) = b, entry 0
-// if there is none; the bank function is b(o) = {o[1]^o[3], o[0]} for a tiled or linear
-// plane, {o[1], o[0]} for a Morton one (head_morton_i). A pending slot is served by the
+// {set, way, o[2T-1:2]} of the first pending slot k with half_k = h and b(o_k) = b, entry 0
+// if there is none; the bank function is b(o) = {o[1]^o[T], o[0]} (T = TILE_BITS: o[T]
+// is the parity of the texel's row in a tiled line) for a tiled or linear plane,
+// {o[1], o[0]} for a Morton one (head_morton_i). A pending slot is served by the
 // round when its bank reads its entry. The round is the head's last (done) when it serves
 // every pending slot: the tiled and Morton layouts never need a second round; a linear
 // footprint whose rows share a bank needs two (bank conflicts).
@@ -26,27 +27,28 @@
 // out_valid_o = fetch_valid_q.
 //
 // Head fields, slot k at [k*width +: width]: head_id_i = {half, set, way}
-// (SET_BITS + log2(WAYS) + 1 bits), head_off_i = addr[5:0]. TAG_BITS is the width of the
+// (SET_BITS + log2(WAYS) + 1 bits), head_off_i = addr[2T-1:0]. TAG_BITS is the width of the
 // tag carried unchanged (the ALU tag {contour, lod, id} in tex_pipe).
 //
 // Reset clears the fetch register and the round state.
 //
 // Parameter constraints (checked at elaboration below): WAYS a power of two >= 2,
-// SET_BITS >= 1, TEXEL_BITS, WEIGHT_BITS, LOD_FRAC_BITS, TAG_BITS >= 1.
+// SET_BITS >= 1, TEXEL_BITS, WEIGHT_BITS, LOD_FRAC_BITS, TAG_BITS >= 1, 2 <= TILE_BITS <= 4.
 module tex_fetch #(
   parameter TEXEL_BITS    = 8,
   parameter WEIGHT_BITS   = 8,
   parameter LOD_FRAC_BITS = 8,
   parameter SET_BITS      = 3,
   parameter WAYS          = 4,
-  parameter TAG_BITS      = 30
+  parameter TAG_BITS      = 30,
+  parameter TILE_BITS     = 3
 ) (
   input  wire                                   clk_i,
   input  wire                                   rst_ni,
   // FIFO head (tex_cache).
   input  wire                                   head_ready_i,
   input  wire [8*(SET_BITS+$clog2(WAYS)+1)-1:0] head_id_i,
-  input  wire [8*6-1:0]                         head_off_i,
+  input  wire [8*2*TILE_BITS-1:0]               head_off_i,
   input  wire [7:0]                             head_active_i,
   input  wire [WEIGHT_BITS-1:0]                 head_alpha_f_i,
   input  wire [WEIGHT_BITS-1:0]                 head_beta_f_i,
@@ -58,7 +60,7 @@ module tex_fetch #(
   output wire                                   pop_o,
   // Bank read port (tex_cache), bank (h, b) at index h*4 + b.
   output wire                                   rd_en_o,
-  output wire [8*(SET_BITS+$clog2(WAYS)+4)-1:0] rd_addr_o,
+  output wire [8*(SET_BITS+$clog2(WAYS)+2*TILE_BITS-2)-1:0] rd_addr_o,
   input  wire [32*TEXEL_BITS-1:0]               bank_data_i,
   // ALU transaction (tex_trilinear).
   output wire                                   out_valid_o,
@@ -78,13 +80,15 @@ module tex_fetch #(
   localparam SB  = SET_BITS;
   localparam WB  = $clog2(WAYS);
   localparam IDB = SB + WB + 1;          // {half, set, way}
-  localparam BAB = SB + WB + 4;          // bank address {set, way, o[5:2]}
+  localparam TB  = TILE_BITS;            // lines of 2^TB x 2^TB texels
+  localparam OB  = 2 * TB;               // offset bits of a texel in its line
+  localparam BAB = SB + WB + OB - 2;     // bank address {set, way, o[OB-1:2]}
 
   // Elaboration-time parameter check: an illegal combination instantiates a module that
   // does not exist, which every tool reports as an error naming the problem.
   generate
     if (WAYS < 2 || (WAYS & (WAYS - 1)) != 0 || SB < 1 || T < 1 || W < 1 || L < 1 ||
-        TAG_BITS < 1)
+        TAG_BITS < 1 || TB < 2 || TB > 4)
     begin : g_param_error
       tex_fetch_illegal_parameters_see_header_constraints u_param_error ();
     end
@@ -109,7 +113,7 @@ module tex_fetch #(
   assign pop_o   = go && done;
   assign rd_en_o = go;
 
-  // Per-slot decode of the head: half, bank b(o), bank address {set, way, o[5:2]}.
+  // Per-slot decode of the head: half, bank b(o), bank address {set, way, o[2T-1:2]}.
   wire [7:0]      head_half;
   wire [8*2-1:0]  head_bank;
   wire [8*BAB-1:0] head_baddr;
@@ -118,12 +122,12 @@ module tex_fetch #(
   generate
     for (k = 0; k < 8; k = k + 1) begin : g_slot
       wire [IDB-1:0] id;
-      wire [5:0]     o;
+      wire [OB-1:0]  o;
       assign id = head_id_i[k*IDB +: IDB];
-      assign o  = head_off_i[k*6 +: 6];
+      assign o  = head_off_i[k*OB +: OB];
       assign head_half[k]            = id[IDB-1];
-      assign head_bank[k*2 +: 2]     = {o[1] ^ (o[3] && !head_morton_i), o[0]};
-      assign head_baddr[k*BAB +: BAB] = {id[IDB-2:0], o[5:2]};
+      assign head_bank[k*2 +: 2]     = {o[1] ^ (o[TB] && !head_morton_i), o[0]};
+      assign head_baddr[k*BAB +: BAB] = {id[IDB-2:0], o[OB-1:2]};
     end
   endgenerate
 

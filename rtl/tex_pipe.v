@@ -13,21 +13,24 @@
 //   - The ALU's tag is {contour, lod, id} (1 + LOD_INT_BITS + LOD_FRAC_BITS + TAG_BITS
 //     bits, id in the low bits); the contour unit takes lod, contour and the id (its tag)
 //     from the ALU's tag_o.
-// ID_BITS = 1 + SET_BITS + log2(WAYS) (the memory port's ids), LINE_BITS = ADDR_BITS - 6.
+// ID_BITS = 1 + SET_BITS + log2(WAYS) (the memory port's ids),
+// LINE_BITS = ADDR_BITS - 2*TILE_BITS.
 //
 // Parameters: those of tex_addr_gen (section 10.1), the ALU's TEXEL_BITS and GUARD_BITS
 // (WEIGHT_BITS and LOD_FRAC_BITS shared with the address generator), and the cache's
-// SET_BITS, WAYS, POLICY (0 LRU, 1 FIFO, 2 tree pseudo-LRU), FIFO_DEPTH (13.1).
+// SET_BITS, WAYS, POLICY (0 LRU, 1 FIFO, 2 tree pseudo-LRU), FIFO_DEPTH (13.1), and
+// TILE_BITS (the address generator's tiles and the cache's lines).
 // Constraints: each unit's (checked by each unit), and those of section 13.1, checked at
 // elaboration below: WAYS a power of two >= 2, FIFO_DEPTH a power of two >= 2,
-// POLICY in {0, 1, 2}, SET_BITS >= 1, ADDR_BITS >= SET_BITS + 7.
+// POLICY in {0, 1, 2}, SET_BITS >= 1, ADDR_BITS >= SET_BITS + 2*TILE_BITS + 1.
 // Each unit is its own top level (co-simulated and synthesised alone); linting every
 // rtl/*.v in one run sees several tops, which is by design here.
 /* verilator lint_off MULTITOP */
 module tex_pipe #(
   parameter X_BITS=14, COEF_BITS=32, ACC_BITS=48, MANT_BITS=24, RECIP_TABLE_BITS=10, NR_ITERS=1, LOG_TABLE_BITS=10,
   parameter WEIGHT_BITS=8, LOD_INT_BITS=5, LOD_FRAC_BITS=8, PLANE_BITS=3, ADDR_BITS=32, TAG_BITS=16,
-  parameter TEXEL_BITS=8, GUARD_BITS=4, SET_BITS=3, WAYS=4, POLICY=0, FIFO_DEPTH=128
+  parameter TEXEL_BITS=8, GUARD_BITS=4, SET_BITS=3, WAYS=4, POLICY=0, FIFO_DEPTH=128,
+  parameter TILE_BITS=3
 ) (
   input  wire                              clk_i,
   input  wire                              rst_ni,
@@ -46,7 +49,7 @@ module tex_pipe #(
   output wire [TAG_BITS-1:0]               out_id_o,
   output wire                              mem_req_valid_o,
   input  wire                              mem_req_ready_i,
-  output wire [ADDR_BITS-7:0]              mem_req_line_o,
+  output wire [ADDR_BITS-2*TILE_BITS-1:0]  mem_req_line_o,
   output wire [SET_BITS+$clog2(WAYS):0]    mem_req_id_o,
   input  wire                              mem_rsp_valid_i,
   input  wire [SET_BITS+$clog2(WAYS):0]    mem_rsp_id_i,
@@ -64,7 +67,8 @@ module tex_pipe #(
   localparam G   = GUARD_BITS;
   localparam WB  = $clog2(WAYS);
   localparam IDB = SET_BITS + WB + 1;              // ID_BITS
-  localparam BAB = SET_BITS + WB + 4;              // bank address bits
+  localparam OB  = 2 * TILE_BITS;                  // offset bits of a texel in its line
+  localparam BAB = SET_BITS + WB + OB - 2;         // bank address bits
   localparam ATB = 1 + LW + TAG_BITS;              // ALU tag {contour, lod, id}
 
   // Elaboration-time parameter check (section 13.1): an illegal combination instantiates
@@ -72,7 +76,7 @@ module tex_pipe #(
   generate
     if (WAYS < 2 || (WAYS & (WAYS - 1)) != 0 || FIFO_DEPTH < 2 ||
         (FIFO_DEPTH & (FIFO_DEPTH - 1)) != 0 || POLICY < 0 || POLICY > 2 ||
-        SET_BITS < 1 || AW < SET_BITS + 7)
+        SET_BITS < 1 || AW < SET_BITS + OB + 1)
     begin : g_param_error
       tex_pipe_illegal_parameters_see_header_constraints u_param_error ();
     end
@@ -109,7 +113,8 @@ module tex_pipe #(
     .LOD_FRAC_BITS    (LOD_FRAC_BITS),
     .PLANE_BITS       (PLANE_BITS),
     .ADDR_BITS        (ADDR_BITS),
-    .TAG_BITS         (TAG_BITS)
+    .TAG_BITS         (TAG_BITS),
+    .TILE_BITS        (TILE_BITS)
   ) u_addr_gen (
     .clk_i       (clk_i),
     .rst_ni      (rst_ni),
@@ -145,7 +150,7 @@ module tex_pipe #(
                                        // implies it), kept for observation only
   wire                head_ready;
   wire [8*IDB-1:0]    head_id;
-  wire [8*6-1:0]      head_off;
+  wire [8*OB-1:0]     head_off;
   wire [7:0]          head_active;
   wire [W-1:0]        head_alpha_f;
   wire [W-1:0]        head_beta_f;
@@ -172,7 +177,8 @@ module tex_pipe #(
     .SET_BITS      (SET_BITS),
     .WAYS          (WAYS),
     .POLICY        (POLICY),
-    .FIFO_DEPTH    (FIFO_DEPTH)
+    .FIFO_DEPTH    (FIFO_DEPTH),
+    .TILE_BITS     (TILE_BITS)
   ) u_cache (
     .clk_i           (clk_i),
     .rst_ni          (rst_ni),
@@ -237,7 +243,8 @@ module tex_pipe #(
     .LOD_FRAC_BITS (LOD_FRAC_BITS),
     .SET_BITS      (SET_BITS),
     .WAYS          (WAYS),
-    .TAG_BITS      (ATB)
+    .TAG_BITS      (ATB),
+    .TILE_BITS     (TILE_BITS)
   ) u_fetch (
     .clk_i          (clk_i),
     .rst_ni         (rst_ni),

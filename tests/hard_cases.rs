@@ -112,7 +112,7 @@ fn metrics(r: &Run) -> Metrics {
 /// End (exclusive) of every level's region of a plane's texture, from the driver's own
 /// layout function and the plane's level 0 base.
 fn level_ends(s: &PlaneState) -> Vec<(u32, u32)> {
-    let (bases, used) = level_layout(s.log2_w, s.log2_h, s.layout, s.level_base[0] as u64);
+    let (bases, used) = level_layout(&Default::default(), s.log2_w, s.log2_h, s.layout, s.level_base[0] as u64);
     let last = s.last_level() as usize;
     assert_eq!(&bases[..=last], &s.level_base[..=last], "level_base as programmed = level_layout");
     (0..=last)

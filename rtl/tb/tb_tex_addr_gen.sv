@@ -45,6 +45,7 @@ module tb_tex_addr_gen;
   parameter PLANE_BITS       = 3;
   parameter ADDR_BITS        = 32;
   parameter TAG_BITS         = 16;
+  parameter TILE_BITS        = 3;
   parameter STIM_FILE        = "vectors/addr_gen/stimulus.hex";
   parameter EXP_FILE         = "vectors/addr_gen/expected.hex";
   parameter MAX_REPORT       = 10;
@@ -119,7 +120,8 @@ module tb_tex_addr_gen;
     .LOD_FRAC_BITS   (LOD_FRAC_BITS),
     .PLANE_BITS      (PLANE_BITS),
     .ADDR_BITS       (ADDR_BITS),
-    .TAG_BITS        (TAG_BITS)
+    .TAG_BITS        (TAG_BITS),
+    .TILE_BITS       (TILE_BITS)
   ) dut (
     .clk_i      (clk),
     .rst_ni     (rst_n),

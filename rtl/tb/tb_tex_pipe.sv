@@ -34,13 +34,14 @@ module tb_tex_pipe;
   parameter WAYS             = 4;
   parameter POLICY           = 0;
   parameter FIFO_DEPTH       = 128;
+  parameter TILE_BITS        = 3;
   parameter STIM_FILE        = "vectors/pipe/stimulus.hex";
   parameter EXP_FILE         = "vectors/pipe/expected.hex";
   parameter MAX_REPORT       = 10;
 
   localparam T    = TEXEL_BITS;
   localparam IDW  = 1 + SET_BITS + $clog2(WAYS);
-  localparam LNW  = ADDR_BITS - 6;
+  localparam LNW  = ADDR_BITS - 2*TILE_BITS;
 
   // Stimulus field offsets.
   localparam I_CFG_VALID = 0;
@@ -92,7 +93,7 @@ module tb_tex_pipe;
     .WEIGHT_BITS(WEIGHT_BITS), .LOD_INT_BITS(LOD_INT_BITS), .LOD_FRAC_BITS(LOD_FRAC_BITS),
     .PLANE_BITS(PLANE_BITS), .ADDR_BITS(ADDR_BITS), .TAG_BITS(TAG_BITS), .TEXEL_BITS(TEXEL_BITS),
     .GUARD_BITS(GUARD_BITS), .SET_BITS(SET_BITS), .WAYS(WAYS), .POLICY(POLICY),
-    .FIFO_DEPTH(FIFO_DEPTH)
+    .FIFO_DEPTH(FIFO_DEPTH), .TILE_BITS(TILE_BITS)
   ) dut (
     .clk_i          (clk),
     .rst_ni         (rst_n),

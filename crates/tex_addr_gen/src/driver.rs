@@ -57,7 +57,8 @@ fn scaled(v: f64, s: i32) -> i64 {
 }
 
 /// Level bases of a texture placed at `base` (texel address), and the texels it uses.
-pub fn level_layout(log2_w: u32, log2_h: u32, layout: Layout, base: u64) -> ([u32; LEVELS], u64) {
+pub fn level_layout(cfg: &AddrConfig, log2_w: u32, log2_h: u32, layout: Layout, base: u64) -> ([u32; LEVELS], u64) {
+    let t = cfg.tile_bits;
     let mut bases = [0u32; LEVELS];
     let mut at = base;
     let last = log2_w.max(log2_h);
@@ -66,10 +67,10 @@ pub fn level_layout(log2_w: u32, log2_h: u32, layout: Layout, base: u64) -> ([u3
         let lw = log2_w.saturating_sub(l as u32);
         let lh = log2_h.saturating_sub(l as u32);
         at += match layout {
-            Layout::Tiled => (1u64 << lw.saturating_sub(3)) * (1u64 << lh.saturating_sub(3)) * 64,
+            Layout::Tiled => (1u64 << lw.saturating_sub(t)) * (1u64 << lh.saturating_sub(t)) * cfg.line_texels(),
             Layout::Linear => 1u64 << (lw + lh),
             // Whole lines, as tiled: a line never holds two levels.
-            Layout::Morton => (1u64 << (lw + lh)).next_multiple_of(64),
+            Layout::Morton => (1u64 << (lw + lh)).next_multiple_of(cfg.line_texels()),
         };
     }
     (bases, at - base)
@@ -136,7 +137,7 @@ pub fn plane_state(
         )));
     }
     let (wrap_u, wrap_v) = (wrap_code(wrap[0]), wrap_code(wrap[1]));
-    let (level_base, _) = level_layout(log2_w, log2_h, layout, base);
+    let (level_base, _) = level_layout(cfg, log2_w, log2_h, layout, base);
     if setup.edge_on {
         // No fragment ever reaches an edge-on plane (docs/ARCHITECTURE.md section 8): an
         // all-zero matrix keeps its table entry harmless.
@@ -281,19 +282,20 @@ pub fn program_scene(cfg: &AddrConfig, scene: &LoadedScene, layout: Layout) -> R
         let base = memory.len() as u64;
         let t = pyr.base();
         let (lw, lh) = (t.width.trailing_zeros(), t.height.trailing_zeros());
-        let (lb, used) = level_layout(lw, lh, layout, base);
+        let (lb, used) = level_layout(cfg, lw, lh, layout, base);
         if base + used > 1u64 << cfg.addr_bits.min(40) {
             return Err(DriverError("textures do not fit the texel address space".into()));
         }
-        let end = (base + used).next_multiple_of(64) as usize;
+        // Each texture starts on a line (64 texels at least: a TC1 line).
+        let end = (base + used).next_multiple_of(cfg.line_texels().max(64)) as usize;
         memory.resize(end, [0; 4]);
         let probe = PlaneState { log2_w: lw, log2_h: lh, layout, level_base: lb, ..Default::default() };
         let mut d = [0, 0];
         let compressed = scene.scene.compressed.contains(&scene.texture_names[ti]);
         if compressed {
-            if layout == Layout::Linear {
+            if layout == Layout::Linear || cfg.tile_bits != 3 {
                 return Err(DriverError(
-                    "compressed textures need the tiled or Morton layout (a line is 8x8 texels)".into(),
+                    "compressed textures need the tiled or Morton layout with 8x8-texel lines (tile_bits 3)".into(),
                 ));
             }
             // Eq. 8's grid offsets: the encoder tries the 16 positions of the 4x4 block grid

@@ -40,6 +40,14 @@ pub struct AddrConfig {
     /// Texel address bits.
     pub addr_bits: u32,
     pub tag_bits: u32,
+    /// A tile of the tiled layout, and a cache line of every layout, is `2^tile_bits`
+    /// texels square (2: 4x4, 64 bytes; 3: 8x8, 256 bytes; 4: 16x16, 1 KB).
+    #[serde(default = "default_tile_bits")]
+    pub tile_bits: u32,
+}
+
+fn default_tile_bits() -> u32 {
+    3
 }
 
 impl Default for AddrConfig {
@@ -58,6 +66,7 @@ impl Default for AddrConfig {
             plane_bits: 3,
             addr_bits: 32,
             tag_bits: 16,
+            tile_bits: 3,
         }
     }
 }
@@ -113,6 +122,9 @@ impl AddrConfig {
         if !(1..=32).contains(&self.tag_bits) {
             return bad(format!("tag_bits = {}: must be 1..=32", self.tag_bits));
         }
+        if !(2..=4).contains(&self.tile_bits) {
+            return bad(format!("tile_bits = {}: must be 2..=4 (4x4 to 16x16-texel tiles)", self.tile_bits));
+        }
         Ok(())
     }
 
@@ -129,6 +141,11 @@ impl AddrConfig {
     /// Bits of the exact-LOD sum `s = dx2^2 + dy2^2 + F4`.
     pub fn s_bits(&self) -> u32 {
         2 * (self.x_bits + 2) + 8
+    }
+
+    /// Texels of a tile and of a cache line, `4^tile_bits`.
+    pub fn line_texels(&self) -> u64 {
+        1 << (2 * self.tile_bits)
     }
 
     pub fn lod_bits(&self) -> u32 {
@@ -496,9 +513,10 @@ pub fn texel_address(cfg: &AddrConfig, p: &PlaneState, level: u32, iu: u32, iv: 
     let sv = iv.wrapping_sub(p.d_v.checked_shr(level).unwrap_or(0)) & mask(lh) as u32;
     let off = match p.layout {
         Layout::Tiled => {
-            let ltu = lw.saturating_sub(3);
-            let tile = (((sv >> 3) as u64) << ltu) + (su >> 3) as u64;
-            (tile << 6) + (((sv & 7) as u64) << 3) + (su & 7) as u64
+            let t = cfg.tile_bits;
+            let m = (1u32 << t) - 1;
+            let tile = (((sv >> t) as u64) << lw.saturating_sub(t)) + (su >> t) as u64;
+            (tile << (2 * t)) + (((sv & m) as u64) << t) + (su & m) as u64
         }
         Layout::Linear => ((sv as u64) << lw) + su as u64,
         Layout::Morton => {

@@ -80,7 +80,7 @@ fn plane_words_round_trip() {
 #[test]
 fn tiled_layout_reduces_to_the_plain_tiled_address() {
     let c = cfg();
-    let (lb, used) = level_layout(5, 4, Layout::Tiled, 64);
+    let (lb, used) = level_layout(&c, 5, 4, Layout::Tiled, 64);
     assert_eq!(lb[0], 64);
     // Level 0 is 32x16 texels = 4x2 tiles of 64.
     assert_eq!(lb[1], 64 + 8 * 64);
@@ -107,10 +107,12 @@ fn tiled_layout_reduces_to_the_plain_tiled_address() {
 
 #[test]
 fn every_layout_and_grid_offset_is_a_permutation_of_each_level() {
-    let c = cfg();
-    for layout in [Layout::Tiled, Layout::Linear, Layout::Morton] {
+    for (c, layout) in (2..=4)
+        .map(|t| AddrConfig { tile_bits: t, ..cfg() })
+        .flat_map(|c| [Layout::Tiled, Layout::Linear, Layout::Morton].map(|l| (c, l)))
+    {
         for (lw, lh) in [(5, 4), (3, 6), (0, 3), (6, 0), (2, 2)] {
-            let (lb, used) = level_layout(lw, lh, layout, 128);
+            let (lb, used) = level_layout(&c, lw, lh, layout, 128);
             for d in [[0, 0], [1, 2], [3, 3]] {
                 let p = PlaneState {
                     log2_w: lw,
@@ -127,7 +129,11 @@ fn every_layout_and_grid_offset_is_a_permutation_of_each_level() {
                     for y in 0..(1u32 << lh.saturating_sub(l)) {
                         for x in 0..(1u32 << lw.saturating_sub(l)) {
                             let a = texel_address(&c, &p, l, x, y);
-                            assert!(a >= lb[l as usize] && (a as u64) < end, "{layout:?} {lw}x{lh} d {d:?} level {l}");
+                            assert!(
+                                a >= lb[l as usize] && (a as u64) < end,
+                                "{layout:?} tile_bits {} {lw}x{lh} d {d:?} level {l}",
+                                c.tile_bits
+                            );
                             assert!(seen.insert(a), "{layout:?} {lw}x{lh} d {d:?}: address {a} used twice");
                         }
                     }
@@ -140,7 +146,7 @@ fn every_layout_and_grid_offset_is_a_permutation_of_each_level() {
 #[test]
 fn grid_offsets_move_texels_to_their_storage_positions() {
     let c = cfg();
-    let (lb, _) = level_layout(5, 4, Layout::Tiled, 0);
+    let (lb, _) = level_layout(&c, 5, 4, Layout::Tiled, 0);
     let p0 = PlaneState { log2_w: 5, log2_h: 4, layout: Layout::Tiled, level_base: lb, ..Default::default() };
     let p = PlaneState { d_u: 3, d_v: 2, ..p0.clone() };
     // Level 0: texel (i, j) is stored where texel (i - 3, j - 2) is without offsets.
@@ -152,10 +158,40 @@ fn grid_offsets_move_texels_to_their_storage_positions() {
 }
 
 #[test]
+fn tiled_footprints_and_beats_are_bank_conflict_free_at_every_tile_size() {
+    for t in 2..=4u32 {
+        let c = AddrConfig { tile_bits: t, ..cfg() };
+        // The cache's bank of a tiled line offset: {o1 ^ o[t], o0} (section 13.1).
+        let bank = |o: u32| (((o >> 1) ^ (o >> t)) & 1) << 1 | (o & 1);
+        let line = c.line_texels() as u32;
+        for (lw, lh) in [(7, 6), (t, t), (1, 5), (6, 0)] {
+            let (lb, _) = level_layout(&c, lw, lh, Layout::Tiled, 0);
+            let p = PlaneState { log2_w: lw, log2_h: lh, layout: Layout::Tiled, level_base: lb, ..Default::default() };
+            let (w, h) = (1u32 << lw, 1u32 << lh);
+            for y in 0..h.min(40) {
+                for x in 0..w.min(40) {
+                    let texels: std::collections::HashSet<u32> = [(0, 0), (1, 0), (0, 1), (1, 1)]
+                        .iter()
+                        .map(|&(dx, dy)| texel_address(&c, &p, 0, (x + dx) % w, (y + dy) % h))
+                        .collect();
+                    let banks: std::collections::HashSet<u32> = texels.iter().map(|a| bank(a % line)).collect();
+                    assert_eq!(banks.len(), texels.len(), "tile_bits {t} {lw}x{lh} footprint at ({x}, {y})");
+                }
+            }
+        }
+        // A beat (offsets 4j .. 4j+3) covers four banks.
+        for j in 0..line / 4 {
+            let banks: std::collections::HashSet<u32> = (0..4).map(|i| bank(4 * j + i)).collect();
+            assert_eq!(banks.len(), 4, "tile_bits {t} beat {j}");
+        }
+    }
+}
+
+#[test]
 fn morton_footprints_and_beats_are_bank_conflict_free() {
     let c = cfg();
     for (lw, lh) in [(8, 8), (8, 3), (2, 7), (0, 5), (6, 0)] {
-        let (lb, _) = level_layout(lw, lh, Layout::Morton, 0);
+        let (lb, _) = level_layout(&c, lw, lh, Layout::Morton, 0);
         let p = PlaneState { log2_w: lw, log2_h: lh, layout: Layout::Morton, level_base: lb, ..Default::default() };
         // Texel (5, 6) of a 256x256 level: interleave u = 101, v = 110 -> 11 10 01 = 0x39.
         if (lw, lh) == (8, 8) {
@@ -348,7 +384,7 @@ proptest! {
         let pyr = pyramid(lw, lh);
         let tex = PlaneTexture { pyramid: &pyr, wrap: spec.wrap, contour: false, layout, base: 4096, d: [du, dv] };
         let Ok(dp) = plane_state(&c, &setup, 640, 480, &tex) else { return Ok(()); };
-        let (lb, used) = level_layout(lw, lh, layout, 4096);
+        let (lb, used) = level_layout(&c, lw, lh, layout, 4096);
         for (x, y) in px {
             let o = addr_gen(&c, &dp.state, x as u32 % 700, y as u32 % 520);
             let last = lw.max(lh);

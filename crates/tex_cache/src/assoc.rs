@@ -29,15 +29,27 @@ pub struct CacheConfig {
     pub policy: Policy,
     /// Two halves of `size_bytes / 2`, even levels in one, odd levels in the other.
     pub split_by_level: bool,
+    /// Texels per line (one tile: 16, 64 or 256 for 4x4, 8x8, 16x16 tiles).
+    #[serde(default = "default_line_texels")]
+    pub line_texels: u64,
+}
+
+fn default_line_texels() -> u64 {
+    LINE_TEXELS
 }
 
 impl CacheConfig {
-    pub fn line_bytes() -> u64 {
-        LINE_TEXELS * TEXEL_BYTES
+    /// A cache of `LINE_TEXELS`-texel lines (8x8 tiles).
+    pub fn new(size_bytes: u64, ways: usize, policy: Policy, split_by_level: bool) -> CacheConfig {
+        CacheConfig { size_bytes, ways, policy, split_by_level, line_texels: LINE_TEXELS }
+    }
+
+    pub fn line_bytes(&self) -> u64 {
+        self.line_texels * TEXEL_BYTES
     }
 
     pub fn lines(&self) -> usize {
-        (self.size_bytes / Self::line_bytes()) as usize
+        (self.size_bytes / self.line_bytes().max(1)) as usize
     }
 
     /// Sets per half.
@@ -48,12 +60,18 @@ impl CacheConfig {
 
     pub fn validate(&self) -> Result<(), String> {
         let halves = if self.split_by_level { 2 } else { 1 };
+        if ![16, 64, 256].contains(&self.line_texels) {
+            return Err(format!(
+                "line_texels {}: a line is a 4x4, 8x8 or 16x16 tile (16, 64 or 256)",
+                self.line_texels
+            ));
+        }
         if self.ways == 0 || self.lines() == 0 || !self.lines().is_multiple_of(halves * self.ways) {
             return Err(format!(
                 "{} bytes is not a whole number of {}-way sets of {}-byte lines{}",
                 self.size_bytes,
                 self.ways,
-                Self::line_bytes(),
+                self.line_bytes(),
                 if self.split_by_level { " in each of two halves" } else { "" }
             ));
         }
@@ -181,7 +199,7 @@ impl Cache {
         }
     }
 
-    /// One reference to `line` (texel address / 64) of `level`; `coarse` says which of the
+    /// One reference to `line` (texel address / line_texels) of `level`; `coarse` says which of the
     /// fragment's two levels it is, for the per-level counts.
     pub fn access(&mut self, line: u64, level: u32, coarse: bool) -> bool {
         let half = if self.cfg.split_by_level { (level & 1) as usize } else { 0 };
@@ -201,7 +219,7 @@ impl Cache {
             Some(d) if d >= self.cfg.lines() => self.stats.capacity += 1,
             Some(_) => self.stats.conflict += 1,
         }
-        self.stats.bytes_filled += CacheConfig::line_bytes();
+        self.stats.bytes_filled += self.cfg.line_bytes();
         let way = self.victim(s);
         // Empty ways fill in index order, so the FIFO pointer (starting at way 0) always
         // names the oldest line once the set is full.
@@ -213,13 +231,13 @@ impl Cache {
 
 /// A fragment's references in the order the tag stage makes them: its distinct fine lines
 /// ascending, then (when gamma != 0) its distinct coarse lines ascending.
-pub fn fragment_refs(a: &tex_addr_gen::AddrOut) -> Vec<(u64, u32, bool)> {
+pub fn fragment_refs(a: &tex_addr_gen::AddrOut, line_texels: u64) -> Vec<(u64, u32, bool)> {
     let mut out = Vec::with_capacity(8);
     for (lvl, level) in [(0usize, a.fine), (1, a.coarse)] {
         if lvl == 1 && a.gamma == 0 {
             break;
         }
-        let mut lines: Vec<u64> = a.addr[lvl * 4..lvl * 4 + 4].iter().map(|t| *t as u64 / LINE_TEXELS).collect();
+        let mut lines: Vec<u64> = a.addr[lvl * 4..lvl * 4 + 4].iter().map(|t| *t as u64 / line_texels).collect();
         lines.sort_unstable();
         lines.dedup();
         out.extend(lines.into_iter().map(|l| (l, level, lvl == 1)));
@@ -231,7 +249,7 @@ pub fn fragment_refs(a: &tex_addr_gen::AddrOut) -> Vec<(u64, u32, bool)> {
 pub fn simulate(cfg: CacheConfig, frags: &[tex_addr_gen::AddrOut]) -> Result<CacheStats, String> {
     let mut c = Cache::new(cfg)?;
     for a in frags {
-        for (line, level, coarse) in fragment_refs(a) {
+        for (line, level, coarse) in fragment_refs(a, cfg.line_texels) {
             c.access(line, level, coarse);
         }
     }
@@ -244,7 +262,7 @@ mod tests {
     use proptest::prelude::*;
 
     fn cfg(lines: u64, ways: usize, policy: Policy) -> CacheConfig {
-        CacheConfig { size_bytes: lines * CacheConfig::line_bytes(), ways, policy, split_by_level: false }
+        CacheConfig::new(lines * LINE_TEXELS * TEXEL_BYTES, ways, policy, false)
     }
 
     #[test]
@@ -278,9 +296,7 @@ mod tests {
     fn geometry_errors_are_clear() {
         assert!(Cache::new(cfg(3, 2, Policy::Lru)).is_err());
         assert!(Cache::new(cfg(12, 3, Policy::Plru)).is_err());
-        let e = Cache::new(CacheConfig { size_bytes: 100, ways: 1, policy: Policy::Lru, split_by_level: false })
-            .err()
-            .unwrap();
+        let e = Cache::new(CacheConfig::new(100, 1, Policy::Lru, false)).err().unwrap();
         assert!(e.contains("100 bytes"), "{e}");
     }
 

@@ -13,7 +13,7 @@ pub mod assoc;
 use std::io::{self, Write};
 use tex_addr_gen::AddrOut;
 
-/// Texels per cache line (one 8x8 tile of the tiled layout).
+/// Texels per cache line at the default tile size (one 8x8 tile).
 pub const LINE_TEXELS: u64 = 64;
 /// Bytes per texel (RGBT8).
 pub const TEXEL_BYTES: u64 = 4;
@@ -41,8 +41,8 @@ pub fn write_din<W: Write>(out: &mut W, frags: &[AddrOut]) -> io::Result<u64> {
 
 /// Line addresses touched by a fragment, duplicates within the fragment removed (a
 /// footprint inside one tile reads one line).
-pub fn fragment_lines(a: &AddrOut) -> Vec<u64> {
-    let mut v: Vec<u64> = fragment_reads(a).map(|t| t as u64 / LINE_TEXELS).collect();
+pub fn fragment_lines(a: &AddrOut, line_texels: u64) -> Vec<u64> {
+    let mut v: Vec<u64> = fragment_reads(a).map(|t| t as u64 / line_texels).collect();
     v.sort_unstable();
     v.dedup();
     v

@@ -5,7 +5,7 @@ use anyhow::{anyhow, Context, Result};
 use std::path::Path;
 use std::time::Instant;
 use tex_cache::assoc::{simulate, CacheConfig, Policy};
-use tex_cache::{fragment_lines, fragment_reads, lru_misses, write_din, StackDistance, LINE_TEXELS, TEXEL_BYTES};
+use tex_cache::{fragment_lines, fragment_reads, lru_misses, write_din, StackDistance, TEXEL_BYTES};
 use tex_func::pipeline::{render, PipeConfig};
 use tex_scene::Scene;
 
@@ -19,10 +19,21 @@ pub fn parse_layout(s: &str) -> Result<tex_addr_gen::Layout> {
     })
 }
 
-pub fn cache(scene_path: &Path, din: Option<&Path>, compare: bool, tile: u32, layout: &str) -> Result<()> {
+pub fn cache(
+    scene_path: &Path,
+    din: Option<&Path>,
+    compare: bool,
+    tile: u32,
+    layout: &str,
+    tile_bits: u32,
+) -> Result<()> {
     let layout = parse_layout(layout)?;
     let scene = Scene::load(scene_path)?;
-    let cfg = PipeConfig { layout, ..Default::default() };
+    let addr = tex_addr_gen::AddrConfig { tile_bits, ..Default::default() };
+    addr.validate().map_err(|e| anyhow!("--tile-bits: {e}"))?;
+    let cfg = PipeConfig { layout, addr, ..Default::default() };
+    let line_texels = addr.line_texels();
+    let side = 1u32 << tile_bits;
     let mut pipe = render(&scene, &cfg).map_err(|e| anyhow!("{}: {e}", scene_path.display()))?;
     if tile > 1 {
         let order = tex_func::pipeline::tile_order(&pipe.fragments, tile);
@@ -36,14 +47,14 @@ pub fn cache(scene_path: &Path, din: Option<&Path>, compare: bool, tile: u32, la
         let n = write_din(&mut w, &pipe.addr).with_context(|| format!("{}: cannot write", p.display()))?;
         println!("{}: {n} texel reads in Dinero IV din format (label 0, byte address)", p.display());
     }
-    let lines: Vec<u64> = pipe.addr.iter().flat_map(fragment_lines).collect();
+    let lines: Vec<u64> = pipe.addr.iter().flat_map(|a| fragment_lines(a, line_texels)).collect();
     let t0 = Instant::now();
     let mut sd = StackDistance::with_capacity(lines.len());
     for &l in &lines {
         sd.access(l);
     }
     let one_pass = t0.elapsed().as_secs_f64();
-    let line_bytes = LINE_TEXELS * TEXEL_BYTES;
+    let line_bytes = line_texels * TEXEL_BYTES;
     println!(
         "scene {}: {frags} fragments, {reads} texel reads ({:.1} B/fragment uncached), {} line references, {} distinct lines",
         scene_path.display(),
@@ -53,9 +64,9 @@ pub fn cache(scene_path: &Path, din: Option<&Path>, compare: bool, tile: u32, la
     );
     let order = if tile > 1 { format!("{tile}x{tile} screen tiles") } else { "raster order".to_string() };
     let what = match layout {
-        tex_addr_gen::Layout::Tiled => "one 8x8 texel tile",
-        tex_addr_gen::Layout::Linear => "64 texels of a row, linear layout",
-        tex_addr_gen::Layout::Morton => "one aligned 8x8 block, Morton (Z-order) layout",
+        tex_addr_gen::Layout::Tiled => format!("one {side}x{side} texel tile"),
+        tex_addr_gen::Layout::Linear => format!("{line_texels} texels of a row, linear layout"),
+        tex_addr_gen::Layout::Morton => format!("one aligned {side}x{side} block, Morton (Z-order) layout"),
     };
     println!("fully associative LRU, {line_bytes}-byte lines ({what}), fragments in {order}:");
     println!(
@@ -94,9 +105,11 @@ pub fn cache(scene_path: &Path, din: Option<&Path>, compare: bool, tile: u32, la
         (8, Policy::Lru, false),
         (4, Policy::Lru, true),
         (4, Policy::Plru, true),
-        (64, Policy::Lru, false),
+        (0, Policy::Lru, false),
     ] {
-        let cfg = CacheConfig { size_bytes: 16 * 1024, ways, policy, split_by_level: split };
+        // Ways 0: fully associative (one set of every line).
+        let ways = if ways == 0 { (16 * 1024 / line_bytes) as usize } else { ways };
+        let cfg = CacheConfig { line_texels, ..CacheConfig::new(16 * 1024, ways, policy, split) };
         let st = simulate(cfg, &pipe.addr).map_err(|e| anyhow!("cache geometry: {e}"))?;
         let rate = |h: u64, r: u64| if r == 0 { 0.0 } else { 100.0 * h as f64 / r as f64 };
         println!(

@@ -154,7 +154,13 @@ pub fn run(scene: &Path, out_dir: &Path, opt: &RunOptions) -> Result<()> {
     let t0 = Instant::now();
     let reference = tex_ref::render(&s, &RefOptions { contour: ContourForm::Eq5, lod_mode: None });
     let ref_s = t0.elapsed().as_secs_f64();
-    let cfg = tex_func::pipeline::PipeConfig { layout: opt.layout, ..Default::default() };
+    // The functional pipeline with the cycle model's widths (a --config may change them).
+    let cfg = tex_func::pipeline::PipeConfig {
+        addr: opt.pipe.addr,
+        alu: opt.pipe.alu(),
+        contour: opt.pipe.contour(),
+        layout: opt.layout,
+    };
     let t1 = Instant::now();
     let pipe = tex_func::pipeline::render(&s, &cfg).map_err(|e| anyhow!("{}: {e}", scene.display()))?;
     let pipe_s = t1.elapsed().as_secs_f64();
@@ -305,9 +311,10 @@ fn report_text(r: &RunReport) -> String {
     let c = &r.cycle_model;
     let st = &c.stats;
     s.push_str(&format!(
-        "cycle model  {}-way {} KB cache ({:?}{}), fragment FIFO {}, memory latency {} cycles, {} B/cycle, {}\n",
+        "cycle model  {}-way {} KB cache of {}-byte lines ({:?}{}), fragment FIFO {}, memory latency {} cycles, {} B/cycle, {}\n",
         c.config.cache.ways,
         c.config.cache.size_bytes / 1024,
+        c.config.cache.line_bytes(),
         c.config.cache.policy,
         if c.config.cache.split_by_level { ", halves by level parity" } else { "" },
         c.config.fifo_depth,

@@ -15,6 +15,8 @@ fn parse_list<T>(s: &str, what: &str, f: impl Fn(&str) -> Option<T>) -> Result<V
     }
 }
 
+/// `tmu sweep`: the cycle model over a grid of cache geometries and line sizes.
+#[allow(clippy::too_many_arguments)]
 pub fn sweep(
     scene: &Path,
     tile: u32,
@@ -23,6 +25,7 @@ pub fn sweep(
     policies: &str,
     latency: u64,
     layout: &str,
+    tile_bits: &str,
 ) -> Result<()> {
     let layout = crate::cmd_cache::parse_layout(layout)?;
     let sizes = parse_list(sizes, "sizes", |x| x.parse::<u64>().ok().filter(|&k| (1..=1 << 16).contains(&k)))?;
@@ -33,18 +36,27 @@ pub fn sweep(
         "plru" => Some(Policy::Plru),
         _ => None,
     })?;
+    let tile_bits = parse_list(tile_bits, "tile-bits", |x| x.parse::<u32>().ok().filter(|t| (2..=4).contains(t)))?;
     let base = PipeConfig::default();
     let base = PipeConfig { mem: tex_pipe::mem::MemConfig { latency, ..base.mem }, ..base };
     let mut grid = Vec::new();
     let mut skipped = Vec::new();
-    for &kb in &sizes {
-        for &w in &ways {
-            for &p in &policies {
-                let cache = CacheConfig { size_bytes: kb * 1024, ways: w, policy: p, split_by_level: true };
-                let c = PipeConfig { cache, ..base };
-                match c.validate() {
-                    Ok(()) => grid.push(c),
-                    Err(e) => skipped.push(format!("{kb} KB {w}-way {}: {e}", format!("{p:?}").to_lowercase())),
+    for &t in &tile_bits {
+        for &kb in &sizes {
+            for &w in &ways {
+                for &p in &policies {
+                    let addr = tex_addr_gen::AddrConfig { tile_bits: t, ..base.addr };
+                    let cache =
+                        CacheConfig { line_texels: addr.line_texels(), ..CacheConfig::new(kb * 1024, w, p, true) };
+                    let c = PipeConfig { cache, addr, ..base };
+                    match c.validate() {
+                        Ok(()) => grid.push(c),
+                        Err(e) => skipped.push(format!(
+                            "{kb} KB {w}-way {} {}-byte lines: {e}",
+                            format!("{p:?}").to_lowercase(),
+                            c.cache.line_bytes()
+                        )),
+                    }
                 }
             }
         }
@@ -53,20 +65,30 @@ pub fn sweep(
         bail!("no valid configuration in the grid ({})", skipped.join("; "));
     }
     let s = tex_scene::Scene::load(scene)?;
-    let fcfg = tex_func::pipeline::PipeConfig { layout, ..Default::default() };
-    let pipe = tex_func::pipeline::render(&s, &fcfg).map_err(|e| anyhow!("{}: {e}", scene.display()))?;
-    let order = tex_func::pipeline::tile_order(&pipe.fragments, tile);
-    let frags = tex_func::pipeline::addr_gen_fragments(&pipe.fragments, &order);
+    // One functional render (addresses, texel memory) per tile size.
+    let mut streams = Vec::new();
+    for &t in &tile_bits {
+        let addr = tex_addr_gen::AddrConfig { tile_bits: t, ..base.addr };
+        let fcfg = tex_func::pipeline::PipeConfig { layout, addr, ..Default::default() };
+        let pipe = tex_func::pipeline::render(&s, &fcfg).map_err(|e| anyhow!("{}: {e}", scene.display()))?;
+        let order = tex_func::pipeline::tile_order(&pipe.fragments, tile);
+        let frags = tex_func::pipeline::addr_gen_fragments(&pipe.fragments, &order);
+        streams.push((t, pipe.programmed, frags));
+    }
+    let stream = |t: u32| streams.iter().find(|x| x.0 == t).expect("a stream per tile size");
     let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).min(grid.len());
     let results: Vec<Result<tex_pipe::PipeStats, String>> = std::thread::scope(|sc| {
         let hs: Vec<_> = (0..threads)
-            .map(|t| {
-                let (grid, programmed, frags) = (&grid, &pipe.programmed, &frags);
+            .map(|th| {
+                let (grid, stream) = (&grid, &stream);
                 sc.spawn(move || {
                     grid.iter()
                         .enumerate()
-                        .filter(|(i, _)| i % threads == t)
-                        .map(|(i, c)| (i, tex_pipe::run(*c, programmed, frags, |_| {}).map(|r| r.1)))
+                        .filter(|(i, _)| i % threads == th)
+                        .map(|(i, c)| {
+                            let (_, programmed, frags) = stream(c.addr.tile_bits);
+                            (i, tex_pipe::run(*c, programmed, frags, |_| {}).map(|r| r.1))
+                        })
                         .collect::<Vec<_>>()
                 })
             })
@@ -79,13 +101,13 @@ pub fn sweep(
     println!(
         "{}: {} fragments, {order}, {} layout, memory latency {latency}, FIFO {}, halves by level parity",
         scene.display(),
-        frags.len(),
+        streams[0].2.len(),
         format!("{layout:?}").to_lowercase(),
         base.fifo_depth
     );
     println!(
-        "{:>6} {:>5} {:>6} {:>9} {:>8} {:>7} {:>9} {:>9} {:>8} {:>8}",
-        "KB", "ways", "policy", "frag/clk", "hit %", "cold", "capacity", "conflict", "B/frag", "saving"
+        "{:>6} {:>5} {:>6} {:>6} {:>9} {:>8} {:>7} {:>9} {:>9} {:>8} {:>8}",
+        "KB", "ways", "policy", "line", "frag/clk", "hit %", "cold", "capacity", "conflict", "B/frag", "saving"
     );
     for (c, r) in grid.iter().zip(results) {
         let st = r.map_err(|e| anyhow!(e))?;
@@ -93,10 +115,11 @@ pub fn sweep(
         let hits = st.hits_by_level[0] + st.hits_by_level[1];
         let bpf = st.bytes_filled as f64 / st.fragments.max(1) as f64;
         println!(
-            "{:>6} {:>5} {:>6} {:>9.4} {:>8.3} {:>7} {:>9} {:>9} {:>8.3} {:>7.1}x",
+            "{:>6} {:>5} {:>6} {:>6} {:>9.4} {:>8.3} {:>7} {:>9} {:>9} {:>8.3} {:>7.1}x",
             c.cache.size_bytes / 1024,
             c.cache.ways,
             format!("{:?}", c.cache.policy).to_lowercase(),
+            c.cache.line_bytes(),
             st.fragments as f64 / st.cycles as f64,
             100.0 * hits as f64 / refs.max(1) as f64,
             st.cold,

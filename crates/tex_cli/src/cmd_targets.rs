@@ -62,7 +62,7 @@ pub fn targets(scenes: &[PathBuf], tile: u32) -> Result<()> {
                 a.head_waiting_fill
             ));
         }
-        let cold_bpf = (a.cold * tex_cache::assoc::CacheConfig::line_bytes()) as f64 / a.fragments.max(1) as f64;
+        let cold_bpf = (a.cold * cfg.cache.line_bytes()) as f64 / a.fragments.max(1) as f64;
         if saving < 15.0 {
             let cause = if cold_bpf > 32.0 / 15.0 {
                 format!("cold misses alone fill {cold_bpf:.2} B/fragment: every distinct line once")

@@ -172,6 +172,10 @@ enum Cmd {
         /// Texture layout: tiled, morton or linear.
         #[arg(long, default_value = "tiled")]
         layout: String,
+        /// Tile and line sizes, log2 of the side in texels: 2 (4x4, 64-byte lines), 3 (8x8,
+        /// 256), 4 (16x16, 1 KB).
+        #[arg(long, default_value = "3")]
+        tile_bits: String,
     },
     /// Benchmarks: each cycle model against Verilator on the same inputs (ratio), and the
     /// functional pipeline's trilinear samples per second. Medians of --repeats runs.
@@ -197,10 +201,13 @@ enum Cmd {
         /// Rasterise in screen tiles of this many pixels a side (1: raster order).
         #[arg(long, default_value_t = 1)]
         tile: u32,
-        /// Texture layout in memory: tiled (8x8 tiles, a line is one tile), morton (Z order;
-        /// a line is an aligned 8x8 block) or linear (a line is 64 consecutive texels of a row).
+        /// Texture layout in memory: tiled (a line is one tile), morton (Z order; a line is
+        /// an aligned square block) or linear (a line is consecutive texels of a row).
         #[arg(long, default_value = "tiled")]
         layout: String,
+        /// Tiles and lines of 2^N x 2^N texels: 2 (64-byte lines), 3 (256), 4 (1 KB).
+        #[arg(long, default_value_t = 3)]
+        tile_bits: u32,
     },
     /// Speed (cell count) against error: divider and log2 precision, exact vs Z^2 LOD,
     /// eq. 7 vs eq. 5.
@@ -255,12 +262,12 @@ fn main() {
             cmd_units::trace(&unit, cycles, from, seed, &out, config.as_deref())
         }
         Cmd::Targets { scenes, tile } => cmd_targets::targets(&scenes, tile),
-        Cmd::Sweep { scene, tile, sizes, ways, policies, latency, layout } => {
-            cmd_sweep::sweep(&scene, tile, &sizes, &ways, &policies, latency, &layout)
+        Cmd::Sweep { scene, tile, sizes, ways, policies, latency, layout, tile_bits } => {
+            cmd_sweep::sweep(&scene, tile, &sizes, &ways, &policies, latency, &layout, &tile_bits)
         }
         Cmd::Bench { scene, cycles, repeats } => cmd_bench::bench(&scene, cycles, repeats),
-        Cmd::Cache { scene, din, compare, tile, layout } => {
-            cmd_cache::cache(&scene, din.as_deref(), compare, tile, &layout)
+        Cmd::Cache { scene, din, compare, tile, layout, tile_bits } => {
+            cmd_cache::cache(&scene, din.as_deref(), compare, tile, &layout, tile_bits)
         }
         Cmd::Tradeoffs { scene, no_cells } => cmd_tradeoffs::tradeoffs(&scene, !no_cells),
         Cmd::RtlTables { out, check } => cmd_units::rtl_tables(&out, check),

@@ -298,6 +298,30 @@ fn sweep_runs_a_grid_and_rejects_bad_lists() {
     fails_with(&tmu(&["sweep", "scenes/hard/grazing_89_9.json", "--policies", "random"]), &["--policies"]);
     fails_with(&tmu(&["sweep", "scenes/hard/grazing_89_9.json", "--ways", "3"]), &["no valid configuration"]);
     fails_with(&tmu(&["cache", "scenes/hard/grazing_89_9.json", "--layout", "zorder"]), &["--layout"]);
+    // Line sizes: one table row per (size, ways, policy, line); a tile size out of range is refused.
+    let o = tmu(&[
+        "sweep",
+        "scenes/hard/grazing_89_9.json",
+        "--sizes",
+        "16",
+        "--ways",
+        "4",
+        "--policies",
+        "lru",
+        "--tile-bits",
+        "2,4",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.lines().any(|l| l.contains(" 64 ")) && out.lines().any(|l| l.contains(" 1024 ")), "{out}");
+    fails_with(&tmu(&["sweep", "scenes/hard/grazing_89_9.json", "--tile-bits", "5"]), &["--tile-bits"]);
+    fails_with(&tmu(&["cache", "scenes/hard/grazing_89_9.json", "--tile-bits", "1"]), &["tile_bits"]);
+    let o = tmu(&["cache", "scenes/hard/grazing_89_9.json", "--tile-bits", "2"]);
+    assert!(
+        o.status.success() && String::from_utf8_lossy(&o.stdout).contains("64-byte lines"),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
     fails_with(&tmu(&["run", "scenes/hard/grazing_89_9.json", "--layout", "rows"]), &["--layout"]);
     fails_with(&tmu(&["sweep", "scenes/hard/grazing_89_9.json", "--layout", ""]), &["--layout"]);
     // Every layout runs through the cycle model, and the colours equal the functional

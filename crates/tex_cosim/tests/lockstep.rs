@@ -14,14 +14,23 @@ fn every_unit_matches_its_rtl_for_1e5_cycles() {
     let mut failures = Vec::new();
     // The whole pipeline has its own, longer test (pipe.rs): its traffic is scenes and a
     // memory, not only handshake phases.
-    for name in tex_vectors::UNITS.iter().filter(|n| **n != "pipe") {
+    // The address generator also at the other tile sizes (4x4 and 16x16 texels).
+    let tiles = |t: u32| {
+        let c = tex_addr_gen::AddrConfig { tile_bits: t, ..Default::default() };
+        (format!("addr_gen_tile_bits{t}"), "addr_gen", Some(serde_json::to_value(c).unwrap()))
+    };
+    let mut runs: Vec<(String, &str, Option<serde_json::Value>)> =
+        tex_vectors::UNITS.iter().filter(|n| **n != "pipe").map(|n| (n.to_string(), *n, None)).collect();
+    runs.extend([tiles(2), tiles(4)]);
+    for (label, name, config) in &runs {
+        let (label, name) = (label.as_str(), *name);
         let t0 = Instant::now();
-        let mut unit = tex_vectors::make_unit(name, 0xC0517 ^ name.len() as u64).unwrap();
+        let mut unit = tex_vectors::make_unit_with(name, 0xC0517 ^ name.len() as u64, config.as_ref()).unwrap();
         let result = RtlModel::for_unit(unit.as_ref(), &root).and_then(|mut rtl| {
             let opts = LockstepOptions {
                 cycles: CYCLES,
                 window: 32,
-                vcd_path: Some(tex_cosim::cache_dir().join(format!("mismatch-{name}.vcd"))),
+                vcd_path: Some(tex_cosim::cache_dir().join(format!("mismatch-{label}.vcd"))),
             };
             lockstep(unit.as_mut(), &mut rtl, &opts)
         });
@@ -29,9 +38,9 @@ fn every_unit_matches_its_rtl_for_1e5_cycles() {
             Ok(r) => {
                 assert_eq!(r.cycles, CYCLES);
                 // The traffic phases must actually move data through the unit.
-                assert!(r.delivered > CYCLES / 4, "{name}: only {} results delivered", r.delivered);
+                assert!(r.delivered > CYCLES / 4, "{label}: only {} results delivered", r.delivered);
                 eprintln!(
-                    "{name}: {} cycles, {} accepted, {} delivered, {} bits compared",
+                    "{label}: {} cycles, {} accepted, {} delivered, {} bits compared",
                     r.cycles, r.accepted, r.delivered, r.compared_bits
                 );
                 None
@@ -39,9 +48,9 @@ fn every_unit_matches_its_rtl_for_1e5_cycles() {
             Err(e) => Some(e.to_string()),
         };
         if let Some(f) = &failure {
-            failures.push(format!("{name}: {f}"));
+            failures.push(format!("{label}: {f}"));
         }
-        cases.push(junit::Case { name: format!("lockstep_{name}"), seconds: t0.elapsed().as_secs_f64(), failure });
+        cases.push(junit::Case { name: format!("lockstep_{label}"), seconds: t0.elapsed().as_secs_f64(), failure });
     }
     let dir = tex_cosim::cache_dir().join("../junit");
     std::fs::create_dir_all(&dir).unwrap();

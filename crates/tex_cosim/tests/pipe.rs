@@ -1,8 +1,8 @@
 //! Lock-step co-simulation of the whole pipeline (`rtl/tex_pipe.v`) against its cycle
 //! model: every output, the memory request port included, compared on every cycle. The
 //! harness's memory model answers the memory port of both. Traffic: random planes and
-//! fragments with random gaps, output backpressure and jittered memory latency, at three
-//! cache geometries (one per replacement policy); and every bundled scene's whole fragment
+//! fragments with random gaps, output backpressure and jittered memory latency, at five
+//! cache geometries (one per replacement policy, two other line sizes); and every bundled scene's whole fragment
 //! stream (the TC1-compressed ones included), at the default configuration with fixed
 //! latency, tiled, and with jitter, backpressure and the Morton or linear layout. Fails (never skips) when Verilator is missing. JUnit XML in
 //! target/junit/cosim-pipe.xml.
@@ -68,20 +68,36 @@ fn write_junit(cases: &[junit::Case], file: &str) {
 }
 
 #[test]
-fn pipe_matches_its_rtl_on_random_traffic_at_three_geometries() {
+fn pipe_matches_its_rtl_on_random_traffic_at_five_geometries() {
     let mut cases = Vec::new();
     let mut failures = Vec::new();
     let base = PipeSession::default();
     let mut fifo = base.clone();
-    fifo.pipe.cache =
-        tex_pipe::CacheConfig { size_bytes: 8192, ways: 2, policy: tex_pipe::Policy::Fifo, split_by_level: true };
+    fifo.pipe.cache = tex_pipe::CacheConfig::new(8192, 2, tex_pipe::Policy::Fifo, true);
     fifo.pipe.fifo_depth = 4;
     fifo.pipe.mem.queue = 3;
     let mut plru = base.clone();
-    plru.pipe.cache =
-        tex_pipe::CacheConfig { size_bytes: 16384, ways: 8, policy: tex_pipe::Policy::Plru, split_by_level: true };
+    plru.pipe.cache = tex_pipe::CacheConfig::new(16384, 8, tex_pipe::Policy::Plru, true);
     plru.pipe.mem = tex_pipe::mem::MemConfig { latency: 2, queue: 16, jitter: 8, seed: 9 };
-    for (name, sc, seed) in [("random_lru", &base, 11), ("random_fifo", &fifo, 12), ("random_plru", &plru, 13)] {
+    // Lines of 4x4 and 16x16 texels (the address generator's tiles follow).
+    let with_tiles = |sc: &PipeSession, tile_bits: u32, ways: usize| {
+        let mut t = sc.clone();
+        t.pipe.addr.tile_bits = tile_bits;
+        t.pipe.cache = tex_pipe::CacheConfig {
+            line_texels: t.pipe.addr.line_texels(),
+            ..tex_pipe::CacheConfig::new(16384, ways, tex_pipe::Policy::Lru, true)
+        };
+        t
+    };
+    let tile4 = with_tiles(&base, 2, 4);
+    let tile16 = with_tiles(&base, 4, 2);
+    for (name, sc, seed) in [
+        ("random_lru", &base, 11),
+        ("random_fifo", &fifo, 12),
+        ("random_plru", &plru, 13),
+        ("random_tile4", &tile4, 14),
+        ("random_tile16", &tile16, 15),
+    ] {
         failures.extend(run_case(name, sc, seed, 100_000, None, &mut cases));
     }
     write_junit(&cases, "cosim-pipe-random.xml");
@@ -138,6 +154,30 @@ fn pipe_matches_its_rtl_on_every_bundled_scene() {
             // Linear fetches take up to two rounds a fragment.
             failures.extend(run_case(&name, &rough, 2, cycles * 4, Some(n), &mut cases));
         }
+    }
+    // Other line sizes on whole scenes: 4x4-texel lines with Morton textures, 16x16 with
+    // linear ones.
+    // Cycle budgets: the default scene runs near one fragment a clock; 1 KB linear lines
+    // (64 beats, up to four lines a level) near one in six.
+    for (path, tile_bits, layout, per_fragment) in [
+        ("scenes/default.json", 2, tex_addr_gen::Layout::Morton, 1.5),
+        ("scenes/hard/far_origin.json", 4, tex_addr_gen::Layout::Linear, 8.0),
+    ] {
+        let mut sc = PipeSession {
+            pipe: tex_pipe::PipeConfig::default(),
+            scene: Some(path.to_string()),
+            window: None,
+            tile: 16,
+            ready_percent: 90,
+            layout,
+        };
+        sc.pipe.addr.tile_bits = tile_bits;
+        sc.pipe.cache.line_texels = sc.pipe.addr.line_texels();
+        let n = scene_fragments(path);
+        let stem = path.trim_start_matches("scenes/").replace(['/', '.'], "_");
+        let name = format!("{stem}_tile_bits{tile_bits}_{}", format!("{layout:?}").to_lowercase());
+        let cycles = (n as f64 * per_fragment) as u64 + 20_000;
+        failures.extend(run_case(&name, &sc, 3, cycles, Some(n), &mut cases));
     }
     write_junit(&cases, "cosim-pipe-scenes.xml");
     assert!(failures.is_empty(), "{}", failures.join("\n"));

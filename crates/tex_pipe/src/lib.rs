@@ -16,13 +16,13 @@
 pub mod mem;
 pub mod unit;
 
-use mem::{MemConfig, MemIn, Memory, BEATS};
+use mem::{MemConfig, MemIn, Memory};
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 use tex_addr_gen::unit::{AddrGenIn, AddrGenUnit, Fragment};
 use tex_addr_gen::{AddrConfig, AddrOut, Layout, PlaneState};
 pub use tex_cache::assoc::{CacheConfig, Policy};
-use tex_cache::{StackDistance, LINE_TEXELS};
+use tex_cache::StackDistance;
 use tex_contour::{ContourConfig, ContourIn, ContourTxn, ContourUnit};
 use tex_sim::Unit;
 use tex_texture::Rgbt;
@@ -44,7 +44,7 @@ impl Default for PipeConfig {
         PipeConfig {
             addr: AddrConfig::default(),
             guard_bits: 4,
-            cache: CacheConfig { size_bytes: 16 * 1024, ways: 4, policy: Policy::Lru, split_by_level: true },
+            cache: CacheConfig::new(16 * 1024, 4, Policy::Lru, true),
             fifo_depth: 128,
             mem: MemConfig::default(),
         }
@@ -89,7 +89,22 @@ impl PipeConfig {
     }
 
     pub fn line_bits(&self) -> u32 {
-        self.addr.addr_bits - 6
+        self.addr.addr_bits - 2 * self.addr.tile_bits
+    }
+
+    /// Offset bits of a texel in its line, `2 * tile_bits`.
+    pub fn off_bits(&self) -> u32 {
+        2 * self.addr.tile_bits
+    }
+
+    /// Memory beats of a plain line.
+    pub fn beats(&self) -> u64 {
+        self.addr.line_texels() / mem::BEAT_TEXELS
+    }
+
+    /// The TC1 decoder exists with 8x8-texel lines only (section 13.8).
+    pub fn tc1(&self) -> bool {
+        self.addr.tile_bits == 3
     }
 
     /// The geometry the RTL implements (section 13.1).
@@ -103,6 +118,14 @@ impl PipeConfig {
         if !c.split_by_level {
             return Err("the pipeline's cache is split by level parity (split_by_level must be true)".into());
         }
+        if c.line_texels != self.addr.line_texels() {
+            return Err(format!(
+                "cache.line_texels {} must be one tile of addr.tile_bits {} ({} texels)",
+                c.line_texels,
+                self.addr.tile_bits,
+                self.addr.line_texels()
+            ));
+        }
         if c.ways < 2 || !c.ways.is_power_of_two() || c.ways > 16 {
             return Err(format!("{} ways: the pipeline needs a power of two from 2 to 16", c.ways));
         }
@@ -112,7 +135,7 @@ impl PipeConfig {
         if self.fifo_depth < 2 || !self.fifo_depth.is_power_of_two() || self.fifo_depth > 1 << 12 {
             return Err(format!("fifo_depth {}: must be a power of two from 2 to 4096", self.fifo_depth));
         }
-        if self.addr.addr_bits < 6 + 1 + self.set_bits() + 1 {
+        if self.addr.addr_bits < self.off_bits() + 1 + self.set_bits() + 1 {
             return Err(format!("{} address bits leave no tag bits", self.addr.addr_bits));
         }
         if 1 + self.addr.lod_bits() + self.addr.tag_bits > 32 {
@@ -154,8 +177,8 @@ struct Entry {
     /// The line was allocated by a Morton-layout fragment: its fills use the Morton bank
     /// function (section 13.1) and TC1 texel positions (13.8).
     morton: bool,
-    /// Texels by line offset (the banks hold them at `bank_of(offset, morton)`).
-    data: Box<[Rgbt; LINE_TEXELS as usize]>,
+    /// Texels by line offset (the banks hold them at `bank_of(offset, morton, t)`).
+    data: Box<[Rgbt]>,
 }
 
 #[derive(Clone, Debug)]
@@ -268,18 +291,19 @@ struct Comb {
     head_ready: bool,
 }
 
-/// Bank of a texel offset within its line (section 13.1): `{o1 ^ o3, o0}` in the tiled
-/// layout, `{o1, o0}` in the Morton layout.
-pub fn bank_of(off: u32, morton: bool) -> u32 {
-    (((off >> 1) ^ (off >> 3 & !morton as u32)) & 1) << 1 | (off & 1)
+/// Bank of a texel offset within its line (section 13.1): `{o1 ^ o[t], o0}` (`o[t]`: the
+/// parity of the texel's row in a tile of `2^t` texels a side) in the tiled and linear
+/// layouts, `{o1, o0}` in the Morton layout.
+pub fn bank_of(off: u32, morton: bool, t: u32) -> u32 {
+    (((off >> 1) ^ (off >> t & !morton as u32)) & 1) << 1 | (off & 1)
 }
 
 /// The line offset whose texel bank `bank` holds at the bank entry of offset `off`, in a
 /// line filled with the given layout's bank function (a fragment reading a line filled
 /// under the other layout reads what the banks hold, as the RTL does).
-fn stored_offset(off: u32, bank: u32, line_morton: bool) -> usize {
+fn stored_offset(off: u32, bank: u32, line_morton: bool, t: u32) -> usize {
     let j = off & !3;
-    (0..4).map(|i| j + i).find(|&o| bank_of(o, line_morton) == bank).expect("four banks") as usize
+    (0..4).map(|i| j + i).find(|&o| bank_of(o, line_morton, t) == bank).expect("four banks") as usize
 }
 
 /// The whole pipeline.
@@ -314,7 +338,8 @@ impl PipeUnit {
         cfg.validate()?;
         let ways = cfg.cache.ways;
         let n_sets = 2 * cfg.cache.sets();
-        let entry = Entry { tag: 0, valid: false, filled: false, refs: 0, morton: false, data: Box::new([[0; 4]; 64]) };
+        let n = cfg.addr.line_texels() as usize;
+        let entry = Entry { tag: 0, valid: false, filled: false, refs: 0, morton: false, data: vec![[0; 4]; n].into() };
         let set = SetState { age: (0..ways as u32).collect(), ptr: 0, tree: vec![false; ways] };
         Ok(PipeUnit {
             cfg,
@@ -359,7 +384,7 @@ impl PipeUnit {
         let mut s = [Slot::default(); 8];
         for k in 0..8 {
             let level = if k < 4 { a.fine } else { a.coarse };
-            let line = a.addr[k] as u64 >> 6;
+            let line = a.addr[k] as u64 >> self.cfg.off_bits();
             let half = (level & 1) as usize;
             s[k] = Slot {
                 active: k < 4 || a.gamma != 0,
@@ -367,7 +392,7 @@ impl PipeUnit {
                 line,
                 hs: half * sets + (line as usize & (sets - 1)),
                 tag: line >> set_bits,
-                off: a.addr[k] & 63,
+                off: a.addr[k] & ((1 << self.cfg.off_bits()) - 1),
             };
             if s[k].active {
                 if let Some(j) = (0..k).find(|&j| s[j].active && s[j].line == line && s[j].hs == s[k].hs) {
@@ -449,7 +474,7 @@ impl PipeUnit {
         let mut r = Round { pending, served: 0, addr: [[None; 4]; 2] };
         let key = |k: usize| {
             let (hs, way, off) = h.loc[k];
-            (hs / sets, bank_of(off, h.morton) as usize, (hs, way, off >> 2))
+            (hs / sets, bank_of(off, h.morton, self.cfg.addr.tile_bits) as usize, (hs, way, off >> 2))
         };
         for k in 0..8 {
             if pending & (1 << k) != 0 {
@@ -624,7 +649,7 @@ impl PipeUnit {
                         self.bank_q[half][b] = match *a {
                             Some((hs, way, j)) => {
                                 let e = &self.entries[hs * ways + way];
-                                e.data[stored_offset(j << 2, b as u32, e.morton)]
+                                e.data[stored_offset(j << 2, b as u32, e.morton, self.cfg.addr.tile_bits)]
                             }
                             // Banks no pending slot addresses read entry 0 of their half.
                             None => self.bank_entry0(half, b),
@@ -634,7 +659,7 @@ impl PipeUnit {
                 for k in 0..8 {
                     let (hs, _, off) = h.loc[k];
                     f.half[k] = (hs / self.cfg.cache.sets()) as u8;
-                    f.bank[k] = bank_of(off, h.morton) as u8;
+                    f.bank[k] = bank_of(off, h.morton, self.cfg.addr.tile_bits) as u8;
                 }
                 f.fresh = r.served;
                 self.srv = if self.fetch.busy { self.srv } else { 0 } | r.served;
@@ -759,7 +784,7 @@ impl PipeUnit {
         if m.rsp_valid && c.out.mem_rsp_ready {
             self.stats.bytes_filled += mem::BEAT_BYTES;
             let id = m.rsp_id as usize % n_entries;
-            if m.rsp_tc1 {
+            if m.rsp_tc1 && self.cfg.tc1() {
                 for (k, t) in m.rsp_data.iter().enumerate() {
                     self.dec_buf[4 * k..4 * k + 4].copy_from_slice(t);
                 }
@@ -775,7 +800,7 @@ impl PipeUnit {
                     e.filled = true;
                 }
             }
-            self.beat = if m.rsp_last { 0 } else { (self.beat + 1) % BEATS };
+            self.beat = if m.rsp_last { 0 } else { (self.beat + 1) % self.cfg.beats() };
         }
     }
 
@@ -783,7 +808,7 @@ impl PipeUnit {
     /// addresses reads.
     fn bank_entry0(&self, half: usize, bank: usize) -> Rgbt {
         let e = &self.entries[half * self.cfg.cache.sets() * self.ways()];
-        e.data[stored_offset(0, bank as u32, e.morton)]
+        e.data[stored_offset(0, bank as u32, e.morton, self.cfg.addr.tile_bits)]
     }
 }
 
@@ -802,7 +827,8 @@ pub fn run(
         p.load_plane(k, pl);
     }
     let mut mem =
-        Memory::new(cfg.mem, std::sync::Arc::from(scene.memory.as_slice()), std::sync::Arc::new(scene.tc1.clone()));
+        Memory::new(cfg.mem, std::sync::Arc::from(scene.memory.as_slice()), std::sync::Arc::new(scene.tc1.clone()))
+            .with_line_texels(cfg.addr.line_texels());
     let mut out = vec![[0u32; 4]; frags.len()];
     let mut got = 0usize;
     let mut next = 0usize;

@@ -13,7 +13,7 @@ use tex_texture::Rgbt;
 /// Texels per beat: the return bus is 16 bytes wide.
 pub const BEAT_TEXELS: u64 = 4;
 pub const BEAT_BYTES: u64 = BEAT_TEXELS * tex_cache::TEXEL_BYTES;
-/// Beats per line.
+/// Beats per line of the default 8x8 tiles (`line_texels / 4` in general).
 pub const BEATS: u64 = tex_cache::LINE_TEXELS / BEAT_TEXELS;
 /// Beats per TC1 line.
 pub const TC1_BEATS: u64 = (tex_texture::tc1::LINE_BYTES as u64) / BEAT_BYTES;
@@ -91,6 +91,8 @@ pub struct Memory {
     /// Lines beyond the image are TC1 for one in four line addresses (hashed bytes), so
     /// random traffic exercises the decoder too.
     random_tc1: bool,
+    /// Texels per line (a tile of the address generator's tile size).
+    line_texels: u64,
     rng: SplitMix64,
     /// (line, id, first beat cycle) in request order.
     pending: VecDeque<(u64, u32, u64)>,
@@ -111,6 +113,7 @@ impl Memory {
             image,
             tc1,
             random_tc1: false,
+            line_texels: tex_cache::LINE_TEXELS,
             rng: SplitMix64::new(cfg.seed ^ 0x3e3),
             pending: VecDeque::new(),
             taken: 0,
@@ -122,6 +125,12 @@ impl Memory {
         }
     }
 
+    /// Lines of `n` texels (16, 64 or 256); TC1 lines exist only with 64 (8x8 tiles).
+    pub fn with_line_texels(mut self, n: u64) -> Memory {
+        self.line_texels = n;
+        self
+    }
+
     /// Makes one in four lines beyond the image TC1 (random bytes, fixed per line).
     pub fn with_random_tc1(mut self) -> Memory {
         self.random_tc1 = true;
@@ -129,10 +138,13 @@ impl Memory {
     }
 
     fn tc1_line(&self, line: u64) -> Option<[u8; tex_texture::tc1::LINE_BYTES]> {
+        if self.line_texels != tex_cache::LINE_TEXELS {
+            return None;
+        }
         if let Some(b) = self.tc1.get(&line) {
             return Some(*b);
         }
-        let beyond = line * tex_cache::LINE_TEXELS >= self.image.len() as u64;
+        let beyond = line * self.line_texels >= self.image.len() as u64;
         let mut r = SplitMix64::new(line ^ 0x7c1_0000_0000);
         if !(self.random_tc1 && beyond && r.next_u64() & 3 == 0) {
             return None;
@@ -167,8 +179,8 @@ impl Memory {
                         }
                     }
                     None => {
-                        m.rsp_last = j + 1 == BEATS;
-                        let base = line * tex_cache::LINE_TEXELS + j * BEAT_TEXELS;
+                        m.rsp_last = j + 1 == self.line_texels / BEAT_TEXELS;
+                        let base = line * self.line_texels + j * BEAT_TEXELS;
                         for (i, t) in m.rsp_data.iter_mut().enumerate() {
                             *t = texel_at(&self.image, base + i as u64);
                         }

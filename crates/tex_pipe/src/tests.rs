@@ -54,12 +54,33 @@ fn every_bundled_scene_gives_the_functional_pipeline_colours() {
         let frags =
             tex_func::pipeline::addr_gen_fragments(&f.fragments, &tex_func::pipeline::tile_order(&f.fragments, 0));
         // A small cache and a short FIFO, so that victims are busy and the FIFO fills.
-        let cfg = PipeConfig {
-            cache: CacheConfig { size_bytes: 4096, ways: 2, policy: Policy::Plru, split_by_level: true },
-            fifo_depth: 8,
-            ..Default::default()
-        };
+        let cfg =
+            PipeConfig { cache: CacheConfig::new(4096, 2, Policy::Plru, true), fifo_depth: 8, ..Default::default() };
         let (rgbt, _) = run(cfg, &f.programmed, &frags, |_| {}).unwrap();
         assert!(rgbt == f.rgbt, "{}: cycle model colours differ from the functional pipeline", path.display());
+    }
+}
+
+#[test]
+fn every_layout_and_line_size_gives_the_functional_pipeline_colours() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let scene = tex_scene::Scene::load(root.join("scenes/hard/far_origin.json")).unwrap();
+    for layout in [Layout::Tiled, Layout::Morton, Layout::Linear] {
+        for tile_bits in 2..=4 {
+            let addr = AddrConfig { tile_bits, ..Default::default() };
+            let fcfg = tex_func::pipeline::PipeConfig { addr, layout, ..Default::default() };
+            let f = tex_func::pipeline::render(&scene, &fcfg).unwrap();
+            let order = tex_func::pipeline::tile_order(&f.fragments, 16);
+            let frags = tex_func::pipeline::addr_gen_fragments(&f.fragments, &order);
+            let cache = CacheConfig { line_texels: addr.line_texels(), ..CacheConfig::new(8192, 2, Policy::Lru, true) };
+            let cfg = PipeConfig { addr, cache, fifo_depth: 16, ..Default::default() };
+            let (rgbt, st) = run(cfg, &f.programmed, &frags, |_| {}).unwrap();
+            assert!(
+                (0..rgbt.len()).all(|k| rgbt[k] == f.rgbt[order[k]]),
+                "{layout:?}, tile_bits {tile_bits}: colours differ from the functional pipeline"
+            );
+            // Linear footprints collide in the banks; the tiled and Morton ones never do.
+            assert_eq!(st.fetch_bank_conflicts > 0, layout == Layout::Linear, "{layout:?} tile_bits {tile_bits}");
+        }
     }
 }

@@ -132,7 +132,7 @@ impl Unit for PipeUnit {
             ("cache_valid_q".into(), Bits::from_bool(t.is_some())),
             ("cache_res_q".into(), mask(&|k| t.is_some_and(|t| t.res[k]))),
             ("cache_count_q".into(), Bits::from_u64(depth_bits, self.fifo.len() as u64)),
-            ("cache_beat_q".into(), Bits::from_u64(4, self.beat)),
+            ("cache_beat_q".into(), Bits::from_u64(c.off_bits() - 2, self.beat)),
             ("cache_bank_q".into(), texels(&bank)),
             ("cache_dec_cnt_q".into(), Bits::from_u64(4, self.dec_cnt as u64)),
             ("cache_dec_pb_q".into(), Bits::from_u64(4, self.dec_pb as u64 & 15)),
@@ -217,7 +217,7 @@ impl PipeStimulus {
             program,
             cycle: 0,
             source,
-            mem: Memory::new(mem_cfg, image, tc1),
+            mem: Memory::new(mem_cfg, image, tc1).with_line_texels(cfg.addr.line_texels()),
             last: PipeIn::default(),
             late_writes,
         }

@@ -163,6 +163,7 @@ fn addr_gen_params(a: &tex_addr_gen::AddrConfig) -> Vec<(String, u64)> {
         ("PLANE_BITS".into(), a.plane_bits as u64),
         ("ADDR_BITS".into(), a.addr_bits as u64),
         ("TAG_BITS".into(), a.tag_bits as u64),
+        ("TILE_BITS".into(), a.tile_bits as u64),
     ]
 }
 
