@@ -319,7 +319,7 @@ fn report_text(r: &RunReport) -> String {
         if c.config.cache.split_by_level { ", halves by level parity" } else { "" },
         c.config.fifo_depth,
         c.config.mem.latency,
-        tex_pipe::mem::BEAT_BYTES,
+        c.config.mem.bytes_per_cycle,
         if c.raster_tile > 1 { format!("{0}x{0} screen tiles", c.raster_tile) } else { "raster order".into() }
     ));
     s.push_str(&format!(

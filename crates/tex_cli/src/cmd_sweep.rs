@@ -26,6 +26,7 @@ pub fn sweep(
     latency: u64,
     layout: &str,
     tile_bits: &str,
+    bandwidth: &str,
 ) -> Result<()> {
     let layout = crate::cmd_cache::parse_layout(layout)?;
     let sizes = parse_list(sizes, "sizes", |x| x.parse::<u64>().ok().filter(|&k| (1..=1 << 16).contains(&k)))?;
@@ -37,25 +38,30 @@ pub fn sweep(
         _ => None,
     })?;
     let tile_bits = parse_list(tile_bits, "tile-bits", |x| x.parse::<u32>().ok().filter(|t| (2..=4).contains(t)))?;
+    let bandwidth =
+        parse_list(bandwidth, "bandwidth", |x| x.parse::<u64>().ok().filter(|b| [1, 2, 4, 8, 16].contains(b)))?;
     let base = PipeConfig::default();
     let base = PipeConfig { mem: tex_pipe::mem::MemConfig { latency, ..base.mem }, ..base };
     let mut grid = Vec::new();
     let mut skipped = Vec::new();
-    for &t in &tile_bits {
-        for &kb in &sizes {
-            for &w in &ways {
-                for &p in &policies {
-                    let addr = tex_addr_gen::AddrConfig { tile_bits: t, ..base.addr };
-                    let cache =
-                        CacheConfig { line_texels: addr.line_texels(), ..CacheConfig::new(kb * 1024, w, p, true) };
-                    let c = PipeConfig { cache, addr, ..base };
-                    match c.validate() {
-                        Ok(()) => grid.push(c),
-                        Err(e) => skipped.push(format!(
-                            "{kb} KB {w}-way {} {}-byte lines: {e}",
-                            format!("{p:?}").to_lowercase(),
-                            c.cache.line_bytes()
-                        )),
+    for &bw in &bandwidth {
+        for &t in &tile_bits {
+            for &kb in &sizes {
+                for &w in &ways {
+                    for &p in &policies {
+                        let addr = tex_addr_gen::AddrConfig { tile_bits: t, ..base.addr };
+                        let cache =
+                            CacheConfig { line_texels: addr.line_texels(), ..CacheConfig::new(kb * 1024, w, p, true) };
+                        let mem = tex_pipe::mem::MemConfig { bytes_per_cycle: bw, ..base.mem };
+                        let c = PipeConfig { cache, addr, mem, ..base };
+                        match c.validate() {
+                            Ok(()) => grid.push(c),
+                            Err(e) => skipped.push(format!(
+                                "{kb} KB {w}-way {} {}-byte lines: {e}",
+                                format!("{p:?}").to_lowercase(),
+                                c.cache.line_bytes()
+                            )),
+                        }
                     }
                 }
             }
@@ -106,8 +112,19 @@ pub fn sweep(
         base.fifo_depth
     );
     println!(
-        "{:>6} {:>5} {:>6} {:>6} {:>9} {:>8} {:>7} {:>9} {:>9} {:>8} {:>8}",
-        "KB", "ways", "policy", "line", "frag/clk", "hit %", "cold", "capacity", "conflict", "B/frag", "saving"
+        "{:>6} {:>5} {:>6} {:>6} {:>5} {:>9} {:>8} {:>7} {:>9} {:>9} {:>8} {:>8}",
+        "KB",
+        "ways",
+        "policy",
+        "line",
+        "B/cyc",
+        "frag/clk",
+        "hit %",
+        "cold",
+        "capacity",
+        "conflict",
+        "B/frag",
+        "saving"
     );
     for (c, r) in grid.iter().zip(results) {
         let st = r.map_err(|e| anyhow!(e))?;
@@ -115,11 +132,12 @@ pub fn sweep(
         let hits = st.hits_by_level[0] + st.hits_by_level[1];
         let bpf = st.bytes_filled as f64 / st.fragments.max(1) as f64;
         println!(
-            "{:>6} {:>5} {:>6} {:>6} {:>9.4} {:>8.3} {:>7} {:>9} {:>9} {:>8.3} {:>7.1}x",
+            "{:>6} {:>5} {:>6} {:>6} {:>5} {:>9.4} {:>8.3} {:>7} {:>9} {:>9} {:>8.3} {:>7.1}x",
             c.cache.size_bytes / 1024,
             c.cache.ways,
             format!("{:?}", c.cache.policy).to_lowercase(),
             c.cache.line_bytes(),
+            c.mem.bytes_per_cycle,
             st.fragments as f64 / st.cycles as f64,
             100.0 * hits as f64 / refs.max(1) as f64,
             st.cold,

@@ -176,6 +176,9 @@ enum Cmd {
         /// 256), 4 (16x16, 1 KB).
         #[arg(long, default_value = "3")]
         tile_bits: String,
+        /// Memory return bandwidths in bytes per cycle: 16, 8, 4, 2, 1.
+        #[arg(long, default_value = "16")]
+        bandwidth: String,
     },
     /// Benchmarks: each cycle model against Verilator on the same inputs (ratio), and the
     /// functional pipeline's trilinear samples per second. Medians of --repeats runs.
@@ -262,8 +265,8 @@ fn main() {
             cmd_units::trace(&unit, cycles, from, seed, &out, config.as_deref())
         }
         Cmd::Targets { scenes, tile } => cmd_targets::targets(&scenes, tile),
-        Cmd::Sweep { scene, tile, sizes, ways, policies, latency, layout, tile_bits } => {
-            cmd_sweep::sweep(&scene, tile, &sizes, &ways, &policies, latency, &layout, &tile_bits)
+        Cmd::Sweep { scene, tile, sizes, ways, policies, latency, layout, tile_bits, bandwidth } => {
+            cmd_sweep::sweep(&scene, tile, &sizes, &ways, &policies, latency, &layout, &tile_bits, &bandwidth)
         }
         Cmd::Bench { scene, cycles, repeats } => cmd_bench::bench(&scene, cycles, repeats),
         Cmd::Cache { scene, din, compare, tile, layout, tile_bits } => {

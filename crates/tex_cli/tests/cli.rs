@@ -315,6 +315,7 @@ fn sweep_runs_a_grid_and_rejects_bad_lists() {
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.lines().any(|l| l.contains(" 64 ")) && out.lines().any(|l| l.contains(" 1024 ")), "{out}");
     fails_with(&tmu(&["sweep", "scenes/hard/grazing_89_9.json", "--tile-bits", "5"]), &["--tile-bits"]);
+    fails_with(&tmu(&["sweep", "scenes/hard/grazing_89_9.json", "--bandwidth", "3"]), &["--bandwidth"]);
     fails_with(&tmu(&["cache", "scenes/hard/grazing_89_9.json", "--tile-bits", "1"]), &["tile_bits"]);
     let o = tmu(&["cache", "scenes/hard/grazing_89_9.json", "--tile-bits", "2"]);
     assert!(

@@ -78,7 +78,7 @@ fn pipe_matches_its_rtl_on_random_traffic_at_five_geometries() {
     fifo.pipe.mem.queue = 3;
     let mut plru = base.clone();
     plru.pipe.cache = tex_pipe::CacheConfig::new(16384, 8, tex_pipe::Policy::Plru, true);
-    plru.pipe.mem = tex_pipe::mem::MemConfig { latency: 2, queue: 16, jitter: 8, seed: 9 };
+    plru.pipe.mem = tex_pipe::mem::MemConfig { latency: 2, queue: 16, jitter: 8, seed: 9, bytes_per_cycle: 4 };
     // Lines of 4x4 and 16x16 texels (the address generator's tiles follow).
     let with_tiles = |sc: &PipeSession, tile_bits: u32, ways: usize| {
         let mut t = sc.clone();

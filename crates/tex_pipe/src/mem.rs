@@ -32,11 +32,14 @@ pub struct MemConfig {
     pub jitter: u64,
     /// Seed of the jitter draws.
     pub seed: u64,
+    /// Return bandwidth: 16 (a 16-byte beat every cycle), 8, 4, 2 or 1 (a beat every
+    /// `16 / bytes_per_cycle` cycles).
+    pub bytes_per_cycle: u64,
 }
 
 impl Default for MemConfig {
     fn default() -> Self {
-        MemConfig { latency: 100, queue: 16, jitter: 0, seed: 0 }
+        MemConfig { latency: 100, queue: 16, jitter: 0, seed: 0, bytes_per_cycle: BEAT_BYTES }
     }
 }
 
@@ -49,6 +52,12 @@ impl MemConfig {
         }
         if self.queue == 0 {
             return Err("memory queue must hold at least 1 request".into());
+        }
+        if ![1, 2, 4, 8, 16].contains(&self.bytes_per_cycle) {
+            return Err(format!(
+                "memory bytes_per_cycle {}: must be 16, 8, 4, 2 or 1 (one 16-byte beat every 1, 2, 4, 8 or 16 cycles)",
+                self.bytes_per_cycle
+            ));
         }
         if self.latency > 1 << 20 || self.jitter > 1 << 20 {
             return Err(format!("memory latency {} + jitter {} is beyond 2^20 cycles", self.latency, self.jitter));
@@ -191,16 +200,22 @@ impl Memory {
         m
     }
 
+    /// Cycles from one beat taken to the next beat presented, at the configured bandwidth.
+    fn beat_interval(&self) -> u64 {
+        BEAT_BYTES / self.cfg.bytes_per_cycle.clamp(1, BEAT_BYTES)
+    }
+
     /// The clock edge ending the current cycle: `req` (line, id) is a request offered
     /// this cycle, accepted if the memory was ready; the beat presented (if any) is taken
     /// when `rsp_ready`.
     pub fn tick(&mut self, req: Option<(u64, u32)>, rsp_ready: bool) {
         let m = self.inputs();
         if m.rsp_valid && rsp_ready {
-            self.busy_cycles += 1;
+            // The bus is busy for the beat's whole interval.
+            self.busy_cycles += self.beat_interval();
             self.bytes += BEAT_BYTES;
             self.taken += 1;
-            self.free_at = self.now + 1;
+            self.free_at = self.now + self.beat_interval();
             if m.rsp_last {
                 self.pending.pop_front();
                 self.taken = 0;
@@ -250,6 +265,28 @@ mod tests {
     }
 
     #[test]
+    fn lower_bandwidth_spaces_the_beats() {
+        for bpc in [16u64, 8, 4, 1] {
+            let cfg = MemConfig { latency: 10, queue: 2, bytes_per_cycle: bpc, ..Default::default() };
+            let mut m = Memory::new(cfg, Arc::from(vec![]), Default::default());
+            m.tick(Some((1, 7)), true);
+            let mut beats = vec![];
+            for t in 1..400u64 {
+                if m.inputs().rsp_valid {
+                    beats.push(t);
+                }
+                m.tick(None, true);
+            }
+            let gap = 16 / bpc;
+            assert_eq!(beats.len(), 16, "{bpc} B/cycle");
+            assert_eq!(beats[0], 10);
+            assert!(beats.windows(2).all(|w| w[1] - w[0] == gap), "{bpc} B/cycle: {beats:?}");
+            assert_eq!(m.busy_cycles, 16 * gap);
+        }
+        assert!(MemConfig { bytes_per_cycle: 3, ..Default::default() }.validate().is_err());
+    }
+
+    #[test]
     fn a_request_offered_while_full_is_not_taken() {
         let mut m = Memory::new(
             MemConfig { latency: 3, queue: 1, ..Default::default() },
@@ -263,7 +300,7 @@ mod tests {
 
     #[test]
     fn jitter_keeps_order_and_is_deterministic() {
-        let cfg = MemConfig { latency: 5, queue: 8, jitter: 40, seed: 3 };
+        let cfg = MemConfig { latency: 5, queue: 8, jitter: 40, seed: 3, ..Default::default() };
         let trace = |cfg| {
             let mut m = Memory::new(cfg, Arc::from(vec![]), Default::default());
             let mut ids = vec![];

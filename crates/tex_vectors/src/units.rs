@@ -133,7 +133,7 @@ impl Default for PipeSession {
         // Random traffic stresses the miss path: a short, jittered memory latency, so fills
         // arrive at every phase of the tag stage, and a FIFO short enough to fill up.
         let pipe = tex_pipe::PipeConfig {
-            mem: tex_pipe::mem::MemConfig { latency: 20, queue: 8, jitter: 40, seed: 1 },
+            mem: tex_pipe::mem::MemConfig { latency: 20, queue: 8, jitter: 40, seed: 1, bytes_per_cycle: 16 },
             fifo_depth: 16,
             ..Default::default()
         };
