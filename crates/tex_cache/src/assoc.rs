@@ -3,7 +3,7 @@
 //! analysis.
 //!
 //! Geometry and policies are the ones the cache hardware will offer (issue 4): `ways`-way
-//! sets, lines of one 8x8 tile, LRU, FIFO or tree pseudo-LRU, and optionally two halves
+//! sets, lines of one tile (8x8 texels by default), LRU, FIFO or tree pseudo-LRU, and optionally two halves
 //! by level parity (a trilinear fragment's fine and coarse levels always differ in parity,
 //! so each half serves one of them). Misses are classified the usual way: **cold** (first
 //! reference to the line), **capacity** (a fully associative LRU cache of the same total

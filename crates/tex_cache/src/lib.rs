@@ -2,7 +2,7 @@
 //!
 //! The stream is what the texel cache of issue 4 will see: per fragment the fine quad and,
 //! when the fragment needs it (gamma != 0), the coarse quad, as texel addresses; a cache
-//! line holds one 8x8-texel tile (`LINE_TEXELS` texels, 256 bytes of RGBT8).
+//! line holds one tile (`CacheConfig.line_texels`: 4x4, 8x8 by default, or 16x16 texels).
 //!
 //! [`StackDistance`] is Mattson's stack algorithm: one pass over the line stream gives the
 //! miss count of a fully-associative LRU cache of **every** size at once, which is what an
