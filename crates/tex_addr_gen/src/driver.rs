@@ -263,7 +263,7 @@ pub struct CompressedTexture {
     pub texels: u64,
 }
 
-/// Lays out the scene's textures (in name order, each at a 64-texel-aligned base) and
+/// Lays out the scene's textures (in name order, each on a line of at least 64 texels) and
 /// programs every plane.
 pub fn program_scene(cfg: &AddrConfig, scene: &LoadedScene, layout: Layout) -> Result<ProgrammedScene, DriverError> {
     if scene.scene.planes.len() > 1 << cfg.plane_bits {
