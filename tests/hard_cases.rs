@@ -102,8 +102,8 @@ fn metrics(r: &Run) -> Metrics {
         coord_mean: c.coord_mean_texels,
         lod_max: c.lod_max_levels,
         lod_mean: c.lod_mean_levels,
-        rgb_max: e.max_lsb[..3].iter().copied().fold(0.0, f64::max),
-        rgb_mean: e.mean_lsb[..3].iter().copied().fold(0.0, f64::max),
+        rgb_max: e.rgb_max_lsb,
+        rgb_mean: e.rgb_mean_lsb,
         t_max: e.max_lsb[3],
         psnr: e.image_psnr_db.unwrap_or(f64::INFINITY),
     }
@@ -220,6 +220,9 @@ fn check_invariants(name: &str, r: &Run) {
 fn every_hard_scene_loads_renders_and_stays_in_range() {
     let files = scene_files();
     assert!(files.len() >= 12, "scenes/hard/ holds the hard cases: {files:?}");
+    let mut table = String::from(
+        "| scene | fragments | coord max / mean (texel) | LOD max / mean (levels) | RGB max / mean (LSB) | T max | PSNR dB |\n|---|---|---|---|---|---|---|\n",
+    );
     for path in &files {
         let name = file_name(path);
         let scene = load(path);
@@ -233,6 +236,7 @@ fn every_hard_scene_loads_renders_and_stays_in_range() {
                 check_invariants(&name, &r);
                 let m = metrics(&r);
                 println!("{name}: {m:?}");
+                table.push_str(&table_row(&name, &m));
             }
             (Err(e), Some((_, expect))) => {
                 assert!(e.contains(expect), "{name}: known failure, but a different error: {e}");
@@ -248,6 +252,24 @@ fn every_hard_scene_loads_renders_and_stays_in_range() {
             (Err(e), None) => panic!("{name}: pipeline: {e}"),
         }
     }
+    tex_tests::docs::check_block("docs/ARCHITECTURE.md", "hard-cases", &table);
+}
+
+/// One row of the docs' hard-case table (`docs/ARCHITECTURE.md`, block `hard-cases`).
+fn table_row(name: &str, m: &Metrics) -> String {
+    let psnr = if m.psnr.is_infinite() { "identical".to_string() } else { format!("{:.2}", m.psnr) };
+    format!(
+        "| {} | {} | {:.5} / {:.5} | {:.5} / {:.5} | {:.3} / {:.3} | {:.1} | {psnr} |\n",
+        name.trim_end_matches(".json"),
+        m.fragments,
+        m.coord_max,
+        m.coord_mean,
+        m.lod_max,
+        m.lod_mean,
+        m.rgb_max,
+        m.rgb_mean,
+        m.t_max
+    )
 }
 
 /// Addresses stay in range for every pixel of the screen and every plane, fragment or
@@ -285,6 +307,67 @@ fn within(name: &str, what: &str, v: f64, limit: f64) {
     assert!(v <= limit, "{name}: {what} = {v:.6} over {limit:.6}");
 }
 
+/// Today's measured figures of every hard case (`cargo test -p tex_tests --test hard_cases
+/// every_hard -- --nocapture` prints them): coordinate max and mean (texel), LOD max and
+/// mean (levels), RGB max and mean (LSB, the one colour metric), T max (codes). Each is a
+/// bound with the margin of [`limit`]: a regression fails, an improvement is written here.
+const MEASURED: &[(&str, [f64; 7])] = &[
+    ("behind_and_edge_on", [0.00192949, 0.00128732, 0.00655722, 0.00132336, 0.861719, 0.125317, 0.0]),
+    ("behind_camera", [0.00192949, 0.00128732, 0.00655722, 0.00132336, 0.861719, 0.125317, 0.0]),
+    ("contour_x1000", [0.00185547, 0.00131836, 0.00390625, 0.00390625, 0.0, 0.0, 142.768]),
+    ("contour_x1e6", [0.00178383, 0.00166223, 0.00390625, 0.00390625, 0.0, 0.0, 255.0]),
+    ("far_origin", [0.00183639, 0.00139206, 0.00545749, 0.00286422, 1.15298, 0.153914, 0.0]),
+    ("far_origin_clamp", [0.179688, 0.179688, 0.00545749, 0.00286422, 0.960378, 0.403561, 0.0]),
+    ("grazing_89", [0.00195034, 0.0013648, 0.00805097, 0.00268694, 0.978563, 0.130867, 0.0]),
+    ("grazing_89_9", [0.00195304, 0.00119984, 0.00681925, 0.00205746, 0.900992, 0.246705, 0.0]),
+    ("horizon", [0.00884111, 0.00138834, 0.00887456, 0.00305284, 1.1972, 0.0987898, 0.0]),
+    ("horizon_z2", [0.00884111, 0.00138809, 0.00432405, 0.00206528, 0.891577, 0.0887442, 0.0]),
+    ("texel_centres", [1.42109e-14, 4.77598e-15, 0.00390625, 0.00390625, 1.27898e-12, 2.8801e-14, 0.0]),
+    ("texel_centres_lod0", [1.42109e-14, 4.77598e-15, 0.00390625, 0.00390625, 1.27898e-12, 2.8801e-14, 0.0]),
+    ("texel_edges", [0.0, 0.0, 0.00390625, 0.00390625, 0.5, 0.25, 0.5]),
+    ("tiny_textures", [0.00195597, 0.000995827, 0.0087602, 0.0029315, 1.1495, 0.0964318, 1.14765]),
+];
+
+const FIGURES: [&str; 7] = ["coordinate max", "coordinate mean", "LOD max", "LOD mean", "RGB max", "RGB mean", "T max"];
+
+/// The bound on a figure measured as `m`: 1% above it, plus a floor that only matters
+/// for figures at or near zero (1e-5 texel or level; 0.002 LSB of colour; 0.1 code of T).
+fn limit(figure: usize, m: f64) -> f64 {
+    let floor = match figure {
+        0..=3 => 1e-5,
+        4 | 5 => 0.002,
+        _ => 0.1,
+    };
+    m * 1.01 + floor
+}
+
+/// Every hard case holds every figure it measures today (within [`limit`]), the targets
+/// that it meets and the misses alike: a loss of precision anywhere in the pipeline
+/// (a smaller log2 table, a narrower divider, a weight bit) fails here.
+#[test]
+fn every_hard_scene_holds_its_measured_figures() {
+    let names: Vec<String> = scene_files().iter().map(|p| file_name(p).trim_end_matches(".json").to_string()).collect();
+    let listed: Vec<&str> = MEASURED.iter().map(|(n, _)| *n).collect();
+    assert_eq!(names, listed, "MEASURED lists every scene of scenes/hard/, in order");
+    let mut over = Vec::new();
+    for (name, measured) in MEASURED {
+        let m = metrics(&run_ok(&format!("{name}.json")));
+        let now = [m.coord_max, m.coord_mean, m.lod_max, m.lod_mean, m.rgb_max, m.rgb_mean, m.t_max];
+        for (k, (&v, &was)) in now.iter().zip(measured).enumerate() {
+            if v > limit(k, was) {
+                over.push(format!("{name}: {} = {v:.6}, over {:.6} (measured {was})", FIGURES[k], limit(k, was)));
+            }
+        }
+    }
+    assert!(over.is_empty(), "figures got worse:\n{}", over.join("\n"));
+}
+
+/// A documented miss of a target: strict, so that the day it is met the test says so and
+/// the miss's explanation (here and in the docs) goes. Its bound is in [`MEASURED`].
+fn misses(name: &str, what: &str, v: f64, target: f64) {
+    assert!(v > target, "{name}: {what} = {v:.6} now meets its target {target}: drop the documented miss");
+}
+
 fn meets_all_targets(name: &str) -> Metrics {
     let r = run_ok(name);
     let m = metrics(&r);
@@ -297,22 +380,13 @@ fn meets_all_targets(name: &str) -> Metrics {
 
 #[test]
 fn grazing_89() {
-    let r = run_ok("grazing_89.json");
-    let m = metrics(&r);
-    // Measured: coordinates 0.00195 max, LOD 0.0141 max, RGB 1.078 max / 0.134 mean.
-    within("grazing_89", "coordinate max", m.coord_max, COORD_TARGET);
-    within("grazing_89", "LOD max", m.lod_max, LOD_TARGET);
-    within("grazing_89", "RGB mean", m.rgb_mean, COLOUR_MEAN_TARGET);
-    // MISS: RGB max 1.078 LSB > 1 (target) by 8%. Worst fragment (59, 88) at LOD 1.008:
-    // the pipeline's LOD is 0.011 levels high (gamma 5/256 instead of 2.2/256) on a
-    // 200-code checker whose levels 1 and 2 differ by up to 200 codes (0.55 LSB), plus the
-    // weights rounded to 2^-9 texel on the 200-code edges (<= 0.39 LSB) and the ALU.
-    within("grazing_89", "RGB max (documented miss)", m.rgb_max, 1.15);
+    // All targets met since the 10-bit log2 table (RGB max was 1.078 with the 8-bit one);
+    // the measured figures are in MEASURED.
+    let _ = meets_all_targets("grazing_89.json");
 }
 
 #[test]
 fn grazing_89_9() {
-    // Measured: coordinates 0.00195 max, LOD 0.0098, RGB 0.901 max / 0.248 mean: all met.
     let m = meets_all_targets("grazing_89_9.json");
     assert!(m.fragments > 1000, "the sliver has fragments: {}", m.fragments);
 }
@@ -386,17 +460,10 @@ fn coord_errors(r: &Run) -> Vec<f64> {
         .collect()
 }
 
-/// Worst of R, G, B per fragment, and T.
-fn colour_errors(r: &Run) -> Vec<(f64, f64)> {
-    r.reference
-        .samples
-        .iter()
-        .zip(&r.pipe.rgbt)
-        .map(|(s, p)| {
-            let rgb = (0..3).map(|c| (p[c] as f64 - s.rgbt[c]).abs()).fold(0.0, f64::max);
-            (rgb, (p[3] as f64 - s.rgbt[3]).abs())
-        })
-        .collect()
+/// T (contour coverage) error per fragment, codes. Colour (RGB) error comes from
+/// `tex_func::error_report_of` only, the one definition.
+fn t_errors(r: &Run) -> Vec<f64> {
+    r.reference.samples.iter().zip(&r.pipe.rgbt).map(|(s, p)| (p[3] as f64 - s.rgbt[3]).abs()).collect()
 }
 
 fn texel(scene: &LoadedScene, plane: usize, level: usize, x: u32, y: u32) -> [u8; 4] {
@@ -429,22 +496,20 @@ fn horizon_exact_lod() {
     let name = "horizon.json";
     let r = run_ok(name);
     let m = metrics(&r);
-    // Met: LOD 0.01396 max (exact form: 2 x LOG2(W), one LOG2 of the D^2 sum and the
-    // rounding of lod_k; each LOG2 is within 1.15 codes = 0.0045 levels, so the worst
-    // case is 3 x 0.0045 + 0.002 = 0.0155: the exact form meets 2^-6 with 1% margin),
-    // RGB mean 0.104.
+    // Met (figures in MEASURED): LOD max (exact form: 2 x LOG2(W), one LOG2 of the D^2
+    // sum and the rounding of lod_k, each LOG2 within about a code), RGB mean.
     within(name, "LOD max", m.lod_max, LOD_TARGET);
     within(name, "RGB mean", m.rgb_mean, COLOUR_MEAN_TARGET);
-    // MISS: coordinates 0.00884 > 2^-8 (by 2.3x) on row 96, z = 9e5, W = 1.8e-4. The W
-    // form is scaled by 2^S_W with S_W = 30, capped by COEF_BITS (the W step per pixel is
-    // ~1), so W there is an integer of only 198376 ~ 2^17.6 units: its rounding (relative
-    // 2.1e-7) plus the reciprocal (4.6e-8) times |v| = 1.44e7 / 2^8 = 5.6e4 texels at
-    // level 8. Invisible: that level is 1x1 (see the helper).
-    within(name, "coordinate max (documented miss)", m.coord_max, 0.0095);
+    // MISS: coordinates, on row 96, z = 9e5, W = 1.8e-4. The W form is scaled by 2^S_W
+    // with S_W = 30, capped by COEF_BITS (the W step per pixel is ~1), so W there is an
+    // integer of only 198376 ~ 2^17.6 units: its rounding (relative 2.1e-7) plus the
+    // reciprocal (4.6e-8) times |v| = 1.44e7 / 2^8 = 5.6e4 texels at level 8. Invisible:
+    // that level is 1x1 (see the helper).
+    misses(name, "coordinate max", m.coord_max, COORD_TARGET);
     horizon_coordinate_misses_are_on_the_1x1_level(name, &r);
-    // MISS: RGB max 1.216 > 1 at LOD 3.62: gamma off by the LOD error (0.0082 levels)
-    // times the 100-code contrast between levels 3 and 4, plus 8-bit weights and the ALU.
-    within(name, "RGB max (documented miss)", m.rgb_max, 1.3);
+    // MISS: RGB max, at LOD 3.62: gamma off by the LOD error times the 100-code contrast
+    // between levels 3 and 4, plus 8-bit weights and the ALU.
+    misses(name, "RGB max", m.rgb_max, COLOUR_MAX_TARGET);
 }
 
 #[test]
@@ -452,13 +517,12 @@ fn horizon_z2_lod() {
     let name = "horizon_z2.json";
     let r = run_ok(name);
     let m = metrics(&r);
-    // Met: LOD 0.00698 (Z^2 form: 2 x LOG2(W) + lod_k rounding, worst case 0.011), RGB max
-    // 0.892 / mean 0.092.
+    // Met: LOD (Z^2 form: 2 x LOG2(W) + lod_k rounding), RGB max and mean.
     within(name, "LOD max", m.lod_max, LOD_TARGET);
     within(name, "RGB max", m.rgb_max, COLOUR_MAX_TARGET);
     within(name, "RGB mean", m.rgb_mean, COLOUR_MEAN_TARGET);
-    // MISS: coordinates 0.00884, as horizon.json (the LOD form does not change u, v).
-    within(name, "coordinate max (documented miss)", m.coord_max, 0.0095);
+    // MISS: coordinates, as horizon.json (the LOD form does not change u, v).
+    misses(name, "coordinate max", m.coord_max, COORD_TARGET);
     horizon_coordinate_misses_are_on_the_1x1_level(name, &r);
 }
 
@@ -472,14 +536,13 @@ fn far_origin() {
     for (p, dp) in r.pipe.programmed.planes.iter().enumerate() {
         assert!(dp.u_shift.abs() >= 2.5e6, "{name}: plane {p} not re-anchored in u: {}", dp.u_shift);
     }
-    // Met: coordinates 0.00184, LOD 0.0072, RGB mean 0.114.
+    // Met: coordinates, LOD, RGB mean.
     within(name, "coordinate max", m.coord_max, COORD_TARGET);
     within(name, "LOD max", m.lod_max, LOD_TARGET);
     within(name, "RGB mean", m.rgb_mean, COLOUR_MEAN_TARGET);
-    // MISS: RGB max 1.180 > 1: the labelled grid's 1-texel lines differ from their level-1
-    // average by up to 130 codes; gamma off by the LOD error (up to 0.0072 levels) gives
-    // ~0.9 LSB, plus the ALU's 0.56.
-    within(name, "RGB max (documented miss)", m.rgb_max, 1.25);
+    // MISS: RGB max: the labelled grid's 1-texel lines differ from their level-1 average by
+    // up to 130 codes; gamma off by the LOD error, plus the ALU's rounding.
+    misses(name, "RGB max", m.rgb_max, COLOUR_MAX_TARGET);
 }
 
 #[test]
@@ -489,13 +552,14 @@ fn far_origin_clamp() {
     let m = metrics(&r);
     let dp = &r.pipe.programmed.planes[0];
     assert_eq!((dp.u_shift, dp.v_shift), (0.0, 0.0), "clamp has no period: no re-anchoring");
-    // Met: LOD 0.0072.
+    // Met: LOD. RGB max too (since the 10-bit log2 table).
+    within(name, "RGB max", m.rgb_max, COLOUR_MAX_TARGET);
     within(name, "LOD max", m.lod_max, LOD_TARGET);
-    // MISS: coordinates 0.1797 texel (46/256, the same on every fragment: W is constant
-    // on a fronto-parallel plane) > 2^-8 by 46x: relative error 7.0e-8 of the
-    // block-floating-point division (24-bit reciprocal after one Newton step, truncated)
-    // times |u| = 2.56e6 texels, not re-anchored because clamp has no period.
-    within(name, "coordinate max (documented miss)", m.coord_max, 0.19);
+    // MISS: coordinates, 46/256 texel, the same on every fragment (W is constant on a
+    // fronto-parallel plane): relative error 7.0e-8 of the block-floating-point division
+    // (24-bit reciprocal after one Newton step, truncated) times |u| = 2.56e6 texels, not
+    // re-anchored because clamp has no period.
+    misses(name, "coordinate max", m.coord_max, COORD_TARGET);
     // The miss is invisible: u < -2.5e6 clamps to column 0 on every level, in the pipeline
     // as in the reference.
     for (k, (f, a)) in r.pipe.fragments.iter().zip(&r.pipe.addr).enumerate() {
@@ -508,12 +572,11 @@ fn far_origin_clamp() {
         }
         assert!(r.reference.samples[k].quad_f.iter().all(|q| q[0] == 0));
     }
-    // MISS: RGB max 1.060 > 1 and mean 0.336 > 0.3: every fragment samples column 0, the
-    // grid line (20, 20, 80), whose level-1 average (110, 110, 120) differs by 90 codes, so
-    // the LOD error (mean 0.003, max 0.0072 levels) shows on every fragment: 0.27 LSB
-    // mean from gamma, plus the ALU rounding.
-    within(name, "RGB max (documented miss)", m.rgb_max, 1.1);
-    within(name, "RGB mean (documented miss)", m.rgb_mean, 0.36);
+    // MISS: RGB mean: every fragment samples column 0, the grid line (20, 20, 80), whose
+    // level-1 average (110, 110, 120) differs by 90 codes, so the LOD error shows on every
+    // fragment through gamma, in B most (40 codes of level contrast more than R and G),
+    // plus the ALU rounding.
+    misses(name, "RGB mean", m.rgb_mean, COLOUR_MEAN_TARGET);
 }
 
 #[test]
@@ -521,15 +584,14 @@ fn tiny_textures() {
     let name = "tiny_textures.json";
     let r = run_ok(name);
     let m = metrics(&r);
-    // Met: coordinates 0.00196, LOD 0.01434 (exact form, 8% under 2^-6), RGB mean 0.087.
+    // Met: coordinates, LOD (exact form), RGB mean.
     within(name, "coordinate max", m.coord_max, COORD_TARGET);
     within(name, "LOD max", m.lod_max, LOD_TARGET);
     within(name, "RGB mean", m.rgb_mean, COLOUR_MEAN_TARGET);
-    // MISS: RGB max 1.963 > 1, on the 64x1 one-texel checker (0 / 255) seen receding:
-    // at LOD 0.82 the fine level (~248) and level 1 (128) differ by 120 codes and the LOD
-    // is 0.0116 levels low (gamma 208 vs 211.0/256): 1.4 LSB, plus 8-bit weight rounding
-    // on a 255-code edge (0.44) and the ALU.
-    within(name, "RGB max (documented miss)", m.rgb_max, 2.1);
+    // MISS: RGB max, on the 64x1 one-texel checker (0 / 255) seen receding: near LOD 0.8
+    // the fine level and level 1 differ by about 120 codes, so the LOD error moves gamma
+    // by that contrast, plus 8-bit weight rounding on a 255-code edge and the ALU.
+    misses(name, "RGB max", m.rgb_max, COLOUR_MAX_TARGET);
     // 1x1 and the planes with no fragment.
     let counts = |p: u16| r.pipe.fragments.iter().filter(|f| f.plane == p).count();
     assert!((0..6).all(|p| counts(p) > 0), "{name}: every visible plane has fragments");
@@ -548,7 +610,7 @@ fn contour_x1000() {
     let name = "contour_x1000.json";
     let r = run_ok(name);
     let m = metrics(&r);
-    // Met: RGB (the fill colour is constant: 0 error), coordinates 0.00186, LOD 0.0039.
+    // Met: RGB (the fill colour is constant: 0 error), coordinates, LOD.
     let _ = meets_all_targets(name);
     // T (the contour coverage) is not one of the targets but decides the image (PSNR
     // 32.4 dB). The weights have 8 bits: the position is resolved to 2^-8 texel = 4 pixels
@@ -556,8 +618,9 @@ fn contour_x1000() {
     // while the reference ramps 47 codes per pixel (the 'L' field: 47 codes per texel,
     // times the eq. 5 slope 2^10): a 4-pixel staircase along the edge. Measured 1691 of
     // 49152 fragments (3.4%) off by more than 8 codes, max 142.8.
-    let bad = colour_errors(&r).iter().filter(|e| e.1 > 8.0).count();
-    assert!(bad as f64 <= 0.04 * m.fragments as f64, "{name}: {bad} fragments with T off by > 8");
+    let bad = t_errors(&r).iter().filter(|e| **e > 8.0).count();
+    println!("{name}: {bad} of {} fragments with T off by more than 8 codes", m.fragments);
+    assert!(bad <= 1708, "{name}: {bad} fragments with T off by > 8 (measured 1691, bound + 1%)");
     assert!(bad > 0, "{name}: the staircase is expected with 8-bit weights");
     // The weights really step every 4 pixels along a row.
     for (k, f) in r.pipe.fragments.iter().enumerate().skip(1) {
@@ -583,14 +646,13 @@ fn contour_x1e6_saturated_lod() {
     // 255 on 25152 of 49152 fragments.
     let t0 = r.pipe.rgbt[0][3];
     assert!(r.pipe.rgbt.iter().all(|c| c[3] == t0), "{name}: one T over the screen");
-    let errs = colour_errors(&r);
-    let bad = errs.iter().filter(|e| e.1 > 8.0).count();
-    assert!(bad <= 25200, "{name}: {bad} fragments with T off by > 8 (measured 25152)");
+    let bad = t_errors(&r).iter().filter(|e| **e > 8.0).count();
+    assert!(bad <= 25200, "{name}: {bad} fragments with T off by > 8 (measured 25152, bound + 0.2%)");
 }
 
 #[test]
 fn behind_camera_pipeline() {
-    // Met: coordinates 0.00193, LOD 0.0099, RGB 0.887 / 0.101.
+    // Met: coordinates, LOD, RGB max and mean.
     let name = "behind_camera.json";
     let _ = meets_all_targets(name);
     let r = run_ok(name);

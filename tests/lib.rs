@@ -39,3 +39,77 @@ pub fn scratch(name: &str) -> PathBuf {
     std::fs::create_dir_all(&d).unwrap();
     d
 }
+
+/// Generated figure blocks in the docs: the text between
+/// `<!-- BEGIN GENERATED id: command -->` and `<!-- END GENERATED id -->` in a Markdown
+/// file is owned by the test that computes those figures, so a figure cannot drift from
+/// the code without that test failing.
+///
+/// The test that measures the figures renders the block and calls [`check_block`]. On a
+/// difference it fails, names the block and writes the fresh text next to the old one
+/// (`target/docs-fresh/<id>.md`); `TMU_BLESS=1` rewrites the block in place instead (then
+/// review the diff and commit it, as for any changed figure).
+pub mod docs {
+    use std::path::{Path, PathBuf};
+
+    fn markers(id: &str) -> (String, String) {
+        (format!("<!-- BEGIN GENERATED {id}:"), format!("<!-- END GENERATED {id} -->"))
+    }
+
+    /// The body of block `id` in `file` (relative to the repository root): the lines
+    /// after the BEGIN line, up to the END line. Panics naming the file when the block is
+    /// missing or unterminated.
+    pub fn block(file: &str, id: &str) -> String {
+        let path = super::repo().join(file);
+        let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let (b, e) = markers(id);
+        let start = text.find(&b).unwrap_or_else(|| panic!("{file}: no generated block '{id}' ({b} ...)"));
+        let body_start = start + text[start..].find('\n').expect("BEGIN line ends") + 1;
+        let end = text[body_start..].find(&e).unwrap_or_else(|| panic!("{file}: block '{id}' has no {e}"));
+        text[body_start..body_start + end].to_string()
+    }
+
+    fn fresh_dir() -> PathBuf {
+        tex_cosim::cache_dir().join("../docs-fresh")
+    }
+
+    /// Serialises the read-compare-rewrite of [`check_block`] between the tests of one
+    /// binary (cargo runs test binaries one at a time), so that two blessing tests
+    /// cannot lose each other's block.
+    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+    /// Compares block `id` of `file` with `fresh` (the text the measuring test renders).
+    pub fn check_block(file: &str, id: &str, fresh: &str) {
+        let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
+        let fresh = if fresh.ends_with('\n') { fresh.to_string() } else { format!("{fresh}\n") };
+        let old = block(file, id);
+        if old == fresh {
+            return;
+        }
+        if std::env::var_os("TMU_BLESS").is_some_and(|v| v == "1") {
+            let path = super::repo().join(file);
+            let text = std::fs::read_to_string(&path).unwrap();
+            let (b, _) = markers(id);
+            let start = text.find(&b).unwrap();
+            let body_start = start + text[start..].find('\n').unwrap() + 1;
+            let new = format!("{}{}{}", &text[..body_start], fresh, &text[body_start + old.len()..]);
+            std::fs::write(&path, new).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            eprintln!("{file}: block '{id}' rewritten (TMU_BLESS=1)");
+            return;
+        }
+        let dir = fresh_dir();
+        let _ = std::fs::create_dir_all(&dir);
+        let out = dir.join(format!("{id}.md"));
+        let _ = std::fs::write(&out, &fresh);
+        let first = old
+            .lines()
+            .zip(fresh.lines())
+            .find(|(a, b)| a != b)
+            .map(|(a, b)| format!("\n  docs:  {a}\n  fresh: {b}"))
+            .unwrap_or_else(|| format!("\n  docs has {} lines, fresh {}", old.lines().count(), fresh.lines().count()));
+        panic!(
+            "{file}: generated block '{id}' differs from a fresh run (fresh text in {}; TMU_BLESS=1 rewrites it):{first}",
+            Path::new(&out).display()
+        );
+    }
+}

@@ -1,7 +1,7 @@
 //! Every mutant of tools/mutate/mutants.json is caught by lock-step co-simulation:
 //! the proof that a passing co-simulation means something.
 
-use tmu_mutate::{baseline, describe, load_mutants, run_one, summary, work_dir, Verdict};
+use tmu_mutate::{baseline, describe, load_mutants, run_one, summary, work_dir, Verdict, XKind};
 
 #[test]
 fn every_mutant_is_caught() {
@@ -9,15 +9,16 @@ fn every_mutant_is_caught() {
     let list = load_mutants(&root.join("tools/mutate/mutants.json")).unwrap();
     assert!(list.len() >= 20, "the mutant list shrank to {}", list.len());
     // Every unit and config the mutants run under passes on the unmutated RTL first.
-    let mut sessions: Vec<(&str, Option<&serde_json::Value>)> = Vec::new();
+    // (In its X mode: under unique X, under every X seed the mutants run under.)
+    let mut sessions: Vec<(&str, Option<&serde_json::Value>, XKind)> = Vec::new();
     for m in &list {
-        let s = (m.unit.as_str(), m.config.as_ref());
+        let s = (m.unit.as_str(), m.config.as_ref(), m.x);
         if !sessions.contains(&s) {
             sessions.push(s);
         }
     }
-    for (unit, config) in &sessions {
-        baseline(&root, unit, *config, 20_000, 1).unwrap();
+    for (unit, config, x) in &sessions {
+        baseline(&root, unit, *config, *x, 20_000, 1).unwrap();
     }
     let work = work_dir();
     // Two workers (the machine's cores): each mutant is a Verilator build of its own.

@@ -1,6 +1,6 @@
 //! Lint and synthesis of the RTL: `verilator --lint-only -Wall` clean, Yosys `synth`
-//! succeeds and reports a cell count for every unit (tex_cache and tex_pipe: elaboration,
-//! see tools/synth.sh).
+//! succeeds for every unit (tex_cache and tex_pipe: elaboration, and tex_cache's full
+//! synthesis, see tools/synth.sh), and the docs' synthesis figures are today's.
 
 use std::process::Command;
 use tex_tests::{run, text};
@@ -11,27 +11,71 @@ fn verilator_lint_is_clean() {
     assert!(o.status.success(), "{}", text(&o));
 }
 
+/// The Yosys the synthesis figures of docs/ARCHITECTURE.md belong to (`yosys -V`): cell
+/// counts differ between versions, so on another one the test fails saying so instead of
+/// comparing (or re-blessing) them.
+const YOSYS_VERSION: &str = "Yosys 0.23 (git sha1 7ce5011c24b)";
+
+/// Every unit synthesises, and docs/ARCHITECTURE.md's synthesis table (block `cells`,
+/// section 9) is what `tools/synth.sh` and `tools/synth.sh --full tex_cache` print today,
+/// cell for cell. The two runs go in parallel (about two minutes of one core each).
 #[test]
 fn yosys_synthesises_every_unit() {
-    let o = run(Command::new("bash").arg("tools/synth.sh"));
-    let t = text(&o);
-    assert!(o.status.success(), "{t}");
-    let units = [
-        ("tex_addr_gen", "cells"),
-        ("tex_trilinear", "cells"),
-        ("tex_contour", "cells"),
-        ("tex_fetch", "cells"),
-        ("tex_cache", "elaborated cells"),
-        ("tex_pipe", "elaborated cells"),
-    ];
-    for (m, label) in units {
-        let line = t
-            .lines()
-            .find(|l| l.starts_with(&format!("{m} {label} ")))
-            .unwrap_or_else(|| panic!("no cell count for {m}: {t}"));
-        let n: u64 = line.rsplit(' ').next().unwrap().parse().unwrap();
-        assert!(n > 100, "{m}: implausible cell count {n}");
+    let v = run(Command::new("yosys").arg("-V"));
+    let version = text(&v).trim().to_string();
+    assert!(v.status.success(), "yosys -V: {version}");
+    assert_eq!(
+        version, YOSYS_VERSION,
+        "the synthesis figures of docs/ARCHITECTURE.md (block 'cells') belong to {YOSYS_VERSION}, this is {version}: \
+         cell counts differ between Yosys versions. Install that version, or re-measure on this one: set \
+         YOSYS_VERSION in tests/rtl_tools.rs and run this test with TMU_BLESS=1"
+    );
+    let (all, full) = std::thread::scope(|sc| {
+        let full = sc.spawn(|| run(Command::new("bash").args(["tools/synth.sh", "--full", "tex_cache"])));
+        let all = run(Command::new("bash").arg("tools/synth.sh"));
+        (all, full.join().expect("synth --full thread"))
+    });
+    for o in [&all, &full] {
+        assert!(o.status.success(), "{}", text(o));
     }
+    let (all, full) = (text(&all), text(&full));
+    // The line `<m> <what> N` of a synth.sh output.
+    let get = |t: &str, m: &str, what: &str| -> Option<u64> {
+        let key = format!("{m} {what} ");
+        let line = t.lines().find(|l| l.starts_with(&key))?;
+        Some(line[key.len()..].trim().parse().unwrap_or_else(|e| panic!("'{line}': {e}")))
+    };
+    let need = |t: &str, m: &str, what: &str| {
+        get(t, m, what).unwrap_or_else(|| panic!("tools/synth.sh printed no '{m} {what} N' line:\n{t}"))
+    };
+    let mut doc = format!(
+        "**Synthesis** (`bash tools/synth.sh`, and `bash tools/synth.sh --full tex_cache` for the\n\
+         full cache; {version}, generic cells, default parameters; a unit's\n\
+         submodules count in its total):\n\n\
+         | unit | Yosys flow | cells | flip-flops | RAM macros |\n|---|---|---|---|---|\n"
+    );
+    let elab = "elaborated (`proc; memory -nomap`)";
+    let units = [
+        ("tex_trilinear", &all, "cells", "`synth`"),
+        ("tex_contour", &all, "cells", "`synth`"),
+        ("tex_addr_gen", &all, "cells", "`synth`"),
+        ("tex_fetch", &all, "cells", "`synth`"),
+        ("tex_cache", &full, "cells", "`--full`: `synth`, memories kept as macros"),
+        ("tex_cache", &all, "elaborated cells", elab),
+        ("tex_pipe", &all, "elaborated cells", elab),
+    ];
+    for (m, t, label, flow) in units {
+        let n = need(t, m, label);
+        let ffs = if label == "cells" { need(t, m, "flip-flops").to_string() } else { "-".into() };
+        let mems = get(t, m, "memories").unwrap_or(0);
+        doc.push_str(&format!("| `{m}` | {flow} | {n} | {ffs} | {mems} |\n"));
+    }
+    doc.push_str(&format!(
+        "\nInside `tex_addr_gen`, per instance: `tex_addr_gen_recip_rom` {} cells,\n`tex_addr_gen_log2_rom` {}.\n",
+        need(&all, "tex_addr_gen module tex_addr_gen_recip_rom", "cells"),
+        need(&all, "tex_addr_gen module tex_addr_gen_log2_rom", "cells")
+    ));
+    tex_tests::docs::check_block("docs/ARCHITECTURE.md", "cells", &doc);
 }
 
 /// Every tile (line) size the config allows is accepted by the three tools, without a

@@ -13,3 +13,60 @@ fn committed_vectors_regenerate_byte_for_byte() {
         assert_eq!(fresh.manifest_json(), std::fs::read_to_string(dir.join("manifest.json")).unwrap(), "{u}: manifest");
     }
 }
+
+/// One `$readmemh` line as little-endian 64-bit limbs.
+fn limbs(line: &str) -> Vec<u64> {
+    let hex = line.trim();
+    let mut out = Vec::new();
+    let mut end = hex.len();
+    while end > 0 {
+        let start = end.saturating_sub(16);
+        out.push(u64::from_str_radix(&hex[start..end], 16).unwrap_or_else(|e| panic!("'{hex}': {e}")));
+        end = start;
+    }
+    out
+}
+
+/// Bit `lsb` of a line (fields of at most one bit are all the figures need).
+fn bit(l: &[u64], lsb: u64) -> bool {
+    l.get((lsb / 64) as usize).is_some_and(|w| (w >> (lsb % 64)) & 1 == 1)
+}
+
+fn field_lsb(manifest: &serde_json::Value, side: &str, name: &str) -> u64 {
+    manifest[side]["fields"]
+        .as_array()
+        .and_then(|f| f.iter().find(|f| f["name"] == name))
+        .and_then(|f| f["lsb"].as_u64())
+        .unwrap_or_else(|| panic!("vectors/pipe/manifest.json: no {side} field {name}"))
+}
+
+/// The figures docs section 13.7 gives of `vectors/pipe/`, counted from the committed
+/// files themselves: fragments accepted and delivered (valid and ready in the same cycle),
+/// the cycle of the last delivery, line requests taken and TC1 beats taken.
+#[test]
+fn pipe_vectors_figures_are_the_committed_files() {
+    let dir = tex_tests::repo().join("vectors/pipe");
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap();
+    let stim = std::fs::read_to_string(dir.join("stimulus.hex")).unwrap();
+    let exp = std::fs::read_to_string(dir.join("expected.hex")).unwrap();
+    let s = |n| field_lsb(&manifest, "stimulus", n);
+    let e = |n| field_lsb(&manifest, "expected", n);
+    let (mut n_in, mut n_out, mut last, mut reqs, mut tc1, mut cycles) = (0, 0, 0, 0, 0, 0);
+    for (c, (a, b)) in stim.lines().zip(exp.lines()).enumerate() {
+        let (a, b) = (limbs(a), limbs(b));
+        n_in += (bit(&a, s("in_valid_i")) && bit(&b, e("in_ready_o"))) as u32;
+        if bit(&b, e("out_valid_o")) && bit(&a, s("out_ready_i")) {
+            n_out += 1;
+            last = c;
+        }
+        reqs += (bit(&b, e("mem_req_valid_o")) && bit(&a, s("mem_req_ready_i"))) as u32;
+        tc1 += (bit(&a, s("mem_rsp_valid_i")) && bit(&a, s("mem_rsp_tc1_i")) && bit(&b, e("mem_rsp_ready_o"))) as u32;
+        cycles += 1;
+    }
+    assert!(n_in > 0 && n_out == n_in, "every fragment that goes in comes out: {n_in} in, {n_out} out");
+    let text = format!(
+        "{cycles} cycles: {n_in} fragments in and out by cycle {last}, {reqs} line requests, {tc1} TC1 beats.\n"
+    );
+    tex_tests::docs::check_block("docs/ARCHITECTURE.md", "pipe-vectors", &text);
+}

@@ -17,6 +17,12 @@
 #   <module> elaborated cells <N>
 # `--full` synthesises them as well (memories kept as macros: `synth -run begin:fine`,
 # then the fine steps without memory_map).
+# After a unit's cells line come, from the same stat:
+#   <module> flip-flops <N>                  (synthesised units: the $_*DFF*_ cells)
+#   <module> memories <N>                    (when some: RAM macros, $mem_v2 cells)
+#   <module> module <submodule> cells <N>    (each submodule, one instance)
+# docs/ARCHITECTURE.md sections 9 and 13.7 are rendered from these lines by
+# tests/rtl_tools.rs (yosys_synthesises_every_unit).
 # Exits non-zero if any run fails.
 #
 # usage: tools/synth.sh [--full] [module ...]    (default: every unit; any directory)
@@ -76,6 +82,20 @@ for top in "${tops[@]}"; do
     cells="$(awk '/Number of cells:/ { n = $NF } END { print n }' "$stat")"
     if [ -n "$cells" ]; then
       echo "$top $label $cells"
+      # Sections of stat: one per module ("=== name ===", parametrised names stripped to
+      # the module's), then "=== design hierarchy ===" with the totals when there are
+      # submodules; the last section is the unit's total.
+      awk -v top="$top" -v synth="$([ "$label" = cells ] && echo 1 || echo 0)" '
+        /^=== .* ===$/ { sec = $2; sub(/.*\\/, "", sec); if (!(sec in seen)) { seen[sec] = 1; order[++n] = sec } next }
+        /Number of cells:/ { cells[sec] = $NF; last = sec }
+        $1 ~ /^\$_(DFF|DFFE|SDFF|SDFFE|SDFFCE|ALDFF|ALDFFE|DFFSR|DFFSRE|DLATCH|SR)_/ { ff[sec] += $2 }
+        $1 == "$mem_v2" || $1 == "$mem" { mem[sec] += $2 }
+        END {
+          if (synth) print top " flip-flops " ff[last] + 0
+          if (mem[last] > 0) print top " memories " mem[last]
+          for (i = 1; i <= n; i++) if (order[i] != top && order[i] != "design" && (order[i] in cells))
+            print top " module " order[i] " cells " cells[order[i]]
+        }' "$stat"
     else
       echo "$top synth FAILED (no cell count)"
       status=1

@@ -36,15 +36,35 @@ fn wrap_modes_at_the_edges() {
     assert_eq!(wrap(5, 0, WrapMode::Repeat), 0);
 }
 
+/// Measured max error of LOG2 at the default widths (levels), `cargo test -p tex_addr_gen
+/// log2_and -- --nocapture`.
+const MEASURED_LOG2_MAX: f64 = 0.002555;
+
 #[test]
 fn log2_and_reciprocal_are_accurate() {
     let c = cfg();
-    for z in [1u128, 2, 3, 7, 100, 12345, 1 << 40, (1 << 47) - 1] {
+    // Every z below 2^16, and 2^16 spread values above (a multiplicative walk to 2^47).
+    let mut zs: Vec<u128> = (1..1u128 << 16).collect();
+    let mut z = (1u128 << 16) as f64;
+    while z < (1u128 << 47) as f64 {
+        zs.push(z as u128);
+        z *= 1.000_478_1;
+    }
+    zs.push((1 << 47) - 1);
+    let mut worst = 0.0f64;
+    for &z in &zs {
         let got = log2_fixed(&c, z) as f64 / 256.0;
         let err = (got - (z as f64).log2()).abs();
-        // Midpoint table of 2^8 entries: slope 1/ln2 times half a step, plus output rounding.
-        assert!(err <= std::f64::consts::LOG2_E / 512.0 + 1.0 / 512.0 + 1e-12, "log2({z}): {got} err {err}");
+        // Midpoint table of 2^LT entries: slope 1/ln2 times half a step, plus the output's
+        // rounding to 2^-8.
+        let bound = std::f64::consts::LOG2_E / (1u64 << (c.log_table_bits + 1)) as f64 + 1.0 / 512.0;
+        assert!(err <= bound + 1e-12, "log2({z}): {got} err {err}");
+        worst = worst.max(err);
     }
+    // Today's measured worst case at the default LT, with a 1% margin: a smaller table
+    // (LT = 8 gives 0.004497) fails here even though it meets its own formula above.
+    println!("log2: {} values, max error {worst:.7} levels at LT = {}", zs.len(), c.log_table_bits);
+    assert!(worst <= MEASURED_LOG2_MAX * 1.01, "log2 max error {worst:.6} over the measured {MEASURED_LOG2_MAX}");
     let mm = c.mant_bits;
     for m in [1u32 << (mm - 1), (1 << (mm - 1)) + 12345, (1 << mm) - 1, 0xabcdef] {
         let idx = (m >> (mm - 1 - c.recip_table_bits)) & ((1 << c.recip_table_bits) - 1);
@@ -306,9 +326,24 @@ fn fixed_point_coordinates_and_lod_meet_the_targets_on_a_floor_and_a_tilted_plan
             }
             assert!(worst_c <= 1.0 / 256.0, "plane {k} {mode:?}: coordinate error {worst_c} texel");
             assert!(worst_l <= 1.0 / 64.0, "plane {k} {mode:?}: LOD error {worst_l}");
+            // Today's figures + 1%: a precision loss that still meets the targets fails.
+            let (mc, ml) = MEASURED_FLOORS[2 * k + (mode == LodMode::Z2) as usize];
+            assert!(worst_c <= mc * 1.01, "plane {k} {mode:?}: coordinate error {worst_c:.6} over measured {mc}");
+            assert!(worst_l <= ml * 1.01, "plane {k} {mode:?}: LOD error {worst_l:.5} over measured {ml}");
         }
     }
 }
+
+/// Measured (coordinate max texel, LOD max levels) of the test above, per plane, exact
+/// then Z^2 LOD (`cargo test -p tex_addr_gen fixed_point -- --nocapture`).
+const MEASURED_FLOORS: [(f64, f64); 6] = [
+    (0.003906, 0.00720),
+    (0.003906, 0.00509),
+    (0.001973, 0.00679),
+    (0.001973, 0.00488),
+    (0.001956, 0.00817),
+    (0.001956, 0.00562),
+];
 
 #[test]
 fn cycle_model_equals_the_function_under_backpressure() {

@@ -271,6 +271,10 @@ fn cycle_model(pipe: &tex_func::pipeline::PipeImage, cfg: tex_pipe::PipeConfig, 
 }
 
 fn colour_lines(s: &mut String, e: &tex_func::ErrorReport) {
+    s.push_str(&format!(
+        "  RGB (worst of R, G, B per fragment)  max {:.3}  mean {:.4}\n",
+        e.rgb_max_lsb, e.rgb_mean_lsb
+    ));
     for (c, name) in ["R", "G", "B", "T"].iter().enumerate() {
         s.push_str(&format!("  {name}  max {:.3}  mean {:.4}\n", e.max_lsb[c], e.mean_lsb[c]));
     }

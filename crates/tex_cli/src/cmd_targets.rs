@@ -22,22 +22,53 @@ pub fn bundled_scenes(root: &Path) -> Result<Vec<PathBuf>> {
     Ok(v)
 }
 
-pub fn targets(scenes: &[PathBuf], tile: u32) -> Result<()> {
+/// `tmu targets`: prints [`targets_table`]; with `check`, compares it with that golden
+/// file instead and fails naming the first line that differs.
+pub fn targets(scenes: &[PathBuf], tile: u32, check: Option<&Path>) -> Result<()> {
+    let table = targets_table(scenes, tile)?;
+    match check {
+        None => print!("{table}"),
+        Some(golden) => {
+            let want =
+                std::fs::read_to_string(golden).map_err(|e| anyhow!("{}: cannot read: {e}", golden.display()))?;
+            if want != table {
+                let (n, a, b) = want
+                    .lines()
+                    .zip(table.lines())
+                    .enumerate()
+                    .find(|(_, (a, b))| a != b)
+                    .map(|(n, (a, b))| (n + 1, a.to_string(), b.to_string()))
+                    .unwrap_or((want.lines().count().min(table.lines().count()) + 1, "(end)".into(), "(end)".into()));
+                anyhow::bail!("{}: line {n} differs from a fresh run: golden '{a}', fresh '{b}'", golden.display());
+            }
+            println!("{}: {} lines, equal to a fresh run", golden.display(), table.lines().count());
+        }
+    }
+    Ok(())
+}
+
+/// The targets table, byte-identical run to run (the cycle model is deterministic), so it
+/// serves as a golden file: any change of cycles, hits or bytes filled on any scene shows.
+pub fn targets_table(scenes: &[PathBuf], tile: u32) -> Result<String> {
+    use std::fmt::Write;
+    let mut out = String::new();
     let list = if scenes.is_empty() { bundled_scenes(Path::new("."))? } else { scenes.to_vec() };
     let cfg = tex_pipe::PipeConfig::default();
     let fast = tex_pipe::PipeConfig { mem: tex_pipe::mem::MemConfig { latency: 1, ..cfg.mem }, ..cfg };
     let order = if tile > 1 { format!("{tile}x{tile} screen tiles") } else { "raster order".into() };
-    println!(
+    writeln!(
+        out,
         "default configuration ({}-way {} KB, FIFO {}, latency {}), {order}; targets: >= 97% of latency-1 throughput, >= 15x below 32 B/fragment",
         cfg.cache.ways,
         cfg.cache.size_bytes / 1024,
         cfg.fifo_depth,
         cfg.mem.latency
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "{:<28} {:>9} {:>10} {:>10} {:>7} {:>8} {:>8} {:>7}  verdict",
         "scene", "fragments", "frag/clk", "lat1 f/c", "ratio", "hit %", "B/frag", "saving"
-    );
+    )?;
     let mut worst: Option<(f64, f64)> = None;
     for path in &list {
         let s = tex_scene::Scene::load(path)?;
@@ -73,7 +104,8 @@ pub fn targets(scenes: &[PathBuf], tile: u32) -> Result<()> {
         }
         let verdict = if why.is_empty() { "met".to_string() } else { why.join(", ") };
         let name = path.strip_prefix(".").unwrap_or(path).display().to_string();
-        println!(
+        writeln!(
+            out,
             "{:<28} {:>9} {:>10.4} {:>10.4} {:>6.1}% {:>8.3} {:>8.3} {:>6.1}x  {verdict}",
             name.trim_start_matches("scenes/"),
             a.fragments,
@@ -83,13 +115,13 @@ pub fn targets(scenes: &[PathBuf], tile: u32) -> Result<()> {
             100.0 * hits as f64 / refs.max(1) as f64,
             bpf,
             saving
-        );
+        )?;
         let w = worst.get_or_insert((ratio, saving));
         w.0 = w.0.min(ratio);
         w.1 = w.1.min(saving);
     }
     if let Some((r, s)) = worst {
-        println!("worst: throughput ratio {:.1}%, bandwidth saving {:.1}x", 100.0 * r, s);
+        writeln!(out, "worst: throughput ratio {:.1}%, bandwidth saving {:.1}x", 100.0 * r, s)?;
     }
-    Ok(())
+    Ok(out)
 }

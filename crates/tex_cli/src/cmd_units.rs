@@ -3,7 +3,7 @@
 use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use tex_cosim::{junit, lockstep, LockstepOptions, RtlModel};
+use tex_cosim::{junit, lockstep, LockstepOptions, RtlModel, XMode};
 use tex_vectors::{generate, make_unit_with, VectorSet, UNITS};
 
 pub const DEFAULT_VECTOR_SEED: u64 = 2002;
@@ -95,6 +95,9 @@ pub fn vectors(unit: &str, seed: u64, cycles: u64, out: &Path, check: bool, conf
     Ok(())
 }
 
+/// Co-simulation of `unit` (or all) in X mode `x` ("zero" or "unique"); a unique run's X
+/// seed is `x_seed`, else `TMU_X_SEED`, else derived from `seed` and the unit.
+#[allow(clippy::too_many_arguments)]
 pub fn cosim(
     unit: &str,
     cycles: u64,
@@ -103,8 +106,13 @@ pub fn cosim(
     vcd: &Path,
     junit_path: Option<&Path>,
     config: Option<&Path>,
+    x: &str,
+    x_seed: Option<u32>,
 ) -> Result<()> {
     check_cycles(cycles, false)?;
+    if x != "unique" && x_seed.is_some() {
+        bail!("--x-seed applies to --x unique");
+    }
     let list = unit_list(unit)?;
     let cfg = load_config(config, &list)?;
     let root = rtl_root.unwrap_or_else(tex_cosim::repo_root);
@@ -113,7 +121,12 @@ pub fn cosim(
     for u in list {
         let t0 = Instant::now();
         let mut m = make(u, seed, cfg.as_ref(), config)?;
-        let mut rtl = RtlModel::for_unit(m.as_ref(), &root)?;
+        let xm = match (x, x_seed) {
+            ("unique", Some(s)) => XMode::unique(s)?,
+            ("unique", None) => tex_cosim::x_unique(seed, u)?,
+            _ => XMode::Zero,
+        };
+        let mut rtl = RtlModel::for_unit_x(m.as_ref(), &root, xm)?;
         let build_s = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
         let opts = LockstepOptions { cycles, window: 32, vcd_path: Some(vcd.to_path_buf()) };
@@ -122,7 +135,7 @@ pub fn cosim(
         match r {
             Ok(rep) => {
                 println!(
-                    "{u}: PASS {} cycles, {} accepted, {} delivered, {} output bits compared (build {build_s:.1} s, run {run_s:.2} s)",
+                    "{u}: PASS {} cycles, {} accepted, {} delivered, {} output bits compared [{xm}] (build {build_s:.1} s, run {run_s:.2} s)",
                     rep.cycles, rep.accepted, rep.delivered, rep.compared_bits
                 );
                 cases.push(junit::Case { name: u.into(), seconds: run_s, failure: None });
@@ -215,12 +228,9 @@ pub fn error(samples: u64, seed: u64) -> Result<()> {
         "trilinear ALU vs f64 on the same quantised weights, {samples} random inputs x 4 channels (seed {seed:#x})"
     );
     println!("{:>11} {:>12} {:>12} {:>16}", "guard_bits", "max_LSB", "mean_LSB", "bound_LSB");
-    for g in 0..=base.weight_bits {
-        let cfg = tex_trilinear::AluConfig { guard_bits: g, ..base };
-        let (max, mean) = tex_trilinear::measure_error(&cfg, samples, seed);
-        let bound = 0.5 + 2.0 * 0.5f64.powi(g as i32 + 1);
-        let mark = if g == base.guard_bits { "  <- default" } else { "" };
-        println!("{g:>11} {max:>12.4} {mean:>12.4} {bound:>16.4}{mark}");
+    for r in tex_trilinear::guard_bit_sweep(&base, samples, seed) {
+        let mark = if r.guard_bits == base.guard_bits { "  <- default" } else { "" };
+        println!("{:>11} {:>12.4} {:>12.4} {:>16.4}{mark}", r.guard_bits, r.max_lsb, r.mean_lsb, r.bound_lsb);
     }
     Ok(())
 }

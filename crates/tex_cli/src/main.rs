@@ -2,12 +2,12 @@
 //! file and the problem, and a non-zero exit.
 
 mod cmd_bench;
-mod cmd_cache;
 mod cmd_scene;
-mod cmd_sweep;
 mod cmd_targets;
-mod cmd_tradeoffs;
 mod cmd_units;
+
+// In the library (src/lib.rs), shared with the tests that render the docs' figures.
+use tex_cli::{cmd_cache, cmd_sweep, cmd_tradeoffs};
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -125,6 +125,14 @@ enum Cmd {
         /// The unit's config as a JSON file (its config struct; one unit only).
         #[arg(long)]
         config: Option<PathBuf>,
+        /// X mode of the RTL: zero (everything starts at 0) or unique (whatever reset does
+        /// not set starts random).
+        #[arg(long, default_value = "zero", value_parser = ["zero", "unique"])]
+        x: String,
+        /// Seed of the unique X values (default: $TMU_X_SEED, else derived from --seed and
+        /// the unit); a failure prints the seed it ran with.
+        #[arg(long)]
+        x_seed: Option<u32>,
     },
     /// VCD trace of a unit model under random traffic, with the RTL's signal names.
     Trace {
@@ -150,6 +158,10 @@ enum Cmd {
         /// Rasterisation order: N x N-pixel screen tiles (0: raster order).
         #[arg(long, default_value_t = 16)]
         tile: u32,
+        /// Compare the table with this golden file (e.g. tests/golden/targets.txt) instead
+        /// of printing it; fails naming the first line that differs.
+        #[arg(long)]
+        check: Option<PathBuf>,
     },
     /// The cycle model over a grid of cache geometries on a scene: throughput, hit rate,
     /// misses by kind, fill bandwidth (timed counterpart of `tmu cache`).
@@ -220,6 +232,9 @@ enum Cmd {
         /// Skip the Yosys cell counts (fast).
         #[arg(long)]
         no_cells: bool,
+        /// Print only the first table, in Markdown (as in docs/ARCHITECTURE.md section 11).
+        #[arg(long)]
+        markdown: bool,
     },
     /// Regenerate the address generator's ROMs (rtl/tex_addr_gen_*_rom.v) from the model.
     RtlTables {
@@ -258,13 +273,13 @@ fn main() {
         Cmd::Vectors { unit, seed, cycles, out, check, config } => {
             cmd_units::vectors(&unit, seed, cycles, &out, check, config.as_deref())
         }
-        Cmd::Cosim { unit, cycles, seed, rtl_root, vcd, junit, config } => {
-            cmd_units::cosim(&unit, cycles, seed, rtl_root, &vcd, junit.as_deref(), config.as_deref())
+        Cmd::Cosim { unit, cycles, seed, rtl_root, vcd, junit, config, x, x_seed } => {
+            cmd_units::cosim(&unit, cycles, seed, rtl_root, &vcd, junit.as_deref(), config.as_deref(), &x, x_seed)
         }
         Cmd::Trace { unit, cycles, from, seed, out, config } => {
             cmd_units::trace(&unit, cycles, from, seed, &out, config.as_deref())
         }
-        Cmd::Targets { scenes, tile } => cmd_targets::targets(&scenes, tile),
+        Cmd::Targets { scenes, tile, check } => cmd_targets::targets(&scenes, tile, check.as_deref()),
         Cmd::Sweep { scene, tile, sizes, ways, policies, latency, layout, tile_bits, bandwidth } => {
             cmd_sweep::sweep(&scene, tile, &sizes, &ways, &policies, latency, &layout, &tile_bits, &bandwidth)
         }
@@ -272,7 +287,7 @@ fn main() {
         Cmd::Cache { scene, din, compare, tile, layout, tile_bits } => {
             cmd_cache::cache(&scene, din.as_deref(), compare, tile, &layout, tile_bits)
         }
-        Cmd::Tradeoffs { scene, no_cells } => cmd_tradeoffs::tradeoffs(&scene, !no_cells),
+        Cmd::Tradeoffs { scene, no_cells, markdown } => cmd_tradeoffs::tradeoffs(&scene, !no_cells, markdown),
         Cmd::RtlTables { out, check } => cmd_units::rtl_tables(&out, check),
         Cmd::Error { samples, seed } => cmd_units::error(samples, seed),
     };

@@ -48,12 +48,7 @@ fn main_job_writes_images_and_reports_deterministically() {
     let report: serde_json::Value = serde_json::from_slice(&std::fs::read(a.join("report.json")).unwrap()).unwrap();
     assert!(report["fragments"].as_u64().unwrap() > 200_000);
     assert!(report["pipeline"]["contour_fragments"].as_u64().unwrap() > 1000);
-    // The targets of issue 3 that the default scene meets (docs/ARCHITECTURE.md section 11).
-    assert!(report["coordinates"]["coord_max_texels"].as_f64().unwrap() <= 1.0 / 256.0);
-    assert!(report["coordinates"]["lod_max_levels"].as_f64().unwrap() <= 1.0 / 64.0);
-    for c in 0..3 {
-        assert!(report["pipeline"]["mean_lsb"][c].as_f64().unwrap() <= 0.3);
-    }
+    // The figures themselves are held to their measured values in tests/headlines.rs.
 }
 
 #[test]

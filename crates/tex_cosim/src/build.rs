@@ -3,8 +3,14 @@
 //! Verilator turns the RTL into C++; a generated C ABI shim exposes one setter and one
 //! getter per port (32-bit words, LSB first: the `Bits` layout), and g++ links it all
 //! into `libmodel.so`, which [`crate::RtlModel`] loads with `dlopen`. The cache key
-//! hashes the Verilator version, the RTL sources, the parameters and the shim, so an edit
-//! to any RTL file rebuilds and a mutant never reuses the original's library.
+//! hashes the Verilator version, the RTL sources, the parameters, the X mode and the shim,
+//! so an edit to any RTL file rebuilds and a mutant never reuses the original's library.
+//!
+//! Two X modes ([`XMode`]): `--x-assign 0 --x-initial 0` (every variable starts at zero,
+//! as the model's registers do out of reset) and `--x-assign unique --x-initial unique`
+//! (every variable the RTL does not set, a register whose reset is missing or a memory,
+//! starts random; the shim sets random reset 2 and the seed on the context before it
+//! constructs the model, whose constructor draws the values).
 
 use crate::CosimError;
 use sha2::{Digest, Sha256};
@@ -13,13 +19,66 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use tex_sim::PortDef;
 
-/// What to build: a top module, its sources and parameters, and its port table.
+/// How the Verilated model treats X: the initial value of every variable (registers before
+/// their reset, memories that reset never clears) and explicit X assignments.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum XMode {
+    /// `--x-assign 0 --x-initial 0`: everything starts at zero.
+    #[default]
+    Zero,
+    /// `--x-assign unique --x-initial unique`, at run time random reset 2 and this seed
+    /// (1 ..= 2^31 - 1) on the context before the model is constructed: everything reset
+    /// does not set starts random, reproducibly for one seed.
+    Unique { seed: u32 },
+}
+
+/// The largest X seed: Verilator takes an `int`, and 0 would mean "seed from the clock".
+pub const X_SEED_MAX: u32 = 0x7fff_ffff;
+
+impl XMode {
+    /// Unique X with `seed`, which must be in 1 ..= [`X_SEED_MAX`].
+    pub fn unique(seed: u32) -> Result<XMode, CosimError> {
+        if seed == 0 || seed > X_SEED_MAX {
+            return Err(CosimError::Tool(format!("X seed {seed} out of range 1..={X_SEED_MAX}")));
+        }
+        Ok(XMode::Unique { seed })
+    }
+
+    /// The Verilator value of `--x-assign` and `--x-initial`.
+    pub fn flag(&self) -> &'static str {
+        match self {
+            XMode::Zero => "0",
+            XMode::Unique { .. } => "unique",
+        }
+    }
+
+    /// The seed of a unique-X run, none for zero X.
+    pub fn seed(&self) -> Option<u32> {
+        match self {
+            XMode::Zero => None,
+            XMode::Unique { seed } => Some(*seed),
+        }
+    }
+}
+
+impl std::fmt::Display for XMode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            XMode::Zero => write!(f, "X zero"),
+            XMode::Unique { seed } => write!(f, "X unique, seed {seed} (replay: TMU_X_SEED={seed})"),
+        }
+    }
+}
+
+/// What to build: a top module, its sources and parameters, its port table and X mode
+/// (only [`XMode::flag`] enters the build; the seed is a run-time setting).
 #[derive(Clone, Debug)]
 pub struct BuildSpec {
     pub module: String,
     pub files: Vec<PathBuf>,
     pub params: Vec<(String, u64)>,
     pub ports: Vec<PortDef>,
+    pub x: XMode,
 }
 
 fn run(cmd: &mut Command, what: &str) -> Result<String, CosimError> {
@@ -60,7 +119,9 @@ fn c_type(width: u32) -> &'static str {
 }
 
 /// The C ABI shim for one module: port `i` of `ports` is set or read through `tmu_set(h,
-/// i, words)` / `tmu_get(h, i, words)`.
+/// i, words)` / `tmu_get(h, i, words)`; `tmu_new(rand_reset, seed)` sets Verilator's random
+/// reset (0 zeros, 2 random) and, unless 0, its seed on a new context, then constructs
+/// the model (whose constructor draws the initial values under `--x-initial unique`).
 pub fn shim_source(module: &str, ports: &[PortDef]) -> String {
     let mut set = String::new();
     let mut get = String::new();
@@ -93,9 +154,11 @@ struct TmuHandle {{
 }};
 
 extern "C" {{
-void* tmu_new(void) {{
+void* tmu_new(int32_t rand_reset, int32_t seed) {{
   TmuHandle* h = new TmuHandle;
-  h->ctx = new VerilatedContext;
+  h->ctx = new VerilatedContext;  // also this thread's context, which the reset values use
+  h->ctx->randReset(rand_reset);
+  if (seed != 0) h->ctx->randSeed(seed);
   h->m = new V{module}{{h->ctx}};
   return h;
 }}
@@ -190,9 +253,10 @@ pub fn build(spec: &BuildSpec, cache: &Path) -> Result<PathBuf, CosimError> {
     for (k, v) in &spec.params {
         h.update(format!("{k}={v};").as_bytes());
     }
+    h.update(format!("x={};", spec.x.flag()).as_bytes());
     h.update(shim.as_bytes());
     let key = hex(&h.finalize())[..16].to_string();
-    let dir = cache.join(format!("{}-{key}", spec.module));
+    let dir = cache.join(format!("{}-x{}-{key}", spec.module, spec.x.flag()));
     let lib = dir.join("libmodel.so");
     if lib.exists() {
         return Ok(lib);
@@ -202,12 +266,13 @@ pub fn build(spec: &BuildSpec, cache: &Path) -> Result<PathBuf, CosimError> {
     let runtime = runtime_objects(cache, &version, &root)?;
     static SEQ: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let n = SEQ.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let tmp = cache.join(format!("{}-{key}.tmp-{}-{n}", spec.module, std::process::id()));
+    let tmp = cache.join(format!("{}-x{}-{key}.tmp-{}-{n}", spec.module, spec.x.flag(), std::process::id()));
     let _ = fs::remove_dir_all(&tmp);
     let obj = tmp.join("obj");
     fs::create_dir_all(&obj).map_err(|e| CosimError::Tool(format!("{}: {e}", obj.display())))?;
     let mut v = Command::new("verilator");
-    v.args(["--cc", "-O3", "--x-assign", "0", "--x-initial", "0", "--top-module"])
+    let x = spec.x.flag();
+    v.args(["--cc", "-O3", "--x-assign", x, "--x-initial", x, "--top-module"])
         .arg(&spec.module)
         .arg("--Mdir")
         .arg(&obj);

@@ -2,6 +2,11 @@
 //! inputs every cycle and every output port is compared every cycle, data included
 //! whether or not it is valid (docs/ARCHITECTURE.md section 3 defines all of it).
 //!
+//! The RTL runs in one of two X modes ([`XMode`]): zero (every variable starts at zero)
+//! or unique (every variable reset does not set starts random, from a seed that
+//! [`x_seed`] picks and every mismatch message names), so a register whose reset is
+//! missing shows up as a mismatch instead of hiding behind Verilator's zeros.
+//!
 //! On the first mismatch the run stops with the cycle, the port, the expected and the
 //! actual value in hex, and a VCD of the cycles around it holding both sides
 //! (`TOP.model.<module>.*` with the model's registers, `TOP.rtl.<module>.*`).
@@ -9,7 +14,7 @@
 pub mod build;
 pub mod junit;
 
-pub use build::{build, synth_cells, verilator_version, BuildSpec};
+pub use build::{build, synth_cells, verilator_version, BuildSpec, XMode, X_SEED_MAX};
 
 use std::ffi::c_void;
 use std::fs;
@@ -39,6 +44,8 @@ pub struct Mismatch {
     pub expected: Bits,
     pub got: Bits,
     pub vcd: Option<PathBuf>,
+    /// The RTL's X mode and seed: what a replay needs besides the stimulus seed.
+    pub x: XMode,
 }
 
 impl std::fmt::Display for Mismatch {
@@ -52,6 +59,7 @@ impl std::fmt::Display for Mismatch {
             self.expected.to_hex(),
             self.got.to_hex()
         )?;
+        write!(f, " [{}]", self.x)?;
         if let Some(v) = &self.vcd {
             write!(f, " (VCD window: {})", v.display())?;
         }
@@ -72,7 +80,43 @@ pub fn cache_dir() -> PathBuf {
     }
 }
 
-type NewFn = unsafe extern "C" fn() -> *mut c_void;
+/// The environment variable that sets the X seed of every unique-X run (decimal,
+/// 1 ..= [`X_SEED_MAX`]).
+pub const X_SEED_ENV: &str = "TMU_X_SEED";
+
+/// The default X seed of a run: derived from its stimulus seed and a name (the unit, or
+/// the test case), so every run has its own and the same run always has the same one.
+/// SplitMix64 of `stimulus_seed ^ FNV-1a(name)`, reduced to 1 ..= [`X_SEED_MAX`].
+pub fn derive_x_seed(stimulus_seed: u64, name: &str) -> u32 {
+    let fnv = name.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3));
+    let mut z = (stimulus_seed ^ fnv).wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^= z >> 31;
+    1 + (z % X_SEED_MAX as u64) as u32
+}
+
+/// The X seed of a unique-X run: `TMU_X_SEED` when set (to replay a failure, whose
+/// message names its seed), else [`derive_x_seed`]`(stimulus_seed, name)`.
+pub fn x_seed(stimulus_seed: u64, name: &str) -> Result<u32, CosimError> {
+    match std::env::var(X_SEED_ENV) {
+        Ok(v) => {
+            let seed = v
+                .trim()
+                .parse::<u32>()
+                .map_err(|e| CosimError::Tool(format!("{X_SEED_ENV}={v}: not a seed 1..={X_SEED_MAX}: {e}")))?;
+            XMode::unique(seed).map(|_| seed)
+        }
+        Err(_) => Ok(derive_x_seed(stimulus_seed, name)),
+    }
+}
+
+/// Unique X with the seed [`x_seed`] gives.
+pub fn x_unique(stimulus_seed: u64, name: &str) -> Result<XMode, CosimError> {
+    XMode::unique(x_seed(stimulus_seed, name)?)
+}
+
+type NewFn = unsafe extern "C" fn(i32, i32) -> *mut c_void;
 type FreeFn = unsafe extern "C" fn(*mut c_void);
 type EvalFn = unsafe extern "C" fn(*mut c_void);
 type BitFn = unsafe extern "C" fn(*mut c_void, u32);
@@ -90,23 +134,36 @@ pub struct RtlModel {
     get: GetFn,
     ports: Vec<PortDef>,
     lib_path: PathBuf,
+    x: XMode,
     _lib: libloading::Library,
 }
 
+/// Serialises model construction in this process: Verilator's random state is per thread
+/// but reseeded whenever any context of the same library sets a seed, so a construction
+/// that overlapped another's would draw its initial values from a mixed sequence.
+static CONSTRUCT: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 impl RtlModel {
-    /// Builds (cached) and loads the RTL of `unit` from the sources under `rtl_root`.
+    /// Builds (cached) and loads the RTL of `unit` from the sources under `rtl_root`, zero X.
     pub fn for_unit(unit: &dyn DynUnit, rtl_root: &Path) -> Result<RtlModel, CosimError> {
+        Self::for_unit_x(unit, rtl_root, XMode::Zero)
+    }
+
+    /// The same in X mode `x`.
+    pub fn for_unit_x(unit: &dyn DynUnit, rtl_root: &Path, x: XMode) -> Result<RtlModel, CosimError> {
         let spec = BuildSpec {
             module: unit.module().to_string(),
             files: unit.rtl_files().iter().map(|f| rtl_root.join(f)).collect(),
             params: unit.rtl_params(),
             ports: unit.port_defs(),
+            x,
         };
         let lib = build(&spec, &cache_dir())?;
-        Self::load(&lib, spec.ports)
+        Self::load(&lib, spec.ports, x)
     }
 
-    pub fn load(lib_path: &Path, ports: Vec<PortDef>) -> Result<RtlModel, CosimError> {
+    /// Loads a built library; `x` must be the mode it was built in (its seed is applied here).
+    pub fn load(lib_path: &Path, ports: Vec<PortDef>, x: XMode) -> Result<RtlModel, CosimError> {
         let err = |e: libloading::Error| CosimError::Tool(format!("{}: {e}", lib_path.display()));
         // SAFETY: the library is one we built from a generated shim whose symbols have
         // exactly these signatures; the function pointers stay valid while `_lib` lives,
@@ -120,7 +177,14 @@ impl RtlModel {
             let rst_n: BitFn = *lib.get::<BitFn>(b"tmu_rst_n").map_err(err)?;
             let set: SetFn = *lib.get::<SetFn>(b"tmu_set").map_err(err)?;
             let get: GetFn = *lib.get::<GetFn>(b"tmu_get").map_err(err)?;
-            let handle = new();
+            let (rand_reset, seed) = match x {
+                XMode::Zero => (0, 0),
+                XMode::Unique { seed } => (2, seed as i32),
+            };
+            let handle = {
+                let _one = CONSTRUCT.lock().unwrap_or_else(|p| p.into_inner());
+                new(rand_reset, seed)
+            };
             Ok(RtlModel {
                 handle,
                 free,
@@ -131,6 +195,7 @@ impl RtlModel {
                 get,
                 ports,
                 lib_path: lib_path.to_path_buf(),
+                x,
                 _lib: lib,
             })
         }
@@ -138,9 +203,15 @@ impl RtlModel {
 
     /// A new instance of the same model. Reset clears registers but not memories (a FIFO's
     /// or a bank's storage, as in hardware), so a replay that must reproduce a run starts
-    /// from a fresh instance, whose memories hold what the first run's did at its start.
+    /// from a fresh instance, whose memories hold what the first run's did at its start
+    /// (the same X seed draws the same initial values).
     pub fn fresh(&self) -> Result<RtlModel, CosimError> {
-        RtlModel::load(&self.lib_path, self.ports.clone())
+        RtlModel::load(&self.lib_path, self.ports.clone(), self.x)
+    }
+
+    /// The X mode this instance runs in.
+    pub fn x_mode(&self) -> XMode {
+        self.x
     }
 
     pub fn set_port(&mut self, idx: usize, v: &Bits) {
@@ -264,8 +335,8 @@ pub fn lockstep(
                     Err(again) if again.mismatch.cycle == mm.cycle => again.rows,
                     _ => {
                         return Err(CosimError::Tool(format!(
-                            "{}: the mismatch at cycle {} did not reproduce on replay",
-                            mm.module, mm.cycle
+                            "{}: the mismatch at cycle {} did not reproduce on replay [{}]",
+                            mm.module, mm.cycle, mm.x
                         )))
                     }
                 };
@@ -338,6 +409,7 @@ fn run_core(
                 expected: rec.outputs[k].clone(),
                 got: rtl_out[k].clone(),
                 vcd: None,
+                x: rtl.x_mode(),
             };
             return Err(Box::new(Failure { mismatch, rows }));
         }
@@ -392,4 +464,40 @@ fn write_window(
     }
     rec.finish().map_err(io)?;
     Ok(path.to_path_buf())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn x_seeds_are_in_range_reproducible_and_differ_by_run() {
+        let mut seen = std::collections::HashSet::new();
+        for stim in 0..64u64 {
+            for name in ["trilinear", "contour", "addr_gen", "pipe"] {
+                let s = derive_x_seed(stim, name);
+                assert!((1..=X_SEED_MAX).contains(&s), "{stim} {name}: {s}");
+                assert_eq!(s, derive_x_seed(stim, name));
+                seen.insert(s);
+            }
+        }
+        assert_eq!(seen.len(), 256, "two runs share an X seed");
+        assert!(XMode::unique(0).is_err() && XMode::unique(X_SEED_MAX + 1).is_err());
+        assert_eq!(XMode::unique(X_SEED_MAX).unwrap().seed(), Some(X_SEED_MAX));
+        assert_eq!((XMode::Zero.flag(), XMode::Unique { seed: 5 }.flag()), ("0", "unique"));
+    }
+
+    #[test]
+    fn a_mismatch_names_its_x_seed() {
+        let mm = Mismatch {
+            module: "m".into(),
+            cycle: 3,
+            port: "p".into(),
+            expected: Bits::zero(1),
+            got: Bits::zero(1),
+            vcd: None,
+            x: XMode::Unique { seed: 1234 },
+        };
+        assert!(mm.to_string().contains("seed 1234 (replay: TMU_X_SEED=1234)"), "{mm}");
+    }
 }

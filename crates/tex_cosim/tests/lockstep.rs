@@ -1,32 +1,30 @@
 //! Lock-step co-simulation of every unit against its RTL: 10^5 cycles each, random valid
-//! gaps and backpressure. Fails (never skips) when Verilator is missing. Writes JUnit XML
-//! to target/junit/cosim.xml.
+//! gaps and backpressure, in zero X (every unit, the address generator at three tile
+//! sizes) and in unique X (every unit once: whatever reset does not set starts random;
+//! the X seed is printed, and named in any failure). Fails (never skips) when Verilator
+//! is missing. Writes JUnit XML to target/junit/cosim.xml and cosim-x.xml.
 
 use std::time::Instant;
-use tex_cosim::{junit, lockstep, LockstepOptions, RtlModel};
+use tex_cosim::{junit, lockstep, LockstepOptions, RtlModel, XMode};
 
 const CYCLES: u64 = 100_000;
 
-#[test]
-fn every_unit_matches_its_rtl_for_1e5_cycles() {
+/// One run: a label, the unit, its config (none: the default), unique X or not.
+type Run<'a> = (String, &'a str, Option<serde_json::Value>, bool);
+
+/// Runs every case, writes `junit_file`, fails listing every failing case.
+fn run_all(runs: &[Run], junit_file: &str) {
     let root = tex_cosim::repo_root();
     let mut cases = Vec::new();
     let mut failures = Vec::new();
-    // The whole pipeline has its own, longer test (pipe.rs): its traffic is scenes and a
-    // memory, not only handshake phases.
-    // The address generator also at the other tile sizes (4x4 and 16x16 texels).
-    let tiles = |t: u32| {
-        let c = tex_addr_gen::AddrConfig { tile_bits: t, ..Default::default() };
-        (format!("addr_gen_tile_bits{t}"), "addr_gen", Some(serde_json::to_value(c).unwrap()))
-    };
-    let mut runs: Vec<(String, &str, Option<serde_json::Value>)> =
-        tex_vectors::UNITS.iter().filter(|n| **n != "pipe").map(|n| (n.to_string(), *n, None)).collect();
-    runs.extend([tiles(2), tiles(4)]);
-    for (label, name, config) in &runs {
+    for (label, name, config, unique) in runs {
         let (label, name) = (label.as_str(), *name);
         let t0 = Instant::now();
-        let mut unit = tex_vectors::make_unit_with(name, 0xC0517 ^ name.len() as u64, config.as_ref()).unwrap();
-        let result = RtlModel::for_unit(unit.as_ref(), &root).and_then(|mut rtl| {
+        let seed = 0xC0517 ^ name.len() as u64;
+        let mut unit = tex_vectors::make_unit_with(name, seed, config.as_ref()).unwrap();
+        // The same stimulus in both modes; the X seed from TMU_X_SEED or (seed, label).
+        let x = if *unique { tex_cosim::x_unique(seed, label).unwrap() } else { XMode::Zero };
+        let result = RtlModel::for_unit_x(unit.as_ref(), &root, x).and_then(|mut rtl| {
             let opts = LockstepOptions {
                 cycles: CYCLES,
                 window: 32,
@@ -37,14 +35,14 @@ fn every_unit_matches_its_rtl_for_1e5_cycles() {
         let failure = match &result {
             Ok(r) => {
                 assert_eq!(r.cycles, CYCLES);
-                // The traffic phases must actually move data through the unit.
-                assert!(r.delivered > CYCLES / 4, "{label}: only {} results delivered", r.delivered);
                 eprintln!(
-                    "{label}: {} cycles, {} accepted, {} delivered, {} bits compared",
+                    "{label}: {} cycles, {} accepted, {} delivered, {} bits compared [{x}]",
                     r.cycles, r.accepted, r.delivered, r.compared_bits
                 );
-                None
+                // The traffic phases must actually move data through the unit.
+                (r.delivered <= CYCLES / 4).then(|| format!("only {} results delivered [{x}]", r.delivered))
             }
+            // A mismatch names its X mode and seed itself.
             Err(e) => Some(e.to_string()),
         };
         if let Some(f) = &failure {
@@ -54,6 +52,33 @@ fn every_unit_matches_its_rtl_for_1e5_cycles() {
     }
     let dir = tex_cosim::cache_dir().join("../junit");
     std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(dir.join("cosim.xml"), junit::to_xml("cosim", &cases)).unwrap();
+    std::fs::write(dir.join(junit_file), junit::to_xml("cosim", &cases)).unwrap();
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Every unit but the whole pipeline, which has its own, longer tests (pipe.rs): its
+/// traffic is scenes and a memory, not only handshake phases.
+fn units() -> impl Iterator<Item = &'static str> {
+    tex_vectors::UNITS.iter().copied().filter(|n| *n != "pipe")
+}
+
+#[test]
+fn every_unit_matches_its_rtl_for_1e5_cycles() {
+    // The address generator also at the other tile sizes (4x4 and 16x16 texels).
+    let tiles = |t: u32| {
+        let c = tex_addr_gen::AddrConfig { tile_bits: t, ..Default::default() };
+        (format!("addr_gen_tile_bits{t}"), "addr_gen", Some(serde_json::to_value(c).unwrap()), false)
+    };
+    let mut runs: Vec<Run> = units().map(|n| (n.to_string(), n, None, false)).collect();
+    runs.extend([tiles(2), tiles(4)]);
+    run_all(&runs, "cosim.xml");
+}
+
+#[test]
+fn every_unit_matches_its_rtl_under_unique_x() {
+    let runs: Vec<Run> = units().map(|n| (format!("{n}_x_unique"), n, None, true)).collect();
+    for n in ["trilinear", "contour", "addr_gen"] {
+        assert!(runs.iter().any(|r| r.1 == n), "{n} has no unique-X run");
+    }
+    run_all(&runs, "cosim-x.xml");
 }

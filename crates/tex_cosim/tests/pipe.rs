@@ -4,13 +4,17 @@
 //! fragments with random gaps, output backpressure and jittered memory latency, at five
 //! cache geometries (one per replacement policy, two other line sizes); and every bundled scene's whole fragment
 //! stream (the TC1-compressed ones included), at the default configuration with fixed
-//! latency, tiled, and with jitter, backpressure and the Morton or linear layout. Fails (never skips) when Verilator is missing. JUnit XML in
-//! target/junit/cosim-pipe.xml.
+//! latency, tiled, and with jitter, backpressure and the Morton or linear layout. All of
+//! it in zero X; random traffic and a TC1 scene also in unique X (whatever reset does not
+//! set, the FIFO's and banks' memories above all, starts random; the X seed is printed and
+//! named in any failure). Fails (never skips) when Verilator is missing. JUnit XML in
+//! target/junit/cosim-pipe-*.xml.
 
 use std::time::Instant;
-use tex_cosim::{junit, lockstep, LockstepOptions, RtlModel};
+use tex_cosim::{junit, lockstep, LockstepOptions, RtlModel, XMode};
 use tex_vectors::PipeSession;
 
+/// One run in zero X.
 fn run_case(
     name: &str,
     sc: &PipeSession,
@@ -19,13 +23,26 @@ fn run_case(
     expect: Option<u64>,
     cases: &mut Vec<junit::Case>,
 ) -> Option<String> {
+    run_case_x(name, sc, seed, cycles, expect, XMode::Zero, cases)
+}
+
+/// One run in X mode `x`.
+fn run_case_x(
+    name: &str,
+    sc: &PipeSession,
+    seed: u64,
+    cycles: u64,
+    expect: Option<u64>,
+    x: XMode,
+    cases: &mut Vec<junit::Case>,
+) -> Option<String> {
     let t0 = Instant::now();
     let root = tex_cosim::repo_root();
     let cfg = serde_json::to_value(sc).unwrap();
     let result = tex_vectors::make_unit_with("pipe", seed, Some(&cfg))
         .map_err(|e| tex_cosim::CosimError::Tool(e.to_string()))
         .and_then(|mut unit| {
-            let mut rtl = RtlModel::for_unit(unit.as_ref(), &root)?;
+            let mut rtl = RtlModel::for_unit_x(unit.as_ref(), &root, x)?;
             let opts = LockstepOptions {
                 cycles,
                 window: 48,
@@ -36,7 +53,7 @@ fn run_case(
     let failure = match &result {
         Ok(r) => {
             eprintln!(
-                "{name}: {} cycles, {} fragments in, {} out, {:.1} s",
+                "{name}: {} cycles, {} fragments in, {} out, {:.1} s [{x}]",
                 r.cycles,
                 r.accepted,
                 r.delivered,
@@ -44,13 +61,15 @@ fn run_case(
             );
             match expect {
                 // A scene: every fragment comes out.
-                Some(n) => (r.delivered != n).then(|| format!("{name}: {} of {n} fragments delivered", r.delivered)),
-                // Random traffic must move fragments through the whole pipeline.
-                None => {
-                    (r.delivered < cycles / 100).then(|| format!("{name}: only {} fragments delivered", r.delivered))
+                Some(n) => {
+                    (r.delivered != n).then(|| format!("{name}: {} of {n} fragments delivered [{x}]", r.delivered))
                 }
+                // Random traffic must move fragments through the whole pipeline.
+                None => (r.delivered < cycles / 100)
+                    .then(|| format!("{name}: only {} fragments delivered [{x}]", r.delivered)),
             }
         }
+        // A mismatch names its X mode and seed itself.
         Err(e) => Some(format!("{name}: {e}")),
     };
     cases.push(junit::Case {
@@ -102,6 +121,33 @@ fn pipe_matches_its_rtl_on_random_traffic_at_five_geometries() {
     }
     write_junit(&cases, "cosim-pipe-random.xml");
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Unique X: random traffic at the default geometry (10^5 cycles, random_lru's stimulus)
+/// and the whole TC1 scene (its decoder) with that memory's jitter: one RTL build, every
+/// output compared every cycle.
+#[test]
+fn pipe_matches_its_rtl_under_unique_x() {
+    let mut cases = Vec::new();
+    let mut failures = Vec::new();
+    let random = PipeSession::default();
+    let x = tex_cosim::x_unique(11, "random_lru_x_unique").unwrap();
+    failures.extend(run_case_x("random_lru_x_unique", &random, 11, 100_000, None, x, &mut cases));
+    let path = "scenes/default_tc1.json";
+    let scene = PipeSession { scene: Some(path.to_string()), tile: 0, ..PipeSession::default() };
+    let n = scene_fragments(path);
+    let x = tex_cosim::x_unique(1, "default_tc1_x_unique").unwrap();
+    // Jittered memory: about 0.6 fragments a clock.
+    failures.extend(run_case_x("default_tc1_x_unique", &scene, 1, n * 2 + 20_000, Some(n), x, &mut cases));
+    write_junit(&cases, "cosim-pipe-x.xml");
+    assert!(
+        failures.is_empty(),
+        "{}",
+        failures.join(
+            "
+"
+        )
+    );
 }
 
 #[test]

@@ -72,13 +72,26 @@ pub fn render_fixed_units(
 }
 
 /// Error of fixed-point fragments against the f64 reference, in LSB (codes).
+///
+/// This is the project's one colour-error metric (docs/ARCHITECTURE.md section 2,
+/// "Colour error"): per fragment `e_c = |fixed_c - reference_c|` for each channel c, and
+/// the fragment's RGB error `e_rgb = max(e_R, e_G, e_B)`. Over the fragments: per channel
+/// max and mean of `e_c`, and `rgb_max_lsb` / `rgb_mean_lsb` the max and mean of `e_rgb`.
+/// Every test, report and table that says "colour max / mean" or "RGB max / mean" means
+/// `rgb_max_lsb` / `rgb_mean_lsb`, read from here.
 #[derive(Clone, Debug, Serialize)]
 pub struct ErrorReport {
     pub fragments: usize,
-    /// Per channel R, G, B, T.
+    /// Per channel R, G, B, T: max and mean over fragments of that channel's error.
     pub max_lsb: [f64; 4],
     pub mean_lsb: [f64; 4],
-    /// Fragments whose worst channel error falls in [k, k+1) LSB, k = 0..7, last bin 8+.
+    /// Max over fragments of the worst of R, G, B per fragment (equals the largest of
+    /// `max_lsb[..3]`).
+    pub rgb_max_lsb: f64,
+    /// Mean over fragments of the worst of R, G, B per fragment.
+    pub rgb_mean_lsb: f64,
+    /// Fragments whose worst channel error (R, G, B or T) falls in [k, k+1) LSB, k = 0..7,
+    /// last bin 8+.
     pub histogram: [u64; 9],
     /// PSNR of the composed 8-bit image against the composed f64 reference (dB; RGB).
     /// `None` when the two composed images are identical (infinite PSNR).
@@ -99,15 +112,22 @@ pub fn error_report_of(reference: &RefImage, rgbt: &[[u32; 4]], pixels: &[[f64; 
     let mut hist = [0u64; 9];
     let mut cmax = 0.0f64;
     let mut cn = 0;
+    let (mut rgb_max, mut rgb_sum) = (0.0f64, 0.0f64);
+    assert_eq!(reference.samples.len(), rgbt.len(), "one fixed-point colour per reference fragment");
     for (s, f) in reference.samples.iter().zip(rgbt) {
         let mut worst = 0.0f64;
         for (c, (m, acc)) in max.iter_mut().zip(sum.iter_mut()).enumerate() {
             let e = (f[c] as f64 - s.rgbt[c]).abs();
             *m = m.max(e);
             *acc += e;
-            worst = worst.max(e);
+            if c < 3 {
+                worst = worst.max(e);
+            }
         }
-        hist[(worst.floor() as usize).min(8)] += 1;
+        rgb_max = rgb_max.max(worst);
+        rgb_sum += worst;
+        let t = (f[3] as f64 - s.rgbt[3]).abs();
+        hist[(worst.max(t).floor() as usize).min(8)] += 1;
         if s.contour_active {
             cn += 1;
             cmax = cmax.max((f[3] as f64 - s.rgbt[3]).abs());
@@ -127,6 +147,8 @@ pub fn error_report_of(reference: &RefImage, rgbt: &[[u32; 4]], pixels: &[[f64; 
         fragments: reference.samples.len(),
         max_lsb: max,
         mean_lsb: sum.map(|s| s / n),
+        rgb_max_lsb: rgb_max,
+        rgb_mean_lsb: rgb_sum / n,
         histogram: hist,
         image_psnr_db: psnr,
         contour_fragments: cn,
@@ -149,5 +171,56 @@ mod tests {
         assert_eq!(c.lod_value(quantise_lod(-1e9, &c)), -4096);
         assert_eq!(c.lod_value(quantise_lod(1e9, &c)), 4095);
         assert_eq!(c.lod_value(quantise_lod(f64::NAN, &c)), 0);
+    }
+
+    fn sample(rgbt: [f64; 4]) -> tex_ref::RefSample {
+        tex_ref::RefSample {
+            u: 0.0,
+            v: 0.0,
+            w: 1.0,
+            lod_z2: 0.0,
+            lod_exact: 0.0,
+            lod: 0.0,
+            fine: 0,
+            coarse: 0,
+            gamma: 0.0,
+            alpha_f: 0.0,
+            beta_f: 0.0,
+            alpha_c: 0.0,
+            beta_c: 0.0,
+            quad_f: [[0; 2]; 4],
+            quad_c: [[0; 2]; 4],
+            texels: [[[0; 4]; 4]; 2],
+            filtered: rgbt,
+            contour_active: false,
+            rgbt,
+        }
+    }
+
+    /// The one colour metric: the worst of R, G, B per fragment, then max and mean over
+    /// fragments; not the worst of the per-channel means, nor their average.
+    #[test]
+    fn colour_metric_is_worst_channel_per_fragment() {
+        let reference = RefImage {
+            width: 2,
+            height: 1,
+            pixels: vec![[0.0; 4]; 2],
+            fragments: vec![],
+            samples: vec![sample([10.0, 20.0, 30.0, 40.0]), sample([10.0, 20.0, 30.0, 40.0])],
+        };
+        // Fragment 0: R off by 1; fragment 1: B off by 0.5 (2 x 0.25 in fixed codes is not
+        // possible, so the reference carries the fraction) and T off by 9.
+        let mut r = reference.clone();
+        r.samples[1].rgbt[2] = 30.5;
+        let rgbt = [[11, 20, 30, 40], [10, 20, 30, 49]];
+        let e = error_report_of(&r, &rgbt, &[[0.0; 4]; 2]);
+        assert_eq!(e.max_lsb, [1.0, 0.0, 0.5, 9.0]);
+        assert_eq!(e.mean_lsb, [0.5, 0.0, 0.25, 4.5]);
+        assert_eq!(e.rgb_max_lsb, 1.0);
+        // Mean of the per-fragment worst (1 and 0.5): 0.75. The worst per-channel mean
+        // would say 0.5 and the average of the channel means 0.25.
+        assert_eq!(e.rgb_mean_lsb, 0.75);
+        // The histogram bins the worst of all four channels: [1, 2) and [8, inf).
+        assert_eq!(e.histogram, [0, 1, 0, 0, 0, 0, 0, 0, 1]);
     }
 }

@@ -20,7 +20,10 @@ fn cycle_pipeline_equals_the_functional_pipeline_and_meets_throughput() {
     }
     let fpc = st.fragments as f64 / st.cycles as f64;
     eprintln!("{st:?} fragments/clock {fpc:.4}");
-    assert!(fpc > 0.5, "{fpc}");
+    // Measured in raster order: 321276 cycles (0.8945 fragments/clock), 1659904 bytes
+    // filled. Bounds + 0.2%: the model is deterministic, so any real slowdown shows.
+    assert!(st.cycles as f64 <= 321_276.0 * 1.002, "{} cycles, {fpc:.4} fragments/clock", st.cycles);
+    assert!(st.bytes_filled as f64 <= 1_659_904.0 * 1.002, "{} bytes filled", st.bytes_filled);
 }
 
 #[test]
@@ -33,7 +36,9 @@ fn all_hits_run_at_one_fragment_per_clock() {
     // Fill latency and pipeline depth once, then one per clock.
     let overhead = st.cycles - st.fragments;
     eprintln!("{} fragments in {} cycles, {misses} misses", st.fragments, st.cycles);
-    assert!(overhead < 100 + 16 + 20 + 8 * misses * 16, "overhead {overhead} cycles, {misses} misses");
+    // Measured: 156 cycles of overhead (fill latency 100, the pipeline's depth and the
+    // three cold misses' fills), 3 misses. Any extra cycle in the steady state shows.
+    assert!(overhead <= 156 && misses <= 3, "overhead {overhead} cycles, {misses} misses");
 }
 
 #[test]

@@ -173,6 +173,33 @@ pub fn measure_error(cfg: &AluConfig, n: u64, seed: u64) -> (f64, f64) {
     (max, sum / (4 * n) as f64)
 }
 
+/// The analytic worst case of section 4 against exact arithmetic on the same weights:
+/// `0.5 + 2 * 2^-(G+1)` LSB (final rounding plus one rounding per stage).
+pub fn error_bound_lsb(cfg: &AluConfig) -> f64 {
+    0.5 + 2.0 * 0.5f64.powi(cfg.guard_bits as i32 + 1)
+}
+
+/// One row of the guard-bit sweep: [`measure_error`] at `guard_bits` and its bound.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GuardBitRow {
+    pub guard_bits: u32,
+    pub max_lsb: f64,
+    pub mean_lsb: f64,
+    pub bound_lsb: f64,
+}
+
+/// [`measure_error`] at every guard-bit width `0..=weight_bits`, the other widths those
+/// of `base`, on the same `samples` inputs of `seed` (`tmu error`, docs section 9).
+pub fn guard_bit_sweep(base: &AluConfig, samples: u64, seed: u64) -> Vec<GuardBitRow> {
+    (0..=base.weight_bits)
+        .map(|g| {
+            let cfg = AluConfig { guard_bits: g, ..*base };
+            let (max_lsb, mean_lsb) = measure_error(&cfg, samples, seed);
+            GuardBitRow { guard_bits: g, max_lsb, mean_lsb, bound_lsb: error_bound_lsb(&cfg) }
+        })
+        .collect()
+}
+
 /// A uniformly random ALU input (texels and weights).
 pub fn random_input(cfg: &AluConfig, rng: &mut tex_sim::SplitMix64) -> (Quads, Weights) {
     let mut texels = [[[0u32; 4]; 4]; 2];

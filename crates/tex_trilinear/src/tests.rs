@@ -53,12 +53,20 @@ fn literal_4d_is_not_convex() {
 
 #[test]
 fn error_against_f64_meets_target() {
-    // Target from issue 2: max <= 0.75 LSB, mean <= 0.27 LSB over >= 10^6 inputs.
+    // The inputs of `tmu error` (10^6 samples, its default seed), whose table is
+    // docs/ARCHITECTURE.md section 9.
     let (max, mean) = measure_error(&cfg(), 1_000_000, 0x5eed);
+    eprintln!("default widths: max {max:.6} LSB, mean {mean:.6} LSB");
+    // Target from issue 2: max <= 0.75 LSB, mean <= 0.27 LSB over >= 10^6 inputs.
     assert!(max <= 0.75, "max error {max} LSB");
     assert!(mean <= 0.27, "mean error {mean} LSB");
     // The analytic bound of docs/ARCHITECTURE.md section 4: 0.5 + 2 * 2^-(G+1).
-    assert!(max <= 0.5 + 2.0 * 0.5f64.powi(cfg().guard_bits as i32 + 1) + 1e-12);
+    assert!(max <= error_bound_lsb(&cfg()) + 1e-12);
+    // Pinned just above what the datapath measures today (max 0.560186, mean 0.250260 on
+    // these inputs), with a margin of 0.001 LSB on the max and 0.0002 on the mean: a
+    // rounding change that costs more than that fails here, even inside the target.
+    assert!(max <= 0.560186 + 0.001, "max error {max} LSB: above today's 0.560186 + 0.001");
+    assert!(mean <= 0.250260 + 0.0002, "mean error {mean} LSB: above today's 0.250260 + 0.0002");
 }
 
 #[test]

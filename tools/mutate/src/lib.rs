@@ -7,12 +7,44 @@
 //! it with Verilator and runs the unit's lock-step co-simulation; the mutant is caught
 //! when co-simulation reports a mismatch. A mutant whose pattern does not match exactly
 //! once, or that does not build, is an error of the mutant list, not a catch.
+//!
+//! A mutant runs in zero X (Verilator's `--x-initial 0`, the default) or, with `"x":
+//! "unique"`, in unique X: whatever reset does not set starts random, so a deleted reset
+//! shows. A random 1-bit register starts at its reset value half the time, so a unique-X
+//! mutant runs under up to [`X_SEEDS`] X seeds (derived from the stimulus seed, see
+//! [`x_seeds`]) and is caught when one of them shows a mismatch; its baseline must pass
+//! under every one of them.
 
 use serde::Deserialize;
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use tex_cosim::{lockstep, CosimError, LockstepOptions, RtlModel};
+use tex_cosim::{lockstep, CosimError, LockstepOptions, RtlModel, XMode};
+
+/// How many X seeds a unique-X mutant (and its baseline) runs under.
+pub const X_SEEDS: usize = 8;
+
+/// The X mode a mutant's co-simulation runs in.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum XKind {
+    /// Every variable starts at zero (Verilator `--x-initial 0`).
+    #[default]
+    Zero,
+    /// Whatever reset does not set starts random ([`X_SEEDS`] seeds).
+    Unique,
+}
+
+/// The X modes a run of `unit` in `kind` goes through, in order: zero X once, or unique X
+/// with seed `derive_x_seed(seed, "<unit>#k")` for k = 0 .. [`X_SEEDS`].
+pub fn x_seeds(kind: XKind, unit: &str, seed: u64) -> Vec<XMode> {
+    match kind {
+        XKind::Zero => vec![XMode::Zero],
+        XKind::Unique => (0..X_SEEDS)
+            .map(|k| XMode::Unique { seed: tex_cosim::derive_x_seed(seed, &format!("{unit}#{k}")) })
+            .collect(),
+    }
+}
 
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -33,18 +65,32 @@ pub struct Mutant {
     /// traffic or parameters than the unit's default (e.g. another replacement policy).
     #[serde(default)]
     pub config: Option<serde_json::Value>,
+    /// The X mode it runs in (default zero); "unique" for a mutant only unique X can
+    /// catch, such as a deleted reset.
+    #[serde(default)]
+    pub x: XKind,
 }
 
 #[derive(Clone, Debug)]
 pub enum Verdict {
-    Caught { cycle: u64, port: String },
-    Survived { cycles: u64 },
+    /// `x`: the X mode of the run that caught it, the `attempt`-th (0-based) of its X seeds.
+    Caught {
+        cycle: u64,
+        port: String,
+        x: XMode,
+        attempt: usize,
+    },
+    Survived {
+        cycles: u64,
+    },
     Invalid(String),
 }
 
 #[derive(Clone, Debug)]
 pub struct Outcome {
     pub mutant: Mutant,
+    /// The X mode it ran in.
+    pub x: XKind,
     pub verdict: Verdict,
     pub seconds: f64,
 }
@@ -87,8 +133,13 @@ fn copy_tree(src: &Path, dst: &Path) -> std::io::Result<()> {
     Ok(())
 }
 
-/// Runs one mutant: copy, mutate, build, co-simulate.
+/// Runs one mutant: copy, mutate, build, co-simulate in the mutant's X mode.
 pub fn run_one(root: &Path, work: &Path, m: &Mutant, cycles: u64, seed: u64) -> Outcome {
+    run_one_x(root, work, m, cycles, seed, m.x)
+}
+
+/// The same in X mode `x` whatever the mutant says (to show which mode catches it).
+pub fn run_one_x(root: &Path, work: &Path, m: &Mutant, cycles: u64, seed: u64, x: XKind) -> Outcome {
     let t0 = Instant::now();
     let verdict = (|| -> Result<Verdict, String> {
         let dir = work.join(&m.id);
@@ -101,33 +152,44 @@ pub fn run_one(root: &Path, work: &Path, m: &Mutant, cycles: u64, seed: u64) -> 
             return Err("mutation leaves the file unchanged".into());
         }
         fs::write(&target, mutated).map_err(|e| format!("{}: {e}", target.display()))?;
-        let mut unit = tex_vectors::make_unit_with(&m.unit, seed, m.config.as_ref()).map_err(|e| e.to_string())?;
-        let mut rtl = RtlModel::for_unit(unit.as_ref(), &dir).map_err(|e| format!("does not build: {e}"))?;
-        let opts = LockstepOptions { cycles, window: 16, vcd_path: Some(dir.join("mismatch.vcd")) };
-        match lockstep(unit.as_mut(), &mut rtl, &opts) {
-            Ok(r) => Ok(Verdict::Survived { cycles: r.cycles }),
-            Err(CosimError::Mismatch(mm)) => Ok(Verdict::Caught { cycle: mm.cycle, port: mm.port }),
-            Err(e) => Err(e.to_string()),
+        let mut survived = 0;
+        for (attempt, xm) in x_seeds(x, &m.unit, seed).into_iter().enumerate() {
+            let mut unit = tex_vectors::make_unit_with(&m.unit, seed, m.config.as_ref()).map_err(|e| e.to_string())?;
+            let mut rtl = RtlModel::for_unit_x(unit.as_ref(), &dir, xm).map_err(|e| format!("does not build: {e}"))?;
+            let opts = LockstepOptions { cycles, window: 16, vcd_path: Some(dir.join("mismatch.vcd")) };
+            match lockstep(unit.as_mut(), &mut rtl, &opts) {
+                Ok(r) => survived = r.cycles,
+                Err(CosimError::Mismatch(mm)) => {
+                    return Ok(Verdict::Caught { cycle: mm.cycle, port: mm.port, x: xm, attempt })
+                }
+                Err(e) => return Err(e.to_string()),
+            }
         }
+        Ok(Verdict::Survived { cycles: survived })
     })()
     .unwrap_or_else(Verdict::Invalid);
-    Outcome { mutant: m.clone(), verdict, seconds: t0.elapsed().as_secs_f64() }
+    Outcome { mutant: m.clone(), x, verdict, seconds: t0.elapsed().as_secs_f64() }
 }
 
 /// The unmutated RTL under a mutant's traffic and config must pass, or a "catch" under
 /// that config would prove nothing (the mismatch would be the config's, not the
-/// mutant's). Returns the error of a failing baseline.
+/// mutant's). Under unique X it must pass under every seed the mutants run under.
+/// Returns the error of a failing baseline.
 pub fn baseline(
     root: &Path,
     unit: &str,
     config: Option<&serde_json::Value>,
+    x: XKind,
     cycles: u64,
     seed: u64,
 ) -> Result<(), String> {
-    let mut u = tex_vectors::make_unit_with(unit, seed, config).map_err(|e| e.to_string())?;
-    let mut rtl = RtlModel::for_unit(u.as_ref(), root).map_err(|e| format!("does not build: {e}"))?;
-    let opts = LockstepOptions { cycles, window: 16, vcd_path: None };
-    lockstep(u.as_mut(), &mut rtl, &opts).map(|_| ()).map_err(|e| format!("{unit} baseline {config:?}: {e}"))
+    for xm in x_seeds(x, unit, seed) {
+        let mut u = tex_vectors::make_unit_with(unit, seed, config).map_err(|e| e.to_string())?;
+        let mut rtl = RtlModel::for_unit_x(u.as_ref(), root, xm).map_err(|e| format!("does not build: {e}"))?;
+        let opts = LockstepOptions { cycles, window: 16, vcd_path: None };
+        lockstep(u.as_mut(), &mut rtl, &opts).map_err(|e| format!("{unit} baseline {config:?}: {e}"))?;
+    }
+    Ok(())
 }
 
 /// Where mutant copies and their builds go.
@@ -143,8 +205,14 @@ pub fn summary(outcomes: &[Outcome]) -> (usize, usize) {
 pub fn describe(o: &Outcome) -> String {
     let m = &o.mutant;
     let v = match &o.verdict {
-        Verdict::Caught { cycle, port } => format!("caught   at cycle {cycle} on {port}"),
-        Verdict::Survived { cycles } => format!("SURVIVED {cycles} cycles"),
+        Verdict::Caught { cycle, port, x: XMode::Zero, .. } => format!("caught   at cycle {cycle} on {port}"),
+        Verdict::Caught { cycle, port, x: XMode::Unique { seed }, attempt } => {
+            format!("caught   at cycle {cycle} on {port} (X unique, seed {seed}, X seed {} of {X_SEEDS})", attempt + 1)
+        }
+        Verdict::Survived { cycles } => match o.x {
+            XKind::Zero => format!("SURVIVED {cycles} cycles (X zero)"),
+            XKind::Unique => format!("SURVIVED {cycles} cycles under each of {X_SEEDS} unique-X seeds"),
+        },
         Verdict::Invalid(e) => format!("INVALID  {e}"),
     };
     format!("{:<28} {:<10} {:<16} {v}  ({:.1} s)", m.id, m.unit, m.kind, o.seconds)
@@ -165,6 +233,7 @@ mod tests {
             occurrence: occ,
             why: String::new(),
             config: None,
+            x: XKind::Zero,
         }
     }
 

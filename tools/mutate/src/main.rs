@@ -3,7 +3,7 @@
 
 use clap::Parser;
 use std::path::PathBuf;
-use tmu_mutate::{describe, load_mutants, run_one, summary, work_dir};
+use tmu_mutate::{describe, load_mutants, run_one_x, summary, work_dir, XKind};
 
 #[derive(Parser)]
 #[command(about = "Mutation testing of the RTL co-simulation")]
@@ -23,6 +23,10 @@ struct Args {
     /// Write JUnit XML here.
     #[arg(long)]
     junit: Option<PathBuf>,
+    /// X mode: each mutant's own ("x" in the list, default zero), or zero or unique for
+    /// all (e.g. `--x zero` shows which mutants only unique X catches).
+    #[arg(long, default_value = "auto", value_parser = ["auto", "zero", "unique"])]
+    x: String,
 }
 
 fn main() {
@@ -43,7 +47,12 @@ fn real_main(a: Args) -> anyhow::Result<()> {
     let work = work_dir();
     let mut outcomes = Vec::new();
     for m in &list {
-        let o = run_one(&root, &work, m, a.cycles, a.seed);
+        let x = match a.x.as_str() {
+            "zero" => XKind::Zero,
+            "unique" => XKind::Unique,
+            _ => m.x,
+        };
+        let o = run_one_x(&root, &work, m, a.cycles, a.seed, x);
         println!("{}", describe(&o));
         outcomes.push(o);
     }
