@@ -1,7 +1,8 @@
-//! The parts of `tmu` that tests share with the binary: the cycle-model sweep and the
-//! speed-against-error table (their measurements render the generated figure blocks of
-//! docs/ARCHITECTURE.md, `crates/tex_cli/tests/figures.rs`), and the texture-layout
-//! option they parse.
+//! The parts of `tmu` that tests share with the binary: the untimed cache analysis
+//! (`tmu cache`, which also parses the texture-layout option), the cycle-model sweep and
+//! the speed-against-error table. Their measurements render the generated figure blocks of
+//! docs/ARCHITECTURE.md (`crates/tex_cli/tests/figures.rs`), so the docs and the CLI
+//! cannot compute a figure two ways.
 
 pub mod cmd_cache;
 pub mod cmd_sweep;

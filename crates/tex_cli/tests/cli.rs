@@ -2,23 +2,11 @@
 //! bad input must give one line on stderr naming the file and the problem, a non-zero
 //! exit, and no panic.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Command, Output};
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().unwrap()
-}
-
-fn tmu(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tmu")).args(args).current_dir(repo()).output().expect("run tmu")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = repo().join("target/e2e-cli").join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+mod common;
+use common::{repo, scratch, tmu};
 
 /// Asserts a clean failure: non-zero exit, a single stderr line containing every needle.
 fn fails_with(o: &Output, needles: &[&str]) {

@@ -9,7 +9,6 @@
 //! (section 13.6).
 
 use std::fmt::Write;
-use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use tex_addr_gen::Layout;
 use tex_cli::cmd_cache::{self, KindRow, SizeRow, Stream};
@@ -19,9 +18,8 @@ use tex_pipe::{PipeConfig, PipeStats, Policy};
 
 const DOC: &str = "docs/ARCHITECTURE.md";
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().unwrap()
-}
+mod common;
+use common::repo;
 
 /// One block check at a time: with TMU_BLESS=1 each check rewrites the file, and two
 /// threads of this binary rewriting it at once would lose one of the blocks.

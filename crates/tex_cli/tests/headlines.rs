@@ -7,23 +7,9 @@
 //! read from the report (`rgb_max_lsb`, `rgb_mean_lsb`), never recomputed here.
 
 use serde_json::Value;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().unwrap()
-}
-
-fn tmu(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tmu")).args(args).current_dir(repo()).output().expect("run tmu")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = repo().join("target/e2e-cli").join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+mod common;
+use common::{repo, scratch, tmu};
 
 /// Today's measured value of one figure and the margin its bound allows above it.
 struct Bound {
