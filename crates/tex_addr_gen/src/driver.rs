@@ -138,9 +138,9 @@ pub fn plane_state(
     }
     let (wrap_u, wrap_v) = (wrap_code(wrap[0]), wrap_code(wrap[1]));
     let (level_base, _) = level_layout(cfg, log2_w, log2_h, layout, base);
-    if setup.edge_on {
-        // No fragment ever reaches an edge-on plane (docs/ARCHITECTURE.md section 8): an
-        // all-zero matrix keeps its table entry harmless.
+    // A plane no pixel can see gets an all-zero matrix, which keeps its table entry
+    // harmless: no fragment ever reaches it (docs/ARCHITECTURE.md section 8).
+    let unseen = || {
         let state = PlaneState {
             log2_w,
             log2_h,
@@ -155,7 +155,10 @@ pub fn plane_state(
             cy2: height - 1,
             ..Default::default()
         };
-        return Ok(DriverPlane { state, u_shift: 0.0, v_shift: 0.0 });
+        Ok(DriverPlane { state, u_shift: 0.0, v_shift: 0.0 })
+    };
+    if setup.edge_on {
+        return unseen();
     }
     let mut m = setup.m;
     // Re-anchor by whole periods so that (u, v) is near zero where the plane is nearest
@@ -185,7 +188,13 @@ pub fn plane_state(
             None => s_acc,
         })
     };
-    let sw = shift_for(&[2]).ok_or_else(|| DriverError("plane has W = 0 everywhere (edge-on)".into()))?;
+    // W = 0 at the four screen corners means W = 0 on the whole screen (W is linear in the
+    // pixel position): the plane's horizon covers the screen, as for a floor seen by a
+    // 1x1 camera whose one pixel centre lies on it. W > 0 nowhere, so no fragment.
+    if col_max(2) == 0.0 {
+        return unseen();
+    }
+    let sw = shift_for(&[2]).ok_or_else(|| DriverError("plane's W form is not finite on the screen".into()))?;
     let su = shift_for(&[0, 1]).unwrap_or(sw);
     let mm = cfg.mant_bits as i32;
     let uv_shift = su - sw + 2 * mm - 1;

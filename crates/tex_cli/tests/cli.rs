@@ -322,3 +322,27 @@ fn sweep_runs_a_grid_and_rejects_bad_lists() {
         std::fs::remove_dir_all(&dir).ok();
     }
 }
+
+/// A plane that no pixel sees gives no fragments, never an error that stops the frame: a
+/// 1x1 camera on the default scene has its only pixel on the floor's horizon (W = 0 on the
+/// whole screen). Small odd screens put the horizon on a row of pixel centres.
+#[test]
+fn a_plane_on_the_horizon_of_every_pixel_renders_with_no_fragments() {
+    let full = default_scene();
+    for (w, h) in [(1, 1), (3, 3), (1, 5)] {
+        let tiny = full.replacen("\"width\": 640", &format!("\"width\": {w}"), 1).replacen(
+            "\"height\": 480",
+            &format!("\"height\": {h}"),
+            1,
+        );
+        assert_ne!(tiny, full, "default.json changed its camera line");
+        let (p, o) = bad_scene(&format!("horizon_{w}x{h}"), &tiny);
+        assert!(o.status.success(), "{}: {}", p.display(), String::from_utf8_lossy(&o.stderr));
+        let out = p.parent().unwrap().join("out");
+        let report: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
+        let n = report["fragments"].as_u64().unwrap();
+        assert!(n <= (w * h) as u64, "{w}x{h}: {n} fragments");
+        assert_eq!(report["cycle_model"]["stats"]["fragments"].as_u64(), Some(n), "{w}x{h}: every fragment delivered");
+    }
+}
