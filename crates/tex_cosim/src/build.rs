@@ -195,6 +195,12 @@ fn hex(d: &[u8]) -> String {
     d.iter().map(|b| format!("{b:02x}")).collect()
 }
 
+/// A number no other build of this process uses (scratch directory names).
+fn next_seq() -> u64 {
+    static SEQ: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    SEQ.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+}
+
 /// Verilator's runtime, compiled once per Verilator version into the cache.
 fn runtime_objects(cache: &Path, version: &str, root: &Path) -> Result<Vec<PathBuf>, CosimError> {
     let key = hex(&Sha256::digest(version.as_bytes()))[..12].to_string();
@@ -204,7 +210,9 @@ fn runtime_objects(cache: &Path, version: &str, root: &Path) -> Result<Vec<PathB
     if objs.iter().all(|o| o.exists()) {
         return Ok(objs);
     }
-    let tmp = cache.join(format!("verilated-{key}.tmp-{}", std::process::id()));
+    // Unique per thread too: two threads of one test binary may both find the runtime
+    // missing, and one publishing its directory must not pull the other's from under it.
+    let tmp = cache.join(format!("verilated-{key}.tmp-{}-{}", std::process::id(), next_seq()));
     fs::create_dir_all(&tmp).map_err(|e| CosimError::Tool(format!("{}: {e}", tmp.display())))?;
     let inc = root.join("include");
     for s in srcs {
@@ -264,8 +272,7 @@ pub fn build(spec: &BuildSpec, cache: &Path) -> Result<PathBuf, CosimError> {
     fs::create_dir_all(cache).map_err(|e| CosimError::Tool(format!("{}: {e}", cache.display())))?;
     let root = verilator_root()?;
     let runtime = runtime_objects(cache, &version, &root)?;
-    static SEQ: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    let n = SEQ.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let n = next_seq();
     let tmp = cache.join(format!("{}-x{}-{key}.tmp-{}-{n}", spec.module, spec.x.flag(), std::process::id()));
     let _ = fs::remove_dir_all(&tmp);
     let obj = tmp.join("obj");
