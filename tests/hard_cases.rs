@@ -574,8 +574,8 @@ fn far_origin_clamp() {
     }
     // MISS: RGB mean: every fragment samples column 0, the grid line (20, 20, 80), whose
     // level-1 average (110, 110, 120) differs by 90 codes, so the LOD error shows on every
-    // fragment through gamma, in B most (40 codes of level contrast more than R and G),
-    // plus the ALU rounding.
+    // fragment through gamma, in R and G (90 codes of level contrast; B has 40), plus the
+    // ALU rounding.
     misses(name, "RGB mean", m.rgb_mean, COLOUR_MEAN_TARGET);
 }
 

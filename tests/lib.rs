@@ -40,6 +40,24 @@ pub fn scratch(name: &str) -> PathBuf {
     d
 }
 
+/// The Yosys the docs' cell counts belong to (`yosys -V`): counts differ between versions.
+pub const YOSYS_VERSION: &str = "Yosys 0.23 (git sha1 7ce5011c24b)";
+
+/// Fails unless the installed Yosys is [`YOSYS_VERSION`], naming the generated block
+/// whose cell counts would not be comparable (rather than comparing or re-blessing them).
+pub fn assert_yosys_version(block: &str) {
+    let o = Command::new("yosys")
+        .arg("-V")
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run yosys: {e} (the README test command installs it)"));
+    let version = String::from_utf8_lossy(&o.stdout).trim().to_string();
+    assert_eq!(
+        version, YOSYS_VERSION,
+        "the cell counts of docs/ARCHITECTURE.md (block '{block}') belong to {YOSYS_VERSION}, this is {version}: \
+         install that version, or re-measure on this one (YOSYS_VERSION in tests/lib.rs, then TMU_BLESS=1)"
+    );
+}
+
 /// Generated figure blocks in the docs: the text between
 /// `<!-- BEGIN GENERATED id: command -->` and `<!-- END GENERATED id -->` in a Markdown
 /// file is owned by the test that computes those figures, so a figure cannot drift from
@@ -56,17 +74,17 @@ pub mod docs {
         (format!("<!-- BEGIN GENERATED {id}:"), format!("<!-- END GENERATED {id} -->"))
     }
 
-    /// The body of block `id` in `file` (relative to the repository root): the lines
-    /// after the BEGIN line, up to the END line. Panics naming the file when the block is
-    /// missing or unterminated.
-    pub fn block(file: &str, id: &str) -> String {
+    /// `file` (relative to the repository root) read whole, and the byte range of block
+    /// `id`'s body in it: the lines after the BEGIN line, up to the END line. Panics
+    /// naming the file when the block is missing or unterminated.
+    fn locate(file: &str, id: &str) -> (PathBuf, String, std::ops::Range<usize>) {
         let path = super::repo().join(file);
         let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let (b, e) = markers(id);
         let start = text.find(&b).unwrap_or_else(|| panic!("{file}: no generated block '{id}' ({b} ...)"));
         let body_start = start + text[start..].find('\n').expect("BEGIN line ends") + 1;
         let end = text[body_start..].find(&e).unwrap_or_else(|| panic!("{file}: block '{id}' has no {e}"));
-        text[body_start..body_start + end].to_string()
+        (path, text, body_start..body_start + end)
     }
 
     fn fresh_dir() -> PathBuf {
@@ -82,17 +100,13 @@ pub mod docs {
     pub fn check_block(file: &str, id: &str, fresh: &str) {
         let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
         let fresh = if fresh.ends_with('\n') { fresh.to_string() } else { format!("{fresh}\n") };
-        let old = block(file, id);
+        let (path, text, body) = locate(file, id);
+        let old = &text[body.clone()];
         if old == fresh {
             return;
         }
         if std::env::var_os("TMU_BLESS").is_some_and(|v| v == "1") {
-            let path = super::repo().join(file);
-            let text = std::fs::read_to_string(&path).unwrap();
-            let (b, _) = markers(id);
-            let start = text.find(&b).unwrap();
-            let body_start = start + text[start..].find('\n').unwrap() + 1;
-            let new = format!("{}{}{}", &text[..body_start], fresh, &text[body_start + old.len()..]);
+            let new = format!("{}{}{}", &text[..body.start], fresh, &text[body.end..]);
             std::fs::write(&path, new).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             eprintln!("{file}: block '{id}' rewritten (TMU_BLESS=1)");
             return;

@@ -11,25 +11,13 @@ fn verilator_lint_is_clean() {
     assert!(o.status.success(), "{}", text(&o));
 }
 
-/// The Yosys the synthesis figures of docs/ARCHITECTURE.md belong to (`yosys -V`): cell
-/// counts differ between versions, so on another one the test fails saying so instead of
-/// comparing (or re-blessing) them.
-const YOSYS_VERSION: &str = "Yosys 0.23 (git sha1 7ce5011c24b)";
-
 /// Every unit synthesises, and docs/ARCHITECTURE.md's synthesis table (block `cells`,
 /// section 9) is what `tools/synth.sh` and `tools/synth.sh --full tex_cache` print today,
 /// cell for cell. The two runs go in parallel (about two minutes of one core each).
 #[test]
 fn yosys_synthesises_every_unit() {
-    let v = run(Command::new("yosys").arg("-V"));
-    let version = text(&v).trim().to_string();
-    assert!(v.status.success(), "yosys -V: {version}");
-    assert_eq!(
-        version, YOSYS_VERSION,
-        "the synthesis figures of docs/ARCHITECTURE.md (block 'cells') belong to {YOSYS_VERSION}, this is {version}: \
-         cell counts differ between Yosys versions. Install that version, or re-measure on this one: set \
-         YOSYS_VERSION in tests/rtl_tools.rs and run this test with TMU_BLESS=1"
-    );
+    tex_tests::assert_yosys_version("cells");
+    let version = tex_tests::YOSYS_VERSION;
     let (all, full) = std::thread::scope(|sc| {
         let full = sc.spawn(|| run(Command::new("bash").args(["tools/synth.sh", "--full", "tex_cache"])));
         let all = run(Command::new("bash").arg("tools/synth.sh"));

@@ -9,7 +9,6 @@
 //! (section 13.6).
 
 use std::fmt::Write;
-use std::sync::Mutex;
 use tex_addr_gen::Layout;
 use tex_cli::cmd_cache::{self, KindRow, SizeRow, Stream};
 use tex_cli::cmd_sweep::{config, run_points, Point, Summary};
@@ -21,11 +20,7 @@ const DOC: &str = "docs/ARCHITECTURE.md";
 mod common;
 use common::repo;
 
-/// One block check at a time: with TMU_BLESS=1 each check rewrites the file, and two
-/// threads of this binary rewriting it at once would lose one of the blocks.
 fn check(id: &str, fresh: &str) {
-    static LOCK: Mutex<()> = Mutex::new(());
-    let _g = LOCK.lock().unwrap_or_else(|e| e.into_inner());
     tex_tests::docs::check_block(DOC, id, fresh);
 }
 
@@ -103,22 +98,10 @@ fn synthesised(c: &tex_addr_gen::AddrConfig) -> bool {
     SYNTHESISED.contains(&(c.mant_bits, c.recip_table_bits, c.nr_iters, c.log_table_bits))
 }
 
-/// The Yosys the cell counts belong to: the same as `YOSYS_VERSION` in tests/rtl_tools.rs
-/// (the synthesis table of section 9 names it). Cell counts differ between versions.
-const YOSYS_VERSION: &str = "Yosys 0.23 (git sha1 7ce5011c24b)";
-
 /// `tmu tradeoffs` on the default scene: the speed-against-error table of section 11.
 #[test]
 fn tradeoffs_table_is_todays() {
-    let v =
-        std::process::Command::new("yosys").arg("-V").output().expect("cannot run yosys (tools/test.sh installs it)");
-    let version = String::from_utf8_lossy(&v.stdout).trim().to_string();
-    assert_eq!(
-        version, YOSYS_VERSION,
-        "the cell counts of docs/ARCHITECTURE.md (block 'tradeoffs') belong to {YOSYS_VERSION}, this is {version}: \
-         install that version, or re-measure on this one (YOSYS_VERSION here and in tests/rtl_tools.rs, then \
-         TMU_BLESS=1)"
-    );
+    tex_tests::assert_yosys_version("tradeoffs");
     let vars = cmd_tradeoffs::variants();
     assert_eq!(vars[0], tex_addr_gen::AddrConfig::default(), "the first row is the default");
     let synth: Vec<bool> = vars.iter().map(synthesised).collect();

@@ -51,14 +51,6 @@ impl XMode {
             XMode::Unique { .. } => "unique",
         }
     }
-
-    /// The seed of a unique-X run, none for zero X.
-    pub fn seed(&self) -> Option<u32> {
-        match self {
-            XMode::Zero => None,
-            XMode::Unique { seed } => Some(*seed),
-        }
-    }
 }
 
 impl std::fmt::Display for XMode {

@@ -483,7 +483,7 @@ mod tests {
         }
         assert_eq!(seen.len(), 256, "two runs share an X seed");
         assert!(XMode::unique(0).is_err() && XMode::unique(X_SEED_MAX + 1).is_err());
-        assert_eq!(XMode::unique(X_SEED_MAX).unwrap().seed(), Some(X_SEED_MAX));
+        assert_eq!(XMode::unique(X_SEED_MAX).unwrap(), XMode::Unique { seed: X_SEED_MAX });
         assert_eq!((XMode::Zero.flag(), XMode::Unique { seed: 5 }.flag()), ("0", "unique"));
     }
 

@@ -140,14 +140,7 @@ fn pipe_matches_its_rtl_under_unique_x() {
     // Jittered memory: about 0.6 fragments a clock.
     failures.extend(run_case_x("default_tc1_x_unique", &scene, 1, n * 2 + 20_000, Some(n), x, &mut cases));
     write_junit(&cases, "cosim-pipe-x.xml");
-    assert!(
-        failures.is_empty(),
-        "{}",
-        failures.join(
-            "
-"
-        )
-    );
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
 #[test]
