@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
-# The whole test suite, on a fresh machine: installs the HDL tools when they are missing
+# The whole test suite, on a fresh machine: installs the HDL tools and z3 when they are missing
 # (as root, from Debian's packages), then formatting, clippy, RTL lint and every test,
-# co-simulation, testbenches under Icarus and Verilator, synthesis and mutation included.
+# co-simulation, testbenches under Icarus and Verilator, synthesis, formal proofs and
+# mutation included.
 # Nothing is skipped: a tool that cannot be had fails the run and says which.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 missing=()
-for tool in verilator iverilog yosys g++; do
+for tool in verilator iverilog yosys z3 g++; do
   command -v "$tool" >/dev/null 2>&1 || missing+=("$tool")
 done
 if [ "${#missing[@]}" -gt 0 ]; then
@@ -24,7 +25,7 @@ if [ "${#missing[@]}" -gt 0 ]; then
     exit 1
   fi
 fi
-echo "test.sh: $(verilator --version | head -1); $(iverilog -V 2>&1 | head -1); $(yosys -V)"
+echo "test.sh: $(verilator --version | head -1); $(iverilog -V 2>&1 | head -1); $(yosys -V); $(z3 --version)"
 
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets --quiet -- -D warnings

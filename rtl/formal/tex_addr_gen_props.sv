@@ -25,8 +25,11 @@
 // Covers (reachability, so that the assumptions are not vacuous): a transfer out of a full
 // pipeline right after a stall; the tags wrapping around (2^TAG_BITS transfers out).
 // The configuration port is free: the plane table may be written in any cycle (no property
-// depends on its contents). The datapath is kept whole: the small widths below, the ROMs'
-// MANT_BITS, RECIP_TABLE_BITS, LOD_FRAC_BITS, LOG_TABLE_BITS (generated for those values).
+// depends on its contents). tools/formal.sh cuts the datapath: every cell outside the
+// input cone of the stage valid and tag registers becomes a free input, so a data register
+// loads any value when its stage moves and holds otherwise; every behaviour of the unit is
+// one of the cut model's. The ROM parameters (MANT_BITS, RECIP_TABLE_BITS, LOD_FRAC_BITS,
+// LOG_TABLE_BITS) keep the values the ROMs in rtl/ are generated for.
 module tex_addr_gen_props #(
   parameter X_BITS           = 4,
   parameter COEF_BITS        = 8,
@@ -125,6 +128,9 @@ module tex_addr_gen_props #(
     end
   end
 
+  // f_out_tag + f_flight mod 2^TAG_BITS (the tag of the next transfer in, by the counts)
+  wire [TAG_BITS-1:0] in_tag_want = f_out_tag + f_flight;
+
   // ---------------------------------------------------------------------------------
   // Environment.
   // ---------------------------------------------------------------------------------
@@ -151,7 +157,7 @@ module tex_addr_gen_props #(
       if (out_valid_o) assert(tag_o == f_out_tag);                 // P3
       assert(f_flight <= N);                                       // P4
       assert(in_ready_o == !(f_flight == N && !out_ready_i));      // P4
-      assert(f_in_tag == f_out_tag + f_flight[TAG_BITS-1:0]);      // P5
+      assert(f_in_tag == in_tag_want);                            // P5
     end
   end
 

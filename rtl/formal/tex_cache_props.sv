@@ -46,11 +46,14 @@
 //       tag twice; an entry is pending (tag_valid, not filled) exactly when the memory owes
 //       its fill, and then its refs are not 0; the beat counter is the memory's.
 // Covers (reachability, so that the assumptions are not vacuous), in a guided environment
-// (guide_i: a constant input; when set, a fragment is offered in every cycle, every field 0
-// but its id (so all its texels are in line 0), the memory accepts every request and
-// presents a beat whenever it owes one, and pop_i = head_ready_o; guide_i only adds
-// assumptions, so every proof above covers both values): a head popped after waiting for its fill; the FIFO full with a
-// fragment waiting in the tag stage. (Unguided, z3 needs minutes per step beyond 6.)
+// (guide_i: a constant input; when set, no reset after the first cycle, a fragment is
+// offered in every cycle, every field 0 but its id (so all its texels are in line 0), the
+// memory accepts every request and presents a beat whenever it owes one, and
+// pop_i = head_ready_o; guide_i only adds assumptions, so every proof above covers both
+// values): a memory beat taken; the FIFO full with a fragment waiting in the tag stage;
+// with FORMAL_DEEP_COVER defined (tools/formal.sh --deep) also a head popped after waiting
+// for its fill, 8 cycles deep, which z3 needs about a minute and a half for. (Unguided,
+// z3 needs minutes per cycle beyond 6.)
 module tex_cache_props #(
   parameter ADDR_BITS     = 7,
   parameter WEIGHT_BITS   = 1,
@@ -235,6 +238,10 @@ module tex_cache_props #(
     end
   end
 
+  // f_out_tag + f_flight and f_out_tag + count, mod 2^TAG_BITS
+  wire [TAG_BITS-1:0] in_tag_want = f_out_tag + f_flight;
+  wire [TAG_BITS-1:0] ts_id_want  = f_out_tag + q_count;
+
   // ---------------------------------------------------------------------------------
   // Environment.
   // ---------------------------------------------------------------------------------
@@ -244,7 +251,8 @@ module tex_cache_props #(
   wire [IDB+1+1-1:0] rsp = {mem_rsp_id_i, mem_rsp_last_i, mem_rsp_tc1_i};   // the data go nowhere
 
   always @* begin
-    if (guide_i && rst_ni) begin                                   // the guided environment
+    if (guide_i && !f_init) assume(rst_ni);                        // the guided environment
+    if (guide_i && rst_ni) begin
       assume(in_valid_i);
       assume(offer[8*ADDR_BITS+4*W+L+LW+4+4+1+2+TAG_BITS-1:TAG_BITS] == 0);
       assume(mem_req_ready_i);
@@ -362,13 +370,14 @@ module tex_cache_props #(
     reg [IDB-1:0]      ei;
     reg [PB-1:0]       pos;
     reg [TAG_BITS-1:0] want;
+    reg                ok;
     if (rst_ni) begin
       // FIFO: count, pointers; ids in order, the tag stage's after them.
       assert(q_count <= FIFO_DEPTH);
       assert(q_wr == q_rd + q_count[PB-1:0]);
       assert(f_flight == {{(FW-CB){1'b0}}, q_count} + {{(FW-1){1'b0}}, ts_valid});
-      assert(f_in_tag == f_out_tag + f_flight[TAG_BITS-1:0]);
-      if (ts_valid) assert(ts_id == f_out_tag + q_count[TAG_BITS-1:0]);
+      assert(f_in_tag == in_tag_want);
+      if (ts_valid) assert(ts_id == ts_id_want);
       for (p = 0; p < FIFO_DEPTH; p = p + 1) begin
         pos  = p[PB-1:0] - q_rd;
         want = f_out_tag + {{(TAG_BITS > PB ? TAG_BITS - PB : 1){1'b0}}, pos};
@@ -392,17 +401,23 @@ module tex_cache_props #(
         ei = {ts_hs[i*HSB +: HSB], ts_way[i*WB +: WB]};
         if (ts_leader[i] && ts_res[i]) assert(c_tag[ei*TGW +: TGW] == ts_ctag[i*TGW +: TGW]);
       end
-      // a queued fragment's leaders refer to distinct entries
-      for (p = 0; p < FIFO_DEPTH; p = p + 1)
+      // a queued fragment's leaders refer to distinct entries (one assertion per fragment)
+      for (p = 0; p < FIFO_DEPTH; p = p + 1) begin
+        ok = 1'b1;
         for (i = 0; i < 8; i = i + 1)
           for (j = i + 1; j < 8; j = j + 1)
-            if (queued(p, q_rd, q_count) && q_ldr[p*8 + i] && q_ldr[p*8 + j])
-              assert(q_id[(p*8 + i)*IDB +: IDB] != q_id[(p*8 + j)*IDB +: IDB]);
-      // the resolved tag-stage leaders refer to distinct entries
+            if (q_ldr[p*8 + i] && q_ldr[p*8 + j] &&
+                q_id[(p*8 + i)*IDB +: IDB] == q_id[(p*8 + j)*IDB +: IDB])
+              ok = 1'b0;
+        if (queued(p, q_rd, q_count)) assert(ok);
+      end
+      ok = 1'b1;
       for (i = 0; i < 8; i = i + 1)
         for (j = i + 1; j < 8; j = j + 1)
-          if (ts_leader[i] && ts_res[i] && ts_leader[j] && ts_res[j])
-            assert({ts_hs[i*HSB +: HSB], ts_way[i*WB +: WB]} != {ts_hs[j*HSB +: HSB], ts_way[j*WB +: WB]});
+          if (ts_leader[i] && ts_res[i] && ts_leader[j] && ts_res[j] &&
+              {ts_hs[i*HSB +: HSB], ts_way[i*WB +: WB]} == {ts_hs[j*HSB +: HSB], ts_way[j*WB +: WB]})
+            ok = 1'b0;
+      assert(ok);
       // no set holds a tag twice
       for (s = 0; s < NE; s = s + WAYS)
         for (i = 0; i < WAYS; i = i + 1)
@@ -413,7 +428,8 @@ module tex_cache_props #(
       assert(c_beat == f_beat);
       assert(!c_dec_busy);
       if (f_beat != {BTB{1'b0}}) assert(f_pend[f_cur]);
-      // P5: the victim of an allocation
+      // P5: the victim of an allocation: refs 0, no fill outstanding, no queued fragment
+      // refers to it, no slot hits it in this cycle
       if (alloc) begin
         assert(c_refs[mem_req_id_o*RB +: RB] == {RB{1'b0}});
         assert(!f_pend[mem_req_id_o]);
@@ -432,8 +448,11 @@ module tex_cache_props #(
   // ---------------------------------------------------------------------------------
   always @(posedge clk_i) begin
     if (f_past && rst_ni && $past(rst_ni)) begin
-      cover(guide_i && give && $past(head_valid_o && !head_ready_o));
+      cover(guide_i && beat);
       cover(guide_i && q_count == FIFO_DEPTH && ts_valid);
+`ifdef FORMAL_DEEP_COVER
+      cover(guide_i && give && $past(head_valid_o && !head_ready_o));
+`endif
     end
   end
 

@@ -25,9 +25,8 @@
 //       exactly one ALU transaction, in pop order (none dropped, duplicated, reordered);
 //   P5  bound: popped heads not yet delivered <= 1 (the fetch register), and
 //       out_valid_o == (one is in flight);
-//   P6  progress: a head takes at most max(1, its active slots) rounds (each round but
-//       the last serves at least one more slot; at most 8 with an arbitrary head, 4 with
-//       the cache's);
+//   P6  bounded rounds: a head takes at most max(1, its active slots) rounds (each round
+//       but the last serves at least one more slot), so at most 8 whatever the head;
 //   P7  (internal, for the induction) between the rounds of a head (busy_q) the head is
 //       ready, the served slots srv_q are a proper subset of its active slots and at least
 //       as many as the rounds so far; busy_q exactly when a round of the head has gone.

@@ -99,6 +99,9 @@ module tex_trilinear_props #(
     end
   end
 
+  // f_out_tag + f_flight mod 2^TAG_BITS (the tag of the next transfer in, by the counts)
+  wire [TAG_BITS-1:0] in_tag_want = f_out_tag + f_flight;
+
   // ---------------------------------------------------------------------------------
   // Environment.
   // ---------------------------------------------------------------------------------
@@ -122,7 +125,7 @@ module tex_trilinear_props #(
     if (rst_ni) begin
       if (out_valid_o) assert(tag_o == f_out_tag);                 // P3
       assert(f_flight <= N);                                       // P4
-      assert(f_in_tag == f_out_tag + f_flight[TAG_BITS-1:0]);      // P5
+      assert(f_in_tag == in_tag_want);                            // P5
       assert(in_ready_o == !(f_flight == N && !out_ready_i));      // P4
     end
   end

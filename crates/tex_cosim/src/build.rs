@@ -324,6 +324,8 @@ fn build_variant(spec: &BuildSpec, cache: &Path, trace: bool) -> Result<PathBuf,
     if trace {
         h.update(b"trace;");
     }
+    // How the library is compiled (below): a change there is a new library.
+    h.update(b"g++ -O1 unity;");
     h.update(shim.as_bytes());
     let key = hex(&h.finalize())[..16].to_string();
     let variant = if trace { "-trace" } else { "" };
@@ -365,6 +367,13 @@ fn build_variant(spec: &BuildSpec, cache: &Path, trace: bool) -> Result<PathBuf,
         .collect();
     cpp.sort();
     cpp.push(shim_path);
+    // One translation unit of all of them: g++ parses Verilator's headers once instead of
+    // once a file, which takes the compile of a unit from about 9 s to 3.5 s of CPU (the
+    // mutation test builds one library per mutant). Verilator's files are meant to be
+    // compiled together or apart (the same model either way).
+    let unity = tmp.join("tmu_unity.cpp");
+    let body: String = cpp.iter().map(|p| format!("#include \"{}\"\n", p.display())).collect();
+    fs::write(&unity, body).map_err(|e| CosimError::Tool(format!("{}: {e}", unity.display())))?;
     let inc = root.join("include");
     let tmp_lib = tmp.join("libmodel.so");
     run(
@@ -376,7 +385,7 @@ fn build_variant(spec: &BuildSpec, cache: &Path, trace: bool) -> Result<PathBuf,
             .arg(&inc)
             .arg("-I")
             .arg(inc.join("vltstd"))
-            .args(&cpp)
+            .arg(&unity)
             .args(&runtime)
             .arg("-o")
             .arg(&tmp_lib)

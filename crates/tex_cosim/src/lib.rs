@@ -364,8 +364,14 @@ fn run_core(
     let in_idx: Vec<usize> = (0..ports.len()).filter(|&i| ports[i].dir == Dir::In).collect();
     let out_idx: Vec<usize> = (0..ports.len()).filter(|&i| ports[i].dir == Dir::Out).collect();
     let pos = |name: &str, list: &[usize]| list.iter().position(|&i| ports[i].name == name);
-    let (iv, or) = (pos("in_valid_i", &in_idx), pos("out_ready_i", &in_idx));
-    let (ir, ov) = (pos("in_ready_o", &out_idx), pos("out_valid_o", &out_idx));
+    // A transfer is both signals of a pair high. Most units take input by in_valid_i /
+    // in_ready_o and deliver by out_valid_o / out_ready_i; the cache delivers a FIFO head
+    // when it pops (head_ready_o, pop_i) and the fetch takes one the same way
+    // (head_ready_i, pop_o).
+    let find = |name: &str| pos(name, &in_idx).map(|k| (true, k)).or_else(|| pos(name, &out_idx).map(|k| (false, k)));
+    let pair = |a: &str, b: &str| find(a).zip(find(b));
+    let took = pair("in_valid_i", "in_ready_o").or_else(|| pair("head_ready_i", "pop_o"));
+    let gave = pair("out_valid_o", "out_ready_i").or_else(|| pair("head_ready_o", "pop_i"));
     unit.reset();
     rtl.reset(tex_vectors::RESET_CYCLES);
     let mut rows = Vec::new();
@@ -392,12 +398,10 @@ fn run_core(
             }
         };
         let bad = (0..out_idx.len()).find(|&k| differs(k));
-        let hs = |ii: Option<usize>, oi: Option<usize>| match (ii, oi) {
-            (Some(a), Some(b)) => rec.inputs[a].bit(0) && rec.outputs[b].bit(0),
-            _ => false,
-        };
-        report.accepted += hs(iv, ir) as u64;
-        report.delivered += hs(or, ov) as u64;
+        let bit = |(input, k): (bool, usize)| if input { rec.inputs[k].bit(0) } else { rec.outputs[k].bit(0) };
+        let hs = |p: Option<((bool, usize), (bool, usize))>| p.is_some_and(|(a, b)| bit(a) && bit(b));
+        report.accepted += hs(took) as u64;
+        report.delivered += hs(gave) as u64;
         report.compared_bits += match &rec.care {
             None => rtl_out.iter().map(|b| b.width() as u64).sum::<u64>(),
             Some(care) => care.iter().flat_map(|m| m.words()).map(|w| w.count_ones() as u64).sum::<u64>(),
