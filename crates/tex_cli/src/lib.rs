@@ -7,3 +7,4 @@
 pub mod cmd_cache;
 pub mod cmd_sweep;
 pub mod cmd_tradeoffs;
+pub mod cmd_volume;

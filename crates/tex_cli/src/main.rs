@@ -7,7 +7,7 @@ mod cmd_targets;
 mod cmd_units;
 
 // In the library (src/lib.rs), shared with the tests that render the docs' figures.
-use tex_cli::{cmd_cache, cmd_sweep, cmd_tradeoffs};
+use tex_cli::{cmd_cache, cmd_sweep, cmd_tradeoffs, cmd_volume};
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -47,6 +47,24 @@ enum Cmd {
         /// Cycles in the VCD window.
         #[arg(long, default_value_t = 2000)]
         vcd_cycles: u64,
+    },
+    /// The texel cache on volume traffic: MPR slices through a cube volume under the
+    /// bricked layout (bricks at each line size) and 2-D slice tiles (ARCHITECTURE.md 15.5).
+    VolumeCache {
+        /// The cube's side is 2^N voxels (3..=9).
+        #[arg(long, default_value_t = 8)]
+        log2_side: u32,
+        /// Screen tiles of N x N samples (1: raster order).
+        #[arg(long, default_value_t = 16)]
+        tile: u32,
+        /// Cache sizes in KB, comma-separated.
+        #[arg(long, default_value = "8,32,128", value_delimiter = ',')]
+        kb: Vec<u64>,
+        #[arg(long, default_value_t = 4)]
+        ways: usize,
+        /// JSON rows instead of the table.
+        #[arg(long)]
+        json: bool,
     },
     /// The f64 reference image of a scene.
     Render {
@@ -288,6 +306,7 @@ fn main() {
         Cmd::Cache { scene, din, compare, tile, layout, tile_bits } => {
             cmd_cache::cache(&scene, din.as_deref(), compare, tile, &layout, tile_bits)
         }
+        Cmd::VolumeCache { log2_side, tile, kb, ways, json } => cmd_volume::run(log2_side, tile, &kb, ways, json),
         Cmd::Tradeoffs { scene, no_cells, markdown } => cmd_tradeoffs::tradeoffs(&scene, !no_cells, markdown),
         Cmd::RtlTables { out, check } => cmd_units::rtl_tables(&out, check),
         Cmd::Error { samples, seed } => cmd_units::error(samples, seed),

@@ -555,3 +555,50 @@ fn cache_layouts_are_todays() {
     }
     check("cache-layouts", &t);
 }
+
+/// Section 15.5: the cache on volume traffic (`tmu volume-cache`, its defaults).
+#[test]
+fn volume_cache_table_is_todays() {
+    use tex_cli::cmd_volume::{table, volume_cache, VolumeCacheRow};
+    let t0 = std::time::Instant::now();
+    let rows = volume_cache(8, 16, &[8, 32, 128], 4).unwrap();
+    eprintln!("volume cache: {} cells in {:.1?}", rows.len(), t0.elapsed());
+    check("volume-cache", &table(&rows, 8));
+
+    let at = |layout: &str, view: &str, kb: u64| -> &VolumeCacheRow {
+        rows.iter().find(|r| r.layout == layout && r.view == view && r.kb == kb).expect("cell in the study")
+    };
+    let views = ["normal x", "normal y", "normal z", "oblique"];
+    let mean = |layout: &str, kb: u64| views.iter().map(|v| at(layout, v, kb).bytes_per_sample()).sum::<f64>() / 4.0;
+    let (brick, tiles, big) = ("bricks 4x4x8", "slice tiles 8x8x1", "bricks 8x8x8");
+    // What the closing text says, asserted: bricks fill less than slice tiles on every slice
+    // but the one the tiles lie in, and more on that one.
+    for v in ["normal x", "normal y", "oblique"] {
+        assert!(at(brick, v, 32).bytes_per_sample() < at(tiles, v, 32).bytes_per_sample(), "{v}");
+    }
+    assert!(at(brick, "normal z", 32).bytes_per_sample() > at(tiles, "normal z", 32).bytes_per_sample());
+    let worst = |layout: &str| views.iter().map(|v| at(layout, v, 32).bytes_per_sample()).fold(0.0, f64::max);
+    let voxel_hits = |layout: &str| views.iter().map(|v| at(layout, v, 32).voxel_hit_rate()).fold(1.0, f64::min);
+    check(
+        "volume-cache-closing",
+        &wrap(&format!(
+            "At 32 KB, 4x4x8 bricks (the default 256-byte line) fill {:.1} B per sample averaged over the \
+             four slices, against {:.1} B for 2-D slice tiles of the same line size; their worst slice fills \
+             {:.1} B, the tiles' {:.1} B (a slice across the tiles uses one row of each). The tiles win only \
+             on the slice they lie in ({:.1} B against {:.1} B). Counted per voxel read, as VoxelCache \
+             counts (Kanus et al. 2003, over 98% hits with 4^3 bricks), 4x4x8 bricks hit at least {:.2}% \
+             and 8x8x8 bricks (1 KB lines) at least {:.2}% on every slice; per line reference, the table's \
+             measure, {:.2}% and {:.2}%.",
+            mean(brick, 32),
+            mean(tiles, 32),
+            worst(brick),
+            worst(tiles),
+            at(tiles, "normal z", 32).bytes_per_sample(),
+            at(brick, "normal z", 32).bytes_per_sample(),
+            100.0 * voxel_hits(brick),
+            100.0 * voxel_hits(big),
+            100.0 * views.iter().map(|v| at(brick, v, 32).hit_rate()).fold(1.0, f64::min),
+            100.0 * views.iter().map(|v| at(big, v, 32).hit_rate()).fold(1.0, f64::min),
+        )),
+    );
+}
