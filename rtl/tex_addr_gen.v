@@ -2,27 +2,41 @@
 //
 // From a fragment (pixel x, y and plane id) to the eight texel addresses of the fine and
 // coarse 2x2 footprints, the bilinear weights of both levels, gamma and the LOD.
-// Bit-exact reference: crates/tex_addr_gen/src/lib.rs (s1 .. s6) and unit.rs.
+// Bit-exact reference: crates/tex_addr_gen/src/lib.rs (s1 .. s6) and unit.rs. Volume planes
+// (word 13 bit 24, section 15.6) sample a bricked 3-D texture: see "Volume mode" below.
 //
 // Six register stages (N = 6), valid/ready handshake of section 3:
-//   S1  acc_t = at*x + bt*y + ct (t = u, v, w) mod 2^ACC; s = dx2^2 + dy2^2 + f4 mod 2^S_BITS
+//   S1  acc_t = at*x + bt*y + ct (t = u, v, w, r) mod 2^ACC; s = dx2^2 + dy2^2 + f4 mod 2^S_BITS
 //   S2  w = max(acc_w, 1) normalised: m (M bits from the leading one), p = msb(w) - (M-1),
 //       r0 = RECIP[m below its leading one, RT bits], lod_raw = lod_k - 2 LOG2(w)
 //       [+ LOG2(max(s, 1))]
 //   S3  r = NR_ITERS ? (r0 * (2^(2M) - m*r0)) >> (2M-1) : r0; fine, coarse, gamma, lod
-//   S4  pu = acc_u * r, pv = acc_v * r (P_BITS two's complement)
+//   S4  pu = acc_u * r, pv = acc_v * r, pr = acc_r * r (P_BITS two's complement)
 //   S5  level coordinates of both levels and both axes, weights, wrapped indices
 //   S6  the eight texel addresses (eq. 8 grid offsets; tiled, linear or Morton)
 //
-// Plane table: 2^PLANE_BITS planes of 33 words, plain registers written at the rising edge
+// Plane table: 2^PLANE_BITS planes of 38 words, plain registers written at the rising edge
 // by the configuration port (every stage reads the old contents at that edge); reset
 // clears it. Only the bits a stage can use are stored (the model's decode_plane: A, B low
-// COEF_BITS, C low ACC_BITS of the word pair, lod_k low LODK_BITS, word 13 bits 28..0, f4
-// low S_BITS of words 14-15, word 16, level bases low ADDR_BITS). Words 33..63 are ignored.
-// Each stage reads the table combinationally with the plane id of its own registers:
+// COEF_BITS (words 0..5, ar and br words 33, 34), C low ACC_BITS of the word pair (words
+// 6..11, cr words 35-36), lod_k low LODK_BITS, word 13 bits 28..0, f4 low S_BITS of words
+// 14-15, word 16, level bases low ADDR_BITS, word 37 bits 5..0 (log2_d, wrap_r)). Words
+// 38..63 are ignored. Each stage reads the table combinationally with the plane id of its
+// own registers:
 //   S1 plane_i (A, B, C, f4, cx2, cy2), S2 s1_plane_q (lod_k, lod_exact),
-//   S3 s2_plane_q (log2_w, log2_h), S5 s4_plane_q (uv_shift, log2_w/h, wrap modes),
-//   S6 s5_plane_q (level_base, layout, log2_w, log2_h, d_u, d_v, contour).
+//   S3 s2_plane_q (log2_w, log2_h, volume), S5 s4_plane_q (uv_shift, log2_w/h, wrap
+//   modes, volume, log2_d, wrap_r),
+//   S6 s5_plane_q (level_base, layout, log2_w, log2_h, d_u, d_v, contour, volume, log2_d).
+//
+// Volume mode (section 15.6): a plane with volume = 1 has a fourth linear form acc_r
+// (s1_acc_r_q .. s3_acc_r_q) and pr = acc_r * r (s4_pr_q); S3 sets fine = coarse = gamma =
+// lod = 0 (u, v on level 0); S5 forms r's level-0 coordinate, the slices k0 = wrap(i_r),
+// k1 = wrap(i_r + 1) (s5_ir_q), gamma from r's fraction (0 when k0 == k1), fine = k0 mod
+// 16, coarse = k1 mod 16; S6 addresses the voxels (iu, iv, k0) of the fine quad and
+// (iu, iv, k1) of the coarse quad, each quad with its own wrapped u, v indices from S5
+// (both level 0's on a volume plane), in the bricked layout of section 15.2 from
+// level_base[0]. On a 2-D plane the acc_r, pr registers carry the plane's (unused) r form,
+// s5_ir_q is 0, and everything else is computed as before.
 //
 // Arithmetic note: as in the other units every signed value is held as its two's
 // complement in a vector of stated width and computed modulo 2^width with unsigned
@@ -143,6 +157,8 @@ module tex_addr_gen #(
   localparam [SHW-1:0] W_SH    = W[SHW-1:0];
   localparam [SHW-1:0] PW_SH   = PW[SHW-1:0];
   localparam [SHW-1:0] ONE_SH  = 1;
+  localparam [SAW-1:0] PW_SA   = PW[SAW-1:0];
+  localparam [SAW-1:0] ONE_SA  = 1;
   localparam [XW-1:0]  ONE_XW  = 1;
   localparam [XW-1:0]  HALF_W  = ONE_XW << (W - 1);       // 2^(W-1)
   localparam [VB-1:0]  VAL_MAX = {1'b0, {(VB-1){1'b1}}};
@@ -250,10 +266,11 @@ module tex_addr_gen #(
   // ---------------------------------------------------------------------------------
   // Plane table (section 10.2). Flat read vectors, plane pl's field at [pl*width +: width].
   // ---------------------------------------------------------------------------------
-  wire [NPL*6*CB-1:0]  tab_ab;      // au, bu, av, bv, aw, bw (field k at k*CB)
-  wire [NPL*3*AB-1:0]  tab_c;       // cu, cv, cw
+  wire [NPL*8*CB-1:0]  tab_ab;      // au, bu, av, bv, aw, bw, ar, br (field k at k*CB)
+  wire [NPL*4*AB-1:0]  tab_c;       // cu, cv, cw, cr
   wire [NPL*LKB-1:0]   tab_lodk;
   wire [NPL*DSW-1:0]   tab_desc;    // word 13 bits 28..0
+  wire [NPL*6-1:0]     tab_vdesc;   // word 37 bits 5..0: log2_d[3:0], wrap_r[5:4]
   wire [NPL*SB-1:0]    tab_f4;
   wire [NPL*32-1:0]    tab_cxy;     // word 16: cx2 low, cy2 high
   wire [NPL*NLV*AW-1:0] tab_base;   // level bases, low ADDR_BITS
@@ -273,26 +290,27 @@ module tex_addr_gen #(
       wire              wr;
       reg  [LKB-1:0]    lodk_q;
       reg  [DSW-1:0]    desc_q;
+      reg  [5:0]        vdesc_q;
       reg  [31:0]       cxy_q;
       reg  [FLO-1:0]    f4_lo_q;
 
       assign wr = cfg_valid_i && (cfg_plane == PL);
 
-      // Coefficients A, B: words 0..5.
-      for (k = 0; k < 6; k = k + 1) begin : g_ab
-        localparam [5:0] WD = k;
+      // Coefficients A, B: words 0..5 (k = 0..5), ar, br: words 33, 34 (k = 6, 7).
+      for (k = 0; k < 8; k = k + 1) begin : g_ab
+        localparam [5:0] WD = (k < 6) ? k : 27 + k;
         reg [CB-1:0] q;
         always @(posedge clk_i or negedge rst_ni) begin
           if (!rst_ni)                  q <= {CB{1'b0}};
           else if (wr && cfg_word == WD) q <= cfg_data_i[CB-1:0];
         end
-        assign tab_ab[(pl*6 + k)*CB +: CB] = q;
+        assign tab_ab[(pl*8 + k)*CB +: CB] = q;
       end
 
-      // C: words 6 + 2k (low word) and 7 + 2k (high word).
-      for (k = 0; k < 3; k = k + 1) begin : g_c
-        localparam [5:0] WLO = 6 + 2*k;
-        localparam [5:0] WHI = 7 + 2*k;
+      // C: words 6 + 2k (low word) and 7 + 2k (high word), k = 0..2; cr (k = 3): 35, 36.
+      for (k = 0; k < 4; k = k + 1) begin : g_c
+        localparam [5:0] WLO = (k < 3) ? 6 + 2*k : 35;
+        localparam [5:0] WHI = (k < 3) ? 7 + 2*k : 36;
         reg [CLO-1:0] lo_q;
         always @(posedge clk_i or negedge rst_ni) begin
           if (!rst_ni)                   lo_q <= {CLO{1'b0}};
@@ -304,22 +322,24 @@ module tex_addr_gen #(
             if (!rst_ni)                   hi_q <= {(AB-32){1'b0}};
             else if (wr && cfg_word == WHI) hi_q <= cfg_data_i[AB-33:0];
           end
-          assign tab_c[(pl*3 + k)*AB +: AB] = {hi_q, lo_q};
+          assign tab_c[(pl*4 + k)*AB +: AB] = {hi_q, lo_q};
         end else begin : g_lo
-          assign tab_c[(pl*3 + k)*AB +: AB] = lo_q;
+          assign tab_c[(pl*4 + k)*AB +: AB] = lo_q;
         end
       end
 
-      // lod_k (word 12), descriptor (13), f4 (14-15), cx2/cy2 (16).
+      // lod_k (word 12), descriptor (13), f4 (14-15), cx2/cy2 (16), volume descriptor (37).
       always @(posedge clk_i or negedge rst_ni) begin
         if (!rst_ni) begin
           lodk_q  <= {LKB{1'b0}};
           desc_q  <= {DSW{1'b0}};
+          vdesc_q <= 6'd0;
           f4_lo_q <= {FLO{1'b0}};
           cxy_q   <= 32'd0;
         end else if (wr) begin
           if (cfg_word == 6'd12) lodk_q  <= cfg_data_i[LKB-1:0];
           if (cfg_word == 6'd13) desc_q  <= cfg_data_i[DSW-1:0];
+          if (cfg_word == 6'd37) vdesc_q <= cfg_data_i[5:0];
           if (cfg_word == 6'd14) f4_lo_q <= cfg_data_i[FLO-1:0];
           if (cfg_word == 6'd16) cxy_q   <= cfg_data_i;
         end
@@ -348,6 +368,7 @@ module tex_addr_gen #(
 
       assign tab_lodk[pl*LKB +: LKB] = lodk_q;
       assign tab_desc[pl*DSW +: DSW] = desc_q;
+      assign tab_vdesc[pl*6 +: 6]    = vdesc_q;
       assign tab_cxy[pl*32 +: 32]    = cxy_q;
     end
   endgenerate
@@ -360,22 +381,23 @@ module tex_addr_gen #(
   reg  [AB-1:0]       s1_acc_u_q;
   reg  [AB-1:0]       s1_acc_v_q;
   reg  [AB-1:0]       s1_acc_w_q;
+  reg  [AB-1:0]       s1_acc_r_q;
   reg  [SB-1:0]       s1_s_q;
-  wire [3*AB-1:0]     s1_acc_d;     // u, v, w
+  wire [4*AB-1:0]     s1_acc_d;     // u, v, w, r
   wire [SB-1:0]       s1_s_d;
 
-  wire [6*CB-1:0]     s1_ab;
-  wire [3*AB-1:0]     s1_c;
+  wire [8*CB-1:0]     s1_ab;
+  wire [4*AB-1:0]     s1_c;
   wire [SB-1:0]       s1_f4;
   wire [31:0]         s1_cxy;
 
-  assign s1_ab  = tab_ab[plane_i*6*CB +: 6*CB];
-  assign s1_c   = tab_c[plane_i*3*AB +: 3*AB];
+  assign s1_ab  = tab_ab[plane_i*8*CB +: 8*CB];
+  assign s1_c   = tab_c[plane_i*4*AB +: 4*AB];
   assign s1_f4  = tab_f4[plane_i*SB +: SB];
   assign s1_cxy = tab_cxy[plane_i*32 +: 32];
 
   generate
-    for (k = 0; k < 3; k = k + 1) begin : g_s1_lin
+    for (k = 0; k < 4; k = k + 1) begin : g_s1_lin
       wire [CB-1:0]   a;
       wire [CB-1:0]   b;
       wire [CB+X-1:0] pa;     // unsigned a * x
@@ -421,6 +443,7 @@ module tex_addr_gen #(
       s1_acc_u_q <= {AB{1'b0}};
       s1_acc_v_q <= {AB{1'b0}};
       s1_acc_w_q <= {AB{1'b0}};
+      s1_acc_r_q <= {AB{1'b0}};
       s1_s_q     <= {SB{1'b0}};
     end else if (en_1) begin
       s1_valid_q <= in_valid_i;
@@ -429,6 +452,7 @@ module tex_addr_gen #(
       s1_acc_u_q <= s1_acc_d[0*AB +: AB];
       s1_acc_v_q <= s1_acc_d[1*AB +: AB];
       s1_acc_w_q <= s1_acc_d[2*AB +: AB];
+      s1_acc_r_q <= s1_acc_d[3*AB +: AB];
       s1_s_q     <= s1_s_d;
     end
   end
@@ -440,6 +464,7 @@ module tex_addr_gen #(
   reg  [TAG_BITS-1:0] s2_tag_q;
   reg  [AB-1:0]       s2_acc_u_q;
   reg  [AB-1:0]       s2_acc_v_q;
+  reg  [AB-1:0]       s2_acc_r_q;
   reg  [M-1:0]        s2_m_q;
   reg  [M-1:0]        s2_r0_q;
   reg  [7:0]          s2_p_q;
@@ -549,6 +574,7 @@ module tex_addr_gen #(
       s2_tag_q     <= {TAG_BITS{1'b0}};
       s2_acc_u_q   <= {AB{1'b0}};
       s2_acc_v_q   <= {AB{1'b0}};
+      s2_acc_r_q   <= {AB{1'b0}};
       s2_m_q       <= {M{1'b0}};
       s2_r0_q      <= {M{1'b0}};
       s2_p_q       <= 8'd0;
@@ -559,6 +585,7 @@ module tex_addr_gen #(
       s2_tag_q     <= s1_tag_q;
       s2_acc_u_q   <= s1_acc_u_q;
       s2_acc_v_q   <= s1_acc_v_q;
+      s2_acc_r_q   <= s1_acc_r_q;
       s2_m_q       <= s2_m;
       s2_r0_q      <= s2_r0;
       s2_p_q       <= s2_p_d;
@@ -573,6 +600,7 @@ module tex_addr_gen #(
   reg  [TAG_BITS-1:0] s3_tag_q;
   reg  [AB-1:0]       s3_acc_u_q;
   reg  [AB-1:0]       s3_acc_v_q;
+  reg  [AB-1:0]       s3_acc_r_q;
   reg  [M:0]          s3_r_q;
   reg  [7:0]          s3_p_q;
   reg  [3:0]          s3_fine_q;
@@ -612,6 +640,7 @@ module tex_addr_gen #(
   wire             s3_int_gt;    // int > last (given int >= 0)
   wire             s3_top;       // fine == last
   wire             s3_lod_ok;    // lod_raw fits LI + L bits
+  wire             s3_vol;       // volume plane: level 0, no gamma, lod 0 (15.6)
 
   assign s3_desc     = tab_desc[s2_plane_q*DSW +: DSW];
   assign s3_last     = (s3_desc[11:8] > s3_desc[15:12]) ? s3_desc[11:8] : s3_desc[15:12];
@@ -624,9 +653,10 @@ module tex_addr_gen #(
   assign s3_gamma_d  = (s3_mag || s3_top) ? {L{1'b0}} : s2_lod_raw_q[L-1:0];
   assign s3_lod_ok   = (&s2_lod_raw_q[LRB-1:LW-1]) || !(|s2_lod_raw_q[LRB-1:LW-1]);
   assign s3_lod_d    = s3_lod_ok ? s2_lod_raw_q[LW-1:0] : (s3_mag ? LOD_MIN : LOD_MAX);
+  assign s3_vol      = s3_desc[24];
 
   wire unused_s3;   // descriptor fields read by later stages from their own plane
-  assign unused_s3 = ^{s3_desc[DSW-1:16], s3_desc[7:0]};
+  assign unused_s3 = ^{s3_desc[DSW-1:25], s3_desc[23:16], s3_desc[7:0]};
 
   always @(posedge clk_i or negedge rst_ni) begin
     if (!rst_ni) begin
@@ -635,6 +665,7 @@ module tex_addr_gen #(
       s3_tag_q    <= {TAG_BITS{1'b0}};
       s3_acc_u_q  <= {AB{1'b0}};
       s3_acc_v_q  <= {AB{1'b0}};
+      s3_acc_r_q  <= {AB{1'b0}};
       s3_r_q      <= {(M+1){1'b0}};
       s3_p_q      <= 8'd0;
       s3_fine_q   <= 4'd0;
@@ -647,22 +678,25 @@ module tex_addr_gen #(
       s3_tag_q    <= s2_tag_q;
       s3_acc_u_q  <= s2_acc_u_q;
       s3_acc_v_q  <= s2_acc_v_q;
+      s3_acc_r_q  <= s2_acc_r_q;
       s3_r_q      <= s3_r_d;
       s3_p_q      <= s2_p_q;
-      s3_fine_q   <= s3_fine_d;
-      s3_coarse_q <= s3_coarse_d;
-      s3_gamma_q  <= s3_gamma_d;
-      s3_lod_q    <= s3_lod_d;
+      s3_fine_q   <= s3_vol ? 4'd0 : s3_fine_d;
+      s3_coarse_q <= s3_vol ? 4'd0 : s3_coarse_d;
+      s3_gamma_q  <= s3_vol ? {L{1'b0}} : s3_gamma_d;
+      s3_lod_q    <= s3_vol ? {LW{1'b0}} : s3_lod_d;
     end
   end
 
   // ---------------------------------------------------------------------------------
-  // Stage 4: pu = acc_u * r, pv = acc_v * r (signed ACC x unsigned M+1, exact in P_BITS).
+  // Stage 4: pu = acc_u * r, pv = acc_v * r, pr = acc_r * r (signed ACC x unsigned M+1,
+  // exact in P_BITS).
   // ---------------------------------------------------------------------------------
   reg  [PB-1:0]       s4_plane_q;
   reg  [TAG_BITS-1:0] s4_tag_q;
   reg  [PW-1:0]       s4_pu_q;
   reg  [PW-1:0]       s4_pv_q;
+  reg  [PW-1:0]       s4_pr_q;
   reg  [7:0]          s4_p_q;
   reg  [3:0]          s4_fine_q;
   reg  [3:0]          s4_coarse_q;
@@ -670,11 +704,14 @@ module tex_addr_gen #(
   reg  [LW-1:0]       s4_lod_q;
   wire [PW-1:0]       s4_pu_d;
   wire [PW-1:0]       s4_pv_d;
+  wire [PW-1:0]       s4_pr_d;
 
   assign s4_pu_d = {{(M+1){1'b0}}, s3_acc_u_q} * {{AB{1'b0}}, s3_r_q}
                  - (s3_acc_u_q[AB-1] ? {s3_r_q, {AB{1'b0}}} : {PW{1'b0}});
   assign s4_pv_d = {{(M+1){1'b0}}, s3_acc_v_q} * {{AB{1'b0}}, s3_r_q}
                  - (s3_acc_v_q[AB-1] ? {s3_r_q, {AB{1'b0}}} : {PW{1'b0}});
+  assign s4_pr_d = {{(M+1){1'b0}}, s3_acc_r_q} * {{AB{1'b0}}, s3_r_q}
+                 - (s3_acc_r_q[AB-1] ? {s3_r_q, {AB{1'b0}}} : {PW{1'b0}});
 
   always @(posedge clk_i or negedge rst_ni) begin
     if (!rst_ni) begin
@@ -683,6 +720,7 @@ module tex_addr_gen #(
       s4_tag_q    <= {TAG_BITS{1'b0}};
       s4_pu_q     <= {PW{1'b0}};
       s4_pv_q     <= {PW{1'b0}};
+      s4_pr_q     <= {PW{1'b0}};
       s4_p_q      <= 8'd0;
       s4_fine_q   <= 4'd0;
       s4_coarse_q <= 4'd0;
@@ -694,6 +732,7 @@ module tex_addr_gen #(
       s4_tag_q    <= s3_tag_q;
       s4_pu_q     <= s4_pu_d;
       s4_pv_q     <= s4_pv_d;
+      s4_pr_q     <= s4_pr_d;
       s4_p_q      <= s3_p_q;
       s4_fine_q   <= s3_fine_q;
       s4_coarse_q <= s3_coarse_q;
@@ -708,7 +747,39 @@ module tex_addr_gen #(
   //             : sat_VAL((P + 2^(sh'-1) - 2^(sh'+W-1)) >> sh'),  sh' = min(sh, P_BITS),
   // formed as ((asr(P, sh'-1) + 1) >> 1) - 2^(W-1), the same value:
   // floor((P + 2^(s-1)) / 2^s) = floor((floor(P / 2^(s-1)) + 1) / 2).
+  // A volume plane (15.6) also forms r's coordinate in 2^-W slices with the level-0 shift
+  // sh = uv_shift + p - W, the slices k0 = wrap(i_r), k1 = wrap(i_r + 1) on 2^log2_d slices
+  // with wrap_r (s5_ir_q: k0 low, k1 high), gamma = k0 == k1 ? 0 : (f_r << L) >> W,
+  // fine = k0 mod 16, coarse = k1 mod 16; on a 2-D plane s5_ir_q loads 0.
   // ---------------------------------------------------------------------------------
+
+  // The level coordinate val of a product P at shift sh (both two's complement), the
+  // formula above, for r (level 0): the same steps as g_s5_lvl's sh_sat, shm1, amt and
+  // g_ax's t1, t2, v, v_ok, val for u and v (keep the two in step).
+  function [VB-1:0] level_coord;
+    input [PW-1:0]  pw;
+    input [SHW-1:0] sh;
+    reg             sh_sat;   // sh < 1
+    reg   [SAW-1:0] amt;      // min(sh, P_BITS) - 1, < P_BITS <= 2^SAW when used: its
+                              // low SAW bits are those of the operands' difference
+    reg             neg;
+    reg   [PW-1:0]  t1;       // asr(P, sh' - 1)
+    reg   [PW-1:0]  t2;       // t1 + 1
+    reg   [XW-1:0]  v;        // (t2 >> 1) - 2^(W-1), sign-extended
+    reg             v_ok;     // v fits VAL_BITS
+    begin
+      sh_sat = sh[SHW-1] || (sh == {SHW{1'b0}});
+      amt    = ((sh > PW_SH) ? PW_SA : sh[SAW-1:0]) - ONE_SA;
+      neg    = pw[PW-1];
+      t1     = ((pw ^ {PW{neg}}) >> amt) ^ {PW{neg}};
+      t2     = t1 + {{(PW-1){1'b0}}, 1'b1};
+      v      = {{(XW-PW+1){t2[PW-1]}}, t2[PW-1:1]} - HALF_W;
+      v_ok   = (&v[XW-1:VB-1]) || !(|v[XW-1:VB-1]);
+      level_coord = sh_sat ? (neg ? VAL_MIN : VAL_MAX)
+                           : (v_ok ? v[VB-1:0] : (v[XW-1] ? VAL_MIN : VAL_MAX));
+    end
+  endfunction
+
   reg  [PB-1:0]       s5_plane_q;
   reg  [TAG_BITS-1:0] s5_tag_q;
   reg  [3:0]          s5_fine_q;
@@ -717,6 +788,7 @@ module tex_addr_gen #(
   reg  [LW-1:0]       s5_lod_q;
   reg  [4*IB-1:0]     s5_iu_q;      // fine i, fine i+1, coarse i, coarse i+1
   reg  [4*IB-1:0]     s5_iv_q;
+  reg  [2*IB-1:0]     s5_ir_q;      // volume slices: k0, k1
   reg  [W-1:0]        s5_alpha_f_q;
   reg  [W-1:0]        s5_beta_f_q;
   reg  [W-1:0]        s5_alpha_c_q;
@@ -726,10 +798,14 @@ module tex_addr_gen #(
   wire [4*W-1:0]      s5_frac_d;    // (level*2 + axis)*W: alpha_f, beta_f, alpha_c, beta_c
 
   wire [DSW-1:0]      s5_desc;
-  assign s5_desc = tab_desc[s4_plane_q*DSW +: DSW];
+  wire [5:0]          s5_vdesc;
+  wire                s5_vol;
+  assign s5_desc  = tab_desc[s4_plane_q*DSW +: DSW];
+  assign s5_vdesc = tab_vdesc[s4_plane_q*6 +: 6];
+  assign s5_vol   = s5_desc[24];
 
   wire unused_s5;   // descriptor fields of other stages
-  assign unused_s5 = ^s5_desc[DSW-1:20];
+  assign unused_s5 = ^{s5_desc[DSW-1:25], s5_desc[23:20]};
 
   genvar lvl, ax;
   generate
@@ -789,6 +865,32 @@ module tex_addr_gen #(
     end
   endgenerate
 
+  // r on a volume plane: level 0, axis of 2^log2_d slices.
+  wire [SHW-1:0]   s5_sh0;      // uv_shift + p - W
+  wire [VB-1:0]    s5_val_r;
+  wire [32:0]      s5_i0_r;     // val_r >> W, sign-extended
+  wire [32:0]      s5_i1_r;
+  wire [W-1:0]     s5_f_r;
+  wire [IB-1:0]    s5_k0;
+  wire [IB-1:0]    s5_k1;
+  wire [W+L-1:0]   s5_fsh;      // (f_r << L) >> W (< 2^L)
+  wire [L-1:0]     s5_gamma_r;
+  wire [2*IB-1:0]  s5_ir_d;
+  assign s5_sh0     = {{(SHW-8){s5_desc[7]}}, s5_desc[7:0]}
+                    + {{(SHW-8){s4_p_q[7]}}, s4_p_q} - W_SH;
+  assign s5_val_r   = level_coord(s4_pr_q, s5_sh0);
+  assign s5_i0_r    = {s5_val_r[VB-1], s5_val_r[VB-1:W]};
+  assign s5_i1_r    = s5_i0_r + 33'd1;
+  assign s5_f_r     = s5_val_r[W-1:0];
+  assign s5_k0      = wrap_idx(s5_i0_r, s5_vdesc[3:0], s5_vdesc[5:4]);
+  assign s5_k1      = wrap_idx(s5_i1_r, s5_vdesc[3:0], s5_vdesc[5:4]);
+  assign s5_fsh     = {s5_f_r, {L{1'b0}}} >> W;
+  assign s5_gamma_r = (s5_k0 == s5_k1) ? {L{1'b0}} : s5_fsh[L-1:0];
+  assign s5_ir_d    = s5_vol ? {s5_k1, s5_k0} : {2*IB{1'b0}};
+
+  wire unused_s5_r;   // (f_r << L) >> W < 2^L
+  assign unused_s5_r = ^s5_fsh[W+L-1:L];
+
   always @(posedge clk_i or negedge rst_ni) begin
     if (!rst_ni) begin
       s5_valid_q   <= 1'b0;
@@ -800,6 +902,7 @@ module tex_addr_gen #(
       s5_lod_q     <= {LW{1'b0}};
       s5_iu_q      <= {4*IB{1'b0}};
       s5_iv_q      <= {4*IB{1'b0}};
+      s5_ir_q      <= {2*IB{1'b0}};
       s5_alpha_f_q <= {W{1'b0}};
       s5_beta_f_q  <= {W{1'b0}};
       s5_alpha_c_q <= {W{1'b0}};
@@ -808,12 +911,13 @@ module tex_addr_gen #(
       s5_valid_q   <= s4_valid_q;
       s5_plane_q   <= s4_plane_q;
       s5_tag_q     <= s4_tag_q;
-      s5_fine_q    <= s4_fine_q;
-      s5_coarse_q  <= s4_coarse_q;
-      s5_gamma_q   <= s4_gamma_q;
+      s5_fine_q    <= s5_vol ? s5_k0[3:0] : s4_fine_q;
+      s5_coarse_q  <= s5_vol ? s5_k1[3:0] : s4_coarse_q;
+      s5_gamma_q   <= s5_vol ? s5_gamma_r : s4_gamma_q;
       s5_lod_q     <= s4_lod_q;
       s5_iu_q      <= s5_iu_d;
       s5_iv_q      <= s5_iv_d;
+      s5_ir_q      <= s5_ir_d;
       s5_alpha_f_q <= s5_frac_d[0*W +: W];
       s5_beta_f_q  <= s5_frac_d[1*W +: W];
       s5_alpha_c_q <= s5_frac_d[2*W +: W];
@@ -832,8 +936,22 @@ module tex_addr_gen #(
   // tiled and linear split as row(sv) + col(su). The indices come from stage 5, which may
   // have seen other plane contents (a plane rewritten in flight): the mod 2^lw keeps
   // every index inside its level.
+  // A volume plane (15.6) instead addresses texel k of quad q (0 fine, 1 coarse) at voxel
+  // (x, y, z) = (iu[k & 1], iv[k >> 1], q ? k1 : k0) of the quad's indices (level 0 on a
+  // volume plane) in the bricked layout of 15.2: level_base[0] + brick_off(x, y, z), no
+  // grid offsets (brick_off below).
   // ---------------------------------------------------------------------------------
   localparam OW = (AW > 2*IB) ? AW : 2*IB;   // Morton offset width
+
+  // Bricked layout (15.2, 15.6): the half-brick's bits per axis, HB = [(2T+2)/3,
+  // (2T+1)/3, 2T/3] for (x, y, zp).
+  localparam integer HBXI = (2*TB + 2) / 3;
+  localparam integer HBYI = (2*TB + 1) / 3;
+  localparam integer HBZI = (2*TB) / 3;
+  localparam integer HBZ1I = HBZI + 1;
+  localparam [3:0] HBX  = HBXI[3:0];
+  localparam [3:0] HBY  = HBYI[3:0];
+  localparam [3:0] HBZ1 = HBZ1I[3:0];   // hb_z + 1: z bits below the brick coordinate
 
   // Bit interleave: u in the even bits, v in the odd bits.
   function [2*IB-1:0] ilv;
@@ -845,6 +963,113 @@ module tex_addr_gen #(
         ilv[2*b]     = u[b];
         ilv[2*b + 1] = v[b];
       end
+    end
+  endfunction
+
+  // Variable-width 3-D Morton interleave of the brick coordinates (bx, by, bz) with
+  // (nx, ny, nz) bits: bit i of each axis in turn, i = 0, 1, ..., axes x, y, z, an axis
+  // only while i < n_axis. Built in three phases (the 2-D Morton's idea, section 10.3):
+  // below the smallest n all three axes interleave (3 bits a level), up to the middle n
+  // the two others (2 bits a level, in x, y, z order), above it the largest alone. Each
+  // coordinate is first cut to its n bits, so an axis that has run out adds zeros.
+  function [63:0] morton3;
+    input [IB-1:0] bx;
+    input [IB-1:0] by;
+    input [IB-1:0] bz;
+    input [3:0]    nx;
+    input [3:0]    ny;
+    input [3:0]    nz;
+    reg   [IB-1:0] mx;
+    reg   [IB-1:0] my;
+    reg   [IB-1:0] mz;
+    reg   [IB-1:0] pa;      // the two axes other than a smallest one, in x, y, z order
+    reg   [IB-1:0] pb;
+    reg   [3:0]    nmin;
+    reg   [3:0]    nmid;
+    reg   [5:0]    n3;      // 3 nmin
+    reg   [5:0]    n2lo;    // 2 nmin
+    reg   [5:0]    n2hi;    // 2 nmid
+    reg   [5:0]    nsh;     // nmin + nmid
+    reg   [63:0]   full3;   // ilv of all three
+    reg   [63:0]   full2;   // ilv of pa, pb
+    reg   [63:0]   one;     // mx | my | mz
+    integer        b;
+    begin
+      mx = bx & ~({IB{1'b1}} << nx);
+      my = by & ~({IB{1'b1}} << ny);
+      mz = bz & ~({IB{1'b1}} << nz);
+      if (nx <= ny && nx <= nz) begin
+        nmin = nx;
+        nmid = (ny < nz) ? ny : nz;
+        pa   = my;
+        pb   = mz;
+      end else if (ny <= nz) begin
+        nmin = ny;
+        nmid = (nx < nz) ? nx : nz;
+        pa   = mx;
+        pb   = mz;
+      end else begin
+        nmin = nz;
+        nmid = (nx < ny) ? nx : ny;
+        pa   = mx;
+        pb   = my;
+      end
+      n3    = {2'b00, nmin} + {1'b0, nmin, 1'b0};
+      n2lo  = {1'b0, nmin, 1'b0};
+      n2hi  = {1'b0, nmid, 1'b0};
+      nsh   = {2'b00, nmin} + {2'b00, nmid};
+      full3 = 64'd0;
+      full2 = 64'd0;
+      for (b = 0; b < IB; b = b + 1) begin
+        full3[3*b]     = mx[b];
+        full3[3*b + 1] = my[b];
+        full3[3*b + 2] = mz[b];
+        full2[2*b]     = pa[b];
+        full2[2*b + 1] = pb[b];
+      end
+      one     = {{(64-IB){1'b0}}, mx | my | mz};
+      morton3 = (full3 & ~({64{1'b1}} << n3))
+              | ((full2 & ({64{1'b1}} << n2lo) & ~({64{1'b1}} << n2hi)) << nmin)
+              | ((one & ({64{1'b1}} << nmid)) << nsh);
+    end
+  endfunction
+
+  // Offset of voxel (x, y, z) from the volume's base in the bricked layout (15.2) of a
+  // 2^lw x 2^lh x 2^ld volume, in 64 bits: p = z & 1, zp = z >> 1; o = the first 2T bits
+  // of the 3-D interleave of (x, y, zp) (bit j = bit j / 3 of (x, y, zp)[j mod 3]); the
+  // brick (x >> hb_x, y >> hb_y, zp >> hb_z) with n = (max(lw - hb_x, 0), max(lh - hb_y,
+  // 0), max(ld - 1 - hb_z, 0)) bits; line = (p << (nx + ny + nz)) | morton3;
+  // offset = (line << 2T) + o (o < 2^2T: an OR).
+  function [63:0] brick_off;
+    input [IB-1:0] x;
+    input [IB-1:0] y;
+    input [IB-1:0] z;
+    input [3:0]    lw;
+    input [3:0]    lh;
+    input [3:0]    ld;
+    reg   [IB-1:0] zp;
+    reg   [3:0]    nx;
+    reg   [3:0]    ny;
+    reg   [3:0]    nz;
+    reg   [5:0]    nsum;
+    reg   [63:0]   o;
+    reg   [63:0]   line;
+    integer        j;
+    begin
+      zp = {1'b0, z[IB-1:1]};
+      o  = 64'd0;
+      for (j = 0; j < 2*TB; j = j + 1) begin
+        if (j % 3 == 0)      o[j] = x[j / 3];
+        else if (j % 3 == 1) o[j] = y[j / 3];
+        else                 o[j] = zp[j / 3];
+      end
+      nx   = (lw > HBX)  ? lw - HBX  : 4'd0;
+      ny   = (lh > HBY)  ? lh - HBY  : 4'd0;
+      nz   = (ld > HBZ1) ? ld - HBZ1 : 4'd0;
+      nsum = {2'b00, nx} + {2'b00, ny} + {2'b00, nz};
+      line = ({63'd0, z[0]} << nsum)
+           | morton3(x >> HBXI, y >> HBYI, zp >> HBZI, nx, ny, nz);
+      brick_off = (line << TB2I) | o;
     end
   endfunction
 
@@ -870,6 +1095,10 @@ module tex_addr_gen #(
   wire [1:0]          s6_layout;  // 0 tiled, 1 linear, 2 Morton (field codes 2 and 3)
   wire [1:0]          s6_du;
   wire [1:0]          s6_dv;
+  wire                s6_vol;     // volume plane (15.6)
+  wire [5:0]          s6_vdesc;
+  wire [3:0]          s6_log2_d;
+  wire [AW-1:0]       s6_base0;   // level_base[0]: a volume's base
   assign s6_desc   = tab_desc[s5_plane_q*DSW +: DSW];
   assign s6_log2_w = s6_desc[11:8];
   assign s6_log2_h = s6_desc[15:12];
@@ -878,9 +1107,13 @@ module tex_addr_gen #(
   assign s6_layout = {s6_morton, s6_linear};
   assign s6_du     = s6_desc[26:25];
   assign s6_dv     = s6_desc[28:27];
+  assign s6_vol    = s6_desc[24];
+  assign s6_vdesc  = tab_vdesc[s5_plane_q*6 +: 6];
+  assign s6_log2_d = s6_vdesc[3:0];
+  assign s6_base0  = tab_base[{s5_plane_q, 4'd0}*AW +: AW];
 
   wire unused_s6;   // descriptor fields of other stages
-  assign unused_s6 = ^{s6_desc[24], s6_desc[21], s6_desc[19:16], s6_desc[7:0]};
+  assign unused_s6 = ^{s6_desc[21], s6_desc[19:16], s6_desc[7:0], s6_vdesc[5:4]};
 
   genvar du, dv;
   generate
@@ -923,13 +1156,22 @@ module tex_addr_gen #(
           wire [IB-1:0] su;
           wire [AW-1:0] col;  // column part of su
           wire [OW-1:0] moff; // Morton offset
+          wire [63:0]   voff; // volume: brick offset of voxel (iu[du], iv[dv], k_lvl)
+          assign voff = brick_off(s5_iu_q[(2*lvl + du)*IB +: IB], s5_iv_q[(2*lvl + dv)*IB +: IB],
+                                  s5_ir_q[lvl*IB +: IB], s6_log2_w, s6_log2_h, s6_log2_d);
+          wire unused_voff;   // the address is taken modulo 2^ADDR_BITS
+          assign unused_voff = ^voff[63:AW];
           assign su   = (s5_iu_q[(2*lvl + du)*IB +: IB] - dl_u) & mask_u;
           assign col  = s6_linear
                       ? {{(AW-IB){1'b0}}, su}
                       : (({{(AW-IB+TB){1'b0}}, su[IB-1:TB]} << (2*TB)) | {{(AW-TB){1'b0}}, su[TB-1:0]});
           assign moff = ({{(OW-2*IB){1'b0}}, ilv(su, sv) & ~({(2*IB){1'b1}} << n2)})
                       | ({{(OW-IB){1'b0}}, (su | sv) >> n} << n2);
-          assign s6_addr_d[(4*lvl + 2*dv + du)*AW +: AW] = base + (s6_morton ? moff[AW-1:0] : row + col);
+          // (base + off) mod 2^AW for both: the volume's 64-bit sum truncated to AW bits is
+          // base0 + (voff mod 2^AW) mod 2^AW.
+          assign s6_addr_d[(4*lvl + 2*dv + du)*AW +: AW] =
+            s6_vol ? s6_base0 + voff[AW-1:0]
+                   : base + (s6_morton ? moff[AW-1:0] : row + col);
         end
       end
     end

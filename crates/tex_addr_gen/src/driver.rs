@@ -242,6 +242,7 @@ pub fn plane_state(
         d_u: d[0],
         d_v: d[1],
         level_base,
+        ..PlaneState::default()
     };
     Ok(DriverPlane { state, u_shift: shifts[0], v_shift: shifts[1] })
 }

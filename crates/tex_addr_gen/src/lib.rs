@@ -80,7 +80,7 @@ pub const MAX_LOG2: u32 = 14;
 /// Number of level-base words per plane.
 pub const LEVELS: usize = 16;
 /// Words of one plane in the table (docs/ARCHITECTURE.md section 10.2).
-pub const PLANE_WORDS: usize = 17 + LEVELS;
+pub const PLANE_WORDS: usize = 17 + LEVELS + 5;
 
 #[derive(Debug, thiserror::Error, PartialEq, Eq)]
 #[error("{0}")]
@@ -244,6 +244,21 @@ pub struct PlaneState {
     pub d_v: u32,
     /// Texel address of each level's first texel.
     pub level_base: [u32; LEVELS],
+    /// A volume plane (section 15.6): `r*W = ar*x + br*y + cr` is the fourth linear form,
+    /// the two quads are slices `floor(r - 1/2)` and the next one of a bricked volume of
+    /// `2^log2_w x 2^log2_h x 2^log2_d` voxels at `level_base[0]`.
+    #[serde(default)]
+    pub volume: bool,
+    #[serde(default)]
+    pub ar: i64,
+    #[serde(default)]
+    pub br: i64,
+    #[serde(default)]
+    pub cr: i64,
+    #[serde(default)]
+    pub log2_d: u32,
+    #[serde(default)]
+    pub wrap_r: WrapMode,
 }
 
 impl PlaneState {
@@ -284,6 +299,7 @@ pub struct S1 {
     pub acc_u: i64,
     pub acc_v: i64,
     pub acc_w: i64,
+    pub acc_r: i64,
     pub s: u64,
 }
 
@@ -296,7 +312,13 @@ pub fn s1(cfg: &AddrConfig, p: &PlaneState, x: u32, y: u32) -> S1 {
     let dx = 2 * x - p.cx2 as i128;
     let dy = 2 * y - p.cy2 as i128;
     let s = ((dx * dx + dy * dy + p.f4 as i128) as u128 & mask(cfg.s_bits()) as u128) as u64;
-    S1 { acc_u: lin(p.au, p.bu, p.cu), acc_v: lin(p.av, p.bv, p.cv), acc_w: lin(p.aw, p.bw, p.cw), s }
+    S1 {
+        acc_u: lin(p.au, p.bu, p.cu),
+        acc_v: lin(p.av, p.bv, p.cv),
+        acc_w: lin(p.aw, p.bw, p.cw),
+        acc_r: lin(p.ar, p.br, p.cr),
+        s,
+    }
 }
 
 /// `LOG2(z)` for `z >= 1`: leading-one position and a table of the fraction, with
@@ -315,6 +337,7 @@ pub fn log2_fixed(cfg: &AddrConfig, z: u128) -> i64 {
 pub struct S2 {
     pub acc_u: i64,
     pub acc_v: i64,
+    pub acc_r: i64,
     /// Normalised |W| mantissa, `[2^(M-1), 2^M)`.
     pub m: u32,
     /// Reciprocal seed.
@@ -341,6 +364,7 @@ pub fn s2(cfg: &AddrConfig, p: &PlaneState, a: &S1) -> S2 {
     S2 {
         acc_u: a.acc_u,
         acc_v: a.acc_v,
+        acc_r: a.acc_r,
         m,
         r0,
         p: e as i32 - (mm as i32 - 1),
@@ -353,6 +377,7 @@ pub fn s2(cfg: &AddrConfig, p: &PlaneState, a: &S1) -> S2 {
 pub struct S3 {
     pub acc_u: i64,
     pub acc_v: i64,
+    pub acc_r: i64,
     /// Reciprocal `~ 2^(2M-1) / m`, at most `2^M`.
     pub r: u32,
     pub p: i32,
@@ -383,7 +408,9 @@ pub fn s3(cfg: &AddrConfig, p: &PlaneState, b: &S2) -> S3 {
     let coarse = (fine + 1).min(last);
     let gamma = if mag || fine >= last { 0 } else { (b.lod_raw as u64 & mask(l)) as u32 };
     let lod = (sat(b.lod_raw as i128, cfg.lod_bits()) as u64 & mask(cfg.lod_bits())) as u32;
-    S3 { acc_u: b.acc_u, acc_v: b.acc_v, r, p: b.p, fine, coarse, gamma, lod }
+    // A volume has no MIP levels (15.1): u and v are read on level 0; S5 sets the slices.
+    let (fine, coarse, gamma, lod) = if p.volume { (0, 0, 0, 0) } else { (fine, coarse, gamma, lod) };
+    S3 { acc_u: b.acc_u, acc_v: b.acc_v, acc_r: b.acc_r, r, p: b.p, fine, coarse, gamma, lod }
 }
 
 /// Stage 4 output: the block-floating-point pair (`pu`, `pv` share the exponent `p`).
@@ -391,6 +418,7 @@ pub fn s3(cfg: &AddrConfig, p: &PlaneState, b: &S2) -> S3 {
 pub struct S4 {
     pub pu: i128,
     pub pv: i128,
+    pub pr: i128,
     pub p: i32,
     pub fine: u32,
     pub coarse: u32,
@@ -404,6 +432,7 @@ pub fn s4(cfg: &AddrConfig, c: &S3) -> S4 {
     S4 {
         pu: c.acc_u as i128 * c.r as i128,
         pv: c.acc_v as i128 * c.r as i128,
+        pr: c.acc_r as i128 * c.r as i128,
         p: c.p,
         fine: c.fine,
         coarse: c.coarse,
@@ -457,6 +486,8 @@ pub struct S5 {
     pub gamma: u32,
     pub lod: u32,
     pub q: [LevelQuad; 2],
+    /// A volume plane's slices `k0`, `k1` (0 on a 2-D plane).
+    pub ir: [u32; 2],
 }
 
 /// `sh = level + uv_shift + p - W`: the common exponent and the level in one shift.
@@ -482,13 +513,20 @@ fn level_quad(cfg: &AddrConfig, p: &PlaneState, d: &S4, level: u32) -> LevelQuad
 /// Stage 5: the paper's four numbers per coordinate (fine and coarse integer and
 /// fraction), wrapped.
 pub fn s5(cfg: &AddrConfig, p: &PlaneState, d: &S4) -> S5 {
-    S5 {
-        fine: d.fine,
-        coarse: d.coarse,
-        gamma: d.gamma,
-        lod: d.lod,
-        q: [level_quad(cfg, p, d, d.fine), level_quad(cfg, p, d, d.coarse)],
+    let q = [level_quad(cfg, p, d, d.fine), level_quad(cfg, p, d, d.coarse)];
+    if !p.volume {
+        return S5 { fine: d.fine, coarse: d.coarse, gamma: d.gamma, lod: d.lod, q, ir: [0, 0] };
     }
+    // Section 15.6: r on level 0's shift (S3 zeroed fine), the two slices, gamma the top
+    // L bits of r's fraction (none when both quads are the same slice).
+    let w = cfg.weight_bits;
+    let val = level_coord(cfg, d.pr, level_shift(cfg, p, d, 0));
+    let i = (val >> w) as i64;
+    let f = (val as u64 & mask(w)) as u128;
+    let k = [wrap(i, p.log2_d, p.wrap_r), wrap(i + 1, p.log2_d, p.wrap_r)];
+    let gamma =
+        if k[0] == k[1] { 0 } else { (((f << cfg.lod_frac_bits) >> w) as u64 & mask(cfg.lod_frac_bits)) as u32 };
+    S5 { fine: k[0] & 15, coarse: k[1] & 15, gamma, lod: d.lod, q, ir: k }
 }
 
 /// Bit interleave of the low 16 bits of `u` (even bits) and `v` (odd bits).
@@ -527,6 +565,33 @@ pub fn texel_address(cfg: &AddrConfig, p: &PlaneState, level: u32, iu: u32, iv: 
     ((base + off) & mask(cfg.addr_bits)) as u32
 }
 
+/// Texel address of voxel `(x, y, z)` of a volume plane (section 15.6; the layout of
+/// 15.2, `tex_volume::brick::BrickLayout`, for any 4-bit log2 fields).
+pub fn voxel_address(cfg: &AddrConfig, p: &PlaneState, x: u32, y: u32, z: u32) -> u32 {
+    let t = cfg.tile_bits;
+    let hb = [(2 * t).div_ceil(3), (2 * t + 1) / 3, 2 * t / 3];
+    let c = [x as u64, y as u64, (z >> 1) as u64];
+    let mut o = 0u64;
+    for j in 0..2 * t {
+        o |= (c[(j % 3) as usize] >> (j / 3) & 1) << j;
+    }
+    let n = [p.log2_w.saturating_sub(hb[0]), p.log2_h.saturating_sub(hb[1]), p.log2_d.saturating_sub(1 + hb[2])];
+    let b = [c[0] >> hb[0], c[1] >> hb[1], c[2] >> hb[2]];
+    let mut morton = 0u128;
+    let mut k = 0;
+    for bit in 0..16 {
+        for a in 0..3 {
+            if bit < n[a] {
+                morton |= ((b[a] >> bit & 1) as u128) << k;
+                k += 1;
+            }
+        }
+    }
+    let line = ((z as u128 & 1) << (n[0] + n[1] + n[2])) | morton;
+    let a = p.level_base[0] as u128 + (line << (2 * t)) + o as u128;
+    (a & mask(cfg.addr_bits) as u128) as u32
+}
+
 /// What the address generator hands the fetch unit for one fragment.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct AddrOut {
@@ -551,7 +616,11 @@ pub fn s6(cfg: &AddrConfig, p: &PlaneState, e: &S5) -> AddrOut {
     for (lvl, (level, q)) in [(e.fine, &e.q[0]), (e.coarse, &e.q[1])].into_iter().enumerate() {
         for dv in 0..2 {
             for du in 0..2 {
-                addr[lvl * 4 + dv * 2 + du] = texel_address(cfg, p, level, q.iu[du], q.iv[dv]);
+                addr[lvl * 4 + dv * 2 + du] = if p.volume {
+                    voxel_address(cfg, p, q.iu[du], q.iv[dv], e.ir[lvl])
+                } else {
+                    texel_address(cfg, p, level, q.iu[du], q.iv[dv])
+                };
             }
         }
     }

@@ -433,3 +433,83 @@ proptest! {
         }
     }
 }
+
+/// Section 15.6's voxel address is section 15.2's bricked layout (`tex_volume::brick`,
+/// the layout's own definition), for every line size and a spread of volume shapes.
+#[test]
+fn voxel_addresses_are_the_bricked_layout() {
+    let mut rng = tex_sim::SplitMix64::new(11);
+    for t in 2..=4 {
+        let c = AddrConfig { tile_bits: t, ..cfg() };
+        for log2 in [[0, 0, 0], [4, 4, 4], [5, 3, 1], [2, 6, 7], [9, 9, 9], [1, 0, 5], [8, 2, 0]] {
+            let mut lb = [0u32; LEVELS];
+            lb[0] = 0x40_0000;
+            let p = PlaneState {
+                volume: true,
+                log2_w: log2[0],
+                log2_h: log2[1],
+                log2_d: log2[2],
+                level_base: lb,
+                ..Default::default()
+            };
+            let layout = tex_volume::brick::BrickLayout::new(t, log2).unwrap();
+            for _ in 0..2000 {
+                let [x, y, z] = log2.map(|l| rng.below(1 << l) as u32);
+                let want = layout.address(u64::from(lb[0]), x, y, z, c.addr_bits);
+                assert_eq!(voxel_address(&c, &p, x, y, z) as u64, want, "T={t} {log2:?} ({x}, {y}, {z})");
+            }
+        }
+    }
+}
+
+/// A volume plane with `u = x + 3/4`, `v = y + 3/4` and `r` rising along x: the slices,
+/// gamma and the eight addresses are what 15.6 says, and u, v are read on level 0 for
+/// both quads.
+#[test]
+fn a_volume_plane_reads_two_adjacent_slices() {
+    let c = cfg();
+    let w = 1i64 << 20;
+    let mut lb = [0u32; LEVELS];
+    lb[0] = 0x1000;
+    for wrap_r in [WrapMode::Repeat, WrapMode::Mirror, WrapMode::Clamp] {
+        let p = PlaneState {
+            volume: true,
+            au: w,
+            cu: 3 * w / 4,
+            bv: w,
+            cv: 3 * w / 4,
+            cw: w,
+            ar: w / 8,
+            cr: w / 8 * 3 - w / 16,
+            uv_shift: 2 * c.mant_bits as i32 - 1,
+            log2_w: 4,
+            log2_h: 4,
+            log2_d: 3,
+            wrap_r,
+            layout: Layout::Morton,
+            level_base: lb,
+            ..Default::default()
+        };
+        let layout = tex_volume::brick::BrickLayout::new(c.tile_bits, [4, 4, 3]).unwrap();
+        for y in [0u32, 5, 15] {
+            for x in 0..16u32 {
+                let o = addr_gen(&c, &p, x, y);
+                // r = 3/8 - 1/16 + x/8; r - 1/2 = x/8 - 3/16.
+                let rr = x as f64 / 8.0 - 3.0 / 16.0;
+                let i = rr.floor() as i64;
+                let k = [wrap(i, 3, wrap_r), wrap(i + 1, 3, wrap_r)];
+                let f = rr - rr.floor();
+                let g = if k[0] == k[1] { 0.0 } else { f * 256.0 };
+                assert!((o.gamma as f64 - g).abs() <= 1.0, "x={x} {wrap_r:?}: gamma {} want {g}", o.gamma);
+                assert_eq!((o.fine, o.coarse), (k[0] & 15, k[1] & 15), "x={x} {wrap_r:?}");
+                assert_eq!((o.lod, o.alpha_f, o.beta_f), (0, o.alpha_c, o.beta_c));
+                assert!((o.alpha_f as i64 - 64).abs() <= 1 && (o.beta_f as i64 - 64).abs() <= 1, "{o:?}");
+                for (n, a) in o.addr.iter().enumerate() {
+                    let (xi, yi) = ((x + (n as u32 & 1)) & 15, (y + (n as u32 >> 1 & 1)) & 15);
+                    let want = layout.address(0x1000, xi, yi, k[n / 4], c.addr_bits);
+                    assert_eq!(*a as u64, want, "x={x} y={y} texel {n} {wrap_r:?}");
+                }
+            }
+        }
+    }
+}

@@ -6,7 +6,7 @@ use crate::{
 };
 use tex_sim::{stage_enables, Bits, PortDef, SplitMix64, Stimulus, Unit};
 
-/// Encodes a plane into its 33 table words (section 10.2).
+/// Encodes a plane into its 38 table words (sections 10.2, 15.6).
 pub fn encode_plane(p: &PlaneState) -> [u32; PLANE_WORDS] {
     let mut w = [0u32; PLANE_WORDS];
     w[0] = p.au as u32;
@@ -28,13 +28,30 @@ pub fn encode_plane(p: &PlaneState) -> [u32; PLANE_WORDS] {
         | (p.contour as u32) << 20
         | (p.lod_exact as u32) << 21
         | (p.layout as u32) << 22
+        | (p.volume as u32) << 24
         | (p.d_u & 3) << 25
         | (p.d_v & 3) << 27;
     w[14] = p.f4 as u32;
     w[15] = (p.f4 >> 32) as u32;
     w[16] = (p.cx2 & 0xffff) | (p.cy2 & 0xffff) << 16;
     w[17..17 + LEVELS].copy_from_slice(&p.level_base);
+    w[33] = p.ar as u32;
+    w[34] = p.br as u32;
+    w[35] = p.cr as u32;
+    w[36] = (p.cr >> 32) as u32;
+    w[37] = (p.log2_d & 15) | (p.wrap_r as u32) << 4;
     w
+}
+
+/// The table words a driver writes for `p`: the 33 of a 2-D plane (words 33..37 stay at
+/// their reset value 0, so programming a 2-D scene takes the cycles it always took), all 38
+/// for a volume plane.
+pub fn program_words(p: &PlaneState) -> usize {
+    if p.volume {
+        PLANE_WORDS
+    } else {
+        17 + LEVELS
+    }
 }
 
 fn sx(v: u64, bits: u32) -> i64 {
@@ -72,6 +89,12 @@ pub fn decode_plane(cfg: &AddrConfig, w: &[u32; PLANE_WORDS]) -> PlaneState {
         cx2: w[16] & 0xffff,
         cy2: w[16] >> 16,
         level_base,
+        volume: (d >> 24) & 1 == 1,
+        ar: sx(w[33] as u64, cfg.coef_bits),
+        br: sx(w[34] as u64, cfg.coef_bits),
+        cr: sx(c64(35), cfg.acc_bits),
+        log2_d: w[37] & 15,
+        wrap_r: WrapMode::from_code(w[37] >> 4),
     }
 }
 
@@ -172,15 +195,17 @@ impl AddrGenUnit {
             let g = format!("g_plane[{pl}]");
             r.push((format!("{g}.lodk_q"), word(w[12], c.lodk_bits())));
             r.push((format!("{g}.desc_q"), word(w[13], 29)));
+            r.push((format!("{g}.vdesc_q"), word(w[37], 6)));
             r.push((format!("{g}.cxy_q"), word(w[16], 32)));
             r.push((format!("{g}.f4_lo_q"), word(w[14], flo)));
-            for (k, &wk) in w[..6].iter().enumerate() {
-                r.push((format!("{g}.g_ab[{k}].q"), word(wk, cb)));
+            // A and B: words 0..5, then ar, br (33, 34); C: word pairs 6.., then cr (35).
+            for (k, wk) in w[..6].iter().chain(&w[33..35]).enumerate() {
+                r.push((format!("{g}.g_ab[{k}].q"), word(*wk, cb)));
             }
-            for k in 0..3 {
-                r.push((format!("{g}.g_c[{k}].lo_q"), word(w[6 + 2 * k], clo)));
+            for (k, lo) in [6, 8, 10, 35].into_iter().enumerate() {
+                r.push((format!("{g}.g_c[{k}].lo_q"), word(w[lo], clo)));
                 if ab > 32 {
-                    r.push((format!("{g}.g_c[{k}].g_hi.hi_q"), word(w[7 + 2 * k], ab - 32)));
+                    r.push((format!("{g}.g_c[{k}].g_hi.hi_q"), word(w[lo + 1], ab - 32)));
                 }
             }
             if sb > 32 {
@@ -359,11 +384,13 @@ impl Unit for AddrGenUnit {
         r.push(("s1_acc_u_q".into(), bits(ab, s.d.acc_u as i128)));
         r.push(("s1_acc_v_q".into(), bits(ab, s.d.acc_v as i128)));
         r.push(("s1_acc_w_q".into(), bits(ab, s.d.acc_w as i128)));
+        r.push(("s1_acc_r_q".into(), bits(ab, s.d.acc_r as i128)));
         r.push(("s1_s_q".into(), bits(c.s_bits(), s.d.s as i128)));
         let s = &self.st2;
         common(2, s.valid, s.plane, s.tag, &mut r);
         r.push(("s2_acc_u_q".into(), bits(ab, s.d.acc_u as i128)));
         r.push(("s2_acc_v_q".into(), bits(ab, s.d.acc_v as i128)));
+        r.push(("s2_acc_r_q".into(), bits(ab, s.d.acc_r as i128)));
         r.push(("s2_m_q".into(), bits(c.mant_bits, s.d.m as i128)));
         r.push(("s2_r0_q".into(), bits(c.mant_bits, s.d.r0 as i128)));
         r.push(("s2_p_q".into(), bits(8, s.d.p as i128)));
@@ -372,6 +399,7 @@ impl Unit for AddrGenUnit {
         common(3, s.valid, s.plane, s.tag, &mut r);
         r.push(("s3_acc_u_q".into(), bits(ab, s.d.acc_u as i128)));
         r.push(("s3_acc_v_q".into(), bits(ab, s.d.acc_v as i128)));
+        r.push(("s3_acc_r_q".into(), bits(ab, s.d.acc_r as i128)));
         r.push(("s3_r_q".into(), bits(c.mant_bits + 1, s.d.r as i128)));
         r.push(("s3_p_q".into(), bits(8, s.d.p as i128)));
         r.push(("s3_fine_q".into(), bits(4, s.d.fine as i128)));
@@ -382,6 +410,7 @@ impl Unit for AddrGenUnit {
         common(4, s.valid, s.plane, s.tag, &mut r);
         r.push(("s4_pu_q".into(), bits(c.p_bits(), s.d.pu)));
         r.push(("s4_pv_q".into(), bits(c.p_bits(), s.d.pv)));
+        r.push(("s4_pr_q".into(), bits(c.p_bits(), s.d.pr)));
         r.push(("s4_p_q".into(), bits(8, s.d.p as i128)));
         r.push(("s4_fine_q".into(), bits(4, s.d.fine as i128)));
         r.push(("s4_coarse_q".into(), bits(4, s.d.coarse as i128)));
@@ -403,6 +432,10 @@ impl Unit for AddrGenUnit {
         };
         r.push(("s5_iu_q".into(), idx(s.d.q[0].iu, s.d.q[1].iu)));
         r.push(("s5_iv_q".into(), idx(s.d.q[0].iv, s.d.q[1].iv)));
+        let mut ir = Bits::zero(30);
+        ir.set_field(0, 15, s.d.ir[0] as u64);
+        ir.set_field(15, 15, s.d.ir[1] as u64);
+        r.push(("s5_ir_q".into(), ir));
         r.push(("s5_alpha_f_q".into(), bits(c.weight_bits, s.d.q[0].alpha as i128)));
         r.push(("s5_beta_f_q".into(), bits(c.weight_bits, s.d.q[0].beta as i128)));
         r.push(("s5_alpha_c_q".into(), bits(c.weight_bits, s.d.q[1].alpha as i128)));
@@ -446,11 +479,31 @@ pub struct RandomStimulus {
 /// that plane see arbitrary descriptors). Shared with the whole pipeline's stimulus.
 pub fn random_program(cfg: &AddrConfig, rng: &mut SplitMix64) -> Vec<(u32, u32)> {
     let n = 1u32 << cfg.plane_bits;
-    let planes = crate::driver::sample_planes(cfg);
+    let mut planes = crate::driver::sample_planes(cfg);
+    // A perspective volume plane (section 15.6): the first sample plane's u and v, and r
+    // half their sum (an oblique slice through a 2^5-slice volume), sharing their scale
+    // as the common exponent requires.
+    if let Some(p0) = planes.first().cloned() {
+        let half = |a: i64, b: i64| (a >> 1) + (b >> 1);
+        planes.push(PlaneState {
+            volume: true,
+            ar: half(p0.au, p0.av),
+            br: half(p0.bu, p0.bv),
+            cr: half(p0.cu, p0.cv),
+            log2_d: 5,
+            wrap_r: WrapMode::Mirror,
+            layout: Layout::Morton,
+            ..p0
+        });
+    }
     let mut program = Vec::new();
     for p in 0..n {
         let words = match planes.get(p as usize) {
-            Some(ps) if p < n - 1 || n == 1 => encode_plane(ps),
+            Some(ps) if p < n - 1 || n == 1 => {
+                let mut w = encode_plane(ps);
+                w[program_words(ps)..].fill(0);
+                w
+            }
             _ => {
                 let mut w = [0u32; PLANE_WORDS];
                 for x in w.iter_mut() {

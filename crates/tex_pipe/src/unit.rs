@@ -8,7 +8,7 @@
 use crate::mem::{MemConfig, Memory};
 use crate::{PipeConfig, PipeIn, PipeOut, PipeUnit};
 use std::sync::Arc;
-use tex_addr_gen::unit::{encode_plane, Fragment};
+use tex_addr_gen::unit::{encode_plane, program_words, Fragment};
 use tex_addr_gen::{PlaneState, PLANE_WORDS};
 use tex_sim::{Bits, PortDef, SplitMix64, Stimulus, Unit};
 use tex_texture::Rgbt;
@@ -177,7 +177,7 @@ impl PipeStimulus {
     ) -> PipeStimulus {
         let mut program = Vec::new();
         for (p, ps) in planes.iter().enumerate() {
-            for (k, w) in encode_plane(ps).iter().enumerate() {
+            for (k, w) in encode_plane(ps).iter().take(program_words(ps)).enumerate() {
                 program.push((((p as u32) << 6) | k as u32, *w));
             }
         }
