@@ -499,11 +499,7 @@ pub fn random_program(cfg: &AddrConfig, rng: &mut SplitMix64) -> Vec<(u32, u32)>
     let mut program = Vec::new();
     for p in 0..n {
         let words = match planes.get(p as usize) {
-            Some(ps) if p < n - 1 || n == 1 => {
-                let mut w = encode_plane(ps);
-                w[program_words(ps)..].fill(0);
-                w
-            }
+            Some(ps) if p < n - 1 || n == 1 => encode_plane(ps),
             _ => {
                 let mut w = [0u32; PLANE_WORDS];
                 for x in w.iter_mut() {

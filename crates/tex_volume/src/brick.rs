@@ -222,11 +222,17 @@ impl BrickLayout {
     /// section 2 order x0y0, x1y0, x0y1, x1y1), then slice `z1` (the "coarse" quad), so the
     /// quads map onto the two levels of the 2-D datapath.
     pub fn footprint(&self, c: [i64; 3], wrap: [Wrap; 3]) -> [[u32; 3]; 8] {
-        let s = self.sides();
-        let w = |a: usize| [wrap_index(c[a], s[a], wrap[a]), wrap_index(c[a].saturating_add(1), s[a], wrap[a])];
-        let (xs, ys, zs) = (w(0), w(1), w(2));
-        std::array::from_fn(|k| [xs[k & 1], ys[k >> 1 & 1], zs[k >> 2]])
+        footprint(self.sides(), c, wrap)
     }
+}
+
+/// The eight voxels of a sample with floor indices `c` on a volume of stored `sides`, in
+/// [`BrickLayout::footprint`]'s order. Wrapping depends on the sides alone, so the f64
+/// sampler and the traffic of any layout share this one definition.
+pub fn footprint(sides: [u32; 3], c: [i64; 3], wrap: [Wrap; 3]) -> [[u32; 3]; 8] {
+    let w = |a: usize| [wrap_index(c[a], sides[a], wrap[a]), wrap_index(c[a].saturating_add(1), sides[a], wrap[a])];
+    let (xs, ys, zs) = (w(0), w(1), w(2));
+    std::array::from_fn(|k| [xs[k & 1], ys[k >> 1 & 1], zs[k >> 2]])
 }
 
 #[cfg(test)]

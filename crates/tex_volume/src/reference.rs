@@ -7,7 +7,7 @@
 //! slice `z1` by `f_z`. That form returns a voxel exactly when a fraction is 0 and a
 //! constant exactly everywhere, which the tests rely on.
 
-use crate::brick::{wrap_index, Wrap};
+use crate::brick::Wrap;
 use crate::volume::{Volume, VolumeError, Voxels};
 
 /// One filtered sample.
@@ -48,16 +48,8 @@ pub fn footprint(vol: &Volume, c: [f64; 3], wrap: [Wrap; 3]) -> Result<([[u32; 3
             ["u", "v", "r"][a]
         )));
     }
-    let s = vol.sides();
-    let mut idx = [[0u32; 2]; 3];
-    let mut f = [0.0; 3];
-    for a in 0..3 {
-        let (i, fa) = split(c[a]);
-        idx[a] = [wrap_index(i, s[a], wrap[a]), wrap_index(i.saturating_add(1), s[a], wrap[a])];
-        f[a] = fa;
-    }
-    let voxels = std::array::from_fn(|k| [idx[0][k & 1], idx[1][k >> 1 & 1], idx[2][k >> 2]]);
-    Ok((voxels, f))
+    let parts = c.map(split);
+    Ok((crate::brick::footprint(vol.sides(), parts.map(|p| p.0), wrap), parts.map(|p| p.1)))
 }
 
 fn lerp(a: f64, b: f64, f: f64) -> f64 {
@@ -105,7 +97,7 @@ pub fn sample(vol: &Volume, c: [f64; 3], wrap: [Wrap; 3]) -> Result<Sample, Volu
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::brick::BrickLayout;
+    use crate::brick::{wrap_index, BrickLayout};
     use crate::volume::ClassTable;
     use proptest::prelude::*;
 

@@ -129,11 +129,9 @@ pub struct LineRef {
 /// when both quads are the same slice or its weight is 0, as the unit skips it. Returns
 /// the quads read (1 or 2).
 pub fn sample_refs(layout: &VolumeLayout, c: [f64; 3], wrap: [Wrap; 3], out: &mut Vec<LineRef>) -> u32 {
-    let sides = layout.sides();
-    let fl = c.map(|x| (x - 0.5).floor());
-    let fz = c[2] - 0.5 - fl[2];
-    let ci = fl.map(|x| x as i64);
-    let fp = footprint(sides, ci, wrap);
+    let parts = c.map(crate::reference::split);
+    let fz = parts[2].1;
+    let fp = crate::brick::footprint(layout.sides(), parts.map(|p| p.0), wrap);
     let same_slice = fp[0][2] == fp[4][2];
     let quads = if same_slice || fz == 0.0 { 1 } else { 2 };
     for q in 0..quads {
@@ -150,17 +148,6 @@ pub fn sample_refs(layout: &VolumeLayout, c: [f64; 3], wrap: [Wrap; 3], out: &mu
         }
     }
     quads as u32
-}
-
-/// The eight voxels of a sample with floor indices `c` (as `BrickLayout::footprint`, for
-/// either layout: wrapping depends only on the stored sides).
-fn footprint(sides: [u32; 3], c: [i64; 3], wrap: [Wrap; 3]) -> [[u32; 3]; 8] {
-    let w = |a: usize, d: i64| crate::brick::wrap_index(c[a] + d, sides[a], wrap[a]);
-    let mut out = [[0u32; 3]; 8];
-    for (k, v) in out.iter_mut().enumerate() {
-        *v = [w(0, (k & 1) as i64), w(1, ((k >> 1) & 1) as i64), w(2, (k >> 2) as i64)];
-    }
-    out
 }
 
 /// The layouts the study compares for a volume of stored log2 sides `log2`: bricks at
