@@ -604,3 +604,38 @@ fn meta_pipe_mem_rsp_data_bit_fails_under_both_simulators() {
     }
     assert_eq!(seen[0], seen[1], "pipe: mem_rsp_data: Icarus and Verilator disagree");
 }
+
+/// The pipeline's testbench on the volume scene's vectors (`vectors/volume/pipe/`, docs
+/// 15.8) under both simulators, and a copy with one expected bit of an output flipped on
+/// a delivery cycle failing there.
+#[test]
+fn pipe_testbench_passes_the_volume_vectors() {
+    let dir = repo().join("vectors/volume/pipe");
+    let set = VectorSet::load(&dir).unwrap_or_else(|e| panic!("{e} (tools/vectors_pipe_volume.json writes them)"));
+    let args = vec![
+        format!("+stim={}", dir.join("stimulus.hex").display()),
+        format!("+exp={}", dir.join("expected.hex").display()),
+    ];
+    for sim in SIMS {
+        let r = run_tb_args(sim, "pipe", &args);
+        assert_eq!(r.summary(), (set.manifest.cycles, 0, true, None), "{} on vectors/volume/pipe", sim.name());
+    }
+    // One bit of out_rgbt_o flipped on the first cycle that delivers.
+    let d = scratch("volume_vectors_flip").canonicalize().unwrap();
+    std::fs::copy(dir.join("stimulus.hex"), d.join("stimulus.hex")).unwrap();
+    let exp = std::fs::read_to_string(dir.join("expected.hex")).unwrap();
+    let valid = field(&set.manifest.expected.fields, "out_valid_o").lsb;
+    let rgbt = field(&set.manifest.expected.fields, "out_rgbt_o").lsb;
+    let lines: Vec<&str> = exp.lines().collect();
+    let c = lines.iter().position(|l| bit(l, valid)).expect("a delivery");
+    let mut out: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+    out[c] = flip(lines[c], rgbt + 3);
+    std::fs::write(d.join("expected.hex"), out.join("\n") + "\n").unwrap();
+    let bad = vec![
+        format!("+stim={}", d.join("stimulus.hex").display()),
+        format!("+exp={}", d.join("expected.hex").display()),
+    ];
+    let r = run_tb_args(Sim::Icarus, "pipe", &bad);
+    assert!(!r.ok && r.failed >= 1, "a flipped expected bit must fail:\n{}", r.out);
+    assert_eq!(r.first_mismatch().map(|m| m.0), Some(c as u64), "{}", r.out);
+}

@@ -10,10 +10,15 @@ fn for_each_unit(what: &str, f: impl Fn(&str)) {
     let failed: Vec<&str> = UNITS
         .iter()
         .copied()
+        .chain(EXTRA_SETS.iter().copied())
         .filter(|u| std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(u))).is_err())
         .collect();
     assert!(failed.is_empty(), "{what}: failed for {} (each one's panic is printed above)", failed.join(", "));
 }
+
+/// Committed sets beyond one per unit, by directory under `vectors/`: the pipeline on a
+/// volume scene (`tools/vectors_pipe_volume.json`, docs/ARCHITECTURE.md 15.8).
+const EXTRA_SETS: &[&str] = &["volume/pipe"];
 
 /// The committed set of `u`, checked: every file against the manifest, the .coe and .mif
 /// against the hex.
@@ -79,7 +84,7 @@ fn field_lsb(manifest: &serde_json::Value, side: &str, name: &str) -> u64 {
         .as_array()
         .and_then(|f| f.iter().find(|f| f["name"] == name))
         .and_then(|f| f["lsb"].as_u64())
-        .unwrap_or_else(|| panic!("vectors/pipe/manifest.json: no {side} field {name}"))
+        .unwrap_or_else(|| panic!("pipe manifest.json: no {side} field {name}"))
 }
 
 /// The figures docs section 13.7 gives of `vectors/pipe/`, counted from the committed
@@ -87,7 +92,12 @@ fn field_lsb(manifest: &serde_json::Value, side: &str, name: &str) -> u64 {
 /// the cycle of the last delivery, line requests taken and TC1 beats taken.
 #[test]
 fn pipe_vectors_figures_are_the_committed_files() {
-    let dir = tex_tests::repo().join("vectors/pipe");
+    pipe_vector_figures("vectors/pipe", "pipe-vectors");
+    pipe_vector_figures("vectors/volume/pipe", "pipe-volume-vectors");
+}
+
+fn pipe_vector_figures(set: &str, block: &str) {
+    let dir = tex_tests::repo().join(set);
     let manifest: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap();
     let stim = std::fs::read_to_string(dir.join("stimulus.hex")).unwrap();
@@ -110,5 +120,5 @@ fn pipe_vectors_figures_are_the_committed_files() {
     let text = format!(
         "{cycles} cycles: {n_in} fragments in and out by cycle {last}, {reqs} line requests, {tc1} TC1 beats.\n"
     );
-    tex_tests::docs::check_block("docs/ARCHITECTURE.md", "pipe-vectors", &text);
+    tex_tests::docs::check_block("docs/ARCHITECTURE.md", block, &text);
 }

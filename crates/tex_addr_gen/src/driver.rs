@@ -23,9 +23,11 @@ pub struct DriverError(pub String);
 #[derive(Clone, Debug, PartialEq)]
 pub struct DriverPlane {
     pub state: PlaneState,
-    /// Texels subtracted from u, v by re-anchoring (whole wrap periods).
+    /// Texels subtracted from u, v (and voxels from r) by re-anchoring (whole wrap
+    /// periods).
     pub u_shift: f64,
     pub v_shift: f64,
+    pub r_shift: f64,
 }
 
 fn wrap_code(w: Wrap) -> WrapMode {
@@ -76,10 +78,11 @@ pub fn level_layout(cfg: &AddrConfig, log2_w: u32, log2_h: u32, layout: Layout, 
     (bases, at - base)
 }
 
-/// The (u, v) of the visible point of the plane nearest the eye (largest W), searched on a
-/// 33 x 33 grid of pixels; the polygon's centre if no grid point sees the plane.
-fn anchor_point(setup: &PlaneSetup, width: u32, height: u32) -> Option<[f64; 2]> {
-    let mut best: Option<(f64, [f64; 2])> = None;
+/// The texture coordinates (u, v, and r on a volume plane) of the visible point of the
+/// plane nearest the eye (largest W), searched on a 33 x 33 grid of pixels; for a 2-D
+/// plane no grid point sees, the polygon's centre.
+fn anchor_point(setup: &PlaneSetup, width: u32, height: u32) -> Option<[f64; 3]> {
+    let mut best: Option<(f64, [f64; 3])> = None;
     for gy in 0..=32u32 {
         for gx in 0..=32u32 {
             let i = ((width - 1) as u64 * gx as u64 / 32) as f64;
@@ -90,7 +93,14 @@ fn anchor_point(setup: &PlaneSetup, width: u32, height: u32) -> Option<[f64; 2]>
             }
             let (u, v) = (uw / w, vw / w);
             if setup.contains(u, v) && best.is_none_or(|(bw, _)| w > bw) {
-                best = Some((w, [u, v]));
+                let c = match setup.vol {
+                    Some(_) => {
+                        let [a, b, c, w] = setup.uvrw(i, j);
+                        [a / w, b / w, c / w]
+                    }
+                    None => [u, v, 0.0],
+                };
+                best = Some((w, c));
             }
         }
     }
@@ -98,11 +108,79 @@ fn anchor_point(setup: &PlaneSetup, width: u32, height: u32) -> Option<[f64; 2]>
         return Some(c);
     }
     let n = setup.polygon_uv.len();
-    if n == 0 {
+    if n == 0 || setup.vol.is_some() {
         return None;
     }
     let sum = setup.polygon_uv.iter().fold([0.0, 0.0], |a, q| [a[0] + q[0], a[1] + q[1]]);
-    Some([sum[0] / n as f64, sum[1] / n as f64]).filter(|c| c[0].is_finite() && c[1].is_finite())
+    Some([sum[0] / n as f64, sum[1] / n as f64, 0.0]).filter(|c| c[0].is_finite() && c[1].is_finite())
+}
+
+/// The linear forms of a plane scaled to the hardware's integers (10.2): columns u, v, r
+/// (r zero on a 2-D plane) share the shift `su`, W has its own `sw`.
+struct Forms {
+    /// `[UW, VW, RW, W]` rows i, j, 1, after re-anchoring.
+    m: [[f64; 4]; 3],
+    su: i32,
+    sw: i32,
+    /// Re-anchoring shifts of u, v, r (whole wrap periods).
+    shifts: [f64; 3],
+}
+
+/// Re-anchors by whole periods so that the coordinates are near zero where the plane is
+/// nearest the eye (the finest LOD, where absolute precision matters most), then picks the
+/// shifts. `axes` are the wrap mode and log2 size of u, v (and r). `Ok(None)`: W is zero on
+/// the whole screen, no fragment.
+fn scale_forms(
+    cfg: &AddrConfig,
+    setup: &PlaneSetup,
+    mut m: [[f64; 4]; 3],
+    axes: &[(WrapMode, u32)],
+    width: u32,
+    height: u32,
+) -> Result<Option<Forms>, DriverError> {
+    let centre = anchor_point(setup, width, height);
+    let mut shifts = [0.0f64; 3];
+    for (axis, &(mode, log2)) in axes.iter().enumerate() {
+        if let (Some(p), Some(c)) = (period(mode, log2), centre) {
+            let k = (c[axis] / p).round();
+            shifts[axis] = k * p;
+            for row in m.iter_mut() {
+                row[axis] -= shifts[axis] * row[3];
+            }
+        }
+    }
+    let corners =
+        [(0.0, 0.0), ((width - 1) as f64, 0.0), (0.0, (height - 1) as f64), ((width - 1) as f64, (height - 1) as f64)];
+    let col_max =
+        |c: usize| corners.iter().map(|&(x, y)| (m[0][c] * x + m[1][c] * y + m[2][c]).abs()).fold(0.0f64, f64::max);
+    let coef_max = |c: usize| m[0][c].abs().max(m[1][c].abs());
+    let shift_for = |cols: &[usize]| -> Option<i32> {
+        let acc = cols.iter().map(|&c| col_max(c)).fold(0.0f64, f64::max);
+        let coef = cols.iter().map(|&c| coef_max(c)).fold(0.0f64, f64::max);
+        let s_acc = fit_shift(acc, cfg.acc_bits - 2)?;
+        Some(match fit_shift(coef, cfg.coef_bits - 1) {
+            Some(s) => s_acc.min(s),
+            None => s_acc,
+        })
+    };
+    // W = 0 at the four screen corners means W = 0 on the whole screen (W is linear in the
+    // pixel position): the plane's horizon covers the screen, as for a floor seen by a
+    // 1x1 camera whose one pixel centre lies on it. W > 0 nowhere, so no fragment.
+    if col_max(3) == 0.0 {
+        return Ok(None);
+    }
+    let sw = shift_for(&[3]).ok_or_else(|| DriverError("plane's W form is not finite on the screen".into()))?;
+    let su = shift_for(&[0, 1, 2]).unwrap_or(sw);
+    Ok(Some(Forms { m, su, sw, shifts }))
+}
+
+/// The common exponent's per-plane field, `SU - SW + 2M - 1` (10.2), checked.
+fn uv_shift_of(cfg: &AddrConfig, f: &Forms) -> Result<i32, DriverError> {
+    let uv_shift = f.su - f.sw + 2 * cfg.mant_bits as i32 - 1;
+    if !(-128..=127).contains(&uv_shift) {
+        return Err(DriverError(format!("common exponent {uv_shift} outside the 8-bit uv_shift field")));
+    }
+    Ok(uv_shift)
 }
 
 /// The texture a plane samples and where it lives in texel memory.
@@ -155,52 +233,17 @@ pub fn plane_state(
             cy2: height - 1,
             ..Default::default()
         };
-        Ok(DriverPlane { state, u_shift: 0.0, v_shift: 0.0 })
+        Ok(DriverPlane { state, u_shift: 0.0, v_shift: 0.0, r_shift: 0.0 })
     };
     if setup.edge_on {
         return unseen();
     }
-    let mut m = setup.m;
-    // Re-anchor by whole periods so that (u, v) is near zero where the plane is nearest
-    // the eye (the finest LOD, where absolute precision matters most).
-    let centre = anchor_point(setup, width, height);
-    let mut shifts = [0.0f64; 2];
-    for (axis, (mode, log2)) in [(wrap_u, log2_w), (wrap_v, log2_h)].into_iter().enumerate() {
-        if let (Some(p), Some(c)) = (period(mode, log2), centre) {
-            let k = (c[axis] / p).round();
-            shifts[axis] = k * p;
-            for row in m.iter_mut() {
-                row[axis] -= shifts[axis] * row[2];
-            }
-        }
-    }
-    let corners =
-        [(0.0, 0.0), ((width - 1) as f64, 0.0), (0.0, (height - 1) as f64), ((width - 1) as f64, (height - 1) as f64)];
-    let col_max =
-        |c: usize| corners.iter().map(|&(x, y)| (m[0][c] * x + m[1][c] * y + m[2][c]).abs()).fold(0.0f64, f64::max);
-    let coef_max = |c: usize| m[0][c].abs().max(m[1][c].abs());
-    let shift_for = |cols: &[usize]| -> Option<i32> {
-        let acc = cols.iter().map(|&c| col_max(c)).fold(0.0f64, f64::max);
-        let coef = cols.iter().map(|&c| coef_max(c)).fold(0.0f64, f64::max);
-        let s_acc = fit_shift(acc, cfg.acc_bits - 2)?;
-        Some(match fit_shift(coef, cfg.coef_bits - 1) {
-            Some(s) => s_acc.min(s),
-            None => s_acc,
-        })
-    };
-    // W = 0 at the four screen corners means W = 0 on the whole screen (W is linear in the
-    // pixel position): the plane's horizon covers the screen, as for a floor seen by a
-    // 1x1 camera whose one pixel centre lies on it. W > 0 nowhere, so no fragment.
-    if col_max(2) == 0.0 {
+    let m4 = setup.m.map(|r| [r[0], r[1], 0.0, r[2]]);
+    let Some(forms) = scale_forms(cfg, setup, m4, &[(wrap_u, log2_w), (wrap_v, log2_h)], width, height)? else {
         return unseen();
-    }
-    let sw = shift_for(&[2]).ok_or_else(|| DriverError("plane's W form is not finite on the screen".into()))?;
-    let su = shift_for(&[0, 1]).unwrap_or(sw);
-    let mm = cfg.mant_bits as i32;
-    let uv_shift = su - sw + 2 * mm - 1;
-    if !(-128..=127).contains(&uv_shift) {
-        return Err(DriverError(format!("common exponent {uv_shift} outside the 8-bit uv_shift field")));
-    }
+    };
+    let uv_shift = uv_shift_of(cfg, &forms)?;
+    let (m, su, sw, shifts) = (forms.m, forms.su, forms.sw, forms.shifts);
     let lod_exact = setup.lod_mode == LodMode::Exact;
     let f4 = (4.0 * setup.focal * setup.focal).round();
     if f4 >= 2f64.powi(cfg.s_bits() as i32 - 2) {
@@ -224,9 +267,9 @@ pub fn plane_state(
         av: scaled(m[0][1], su),
         bv: scaled(m[1][1], su),
         cv: scaled(m[2][1], su),
-        aw: scaled(m[0][2], sw),
-        bw: scaled(m[1][2], sw),
-        cw: scaled(m[2][2], sw),
+        aw: scaled(m[0][3], sw),
+        bw: scaled(m[1][3], sw),
+        cw: scaled(m[2][3], sw),
         uv_shift,
         lod_k,
         lod_exact,
@@ -244,7 +287,88 @@ pub fn plane_state(
         level_base,
         ..PlaneState::default()
     };
-    Ok(DriverPlane { state, u_shift: shifts[0], v_shift: shifts[1] })
+    Ok(DriverPlane { state, u_shift: shifts[0], v_shift: shifts[1], r_shift: 0.0 })
+}
+
+/// Programs a plane on a volume of stored size `2^log2[0] x 2^log2[1] x 2^log2[2]` bricked
+/// at texel address `base` (docs/ARCHITECTURE.md 15.6, 15.7): u, v and r share the common
+/// exponent, W its own shift as on a 2-D plane; the LOD fields stay 0 (a volume has no
+/// MIP levels, S3 ignores them); the layout field is Morton, whose bank function the bricked
+/// lines take (15.2).
+pub fn volume_plane_state(
+    cfg: &AddrConfig,
+    setup: &PlaneSetup,
+    width: u32,
+    height: u32,
+    log2: [u32; 3],
+    wrap: [Wrap; 3],
+    base: u64,
+) -> Result<DriverPlane, DriverError> {
+    if let Some(a) = (0..3).find(|&a| log2[a] > tex_volume::brick::MAX_LOG2) {
+        return Err(DriverError(format!(
+            "volume side 2^{} along {} exceeds 2^{}",
+            log2[a],
+            ["x", "y", "z"][a],
+            tex_volume::brick::MAX_LOG2
+        )));
+    }
+    let wraps = wrap.map(wrap_code);
+    let mut level_base = [0u32; LEVELS];
+    level_base[0] = base as u32;
+    let mut state = PlaneState {
+        log2_w: log2[0],
+        log2_h: log2[1],
+        log2_d: log2[2],
+        wrap_u: wraps[0],
+        wrap_v: wraps[1],
+        wrap_r: wraps[2],
+        layout: Layout::Morton,
+        volume: true,
+        level_base,
+        cx2: width - 1,
+        cy2: height - 1,
+        ..PlaneState::default()
+    };
+    let Some(m4) = setup.vol.filter(|_| !setup.edge_on) else {
+        return Ok(DriverPlane { state, u_shift: 0.0, v_shift: 0.0, r_shift: 0.0 });
+    };
+    let axes = [(wraps[0], log2[0]), (wraps[1], log2[1]), (wraps[2], log2[2])];
+    let Some(f) = scale_forms(cfg, setup, m4, &axes, width, height)? else {
+        return Ok(DriverPlane { state, u_shift: 0.0, v_shift: 0.0, r_shift: 0.0 });
+    };
+    state.uv_shift = uv_shift_of(cfg, &f)?;
+    let (m, su, sw) = (f.m, f.su, f.sw);
+    [state.au, state.bu, state.cu] = [0, 1, 2].map(|r| scaled(m[r][0], su));
+    [state.av, state.bv, state.cv] = [0, 1, 2].map(|r| scaled(m[r][1], su));
+    [state.ar, state.br, state.cr] = [0, 1, 2].map(|r| scaled(m[r][2], su));
+    [state.aw, state.bw, state.cw] = [0, 1, 2].map(|r| scaled(m[r][3], sw));
+    Ok(DriverPlane { state, u_shift: f.shifts[0], v_shift: f.shifts[1], r_shift: f.shifts[2] })
+}
+
+/// Writes volume `vol` (RGBT8) bricked at `base` with `T = cfg.tile_bits`; returns the
+/// texels it occupies (whole lines, padding included). The layout is
+/// `tex_volume::brick::BrickLayout`, the one `voxel_address` computes.
+fn store_volume(
+    cfg: &AddrConfig,
+    vol: &tex_volume::Volume,
+    base: u64,
+    memory: &mut Vec<Rgbt>,
+) -> Result<u64, DriverError> {
+    let bl = tex_volume::brick::BrickLayout::new(cfg.tile_bits, vol.log2()).map_err(|e| DriverError(e.to_string()))?;
+    let used = bl.lines() * bl.line_texels() as u64;
+    if base + used > 1u64 << cfg.addr_bits.min(40) {
+        return Err(DriverError("volumes do not fit the texel address space".into()));
+    }
+    memory.resize((base + used) as usize, [0; 4]);
+    let [nx, ny, nz] = vol.dims();
+    for z in 0..nz {
+        for y in 0..ny {
+            for x in 0..nx {
+                memory[bl.address(base, x, y, z, cfg.addr_bits) as usize] = vol.rgbt_at(x, y, z);
+            }
+        }
+    }
+    Ok(used)
 }
 
 /// Texel memory holding every texture of a scene, and each plane's programmed state.
@@ -346,8 +470,24 @@ pub fn program_scene(cfg: &AddrConfig, scene: &LoadedScene, layout: Layout) -> R
         bases.push(base);
         offsets.push(d);
     }
+    // Volumes after the textures, each on a line of its own.
+    let mut volume_bases = Vec::with_capacity(scene.volumes.len());
+    for vol in &scene.volumes {
+        let base = (memory.len() as u64).next_multiple_of(cfg.line_texels());
+        store_volume(cfg, vol, base, &mut memory)?;
+        volume_bases.push(base);
+    }
     let mut planes = Vec::with_capacity(scene.scene.planes.len());
     for (k, spec) in scene.scene.planes.iter().enumerate() {
+        if let Some(vi) = scene.plane_volume[k] {
+            let wrap = [spec.wrap[0], spec.wrap[1], spec.wrap_r.unwrap_or_default()];
+            let log2 = scene.volumes[vi].log2();
+            let dp =
+                volume_plane_state(cfg, &scene.setups[k], scene.width(), scene.height(), log2, wrap, volume_bases[vi])
+                    .map_err(|e| DriverError(format!("planes[{k}]: {e}")))?;
+            planes.push(dp);
+            continue;
+        }
         let ti = scene.plane_texture[k];
         let tex = PlaneTexture {
             pyramid: &scene.pyramids[ti],
@@ -422,6 +562,7 @@ pub(crate) fn spec(
         wrap,
         contour,
         blend: false,
+        wrap_r: None,
     }
 }
 

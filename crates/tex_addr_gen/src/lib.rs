@@ -645,6 +645,8 @@ pub fn s6(cfg: &AddrConfig, p: &PlaneState, e: &S5) -> AddrOut {
 pub struct Probe {
     pub val_u: i128,
     pub val_v: i128,
+    /// A volume plane's r on level 0's shift (0 on a 2-D plane).
+    pub val_r: i128,
     pub lod_raw: i64,
 }
 
@@ -655,7 +657,9 @@ pub fn addr_gen_probe(cfg: &AddrConfig, p: &PlaneState, x: u32, y: u32) -> (Addr
     let c = s3(cfg, p, &b);
     let d = s4(cfg, &c);
     let sh = level_shift(cfg, p, &d, d.fine);
-    let probe = Probe { val_u: level_coord(cfg, d.pu, sh), val_v: level_coord(cfg, d.pv, sh), lod_raw: b.lod_raw };
+    let val_r = if p.volume { level_coord(cfg, d.pr, level_shift(cfg, p, &d, 0)) } else { 0 };
+    let probe =
+        Probe { val_u: level_coord(cfg, d.pu, sh), val_v: level_coord(cfg, d.pv, sh), val_r, lod_raw: b.lod_raw };
     let e = s5(cfg, p, &d);
     (s6(cfg, p, &e), probe)
 }

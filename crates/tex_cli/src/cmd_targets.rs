@@ -7,8 +7,22 @@
 use anyhow::{anyhow, Result};
 use std::path::{Path, PathBuf};
 
-/// Default scene list: the bundled scenes.
+/// Default scene list: the bundled scenes of 2-D textures. The targets are the 2-D cache's
+/// (issue 4: MIP-mapped textures, where a cache saves 15x); scenes with volumes have their
+/// own figures (docs/ARCHITECTURE.md 15.8): a volume has no MIP levels, so a slice at one
+/// voxel a pixel reads every line once and no cache can save 15x there.
 pub fn bundled_scenes(root: &Path) -> Result<Vec<PathBuf>> {
+    Ok(all_bundled_scenes(root)?
+        .into_iter()
+        .filter(|p| {
+            let text = std::fs::read_to_string(p).unwrap_or_default();
+            tex_scene::Scene::parse_json(&text, p).map(|s| s.volumes.is_empty()).unwrap_or(true)
+        })
+        .collect())
+}
+
+/// Every bundled scene (`scenes/*.json`, `scenes/hard/*.json`), sorted per directory.
+pub fn all_bundled_scenes(root: &Path) -> Result<Vec<PathBuf>> {
     let mut v: Vec<PathBuf> = Vec::new();
     for d in ["scenes", "scenes/hard"] {
         let rd = std::fs::read_dir(root.join(d)).map_err(|e| anyhow!("{d}: {e}"))?;

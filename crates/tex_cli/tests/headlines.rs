@@ -298,3 +298,74 @@ fn targets_tables_equal_the_golden_files() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("differs") && err.contains(bad.to_str().unwrap()) && err.contains("0.9885"), "{err}");
 }
+
+/// The volume scenes (docs/ARCHITECTURE.md 15.8): the same bounds as the 2-D scenes' (colour
+/// max by 0.002 LSB, mean by 0.0005, coordinates by 2%, throughput and fill bytes by 0.2%),
+/// and the docs' block `volume-scenes` equal to a fresh run. `volume_slices` renders the
+/// real MRI, fetched if missing.
+#[test]
+fn volume_scenes_hold_their_figures() {
+    tex_volume::data::fetched(&repo(), "example4d.nii.gz").unwrap_or_else(|e| panic!("{e}"));
+    const VOLUME_SCENES: &[SceneBounds] = &[
+        SceneBounds {
+            scene: "scenes/volume_mpr.json",
+            lower_is_better: &[
+                b("RGB max (LSB)", "/pipeline/rgb_max_lsb", 1.289905, 0.002),
+                b("RGB mean (LSB)", "/pipeline/rgb_mean_lsb", 0.018562, 0.0005),
+                b("coordinate max (voxel)", "/coordinates/coord_max_texels", 0.001963, 0.00004),
+                b("coordinate mean (voxel)", "/coordinates/coord_mean_texels", 0.001351, 0.00003),
+                b("bytes filled per fragment", "/cycle_model/bytes_per_fragment", 76.499441, 0.15),
+            ],
+            higher_is_better: &[b("fragments per clock", "/cycle_model/fragments_per_clock", 0.204515, 0.0004)],
+        },
+        SceneBounds {
+            scene: "scenes/volume_slices.json",
+            lower_is_better: &[
+                b("RGB max (LSB)", "/pipeline/rgb_max_lsb", 1.049708, 0.002),
+                b("RGB mean (LSB)", "/pipeline/rgb_mean_lsb", 0.117531, 0.0005),
+                b("coordinate max (voxel)", "/coordinates/coord_max_texels", 0.001964, 0.00004),
+                b("coordinate mean (voxel)", "/coordinates/coord_mean_texels", 0.001465, 0.00003),
+                b("bytes filled per fragment", "/cycle_model/bytes_per_fragment", 17.778854, 0.035),
+            ],
+            higher_is_better: &[b("fragments per clock", "/cycle_model/fragments_per_clock", 0.621105, 0.0012)],
+        },
+    ];
+    let mut table = String::from(
+        "| scene | fragments | coord max / mean (voxel) | LOD | RGB max / mean (LSB) | R, G, B max | T max / mean | PSNR dB | fragments/clock | B/fragment |\n|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    let mut failures = Vec::new();
+    let mut units = String::new();
+    for s in VOLUME_SCENES {
+        let r = run_report(s.scene);
+        for bd in s.lower_is_better {
+            let v = num(&r, bd.at, s.scene);
+            if v > bd.measured + bd.margin {
+                failures.push(format!(
+                    "{}: {} = {v:.6} over its bound {:.6}",
+                    s.scene,
+                    bd.what,
+                    bd.measured + bd.margin
+                ));
+            }
+        }
+        for bd in s.higher_is_better {
+            let v = num(&r, bd.at, s.scene);
+            if v < bd.measured - bd.margin {
+                failures.push(format!(
+                    "{}: {} = {v:.6} under its bound {:.6}",
+                    s.scene,
+                    bd.what,
+                    bd.measured - bd.margin
+                ));
+            }
+        }
+        // A volume has no LOD: the LOD columns of the 2-D table read "-" here.
+        let pipe = row(s.scene, &r, "pipeline");
+        let pipe = pipe.replacen(" | 0.00000 / 0.00000 |", " | - |", 1);
+        table.push_str(&pipe);
+        units.push_str(&row(s.scene, &r, "units_only"));
+    }
+    table.push_str(&units);
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    tex_tests::docs::check_block("docs/ARCHITECTURE.md", "volume-scenes", &table);
+}

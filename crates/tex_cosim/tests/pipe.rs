@@ -161,16 +161,26 @@ fn pipe_matches_its_rtl_on_every_bundled_scene() {
     // offset_tc1 (TC1 with grid offsets) must get a Morton (rough) run: even position.
     assert_eq!(scenes.iter().position(|p| p == "scenes/offset_tc1.json").map(|k| k % 2), Some(0));
     assert!(scenes.len() > 10);
+    assert!(
+        scenes.iter().any(|p| p == "scenes/volume_slices.json") && scenes.iter().any(|p| p == "scenes/volume_mpr.json")
+    );
+    tex_volume::data::fetched(&root, "example4d.nii.gz").unwrap_or_else(|e| panic!("{e}"));
     let mut cases = Vec::new();
     let mut failures = Vec::new();
     for (k, path) in scenes.iter().enumerate() {
         // The default configuration, fixed latency, output always ready (the run of
-        // `tmu run`); every other scene also with jitter and 70% output readiness.
+        // `tmu run`); every other scene also with jitter and 70% output readiness. Raster
+        // order, but scenes with volumes in 16x16 tiles (as `tmu run`): in raster order a
+        // volume slice refetches its bricks row after row, at a twentieth of a fragment a
+        // clock.
+        let loaded = tex_scene::Scene::load(root.join(path)).unwrap();
+        let volume = !loaded.volumes.is_empty();
+        let tile = if volume { 16 } else { 0 };
         let plain = PipeSession {
             pipe: tex_pipe::PipeConfig::default(),
             scene: Some(path.clone()),
             window: None,
-            tile: 0,
+            tile,
             ready_percent: 100,
             layout: tex_addr_gen::Layout::Tiled,
         };
@@ -180,13 +190,15 @@ fn pipe_matches_its_rtl_on_every_bundled_scene() {
         let mut rough = plain.clone();
         rough.pipe.mem.jitter = 150;
         rough.ready_percent = 70;
-        let tc1 = !tex_scene::Scene::load(root.join(path)).unwrap().scene.compressed.is_empty();
+        let tc1 = !loaded.scene.compressed.is_empty();
         rough.layout =
             if tc1 || (k / 2) % 2 == 1 { tex_addr_gen::Layout::Morton } else { tex_addr_gen::Layout::Linear };
         let stem = path.trim_start_matches("scenes/").replace(['/', '.'], "_");
-        // Enough cycles for the whole stream (the stimulus stops offering at its end).
-        let n = scene_fragments(path);
-        let cycles = n * 5 / 4 + 20_000;
+        // Enough cycles for the whole stream (the stimulus stops offering at its end): a
+        // quarter over the model's own run of it, at least one fragment a clock (volume
+        // scenes run at a fifth of that).
+        let (n, model_cycles) = scene_fragments_and_cycles(path, tile);
+        let cycles = (n.max(model_cycles)) * 5 / 4 + 20_000;
         failures.extend(run_case(&format!("{stem}_plain"), &plain, 1, cycles, Some(n), &mut cases));
         if k % 2 == 0 {
             let name = format!("{stem}_rough_{}", format!("{:?}", rough.layout).to_lowercase());
@@ -225,4 +237,15 @@ fn pipe_matches_its_rtl_on_every_bundled_scene() {
 fn scene_fragments(path: &str) -> u64 {
     let scene = tex_scene::Scene::load(tex_cosim::repo_root().join(path)).unwrap();
     tex_func::pipeline::render(&scene, &Default::default()).unwrap().fragments.len() as u64
+}
+
+/// The scene's fragments and the cycles the model takes for them in `tile` x `tile` screen
+/// tiles (0: raster order) at the default configuration.
+fn scene_fragments_and_cycles(path: &str, tile: u32) -> (u64, u64) {
+    let scene = tex_scene::Scene::load(tex_cosim::repo_root().join(path)).unwrap();
+    let f = tex_func::pipeline::render(&scene, &Default::default()).unwrap();
+    let frags =
+        tex_func::pipeline::addr_gen_fragments(&f.fragments, &tex_func::pipeline::tile_order(&f.fragments, tile));
+    let (_, st) = tex_pipe::run(tex_pipe::PipeConfig::default(), &f.programmed, &frags, |_| {}).unwrap();
+    (f.fragments.len() as u64, st.cycles)
 }

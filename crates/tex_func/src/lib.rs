@@ -194,6 +194,9 @@ mod tests {
             filtered: rgbt,
             contour_active: false,
             rgbt,
+            volume: false,
+            r: 0.0,
+            slices: [0, 0],
         }
     }
 

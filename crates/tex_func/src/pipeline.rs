@@ -92,7 +92,8 @@ pub fn render(scene: &LoadedScene, cfg: &PipeConfig) -> Result<PipeImage, String
 /// Texture-coordinate and LOD error of the pipeline against the reference.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct CoordReport {
-    /// |u_l - u_l_ref| in texels of the selected (fine) level, max over u and v.
+    /// |u_l - u_l_ref| in texels of the selected (fine) level, max over u and v (and r,
+    /// in voxels, on a volume plane; the LOD figures are over 2-D fragments only).
     pub coord_max_texels: f64,
     pub coord_mean_texels: f64,
     /// Fragments whose coordinate error exceeds 2^-8 texel.
@@ -107,17 +108,19 @@ pub fn coord_report(cfg: &PipeConfig, reference: &RefImage, pipe: &PipeImage) ->
     let wscale = (1u64 << cfg.addr.weight_bits) as f64;
     let lscale = (1u64 << cfg.addr.lod_frac_bits) as f64;
     let mut r = CoordReport::default();
-    let (mut csum, mut lsum, mut n) = (0.0, 0.0, 0usize);
+    let (mut csum, mut lsum, mut n, mut nl) = (0.0, 0.0, 0usize, 0usize);
     for ((f, s), (a, pr)) in reference.fragments.iter().zip(&reference.samples).zip(pipe.addr.iter().zip(&pipe.probes))
     {
         let dp = &pipe.programmed.planes[f.plane as usize];
-        let l = 2f64.powi(a.fine as i32);
+        // A volume has one level: u, v, r in stored voxels, no LOD to compare.
+        let l = if s.volume { 1.0 } else { 2f64.powi(a.fine as i32) };
         let ur = (s.u - dp.u_shift) / l - 0.5;
         let vr = (s.v - dp.v_shift) / l - 0.5;
         let eu = (pr.val_u as f64 / wscale - ur).abs();
         let ev = (pr.val_v as f64 / wscale - vr).abs();
-        let e = eu.max(ev);
-        let el = (pr.lod_raw as f64 / lscale - s.lod).abs();
+        let er = if s.volume { (pr.val_r as f64 / wscale - (s.r - dp.r_shift - 0.5)).abs() } else { 0.0 };
+        let e = eu.max(ev).max(er);
+        let el = if s.volume { 0.0 } else { (pr.lod_raw as f64 / lscale - s.lod).abs() };
         r.coord_max_texels = r.coord_max_texels.max(e);
         r.lod_max_levels = r.lod_max_levels.max(el);
         r.coord_over_target += (e > 1.0 / 256.0) as usize;
@@ -125,10 +128,10 @@ pub fn coord_report(cfg: &PipeConfig, reference: &RefImage, pipe: &PipeImage) ->
         csum += e;
         lsum += el;
         n += 1;
+        nl += !s.volume as usize;
     }
-    let n = n.max(1) as f64;
-    r.coord_mean_texels = csum / n;
-    r.lod_mean_levels = lsum / n;
+    r.coord_mean_texels = csum / n.max(1) as f64;
+    r.lod_mean_levels = lsum / nl.max(1) as f64;
     r
 }
 

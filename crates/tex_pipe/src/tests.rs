@@ -54,6 +54,7 @@ fn every_bundled_scene_gives_the_functional_pipeline_colours() {
     scenes.sort();
     assert!(scenes.iter().any(|p| p.ends_with("default_tc1.json")));
     assert!(scenes.len() > 10);
+    tex_volume::data::fetched(&root, "example4d.nii.gz").unwrap_or_else(|e| panic!("{e}"));
     for path in scenes {
         let scene = tex_scene::Scene::load(&path).unwrap();
         let f = tex_func::pipeline::render(&scene, &Default::default()).unwrap();

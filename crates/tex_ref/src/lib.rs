@@ -86,6 +86,12 @@ pub struct RefSample {
     pub contour_active: bool,
     /// Final RGBT codes (T after the contour unit).
     pub rgbt: [f64; 4],
+    /// A plane on a volume ([`sample_volume`]): `r` in stored voxels, the two slices (z of
+    /// the fine and the coarse quad). `u`, `v` are then stored voxels too, `fine = coarse
+    /// = 0`, `lod = 0`, `gamma` the fraction along r.
+    pub volume: bool,
+    pub r: f64,
+    pub slices: [u32; 2],
 }
 
 /// Eq. 2 through the plane's matrix: `(u, v, W)` at pixel `(i, j)`.
@@ -278,6 +284,69 @@ pub fn sample(
         filtered,
         contour_active,
         rgbt,
+        volume: false,
+        r: 0.0,
+        slices: [0, 0],
+    }
+}
+
+fn volume_wrap(w: Wrap) -> tex_volume::brick::Wrap {
+    match w {
+        Wrap::Repeat => tex_volume::brick::Wrap::Repeat,
+        Wrap::Mirror => tex_volume::brick::Wrap::Mirror,
+        Wrap::Clamp => tex_volume::brick::Wrap::Clamp,
+    }
+}
+
+/// The reference for one fragment of a plane on a volume (docs/ARCHITECTURE.md 15.3,
+/// 15.7): `(u, v, r) = (UW, VW, RW) / W` through the plane's 3x4 matrix, then the f64
+/// trilinear sampler `tex_volume::reference::sample` of the volume with the plane's wrap
+/// modes. No LOD (a volume has one level).
+pub fn sample_volume(setup: &PlaneSetup, vol: &tex_volume::Volume, plane: &PlaneSpec, frag: &Fragment) -> RefSample {
+    let [uw, vw, rw, w] = setup.uvrw(frag.x as f64, frag.y as f64);
+    let (u, v, r) = (uw / w, vw / w, rw / w);
+    let wrap = [plane.wrap[0], plane.wrap[1], plane.wrap_r.unwrap_or_default()].map(volume_wrap);
+    // A fragment has W > 0 and a validated scene a finite matrix, so (u, v, r) is finite
+    // and neither call can fail; a zero sample would still be a visible, not a silent, error.
+    let (vox, f) = tex_volume::reference::footprint(vol, [u, v, r], wrap).unwrap_or(([[0; 3]; 8], [0.0; 3]));
+    let filtered = tex_volume::reference::sample(vol, [u, v, r], wrap).map(|s| s.rgbt).unwrap_or([0.0; 4]);
+    let quad = |q: usize| std::array::from_fn(|k| [vox[4 * q + k][0], vox[4 * q + k][1]]);
+    let texels =
+        [0, 1].map(|q| std::array::from_fn(|k| vol.rgbt_at(vox[4 * q + k][0], vox[4 * q + k][1], vox[4 * q + k][2])));
+    let lod_z2 = setup.lod_z2(w);
+    RefSample {
+        u,
+        v,
+        w,
+        lod_z2,
+        lod_exact: lod_z2 + setup.lod_correction(frag.x as f64, frag.y as f64),
+        lod: 0.0,
+        fine: 0,
+        coarse: 0,
+        gamma: f[2],
+        alpha_f: f[0],
+        beta_f: f[1],
+        alpha_c: f[0],
+        beta_c: f[1],
+        quad_f: quad(0),
+        quad_c: quad(1),
+        texels,
+        filtered,
+        contour_active: false,
+        rgbt: filtered,
+        volume: true,
+        r,
+        slices: [vox[0][2], vox[4][2]],
+    }
+}
+
+/// The reference for fragment `frag` of `scene`: [`sample`] or, on a volume plane,
+/// [`sample_volume`].
+pub fn sample_fragment(scene: &LoadedScene, frag: &Fragment, opts: &RefOptions) -> RefSample {
+    let k = frag.plane as usize;
+    match scene.volume_of(k) {
+        Some(vol) => sample_volume(&scene.setups[k], vol, scene.plane(k), frag),
+        None => sample(&scene.setups[k], scene.pyramid_of(k), scene.plane(k), frag, opts),
     }
 }
 
@@ -309,13 +378,7 @@ impl RefImage {
 /// Samples every fragment of `scene` and composes the image.
 pub fn render(scene: &LoadedScene, opts: &RefOptions) -> RefImage {
     let fragments = tex_scene::fragments(scene);
-    let samples: Vec<RefSample> = fragments
-        .iter()
-        .map(|f| {
-            let k = f.plane as usize;
-            sample(&scene.setups[k], scene.pyramid_of(k), scene.plane(k), f, opts)
-        })
-        .collect();
+    let samples: Vec<RefSample> = fragments.iter().map(|f| sample_fragment(scene, f, opts)).collect();
     let rgbt: Vec<[f64; 4]> = samples.iter().map(|s| s.rgbt).collect();
     let pixels = scene.compose(&fragments, &rgbt);
     RefImage { width: scene.width(), height: scene.height(), pixels, fragments, samples }
@@ -341,9 +404,8 @@ pub fn contour_form_error(scene: &LoadedScene, lod_mode: Option<LodMode>) -> Con
     let mut e = ContourFormError::default();
     let mut sum = 0.0;
     for f in &fragments {
-        let k = f.plane as usize;
         let opts = RefOptions { contour: ContourForm::Eq5, lod_mode };
-        let s = sample(&scene.setups[k], scene.pyramid_of(k), scene.plane(k), f, &opts);
+        let s = sample_fragment(scene, f, &opts);
         if !s.contour_active {
             continue;
         }

@@ -22,6 +22,7 @@ fn plane(u: [f64; 3], v: [f64; 3], a: [f64; 3], s: f64) -> PlaneSpec {
         wrap: [Wrap::Repeat; 2],
         contour: false,
         blend: false,
+        wrap_r: None,
     }
 }
 
@@ -452,4 +453,40 @@ fn extra_pyramids_render() {
     let ls = LoadedScene::from_scene(s, Path::new("test_lod0.json"), extra).unwrap();
     let img = render(&ls, &RefOptions::default());
     assert!(img.pixels.iter().all(|p| *p == [1.0, 2.0, 3.0, 255.0]));
+}
+
+/// A fronto-parallel plane at z = 10 through a 16^3 phantom one unit a side, axis-aligned
+/// with x right, y down: pixel (i, j) hits a known voxel position.
+fn volume_scene() -> tex_scene::LoadedScene {
+    let text = r#"{"version": 0, "camera": {"width": 64, "height": 48, "fov_y_deg": 90}, "textures": {},
+      "volumes": {"p": {"source": {"shepp_logan": {"dims": [16, 16, 16]}}, "origin": [-8, 8, 2],
+                  "axes": [[1, 0, 0], [0, -1, 0], [0, 0, 1]], "voxels_per_unit": [1, 1, 1]}},
+      "planes": [{"polygon": [], "u_axis": [1, 0, 0], "v_axis": [0, -1, 0], "anchor": [0, 0, 10.5],
+                  "texels_per_unit": 1, "texture": "p", "wrap": ["clamp", "clamp"], "wrap_r": "mirror"}]}"#;
+    let s = Scene::from_json_str(text, std::path::Path::new("t.json")).unwrap();
+    tex_scene::LoadedScene::from_scene(s, std::path::Path::new("t.json"), BTreeMap::new()).unwrap()
+}
+
+#[test]
+fn volume_fragments_are_the_f64_sampler_at_the_hit_point() {
+    let scene = volume_scene();
+    let img = render(&scene, &RefOptions::default());
+    let vol = &scene.volumes[0];
+    assert!(img.fragments.len() > 100);
+    for (f, s) in img.fragments.iter().zip(&img.samples) {
+        assert!(s.volume && s.lod == 0.0 && s.fine == 0 && s.coarse == 0);
+        // The hit point of the ray: z = 10.5, so r = 10.5 - 2 = 8.5 (a voxel centre).
+        let d = [f.x as f64 + 0.5 - 32.0, 24.0 - (f.y as f64 + 0.5), 24.0];
+        let t = 10.5 / d[2];
+        let want = [t * d[0] + 8.0, 8.0 - t * d[1], 8.5];
+        for (got, w) in [s.u, s.v, s.r].into_iter().zip(want) {
+            assert!((got - w).abs() < 1e-9, "({}, {}): {got} vs {w}", f.x, f.y);
+        }
+        let wrap = [tex_volume::brick::Wrap::Clamp, tex_volume::brick::Wrap::Clamp, tex_volume::brick::Wrap::Mirror];
+        let r = tex_volume::reference::sample(vol, [s.u, s.v, s.r], wrap).unwrap();
+        assert_eq!(s.rgbt, r.rgbt);
+        // r on a voxel centre: both quads are slice 8 and 9 with gamma 0.
+        assert_eq!(s.slices, [8, 9]);
+        assert_eq!(s.gamma, 0.0);
+    }
 }

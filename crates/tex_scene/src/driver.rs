@@ -54,8 +54,20 @@
 //! The scene's `lod_bias` is added to either form. Check: a fronto-parallel plane at depth
 //! `Z` seen at the screen centre has `W = f/Z` and `lod = log2(s*Z/f)`: one pixel spans
 //! `Z/f` units there, i.e. `s*Z/f` texels.
+//!
+//! # Planes through a volume: eq. 1 with a fourth column
+//!
+//! A volume (`VolumeSpec`) places stored voxel coordinates in viewer space: axis `a` has
+//! the unit direction `E_a`, `s_a` voxels per unit length and the origin `O` (the corner
+//! of voxel (0, 0, 0)), so the coordinate of a point `P` is `c_a = s_a * E_a.(P - O)`.
+//! On a plane (normal `N`, through its anchor `A`) the hit point is `P = d/W`, and exactly
+//! as for `u` above, `c_a*W = s_a * (E_a - (E_a.O)/(N.A) * N) . d`: linear in `(i, j)`.
+//! The 3x4 matrix [`PlaneSetup::vol`] has these three columns (u, v, r = x, y, z) and the
+//! plane's `W` column as its fourth. The plane's own `U`, `V`, `s` still give the polygon's
+//! coordinates for the coverage test (and the LOD, which a volume does not use: section
+//! 15.1 of docs/ARCHITECTURE.md).
 
-use crate::format::{Camera, LodMode, PlaneSpec};
+use crate::format::{Camera, LodMode, PlaneSpec, VolumeSpec};
 
 /// 3-vector helpers (f64).
 pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
@@ -99,6 +111,9 @@ pub struct PlaneSetup {
     pub polygon_uv: Vec<[f64; 2]>,
     /// +1 if `polygon_uv` winds counter-clockwise in (u, v), -1 otherwise.
     pub winding: f64,
+    /// A plane on a volume: `[UW, VW, RW, W] = [i, j, 1] * vol` with u, v, r in stored
+    /// voxels (see the module docs); all zeros when edge-on. `None` on a 2-D plane.
+    pub vol: Option<[[f64; 4]; 3]>,
 }
 
 impl PlaneSetup {
@@ -142,7 +157,36 @@ impl PlaneSetup {
             let m = [[gu[0], gv[0], gw[0]], [-gu[1], -gv[1], -gw[1]], [dot(gu, c), dot(gv, c), dot(gw, c)]];
             (m, (s * focal / d_plane).log2())
         };
-        PlaneSetup { m, d_plane, l0, focal, cx, cy, lod_mode, lod_bias, edge_on, polygon_uv, winding }
+        PlaneSetup { m, d_plane, l0, focal, cx, cy, lod_mode, lod_bias, edge_on, polygon_uv, winding, vol: None }
+    }
+
+    /// Makes this the setup of `plane` sampling volume `v`: computes [`Self::vol`].
+    pub fn set_volume(&mut self, plane: &PlaneSpec, v: &VolumeSpec) {
+        let mut m = [[0.0; 4]; 3];
+        if !self.edge_on {
+            let n = cross(plane.u_axis, plane.v_axis);
+            let na = dot(n, plane.anchor);
+            let c = [self.cx, self.cy, self.focal];
+            for (a, (&e, &s)) in v.axes.iter().zip(&v.voxels_per_unit).enumerate() {
+                let eo = dot(e, v.origin) / na;
+                let g = [s * (e[0] - eo * n[0]), s * (e[1] - eo * n[1]), s * (e[2] - eo * n[2])];
+                m[0][a] = g[0];
+                m[1][a] = -g[1];
+                m[2][a] = dot(g, c);
+            }
+            for (row, src) in m.iter_mut().zip(&self.m) {
+                row[3] = src[2];
+            }
+        }
+        self.vol = Some(m);
+    }
+
+    /// `[UW, VW, RW, W]` at pixel `(i, j)` of a volume plane (zeros on a 2-D plane).
+    #[inline]
+    pub fn uvrw(&self, i: f64, j: f64) -> [f64; 4] {
+        let m = self.vol.unwrap_or_default();
+        let col = |c: usize| i * m[0][c] + j * m[1][c] + m[2][c];
+        [col(0), col(1), col(2), col(3)]
     }
 
     /// Eq. 1: `[UW, VW, W]` at pixel `(i, j)` (pixel indices; fractional values address

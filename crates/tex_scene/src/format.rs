@@ -41,6 +41,11 @@ pub struct Scene {
     /// only, so not contour textures. Default: none.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub compressed: Vec<String>,
+    /// Named 3-D textures placed in viewer space (docs/ARCHITECTURE.md section 15.7); a
+    /// plane whose `texture` names one samples it in (u, v, r). Names are shared with
+    /// `textures` (one name cannot be both). Default: none.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub volumes: BTreeMap<String, VolumeSpec>,
     /// Textured convex planar polygons, in viewer coordinates.
     pub planes: Vec<PlaneSpec>,
 }
@@ -126,6 +131,9 @@ pub struct PlaneSpec {
     /// Blend plane: its T is coverage over what lies behind it. Default false (opaque).
     #[serde(default)]
     pub blend: bool,
+    /// Wrap mode along r, for a plane on a volume only. Default `"repeat"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wrap_r: Option<Wrap>,
 }
 
 /// Where a texture's texels come from. Exactly one key.
@@ -208,4 +216,51 @@ pub struct ContourPngSpec {
     pub downsample: u32,
     pub spread: f64,
     pub fill: [u8; 3],
+}
+
+/// A 3-D texture and where it sits: voxel `(x, y, z)` of the stored volume occupies the
+/// box `origin + sum_a (c_a / voxels_per_unit[a]) * axes[a]` for `c_a` in `[x, x+1)` etc.,
+/// so stored voxel coordinates `(u, v, r)` of a point `P` are
+/// `voxels_per_unit[a] * axes[a] . (P - origin)`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VolumeSpec {
+    pub source: VolumeSource,
+    /// How scalars become RGBT (docs 15.7). Default: the grey table `[s, s, s, s]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub classify: Option<ClassifySpec>,
+    /// Viewer-space corner of voxel (0, 0, 0).
+    pub origin: [f64; 3],
+    /// Unit, pairwise orthogonal directions of increasing x, y, z (either handedness).
+    pub axes: [[f64; 3]; 3],
+    /// Voxels per unit length along x, y, z, each in (0, 1e6].
+    pub voxels_per_unit: [f64; 3],
+}
+
+/// Where the voxels come from. Exactly one key.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum VolumeSource {
+    /// The 3-D Shepp-Logan head phantom sampled on a `dims` grid (`tex_volume::phantom`).
+    SheppLogan { dims: [u32; 3] },
+    /// The first 3-D volume of a NIfTI-1 file (`.nii` or `.nii.gz`), path relative to the
+    /// scene file's directory, windowed to 8 bits (`tex_volume::nifti`).
+    Nifti(String),
+    /// A VTK XML ImageData file (`.vti`), path relative to the scene file's directory
+    /// (`tex_volume::vti`).
+    Vti(String),
+}
+
+/// A ramp classification table: entry `s` is transparent black for `s <= low`; above, with
+/// `t = min(1, (s - low) / (high - low))`, RGB `= round(color * t)` and
+/// `T = round(255 * opacity * t)`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClassifySpec {
+    pub low: u8,
+    /// `> low`.
+    pub high: u8,
+    pub color: [u8; 3],
+    /// In [0, 1].
+    pub opacity: f64,
 }

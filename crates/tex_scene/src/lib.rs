@@ -82,6 +82,14 @@
 //!   - `contour` (optional, default false): the T channel is a contour (eq. 5-7);
 //!   - `blend` (optional, default false): T is coverage over what lies behind; otherwise
 //!     the plane is opaque.
+//!   - `wrap_r` (optional, default `"repeat"`, planes on a volume only): wrap along r.
+//! - `volumes` (optional): name -> a 3-D texture placed in viewer space,
+//!   `{source, classify?, origin, axes, voxels_per_unit}` (docs/ARCHITECTURE.md 15.7):
+//!   `source` one of `{"shepp_logan": {"dims": [x, y, z]}}`, `{"nifti": path}`,
+//!   `{"vti": path}`; `classify` a ramp table `{low, high, color, opacity}`; `origin` the
+//!   corner of voxel (0, 0, 0), `axes` three unit orthogonal directions, `voxels_per_unit`
+//!   three scales. A plane whose `texture` names a volume samples it in (u, v, r), and an
+//!   empty `polygon` on it means the plane's section of the volume's data box.
 //!
 //! Every number is checked to be finite after parsing (a literal such as `1e999` is
 //! rejected, never turned into infinity). Every error names the scene file and the JSON
@@ -107,8 +115,8 @@ pub mod raster;
 pub use driver::PlaneSetup;
 pub use error::{ErrorKind, SceneError};
 pub use format::{
-    Camera, CheckerboardSpec, ContourPngSpec, ContourTextSpec, LabelledGridSpec, LodMode, PlaneSpec, Scene, SolidSpec,
-    TextureSpec, Wrap, FORMAT_VERSION, MAX_RESOLUTION,
+    Camera, CheckerboardSpec, ClassifySpec, ContourPngSpec, ContourTextSpec, LabelledGridSpec, LodMode, PlaneSpec,
+    Scene, SolidSpec, TextureSpec, VolumeSource, VolumeSpec, Wrap, FORMAT_VERSION, MAX_RESOLUTION,
 };
 pub use load::{texture_from_spec, LoadedScene};
 pub use raster::{compose, encode_png, fragments, quantize, quantize_code, write_png, Fragment};

@@ -40,8 +40,16 @@ pub struct LoadedScene {
     pub texture_names: Vec<String>,
     /// One pyramid per texture, same index as `texture_names`.
     pub pyramids: Vec<MipPyramid>,
-    /// Texture index of each plane.
+    /// Texture index of each plane (`usize::MAX` for a plane on a volume: see
+    /// `plane_volume`).
     pub plane_texture: Vec<usize>,
+    /// Volume names, index = volume index.
+    pub volume_names: Vec<String>,
+    /// One volume per name, as the texel memory holds it: RGBT8, pre-classified (a scalar
+    /// source went through its classification table, docs/ARCHITECTURE.md 15.7).
+    pub volumes: Vec<tex_volume::Volume>,
+    /// Volume index of each plane on a volume, `None` for a 2-D plane.
+    pub plane_volume: Vec<Option<usize>>,
     /// Driver setup of each plane.
     pub setups: Vec<PlaneSetup>,
 }
@@ -60,7 +68,12 @@ impl LoadedScene {
         &self.scene.planes[k]
     }
 
-    /// The MIP pyramid plane `k` samples.
+    /// The volume plane `k` samples, if it samples one.
+    pub fn volume_of(&self, k: usize) -> Option<&tex_volume::Volume> {
+        self.plane_volume[k].map(|v| &self.volumes[v])
+    }
+
+    /// The MIP pyramid plane `k` samples (a 2-D plane: panics on a volume plane).
     pub fn pyramid_of(&self, k: usize) -> &MipPyramid {
         &self.pyramids[self.plane_texture[k]]
     }
@@ -100,14 +113,67 @@ impl LoadedScene {
             texture_names.push(name);
             pyramids.push(pyr);
         }
+        let mut scene = scene;
+        let mut volume_names = Vec::new();
+        let mut volumes = Vec::new();
+        for (name, spec) in &scene.volumes {
+            let path = format!("volumes.{name}");
+            let vol = build_volume(spec, &base_dir)
+                .map_err(|(sub, msg)| SceneError::new(file, path.clone() + sub, ErrorKind::Texture, msg))?;
+            volume_names.push(name.clone());
+            volumes.push(vol);
+        }
+        let plane_volume: Vec<Option<usize>> =
+            scene.planes.iter().map(|p| volume_names.iter().position(|n| *n == p.texture)).collect();
+        // A volume plane given no polygon gets the plane's section of the volume's data box.
+        let c = Checker { file };
+        for (k, vi) in plane_volume.iter().enumerate() {
+            let Some(vi) = *vi else { continue };
+            if scene.planes[k].polygon.is_empty() {
+                let spec = &scene.volumes[&volume_names[vi]];
+                let poly = clip_to_box(&scene.planes[k], spec, volumes[vi].dims());
+                if poly.len() < 3 {
+                    return Err(c.err(
+                        format!("planes[{k}].polygon"),
+                        format!("empty, and the plane does not cut volume {:?}'s data box", volume_names[vi]),
+                    ));
+                }
+                scene.planes[k].polygon = poly;
+                validate_plane(&c, &format!("planes[{k}]"), &scene.planes[k], &scene, &extra)?;
+            }
+        }
         let plane_texture = scene
             .planes
             .iter()
-            .map(|p| texture_names.iter().position(|n| *n == p.texture).expect("validated texture name"))
+            .zip(&plane_volume)
+            .map(|(p, v)| match v {
+                Some(_) => usize::MAX,
+                None => texture_names.iter().position(|n| *n == p.texture).expect("validated texture name"),
+            })
             .collect();
-        let setups =
-            scene.planes.iter().map(|p| PlaneSetup::new(&scene.camera, scene.lod_mode, scene.lod_bias, p)).collect();
-        Ok(LoadedScene { file: file.to_path_buf(), scene, texture_names, pyramids, plane_texture, setups })
+        let setups = scene
+            .planes
+            .iter()
+            .zip(&plane_volume)
+            .map(|(p, v)| {
+                let mut st = PlaneSetup::new(&scene.camera, scene.lod_mode, scene.lod_bias, p);
+                if let Some(v) = v {
+                    st.set_volume(p, &scene.volumes[&volume_names[*v]]);
+                }
+                st
+            })
+            .collect();
+        Ok(LoadedScene {
+            file: file.to_path_buf(),
+            scene,
+            texture_names,
+            pyramids,
+            plane_texture,
+            volume_names,
+            volumes,
+            plane_volume,
+            setups,
+        })
     }
 }
 
@@ -320,6 +386,9 @@ fn validate(scene: &Scene, file: &Path, extra: &BTreeMap<String, MipPyramid>) ->
 
     for (k, name) in scene.compressed.iter().enumerate() {
         let p = format!("compressed[{k}]");
+        if scene.volumes.contains_key(name) {
+            continue;
+        }
         match scene.textures.get(name) {
             None => return Err(c.err(p, format!("unknown texture {name:?}"))),
             Some(TextureSpec::ContourText(_) | TextureSpec::ContourPng(_)) => {
@@ -327,6 +396,17 @@ fn validate(scene: &Scene, file: &Path, extra: &BTreeMap<String, MipPyramid>) ->
             }
             Some(_) if scene.compressed[..k].contains(name) => return Err(c.err(p, format!("{name:?} listed twice"))),
             Some(_) => {}
+        }
+    }
+    for (name, v) in &scene.volumes {
+        validate_volume(&c, &format!("volumes.{name}"), v)?;
+        if scene.textures.contains_key(name) || extra.contains_key(name) {
+            return Err(c.err(format!("volumes.{name}"), format!("{name:?} names both a texture and a volume")));
+        }
+    }
+    for (k, name) in scene.compressed.iter().enumerate() {
+        if scene.volumes.contains_key(name) {
+            return Err(c.err(format!("compressed[{k}]"), format!("{name:?} is a volume: TC1 is a 2-D format")));
         }
     }
     if scene.planes.len() > MAX_PLANES {
@@ -368,13 +448,25 @@ fn validate_plane(
     if !(s > 0.0 && s <= MAX_COORD) {
         return Err(c.err(format!("{p}.texels_per_unit"), format!("{s} must be > 0 and <= {MAX_COORD:e}")));
     }
-    if !scene.textures.contains_key(&pl.texture) && !extra.contains_key(&pl.texture) {
-        let known: Vec<&str> = scene.textures.keys().chain(extra.keys()).map(String::as_str).collect();
+    let on_volume = scene.volumes.contains_key(&pl.texture);
+    if !on_volume && !scene.textures.contains_key(&pl.texture) && !extra.contains_key(&pl.texture) {
+        let known: Vec<&str> =
+            scene.textures.keys().chain(extra.keys()).chain(scene.volumes.keys()).map(String::as_str).collect();
         return Err(
             c.err(format!("{p}.texture"), format!("unknown texture {:?} (defined: {})", pl.texture, known.join(", ")))
         );
     }
+    if on_volume && pl.contour {
+        return Err(c.err(format!("{p}.contour"), "a plane on a volume cannot be a contour plane"));
+    }
+    if !on_volume && pl.wrap_r.is_some() {
+        return Err(c.err(format!("{p}.wrap_r"), format!("set, but {:?} is a 2-D texture, not a volume", pl.texture)));
+    }
     let poly = &pl.polygon;
+    if on_volume && poly.is_empty() {
+        // Filled in with the plane's section of the volume's box when the volume is built.
+        return Ok(());
+    }
     if poly.len() < 3 {
         return Err(c.err(format!("{p}.polygon"), format!("{} vertices, a polygon needs at least 3", poly.len())));
     }
@@ -433,6 +525,146 @@ fn validate_plane(
         return Err(c.err(format!("{p}.polygon"), "not convex (self-intersecting: winds more than once)"));
     }
     Ok(())
+}
+
+fn validate_volume(c: &Checker, p: &str, v: &VolumeSpec) -> Result<(), SceneError> {
+    c.coord3(&format!("{p}.origin"), v.origin)?;
+    for a in 0..3 {
+        let q = format!("{p}.axes[{a}]");
+        let e = c.vec3(&q, v.axes[a])?;
+        let len = norm(e);
+        if (len - 1.0).abs() > AXIS_TOLERANCE {
+            return Err(c.err(q, format!("not a unit vector (length {len}; tolerance {AXIS_TOLERANCE:e} relative)")));
+        }
+        for b in 0..a {
+            let d = dot(e, v.axes[b]);
+            if d.abs() > AXIS_TOLERANCE {
+                return Err(c.err(q, format!("not orthogonal to axes[{b}] (dot {d}; tolerance {AXIS_TOLERANCE:e})")));
+            }
+        }
+        let s = c.finite(&format!("{p}.voxels_per_unit[{a}]"), v.voxels_per_unit[a])?;
+        if !(s > 0.0 && s <= MAX_COORD) {
+            return Err(c.err(format!("{p}.voxels_per_unit[{a}]"), format!("{s} must be > 0 and <= {MAX_COORD:e}")));
+        }
+    }
+    match &v.source {
+        VolumeSource::SheppLogan { dims } => {
+            for (a, &n) in dims.iter().enumerate() {
+                if n == 0 || n > tex_volume::volume::MAX_SIDE {
+                    return Err(c.err(
+                        format!("{p}.source.shepp_logan.dims[{a}]"),
+                        format!("{n} out of range 1..={}", tex_volume::volume::MAX_SIDE),
+                    ));
+                }
+            }
+        }
+        VolumeSource::Nifti(path) | VolumeSource::Vti(path) if path.is_empty() => {
+            return Err(c.err(format!("{p}.source"), "empty path"));
+        }
+        _ => {}
+    }
+    if let Some(t) = &v.classify {
+        if t.high <= t.low {
+            return Err(c.err(format!("{p}.classify.high"), format!("{} must be > low ({})", t.high, t.low)));
+        }
+        let o = c.finite(&format!("{p}.classify.opacity"), t.opacity)?;
+        if !(0.0..=1.0).contains(&o) {
+            return Err(c.err(format!("{p}.classify.opacity"), format!("{o} outside [0, 1]")));
+        }
+    }
+    Ok(())
+}
+
+/// The ramp table of a [`ClassifySpec`] (format docs).
+pub fn class_table(t: &ClassifySpec) -> tex_volume::volume::ClassTable {
+    let mut e = Box::new([[0u8; 4]; 256]);
+    let code = |x: f64| x.round().clamp(0.0, 255.0) as u8;
+    for (s, out) in e.iter_mut().enumerate() {
+        if s as u32 <= t.low as u32 {
+            continue;
+        }
+        let f = ((s as f64 - t.low as f64) / (t.high as f64 - t.low as f64)).min(1.0);
+        *out = [
+            code(t.color[0] as f64 * f),
+            code(t.color[1] as f64 * f),
+            code(t.color[2] as f64 * f),
+            code(255.0 * t.opacity * f),
+        ];
+    }
+    tex_volume::volume::ClassTable(e)
+}
+
+/// Builds a volume from its spec, classified into RGBT8 (the pre-classified form the texel
+/// memory holds). Errors: (path suffix after `volumes.<name>`, message).
+fn build_volume(spec: &VolumeSpec, base_dir: &Path) -> Result<tex_volume::Volume, (&'static str, String)> {
+    use tex_volume::{nifti, phantom, vti};
+    let hint = |e: tex_volume::volume::VolumeError| {
+        let m = e.to_string();
+        if m.contains("data/volumes/") && m.contains("cannot open") {
+            format!("{m} (tools/fetch_volumes.sh fetches it)")
+        } else {
+            m
+        }
+    };
+    let vol = match &spec.source {
+        VolumeSource::SheppLogan { dims } => phantom::shepp_logan(*dims).map_err(|e| (".source", hint(e)))?,
+        VolumeSource::Nifti(rel) => nifti::read(&base_dir.join(rel)).map_err(|e| (".source.nifti", hint(e)))?,
+        VolumeSource::Vti(rel) => vti::read(&base_dir.join(rel)).map_err(|e| (".source.vti", hint(e)))?,
+    };
+    let vol = match &spec.classify {
+        Some(t) => vol
+            .with_table(class_table(t))
+            .ok_or((".classify", "the source has RGBT voxels: nothing to classify".to_string()))?,
+        None => vol,
+    };
+    Ok(vol.pre_classified())
+}
+
+/// The convex polygon where `plane` cuts the data box of a volume placed by `spec` with
+/// data size `dims` (vertices in order around the plane; fewer than 3 if it misses).
+fn clip_to_box(plane: &PlaneSpec, spec: &VolumeSpec, dims: [u32; 3]) -> Vec<[f64; 3]> {
+    let n = cross(plane.u_axis, plane.v_axis);
+    let na = dot(n, plane.anchor);
+    let corner = |k: usize| -> [f64; 3] {
+        let mut p = spec.origin;
+        for (a, &n) in dims.iter().enumerate() {
+            let t = if k >> a & 1 == 1 { n as f64 / spec.voxels_per_unit[a] } else { 0.0 };
+            for (pc, e) in p.iter_mut().zip(spec.axes[a]) {
+                *pc += t * e;
+            }
+        }
+        p
+    };
+    let mut pts: Vec<[f64; 3]> = Vec::new();
+    let scale = (0..8).map(|k| norm(corner(k))).fold(1.0, f64::max);
+    for k in 0..8usize {
+        for a in 0..3 {
+            if k >> a & 1 == 1 {
+                continue;
+            }
+            let (p0, p1) = (corner(k), corner(k | 1 << a));
+            let (d0, d1) = (dot(n, p0) - na, dot(n, p1) - na);
+            if (d0 > 0.0 && d1 > 0.0) || (d0 < 0.0 && d1 < 0.0) || d0 == d1 {
+                continue;
+            }
+            let t = d0 / (d0 - d1);
+            let q = [p0[0] + t * (p1[0] - p0[0]), p0[1] + t * (p1[1] - p0[1]), p0[2] + t * (p1[2] - p0[2])];
+            if !pts.iter().any(|p| norm(sub(*p, q)) <= 1e-9 * scale) {
+                pts.push(q);
+            }
+        }
+    }
+    if pts.len() < 3 {
+        return pts;
+    }
+    let m = pts.iter().fold([0.0; 3], |s, p| [s[0] + p[0], s[1] + p[1], s[2] + p[2]]);
+    let m = m.map(|x| x / pts.len() as f64);
+    let angle = |p: &[f64; 3]| {
+        let r = sub(*p, m);
+        dot(plane.v_axis, r).atan2(dot(plane.u_axis, r))
+    };
+    pts.sort_by(|a, b| angle(a).total_cmp(&angle(b)));
+    pts
 }
 
 /// Builds the level-0 texture of a spec. Errors: (path suffix after `textures.<name>`,

@@ -409,6 +409,7 @@ fn matrix_matches_direct_intersection() {
             wrap: [Wrap::Repeat; 2],
             contour: false,
             blend: false,
+            wrap_r: None,
         };
         let setup = PlaneSetup::new(&cam, LodMode::Z2, 0.0, &p);
         for &(i, j) in &[(0, 0), (639, 479), (320, 240), (17, 400), (600, 300), (100, 479)] {
@@ -583,6 +584,7 @@ fn quantize_and_png() {
 #[test]
 fn shipped_scenes_load() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
+    tex_volume::data::fetched(&dir.join(".."), "example4d.nii.gz").unwrap_or_else(|e| panic!("{e}"));
     let mut n = 0;
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
@@ -674,4 +676,113 @@ fn hostile_inputs_never_panic() {
     for k in 0..text.len() {
         assert!(Scene::from_json_str(&text[..k], Path::new(FILE)).is_err());
     }
+}
+
+/// A scene with a 16x8x4 phantom two units wide, centred at (0, 0, 10), turned 30 degrees
+/// about y, and one plane through it with an empty polygon.
+fn volume_scene() -> Value {
+    let (c, s) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
+    let axes = [[c, 0.0, -s], [0.0, -1.0, 0.0], [s, 0.0, c]];
+    let vpu = [8.0, 8.0, 8.0];
+    let dims = [16.0, 8.0, 4.0];
+    let mut origin = [0.0, 0.0, 10.0];
+    for a in 0..3 {
+        for k in 0..3 {
+            origin[k] -= 0.5 * dims[a] / vpu[a] * axes[a][k];
+        }
+    }
+    let mut v = base();
+    v["volumes"] = json!({"head": {"source": {"shepp_logan": {"dims": [16, 8, 4]}},
+        "origin": origin, "axes": axes, "voxels_per_unit": vpu}});
+    v["planes"] = json!([{"name": "slice", "polygon": [], "u_axis": [1, 0, 0], "v_axis": [0, -1, 0],
+        "anchor": [0, 0, 10.1], "texels_per_unit": 1.0, "texture": "head", "wrap": ["clamp", "mirror"],
+        "wrap_r": "clamp"}]);
+    v
+}
+
+#[test]
+fn a_volume_plane_gets_its_section_of_the_data_box() {
+    let s = load(&volume_scene()).unwrap();
+    assert_eq!(s.volumes.len(), 1);
+    assert_eq!(s.plane_volume, vec![Some(0)]);
+    assert_eq!(s.plane_texture, vec![usize::MAX]);
+    assert_eq!(s.volumes[0].dims(), [16, 8, 4]);
+    assert!(!s.volumes[0].is_scalar(), "the texel memory holds the pre-classified form");
+    let poly = &s.scene.planes[0].polygon;
+    // The plane z = 10.1 cuts the turned box in a quadrilateral (4 of the 12 edges).
+    assert_eq!(poly.len(), 4, "{poly:?}");
+    let spec = &s.scene.volumes["head"];
+    for p in poly {
+        assert!((p[2] - 10.1).abs() < 1e-12, "vertex {p:?} is off the plane");
+        // In voxel coordinates the vertex lies on the box: every coordinate in [0, dims],
+        // one of them on a face.
+        let c: Vec<f64> = (0..3).map(|a| spec.voxels_per_unit[a] * dot(spec.axes[a], sub(*p, spec.origin))).collect();
+        let dims = [16.0, 8.0, 4.0];
+        assert!((0..3).all(|a| c[a] > -1e-9 && c[a] < dims[a] + 1e-9), "{c:?}");
+        assert!((0..3).any(|a| c[a].abs() < 1e-9 || (c[a] - dims[a]).abs() < 1e-9), "{c:?}");
+    }
+    // The plane's 3x4 matrix gives the voxel coordinates of the ray's hit point.
+    let st = &s.setups[0];
+    let cam = s.scene.camera;
+    let f = cam.focal();
+    for (i, j) in [(0.0, 0.0), (31.0, 20.0), (63.0, 47.0)] {
+        let [uw, vw, rw, w] = st.uvrw(i, j);
+        let d = [i + 0.5 - 32.0, 24.0 - (j + 0.5), f];
+        let t = 10.1 / d[2];
+        let hit = d.map(|x| x * t);
+        for (a, got) in [uw / w, vw / w, rw / w].into_iter().enumerate() {
+            let want = spec.voxels_per_unit[a] * dot(spec.axes[a], sub(hit, spec.origin));
+            assert!((got - want).abs() < 1e-9 * want.abs().max(1.0), "axis {a}: {got} vs {want}");
+        }
+    }
+}
+
+#[test]
+fn volume_errors_name_the_field() {
+    let mut v = volume_scene();
+    v["planes"][0]["contour"] = json!(true);
+    expect_err(&v, ErrorKind::Invalid, "planes[0].contour", "cannot be a contour plane");
+    let mut v = base();
+    v["planes"][0]["wrap_r"] = json!("clamp");
+    expect_err(&v, ErrorKind::Invalid, "planes[0].wrap_r", "2-D texture");
+    let mut v = volume_scene();
+    v["volumes"]["checker"] = v["volumes"]["head"].clone();
+    expect_err(&v, ErrorKind::Invalid, "volumes.checker", "both a texture and a volume");
+    let mut v = volume_scene();
+    v["volumes"]["head"]["axes"][1] = json!([0.5, -0.8660254037844386, 0.0]);
+    expect_err(&v, ErrorKind::Invalid, "volumes.head.axes[1]", "not orthogonal to axes[0]");
+    let mut v = volume_scene();
+    v["volumes"]["head"]["voxels_per_unit"][2] = json!(0.0);
+    expect_err(&v, ErrorKind::Invalid, "volumes.head.voxels_per_unit[2]", "must be > 0");
+    let mut v = volume_scene();
+    v["volumes"]["head"]["source"] = json!({"shepp_logan": {"dims": [16, 0, 4]}});
+    expect_err(&v, ErrorKind::Invalid, "volumes.head.source.shepp_logan.dims[1]", "out of range");
+    let mut v = volume_scene();
+    v["volumes"]["head"]["classify"] = json!({"low": 50, "high": 50, "color": [1, 2, 3], "opacity": 0.5});
+    expect_err(&v, ErrorKind::Invalid, "volumes.head.classify.high", "must be > low");
+    v["volumes"]["head"]["classify"] = json!({"low": 5, "high": 50, "color": [1, 2, 3], "opacity": 1.5});
+    expect_err(&v, ErrorKind::Invalid, "volumes.head.classify.opacity", "outside [0, 1]");
+    let mut v = volume_scene();
+    v["compressed"] = json!(["head"]);
+    expect_err(&v, ErrorKind::Invalid, "compressed[0]", "is a volume");
+    let mut v = volume_scene();
+    v["planes"][0]["anchor"] = json!([0, 0, 30]);
+    expect_err(&v, ErrorKind::Invalid, "planes[0].polygon", "does not cut volume \"head\"'s data box");
+    let mut v = volume_scene();
+    v["volumes"]["head"]["source"] = json!({"nifti": "../data/volumes/absent.nii.gz"});
+    let e = expect_err(&v, ErrorKind::Texture, "volumes.head.source.nifti", "absent.nii.gz");
+    assert!(e.to_string().contains("tools/fetch_volumes.sh"), "{e}");
+    // A 2-D plane has no wrap_r in what it serialises.
+    let s = parse(&base()).unwrap();
+    assert!(!serde_json::to_string(&s).unwrap().contains("wrap_r"));
+}
+
+#[test]
+fn the_ramp_table_is_the_documented_one() {
+    let t = load::class_table(&ClassifySpec { low: 10, high: 20, color: [200, 100, 50], opacity: 0.5 });
+    assert_eq!(t.get(0), [0, 0, 0, 0]);
+    assert_eq!(t.get(10), [0, 0, 0, 0]);
+    assert_eq!(t.get(15), [100, 50, 25, 64]);
+    assert_eq!(t.get(20), [200, 100, 50, 128]);
+    assert_eq!(t.get(255), [200, 100, 50, 128]);
 }

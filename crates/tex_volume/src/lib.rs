@@ -10,6 +10,7 @@
 //!   against.
 
 pub mod brick;
+pub mod data;
 pub mod nifti;
 pub mod phantom;
 pub mod reference;

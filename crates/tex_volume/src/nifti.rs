@@ -272,26 +272,9 @@ pub(crate) mod tests {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
     }
 
-    /// `data/volumes/<name>`, fetched by `tools/fetch_volumes.sh` if it is not there yet:
-    /// a test of a real file must fail, not skip, when the file cannot be had.
+    /// `data/volumes/<name>`, fetched if missing ([`crate::data::fetched`]).
     pub(crate) fn fetched(name: &str) -> PathBuf {
-        let root = repo_root();
-        let path = root.join("data/volumes").join(name);
-        if !path.exists() {
-            let out = std::process::Command::new("bash")
-                .arg("tools/fetch_volumes.sh")
-                .current_dir(&root)
-                .output()
-                .unwrap_or_else(|e| panic!("{name} is missing and `bash tools/fetch_volumes.sh` could not start: {e}"));
-            assert!(
-                out.status.success() && path.exists(),
-                "{name} is missing and `bash tools/fetch_volumes.sh` failed ({}):\n{}{}",
-                out.status,
-                String::from_utf8_lossy(&out.stdout),
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        path
+        crate::data::fetched(&repo_root(), name).unwrap_or_else(|e| panic!("{e}"))
     }
 
     /// A header for `dims` (dim[0] = dims.len()), little or big endian.

@@ -201,6 +201,17 @@ impl Volume {
         }
     }
 
+    /// The same scalars with another classification table; `None` for an RGBT8 volume
+    /// (nothing to classify).
+    pub fn with_table(self, table: ClassTable) -> Option<Volume> {
+        match self.voxels {
+            Voxels::Rgbt8(_) => None,
+            Voxels::Scalar8 { values, .. } => {
+                Some(Volume { dims: self.dims, log2: self.log2, voxels: Voxels::Scalar8 { values, table } })
+            }
+        }
+    }
+
     /// The pre-classified form: every voxel through the table before filtering (an RGBT8
     /// volume is returned as it is).
     pub fn pre_classified(&self) -> Volume {
