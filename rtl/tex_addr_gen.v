@@ -13,20 +13,22 @@
 //   S3  r = NR_ITERS ? (r0 * (2^(2M) - m*r0)) >> (2M-1) : r0; fine, coarse, gamma, lod
 //   S4  pu = acc_u * r, pv = acc_v * r, pr = acc_r * r (P_BITS two's complement)
 //   S5  level coordinates of both levels and both axes, weights, wrapped indices
-//   S6  the eight texel addresses (eq. 8 grid offsets; tiled, linear or Morton)
+//   S6  the eight texel addresses (eq. 8 grid offsets; tiled, linear or Morton); contour
+//       (word 13 bit 20) and classify (word 13 bit 29, section 15.9) from the descriptor
 //
 // Plane table: 2^PLANE_BITS planes of 38 words, plain registers written at the rising edge
 // by the configuration port (every stage reads the old contents at that edge); reset
 // clears it. Only the bits a stage can use are stored (the model's decode_plane: A, B low
 // COEF_BITS (words 0..5, ar and br words 33, 34), C low ACC_BITS of the word pair (words
-// 6..11, cr words 35-36), lod_k low LODK_BITS, word 13 bits 28..0, f4 low S_BITS of words
+// 6..11, cr words 35-36), lod_k low LODK_BITS, word 13 bits 29..0, f4 low S_BITS of words
 // 14-15, word 16, level bases low ADDR_BITS, word 37 bits 5..0 (log2_d, wrap_r)). Words
 // 38..63 are ignored. Each stage reads the table combinationally with the plane id of its
 // own registers:
 //   S1 plane_i (A, B, C, f4, cx2, cy2), S2 s1_plane_q (lod_k, lod_exact),
 //   S3 s2_plane_q (log2_w, log2_h, volume), S5 s4_plane_q (uv_shift, log2_w/h, wrap
 //   modes, volume, log2_d, wrap_r),
-//   S6 s5_plane_q (level_base, layout, log2_w, log2_h, d_u, d_v, contour, volume, log2_d).
+//   S6 s5_plane_q (level_base, layout, log2_w, log2_h, d_u, d_v, contour, classify, volume,
+//   log2_d).
 //
 // Volume mode (section 15.6): a plane with volume = 1 has a fourth linear form acc_r
 // (s1_acc_r_q .. s3_acc_r_q) and pr = acc_r * r (s4_pr_q); S3 sets fine = coarse = gamma =
@@ -98,6 +100,7 @@ module tex_addr_gen #(
   output wire [3:0]                            fine_o,
   output wire [3:0]                            coarse_o,
   output wire                                  contour_o,
+  output wire                                  classify_o,
   output wire [1:0]                            layout_o,
   output wire [TAG_BITS-1:0]                   tag_o
 );
@@ -124,7 +127,7 @@ module tex_addr_gen #(
   localparam LW  = LI + L;         // LOD width
   localparam IB  = 15;             // wrapped index (4-bit log2 fields: up to 2^15 texels)
   localparam NLV = 16;             // levels, level bases per plane
-  localparam DSW = 29;             // descriptor: word 13 bits 28..0
+  localparam DSW = 30;             // descriptor: word 13 bits 29..0
   localparam TB  = TILE_BITS;      // tiles of 2^TB x 2^TB texels
   localparam integer TB2I = 2*TB;  // log2 of the texels of a tile
   localparam [4:0] TB2 = TB2I[4:0];
@@ -269,7 +272,7 @@ module tex_addr_gen #(
   wire [NPL*8*CB-1:0]  tab_ab;      // au, bu, av, bv, aw, bw, ar, br (field k at k*CB)
   wire [NPL*4*AB-1:0]  tab_c;       // cu, cv, cw, cr
   wire [NPL*LKB-1:0]   tab_lodk;
-  wire [NPL*DSW-1:0]   tab_desc;    // word 13 bits 28..0
+  wire [NPL*DSW-1:0]   tab_desc;    // word 13 bits 29..0
   wire [NPL*6-1:0]     tab_vdesc;   // word 37 bits 5..0: log2_d[3:0], wrap_r[5:4]
   wire [NPL*SB-1:0]    tab_f4;
   wire [NPL*32-1:0]    tab_cxy;     // word 16: cx2 low, cy2 high
@@ -1084,6 +1087,7 @@ module tex_addr_gen #(
   reg  [3:0]          s6_fine_q;
   reg  [3:0]          s6_coarse_q;
   reg                 s6_contour_q;
+  reg                 s6_classify_q;
   reg  [1:0]          s6_layout_q;
   wire [8*AW-1:0]     s6_addr_d;
 
@@ -1179,33 +1183,35 @@ module tex_addr_gen #(
 
   always @(posedge clk_i or negedge rst_ni) begin
     if (!rst_ni) begin
-      s6_valid_q   <= 1'b0;
-      s6_tag_q     <= {TAG_BITS{1'b0}};
-      s6_addr_q    <= {8*AW{1'b0}};
-      s6_alpha_f_q <= {W{1'b0}};
-      s6_beta_f_q  <= {W{1'b0}};
-      s6_alpha_c_q <= {W{1'b0}};
-      s6_beta_c_q  <= {W{1'b0}};
-      s6_gamma_q   <= {L{1'b0}};
-      s6_lod_q     <= {LW{1'b0}};
-      s6_fine_q    <= 4'd0;
-      s6_coarse_q  <= 4'd0;
-      s6_contour_q <= 1'b0;
-      s6_layout_q  <= 2'd0;
+      s6_valid_q    <= 1'b0;
+      s6_tag_q      <= {TAG_BITS{1'b0}};
+      s6_addr_q     <= {8*AW{1'b0}};
+      s6_alpha_f_q  <= {W{1'b0}};
+      s6_beta_f_q   <= {W{1'b0}};
+      s6_alpha_c_q  <= {W{1'b0}};
+      s6_beta_c_q   <= {W{1'b0}};
+      s6_gamma_q    <= {L{1'b0}};
+      s6_lod_q      <= {LW{1'b0}};
+      s6_fine_q     <= 4'd0;
+      s6_coarse_q   <= 4'd0;
+      s6_contour_q  <= 1'b0;
+      s6_classify_q <= 1'b0;
+      s6_layout_q   <= 2'd0;
     end else if (en_6) begin
-      s6_valid_q   <= s5_valid_q;
-      s6_tag_q     <= s5_tag_q;
-      s6_addr_q    <= s6_addr_d;
-      s6_alpha_f_q <= s5_alpha_f_q;
-      s6_beta_f_q  <= s5_beta_f_q;
-      s6_alpha_c_q <= s5_alpha_c_q;
-      s6_beta_c_q  <= s5_beta_c_q;
-      s6_gamma_q   <= s5_gamma_q;
-      s6_lod_q     <= s5_lod_q;
-      s6_fine_q    <= s5_fine_q;
-      s6_coarse_q  <= s5_coarse_q;
-      s6_contour_q <= s6_desc[20];
-      s6_layout_q  <= s6_layout;
+      s6_valid_q    <= s5_valid_q;
+      s6_tag_q      <= s5_tag_q;
+      s6_addr_q     <= s6_addr_d;
+      s6_alpha_f_q  <= s5_alpha_f_q;
+      s6_beta_f_q   <= s5_beta_f_q;
+      s6_alpha_c_q  <= s5_alpha_c_q;
+      s6_beta_c_q   <= s5_beta_c_q;
+      s6_gamma_q    <= s5_gamma_q;
+      s6_lod_q      <= s5_lod_q;
+      s6_fine_q     <= s5_fine_q;
+      s6_coarse_q   <= s5_coarse_q;
+      s6_contour_q  <= s6_desc[20];
+      s6_classify_q <= s6_desc[29];
+      s6_layout_q   <= s6_layout;
     end
   end
 
@@ -1220,6 +1226,7 @@ module tex_addr_gen #(
   assign fine_o      = s6_fine_q;
   assign coarse_o    = s6_coarse_q;
   assign contour_o   = s6_contour_q;
+  assign classify_o  = s6_classify_q;
   assign layout_o    = s6_layout_q;
   assign tag_o       = s6_tag_q;
 

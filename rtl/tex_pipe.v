@@ -1,18 +1,29 @@
 // tex_pipe: the whole texture pipeline (docs/ARCHITECTURE.md, section 13):
 //
 //   fragment -> tex_addr_gen (6) -> tex_cache: tag stage -> fragment FIFO
-//            -> tex_fetch: fetch register -> tex_trilinear (3) -> tex_contour (2) -> RGBT
+//            -> tex_fetch: fetch register -> tex_trilinear (3) -> tex_contour (2)
+//            -> tex_classify (combinational) -> RGBT
 //                                   tex_cache <-> memory port (13.2, the harness)
+//                                   cls_* -> tex_classify's table (15.9)
 //
 // Wiring (13.3 - 13.5):
 //   - tex_addr_gen's out_ready_i is the tag stage's free (tex_cache in_ready_o); its
 //     outputs, with tag_o as the fragment id, are the tag stage's input.
 //   - tex_fetch takes the FIFO head and the pop / bank-read handshake of tex_cache and
 //     drives tex_trilinear; the ALU's out_ready is the contour unit's in_ready, the
-//     contour unit's out_ready is out_ready_i.
-//   - The ALU's tag is {contour, lod, id} (1 + LOD_INT_BITS + LOD_FRAC_BITS + TAG_BITS
-//     bits, id in the low bits); the contour unit takes lod, contour and the id (its tag)
-//     from the ALU's tag_o.
+//     contour unit's out_ready is tex_classify's in_ready (= out_ready_i).
+//   - The cache's fragment id is {classify, id} (its TAG_BITS is TAG_BITS + 1; classify
+//     is tex_addr_gen's classify_o, word 13 bit 29, section 15.9).
+//   - The ALU's tag is {contour, lod, classify, id} (2 + LOD_INT_BITS + LOD_FRAC_BITS +
+//     TAG_BITS bits, id in the low bits); the fetch and the ALU carry it unchanged. The
+//     contour unit takes lod, contour and {classify, id} (its tag, TAG_BITS + 1 bits) from
+//     the ALU's tag_o.
+//   - tex_classify (combinational) takes the contour unit's output: classify_i is the top
+//     bit of the contour unit's tag, its tag the id; its outputs are out_valid_o,
+//     out_rgbt_o, out_id_o, its in_ready the contour unit's out_ready.
+//   - cls_valid_i, cls_index_i, cls_data_i: the write port of tex_classify's table
+//     (2^TEXEL_BITS entries of 4*TEXEL_BITS bits, no reset; table[cls_index_i] <=
+//     cls_data_i at the rising edge when cls_valid_i).
 // ID_BITS = 1 + SET_BITS + log2(WAYS) (the memory port's ids),
 // LINE_BITS = ADDR_BITS - 2*TILE_BITS.
 //
@@ -56,7 +67,10 @@ module tex_pipe #(
   input  wire                              mem_rsp_last_i,
   input  wire                              mem_rsp_tc1_i,
   input  wire [16*TEXEL_BITS-1:0]          mem_rsp_data_i,
-  output wire                              mem_rsp_ready_o
+  output wire                              mem_rsp_ready_o,
+  input  wire                              cls_valid_i,
+  input  wire [TEXEL_BITS-1:0]             cls_index_i,
+  input  wire [4*TEXEL_BITS-1:0]           cls_data_i
 );
 
   localparam AW  = ADDR_BITS;
@@ -69,7 +83,7 @@ module tex_pipe #(
   localparam IDB = SET_BITS + WB + 1;              // ID_BITS
   localparam OB  = 2 * TILE_BITS;                  // offset bits of a texel in its line
   localparam BAB = SET_BITS + WB + OB - 2;         // bank address bits
-  localparam ATB = 1 + LW + TAG_BITS;              // ALU tag {contour, lod, id}
+  localparam ATB = 2 + LW + TAG_BITS;              // ALU tag {contour, lod, classify, id}
 
   // Elaboration-time parameter check (section 13.1): an illegal combination instantiates
   // a module that does not exist, which every tool reports as an error naming the problem.
@@ -97,6 +111,7 @@ module tex_pipe #(
   wire [3:0]          ag_fine;
   wire [3:0]          ag_coarse;
   wire                ag_contour;
+  wire                ag_classify;
   wire [1:0]          ag_layout;
   wire [TAG_BITS-1:0] ag_id;
 
@@ -139,6 +154,7 @@ module tex_pipe #(
     .fine_o      (ag_fine),
     .coarse_o    (ag_coarse),
     .contour_o   (ag_contour),
+    .classify_o  (ag_classify),
     .layout_o    (ag_layout),
     .tag_o       (ag_id)
   );
@@ -172,7 +188,7 @@ module tex_pipe #(
     .WEIGHT_BITS   (WEIGHT_BITS),
     .LOD_INT_BITS  (LOD_INT_BITS),
     .LOD_FRAC_BITS (LOD_FRAC_BITS),
-    .TAG_BITS      (TAG_BITS),
+    .TAG_BITS      (TAG_BITS + 1),
     .TEXEL_BITS    (TEXEL_BITS),
     .SET_BITS      (SET_BITS),
     .WAYS          (WAYS),
@@ -195,7 +211,7 @@ module tex_pipe #(
     .coarse_i        (ag_coarse),
     .contour_i       (ag_contour),
     .layout_i        (ag_layout),
-    .id_i            (ag_id),
+    .id_i            ({ag_classify, ag_id}),
     .mem_req_valid_o (mem_req_valid_o),
     .mem_req_ready_i (mem_req_ready_i),
     .mem_req_line_o  (mem_req_line_o),
@@ -275,13 +291,17 @@ module tex_pipe #(
   );
 
   // ---------------------------------------------------------------------------------
-  // Trilinear ALU and contour unit.
+  // Trilinear ALU, contour unit, classification table.
   // ---------------------------------------------------------------------------------
   wire                tri_valid;
   wire                con_ready;
   wire [4*T-1:0]      tri_rgbt;
   wire [T+G-1:0]      tri_t_ext;
   wire [ATB-1:0]      tri_tag;
+  wire                con_valid;
+  wire                cls_ready;
+  wire [4*T-1:0]      con_rgbt;
+  wire [TAG_BITS:0]   con_tag;       // {classify, id}
 
   tex_trilinear #(
     .TEXEL_BITS    (TEXEL_BITS),
@@ -313,7 +333,7 @@ module tex_pipe #(
     .LOD_FRAC_BITS (LOD_FRAC_BITS),
     .LOD_INT_BITS  (LOD_INT_BITS),
     .GUARD_BITS    (GUARD_BITS),
-    .TAG_BITS      (TAG_BITS)
+    .TAG_BITS      (TAG_BITS + 1)
   ) u_contour (
     .clk_i       (clk_i),
     .rst_ni      (rst_ni),
@@ -321,9 +341,28 @@ module tex_pipe #(
     .in_ready_o  (con_ready),
     .rgbt_i      (tri_rgbt),
     .t_ext_i     (tri_t_ext),
-    .lod_i       (tri_tag[TAG_BITS +: LW]),
+    .lod_i       (tri_tag[TAG_BITS+1 +: LW]),
     .contour_i   (tri_tag[ATB-1]),
-    .tag_i       (tri_tag[TAG_BITS-1:0]),
+    .tag_i       (tri_tag[TAG_BITS:0]),
+    .out_valid_o (con_valid),
+    .out_ready_i (cls_ready),
+    .rgbt_o      (con_rgbt),
+    .tag_o       (con_tag)
+  );
+
+  tex_classify #(
+    .TEXEL_BITS (TEXEL_BITS),
+    .TAG_BITS   (TAG_BITS)
+  ) u_classify (
+    .clk_i       (clk_i),
+    .cls_valid_i (cls_valid_i),
+    .cls_index_i (cls_index_i),
+    .cls_data_i  (cls_data_i),
+    .in_valid_i  (con_valid),
+    .in_ready_o  (cls_ready),
+    .rgbt_i      (con_rgbt),
+    .classify_i  (con_tag[TAG_BITS]),
+    .tag_i       (con_tag[TAG_BITS-1:0]),
     .out_valid_o (out_valid_o),
     .out_ready_i (out_ready_i),
     .rgbt_o      (out_rgbt_o),

@@ -104,7 +104,7 @@ fn pipe_vector_figures(set: &str, block: &str) {
     let exp = std::fs::read_to_string(dir.join("expected.hex")).unwrap();
     let s = |n| field_lsb(&manifest, "stimulus", n);
     let e = |n| field_lsb(&manifest, "expected", n);
-    let (mut n_in, mut n_out, mut last, mut reqs, mut tc1, mut cycles) = (0, 0, 0, 0, 0, 0);
+    let (mut n_in, mut n_out, mut last, mut reqs, mut tc1, mut cycles, mut cls) = (0, 0, 0, 0, 0, 0, 0);
     for (c, (a, b)) in stim.lines().zip(exp.lines()).enumerate() {
         let (a, b) = (limbs(a), limbs(b));
         n_in += (bit(&a, s("in_valid_i")) && bit(&b, e("in_ready_o"))) as u32;
@@ -114,11 +114,12 @@ fn pipe_vector_figures(set: &str, block: &str) {
         }
         reqs += (bit(&b, e("mem_req_valid_o")) && bit(&a, s("mem_req_ready_i"))) as u32;
         tc1 += (bit(&a, s("mem_rsp_valid_i")) && bit(&a, s("mem_rsp_tc1_i")) && bit(&b, e("mem_rsp_ready_o"))) as u32;
+        cls += bit(&a, s("cls_valid_i")) as u32;
         cycles += 1;
     }
     assert!(n_in > 0 && n_out == n_in, "every fragment that goes in comes out: {n_in} in, {n_out} out");
     let text = format!(
-        "{cycles} cycles: {n_in} fragments in and out by cycle {last}, {reqs} line requests, {tc1} TC1 beats.\n"
+        "{cycles} cycles: {n_in} fragments in and out by cycle {last}, {reqs} line requests, {tc1} TC1 beats, {cls} classification-table writes.\n"
     );
     tex_tests::docs::check_block("docs/ARCHITECTURE.md", block, &text);
 }

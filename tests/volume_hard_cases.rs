@@ -178,3 +178,38 @@ fn r_far_from_the_origin() {
         }
     }
 }
+
+#[test]
+fn two_post_classified_volumes_need_one_table() {
+    // The pipeline has one classification table (15.9): a second post-classified volume
+    // with another ramp is refused by the driver, naming it; the same ramp is accepted.
+    let scene_of = |high: u32| {
+        let v = json!({
+            "version": 0, "camera": {"width": 64, "height": 48, "fov_y_deg": 90}, "textures": {},
+            "volumes": {
+                "a": {"source": {"shepp_logan": {"dims": [16, 16, 16]}}, "origin": [-8, 8, 2],
+                      "axes": [[1, 0, 0], [0, -1, 0], [0, 0, 1]], "voxels_per_unit": [1, 1, 1],
+                      "classify": {"low": 10, "high": 100, "color": [255, 255, 255], "opacity": 1.0},
+                      "post_classify": true},
+                "b": {"source": {"shepp_logan": {"dims": [16, 16, 16]}}, "origin": [-8, 8, 2],
+                      "axes": [[1, 0, 0], [0, -1, 0], [0, 0, 1]], "voxels_per_unit": [1, 1, 1],
+                      "classify": {"low": 10, "high": high, "color": [255, 255, 255], "opacity": 1.0},
+                      "post_classify": true}},
+            "planes": [
+                plane("a", json!([]), [1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 10.5], ["clamp"; 3]),
+                plane("b", json!([]), [1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 11.5], ["clamp"; 3])
+            ]
+        });
+        let mut v = v;
+        v["planes"][0]["texture"] = json!("a");
+        v["planes"][1]["texture"] = json!("b");
+        let file = Path::new("two_tables.json");
+        let s = Scene::from_json_str(&v.to_string(), file).unwrap_or_else(|e| panic!("{e}"));
+        LoadedScene::from_scene(s, file, BTreeMap::new()).unwrap_or_else(|e| panic!("{e}"))
+    };
+    let err = pipeline::render(&scene_of(200), &PipeConfig::default()).err().expect("two tables are refused");
+    assert!(err.contains("volumes.b") && err.contains("another table"), "{err}");
+    let f = run("one table", &scene_of(100));
+    // Plane a hides plane b (both opaque, a nearer): a's section of the box, post-classified.
+    holds("one table", &f, 1296, 2.0, 0.00617);
+}

@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Writes scenes/volume_mpr.json and scenes/volume_slices.json (docs/ARCHITECTURE.md 15.7).
+"""Writes scenes/volume_mpr.json, scenes/volume_slices.json and its post-classified twin
+scenes/volume_slices_post.json (docs/ARCHITECTURE.md 15.7, 15.9).
 
 The committed JSON is this script's output; run it again after changing it:
     python3 tools/make_volume_scenes.py
@@ -57,6 +58,8 @@ for k, (name, axes) in enumerate(frames.items()):
     c = [(-1.15 if k % 2 == 0 else 1.15), (1.15 if k < 2 else -1.15), 6.0]
     key = "phantom_%d" % k
     volumes[key] = placed({"shepp_logan": {"dims": dims}}, c, axes, dims, vpu)
+    # MPR reads grey values: the scalars are stored and classified after filtering (15.9).
+    volumes[key]["post_classify"] = True
     planes.append(plane(name, key, c, U, V, ["clamp", "clamp"], "clamp", False))
 mpr = {"version": 0, "camera": {"width": 256, "height": 256, "fov_y_deg": 44},
        "background": [20, 20, 30, 255], "textures": {}, "volumes": volumes, "planes": planes}
@@ -102,6 +105,11 @@ def dump(sc):
             out.append("  %s: %s" % (json.dumps(k), one(v)))
     return "{\n" + ",\n".join(out) + "\n}\n"
 
-for name, sc in [("volume_mpr.json", mpr), ("volume_slices.json", vr)]:
+# The same rendering with the scalars stored and classified after filtering (docs 15.9).
+import copy
+vr_post = copy.deepcopy(vr)
+vr_post["volumes"]["mri"]["post_classify"] = True
+
+for name, sc in [("volume_mpr.json", mpr), ("volume_slices.json", vr), ("volume_slices_post.json", vr_post)]:
     with open(os.path.join(root, "scenes", name), "w") as f:
         f.write(dump(sc))

@@ -12,7 +12,7 @@
 //   P1  reset: out_valid_o is 0 while rst_ni is low and in the cycle after; in_ready_o is 1
 //       in the cycle after;
 //   P2  stall: out_valid_o && !out_ready_i => next cycle out_valid_o and every data output
-//       (addr_o, the weights, gamma_o, lod_o, fine_o, coarse_o, contour_o, layout_o, tag_o)
+//       (addr_o, the weights, gamma_o, lod_o, fine_o, coarse_o, contour_o, classify_o, layout_o, tag_o)
 //       unchanged;
 //   P3  order: a valid output carries the next tag expected out (no transaction dropped,
 //       duplicated or reordered: tags leave in the order they came in);
@@ -76,6 +76,7 @@ module tex_addr_gen_props #(
   wire [3:0]             fine_o;
   wire [3:0]             coarse_o;
   wire                   contour_o;
+  wire                   classify_o;
   wire [1:0]             layout_o;
   wire [TAG_BITS-1:0]    tag_o;
 
@@ -92,7 +93,7 @@ module tex_addr_gen_props #(
     .out_valid_o(out_valid_o), .out_ready_i(out_ready_i),
     .addr_o(addr_o), .alpha_f_o(alpha_f_o), .beta_f_o(beta_f_o), .alpha_c_o(alpha_c_o),
     .beta_c_o(beta_c_o), .gamma_o(gamma_o), .lod_o(lod_o), .fine_o(fine_o),
-    .coarse_o(coarse_o), .contour_o(contour_o), .layout_o(layout_o), .tag_o(tag_o)
+    .coarse_o(coarse_o), .contour_o(contour_o), .classify_o(classify_o), .layout_o(layout_o), .tag_o(tag_o)
   );
 
   // Internal registers (the `ifdef FORMAL` block of rtl/tex_addr_gen.v).
@@ -135,9 +136,9 @@ module tex_addr_gen_props #(
   // Environment.
   // ---------------------------------------------------------------------------------
   wire [2*X_BITS+PLANE_BITS+TAG_BITS-1:0] offer = {x_i, y_i, plane_i, tag_i};
-  wire [8*ADDR_BITS+4*W+L+LW+4+4+1+2+TAG_BITS-1:0] result =
+  wire [8*ADDR_BITS+4*W+L+LW+4+4+1+1+2+TAG_BITS-1:0] result =
     {addr_o, alpha_f_o, beta_f_o, alpha_c_o, beta_c_o, gamma_o, lod_o, fine_o, coarse_o,
-     contour_o, layout_o, tag_o};
+     contour_o, classify_o, layout_o, tag_o};
 
   always @* begin
     if (f_init) assume(!rst_ni);                                   // E1

@@ -6,7 +6,7 @@
 //                             plane_i, tag_i, out_ready_i
 //   expected word, LSB first: in_ready_o, out_valid_o, addr_o, alpha_f_o, beta_f_o,
 //                             alpha_c_o, beta_c_o, gamma_o, lod_o, fine_o, coarse_o,
-//                             contour_o, layout_o, tag_o
+//                             contour_o, classify_o, layout_o, tag_o
 // The DUT also needs rtl/tex_addr_gen_recip_rom.v and rtl/tex_addr_gen_log2_rom.v.
 // Paths: parameters STIM_FILE / EXP_FILE / MASK_FILE, overridden by plusargs +stim=<path>
 // +exp=<path> +mask=<path> (a compare mask, rtl/tb/tb_vectors.svh; none by default).
@@ -84,7 +84,8 @@ module tb_tex_addr_gen;
   localparam O_FINE    = O_LOD + LW;
   localparam O_COARSE  = O_FINE + 4;
   localparam O_CONTOUR = O_COARSE + 4;
-  localparam O_LAYOUT  = O_CONTOUR + 1;
+  localparam O_CLASSIFY = O_CONTOUR + 1;
+  localparam O_LAYOUT  = O_CLASSIFY + 1;
   localparam O_TAG     = O_LAYOUT + 2;
   localparam OUT_W     = O_TAG + TAG_BITS;
 
@@ -105,6 +106,7 @@ module tb_tex_addr_gen;
   wire [3:0]          fine;
   wire [3:0]          coarse;
   wire                contour;
+  wire                classify;
   wire [1:0]          layout;
   wire [TAG_BITS-1:0] tag;
   wire [OUT_W-1:0]    got;
@@ -148,11 +150,12 @@ module tb_tex_addr_gen;
     .fine_o     (fine),
     .coarse_o   (coarse),
     .contour_o  (contour),
+    .classify_o (classify),
     .layout_o   (layout),
     .tag_o      (tag)
   );
 
-  assign got = {tag, layout, contour, coarse, fine, lod, gamma, beta_c, alpha_c, beta_f, alpha_f,
+  assign got = {tag, layout, classify, contour, coarse, fine, lod, gamma, beta_c, alpha_c, beta_f, alpha_f,
                 addr, out_valid, in_ready};
 
   // Optional waveform: +vcd=<path> dumps the DUT; its signal names are the model's
@@ -189,6 +192,7 @@ module tb_tex_addr_gen;
       check_field(i, "fine_o",    O_FINE, 4);
       check_field(i, "coarse_o",  O_COARSE, 4);
       check_field(i, "contour_o", O_CONTOUR, 1);
+      check_field(i, "classify_o", O_CLASSIFY, 1);
       check_field(i, "layout_o",  O_LAYOUT, 2);
       check_field(i, "tag_o",     O_TAG, TAG_BITS);
       if (bad != 0) failed = failed + 1;

@@ -8,7 +8,7 @@
 //   stimulus word, LSB first: cfg_valid_i, cfg_addr_i, cfg_data_i, in_valid_i, x_i, y_i,
 //                             plane_i, tag_i, out_ready_i, mem_req_ready_i,
 //                             mem_rsp_valid_i, mem_rsp_id_i, mem_rsp_last_i, mem_rsp_tc1_i,
-//                             mem_rsp_data_i
+//                             mem_rsp_data_i, cls_valid_i, cls_index_i, cls_data_i
 //   expected word, LSB first: in_ready_o, out_valid_o, out_rgbt_o, out_id_o,
 //                             mem_req_valid_o, mem_req_line_o, mem_req_id_o, mem_rsp_ready_o
 // Plusargs, timing and the pass/fail protocol: rtl/tb/tb_vectors.svh (as every unit's
@@ -60,7 +60,10 @@ module tb_tex_pipe;
   localparam I_MRSP_LAST = I_MRSP_ID + IDW;
   localparam I_MRSP_TC1  = I_MRSP_LAST + 1;
   localparam I_MRSP_DATA = I_MRSP_TC1 + 1;
-  localparam IN_W        = I_MRSP_DATA + 16*T;
+  localparam I_CLS_VALID = I_MRSP_DATA + 16*T;
+  localparam I_CLS_INDEX = I_CLS_VALID + 1;
+  localparam I_CLS_DATA  = I_CLS_INDEX + T;
+  localparam IN_W        = I_CLS_DATA + 4*T;
 
   // Expected field offsets.
   localparam O_READY    = 0;
@@ -120,7 +123,10 @@ module tb_tex_pipe;
     .mem_rsp_last_i (stim[I_MRSP_LAST]),
     .mem_rsp_tc1_i  (stim[I_MRSP_TC1]),
     .mem_rsp_data_i (stim[I_MRSP_DATA +: 16*T]),
-    .mem_rsp_ready_o(mrsp_ready)
+    .mem_rsp_ready_o(mrsp_ready),
+    .cls_valid_i    (stim[I_CLS_VALID]),
+    .cls_index_i    (stim[I_CLS_INDEX +: T]),
+    .cls_data_i     (stim[I_CLS_DATA +: 4*T])
   );
 
   assign got = {mrsp_ready, mreq_id, mreq_line, mreq_valid, id, rgbt, out_valid, in_ready};

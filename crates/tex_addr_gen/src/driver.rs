@@ -345,9 +345,10 @@ pub fn volume_plane_state(
     Ok(DriverPlane { state, u_shift: f.shifts[0], v_shift: f.shifts[1], r_shift: f.shifts[2] })
 }
 
-/// Writes volume `vol` (RGBT8) bricked at `base` with `T = cfg.tile_bits`; returns the
-/// texels it occupies (whole lines, padding included). The layout is
-/// `tex_volume::brick::BrickLayout`, the one `voxel_address` computes.
+/// Writes volume `vol` bricked at `base` with `T = cfg.tile_bits`; returns the texels it
+/// occupies (whole lines, padding included). The layout is
+/// `tex_volume::brick::BrickLayout`, the one `voxel_address` computes. An RGBT8 voxel is
+/// its texel; a scalar voxel `s` the texel `[s, s, s, s]` (15.9).
 fn store_volume(
     cfg: &AddrConfig,
     vol: &tex_volume::Volume,
@@ -364,7 +365,10 @@ fn store_volume(
     for z in 0..nz {
         for y in 0..ny {
             for x in 0..nx {
-                memory[bl.address(base, x, y, z, cfg.addr_bits) as usize] = vol.rgbt_at(x, y, z);
+                memory[bl.address(base, x, y, z, cfg.addr_bits) as usize] = match vol.scalar_at(x, y, z) {
+                    Some(s) => [s; 4],
+                    None => vol.rgbt_at(x, y, z),
+                };
             }
         }
     }
@@ -381,6 +385,9 @@ pub struct ProgrammedScene {
     pub memory: Vec<Rgbt>,
     /// The TC1 bytes of every compressed line, by line address (texel address >> 6).
     pub tc1: std::collections::BTreeMap<u64, [u8; tex_texture::tc1::LINE_BYTES]>,
+    /// The classification table's entries (RGBT, R in the low byte), entry 0 first: the
+    /// table of the scene's scalar volumes (15.9); empty when no plane classifies.
+    pub class_table: Vec<u32>,
     /// Per compressed texture (scene texture index): eq. 8's grid offsets `[d_u, d_v]` the
     /// encoder chose, and the squared colour error of its TC1 texels with them and with
     /// `d = 0` (summed over R, G, B and every stored texel).
@@ -470,9 +477,21 @@ pub fn program_scene(cfg: &AddrConfig, scene: &LoadedScene, layout: Layout) -> R
         bases.push(base);
         offsets.push(d);
     }
-    // Volumes after the textures, each on a line of its own.
+    // Volumes after the textures, each on a line of its own. The scalar ones share the
+    // pipeline's one classification table.
     let mut volume_bases = Vec::with_capacity(scene.volumes.len());
-    for vol in &scene.volumes {
+    let mut class_table: Vec<u32> = Vec::new();
+    for (vi, vol) in scene.volumes.iter().enumerate() {
+        if let Some(t) = vol.table() {
+            let words: Vec<u32> = t.0.iter().map(|e| u32::from_le_bytes(*e)).collect();
+            if !class_table.is_empty() && class_table != words {
+                return Err(DriverError(format!(
+                    "volumes.{}: a second post-classified volume with another table (the pipeline has one)",
+                    scene.volume_names[vi]
+                )));
+            }
+            class_table = words;
+        }
         let base = (memory.len() as u64).next_multiple_of(cfg.line_texels());
         store_volume(cfg, vol, base, &mut memory)?;
         volume_bases.push(base);
@@ -482,9 +501,11 @@ pub fn program_scene(cfg: &AddrConfig, scene: &LoadedScene, layout: Layout) -> R
         if let Some(vi) = scene.plane_volume[k] {
             let wrap = [spec.wrap[0], spec.wrap[1], spec.wrap_r.unwrap_or_default()];
             let log2 = scene.volumes[vi].log2();
-            let dp =
+            let mut dp =
                 volume_plane_state(cfg, &scene.setups[k], scene.width(), scene.height(), log2, wrap, volume_bases[vi])
                     .map_err(|e| DriverError(format!("planes[{k}]: {e}")))?;
+            // A scalar volume is post-classified (15.9): the table after the ALU.
+            dp.state.classify = scene.volumes[vi].is_scalar();
             planes.push(dp);
             continue;
         }
@@ -501,7 +522,7 @@ pub fn program_scene(cfg: &AddrConfig, scene: &LoadedScene, layout: Layout) -> R
             .map_err(|e| DriverError(format!("planes[{k}]: {e}")))?;
         planes.push(dp);
     }
-    Ok(ProgrammedScene { planes, memory, tc1, compressed: compressed_list })
+    Ok(ProgrammedScene { planes, memory, tc1, class_table, compressed: compressed_list })
 }
 
 /// Writes every level of `pyr` into `memory` at the addresses plane `p` gives them.

@@ -259,6 +259,10 @@ pub struct PlaneState {
     pub log2_d: u32,
     #[serde(default)]
     pub wrap_r: WrapMode,
+    /// Word 13 bit 29 (section 15.9): the filtered result indexes the classification
+    /// table after the contour unit (a post-classified scalar volume).
+    #[serde(default)]
+    pub classify: bool,
 }
 
 impl PlaneState {
@@ -606,6 +610,8 @@ pub struct AddrOut {
     pub fine: u32,
     pub coarse: u32,
     pub contour: bool,
+    /// The plane's `classify` bit (section 15.9).
+    pub classify: bool,
     /// The plane's layout (the cache's bank function depends on it, section 13.1).
     pub layout: Layout,
 }
@@ -635,6 +641,7 @@ pub fn s6(cfg: &AddrConfig, p: &PlaneState, e: &S5) -> AddrOut {
         fine: e.fine,
         coarse: e.coarse,
         contour: p.contour,
+        classify: p.classify,
         layout: p.layout,
     }
 }

@@ -30,7 +30,8 @@ pub fn encode_plane(p: &PlaneState) -> [u32; PLANE_WORDS] {
         | (p.layout as u32) << 22
         | (p.volume as u32) << 24
         | (p.d_u & 3) << 25
-        | (p.d_v & 3) << 27;
+        | (p.d_v & 3) << 27
+        | (p.classify as u32) << 29;
     w[14] = p.f4 as u32;
     w[15] = (p.f4 >> 32) as u32;
     w[16] = (p.cx2 & 0xffff) | (p.cy2 & 0xffff) << 16;
@@ -85,6 +86,7 @@ pub fn decode_plane(cfg: &AddrConfig, w: &[u32; PLANE_WORDS]) -> PlaneState {
         layout: Layout::from_code(d >> 22),
         d_u: (d >> 25) & 3,
         d_v: (d >> 27) & 3,
+        classify: (d >> 29) & 1 == 1,
         f4: c64(14) & ((1u64 << (cfg.s_bits())) - 1),
         cx2: w[16] & 0xffff,
         cy2: w[16] >> 16,
@@ -194,7 +196,7 @@ impl AddrGenUnit {
         for (pl, w) in self.words.iter().enumerate() {
             let g = format!("g_plane[{pl}]");
             r.push((format!("{g}.lodk_q"), word(w[12], c.lodk_bits())));
-            r.push((format!("{g}.desc_q"), word(w[13], 29)));
+            r.push((format!("{g}.desc_q"), word(w[13], 30)));
             r.push((format!("{g}.vdesc_q"), word(w[37], 6)));
             r.push((format!("{g}.cxy_q"), word(w[16], 32)));
             r.push((format!("{g}.f4_lo_q"), word(w[14], flo)));
@@ -268,6 +270,7 @@ impl Unit for AddrGenUnit {
             PortDef::output("fine_o", 4, "fine level"),
             PortDef::output("coarse_o", 4, "coarse level"),
             PortDef::output("contour_o", 1, "the plane's texture is a contour texture"),
+            PortDef::output("classify_o", 1, "the result goes through the classification table (15.9)"),
             PortDef::output("layout_o", 2, "the plane's texture layout: 0 tiled, 1 linear, 2 Morton"),
             PortDef::output("tag_o", c.tag_bits, "tag of the result"),
         ]
@@ -359,6 +362,7 @@ impl Unit for AddrGenUnit {
             Bits::from_u64(4, o.out.fine as u64),
             Bits::from_u64(4, o.out.coarse as u64),
             Bits::from_bool(o.out.contour),
+            Bits::from_bool(o.out.classify),
             Bits::from_u64(2, o.out.layout as u64),
             Bits::from_u64(c.tag_bits, o.tag as u64),
         ]
@@ -454,6 +458,7 @@ impl Unit for AddrGenUnit {
             "s6_fine_q",
             "s6_coarse_q",
             "s6_contour_q",
+            "s6_classify_q",
             "s6_layout_q",
         ];
         for (n, b) in names.iter().zip(o.into_iter().skip(2)) {

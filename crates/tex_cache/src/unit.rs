@@ -155,11 +155,14 @@ impl CacheUnitConfig {
             ("weight_bits", self.weight_bits),
             ("lod_int_bits", self.lod_int_bits),
             ("lod_frac_bits", self.lod_frac_bits),
-            ("tag_bits", self.tag_bits),
         ] {
             if !(1..=16).contains(&v) {
                 return Err(format!("{name} {v}: must be 1 to 16"));
             }
+        }
+        // The pipeline gives the cache {classify, id} (docs 15.9): one bit over its own.
+        if !(1..=24).contains(&self.tag_bits) {
+            return Err(format!("tag_bits {}: must be 1 to 24", self.tag_bits));
         }
         if self.alu_tag_bits() > 32 {
             return Err("the ALU tag {contour, lod, id} must fit 32 bits".into());

@@ -151,11 +151,12 @@ pub fn bench(scene: &Path, cycles: usize, repeats: usize) -> Result<()> {
     let frags: Vec<(u32, u32, usize)> = pipe.fragments.iter().map(|f| (f.x, f.y, f.plane as usize)).collect();
     let planes: Vec<tex_addr_gen::PlaneState> = pipe.programmed.planes.iter().map(|p| p.state.clone()).collect();
     let mem = &pipe.programmed.memory;
+    let table = &pipe.programmed.class_table;
     let run = |chunk: &[(u32, u32, usize)]| -> u64 {
         let mut acc = 0u64;
         for &(x, y, p) in chunk {
             let a = tex_addr_gen::addr_gen(&cfg.addr, &planes[p], x, y);
-            let c = tex_func::pipeline::shade(&cfg, mem, &a);
+            let c = tex_func::pipeline::shade(&cfg, mem, table, &a);
             acc = acc.wrapping_add(c[0] as u64 + c[3] as u64);
         }
         acc

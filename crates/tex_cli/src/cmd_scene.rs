@@ -50,6 +50,9 @@ struct RunReport {
     config: tex_func::pipeline::PipeConfig,
     /// TC1 textures: eq. 8's grid offsets the encoder chose and the compression error.
     compressed: Vec<CompressedReport>,
+    /// 3-D textures: size and how they are stored and classified (docs 15.7, 15.9).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    volumes: Vec<VolumeReport>,
     /// The whole fixed-point pipeline (address generator, memory, ALU, contour unit).
     pipeline: tex_func::ErrorReport,
     coordinates: tex_func::pipeline::CoordReport,
@@ -69,6 +72,16 @@ struct CompressedReport {
     /// RMS colour error of the stored TC1 texels (R, G, B; LSB), and with d = 0.
     rms_error: f64,
     rms_error_d0: f64,
+}
+
+#[derive(Serialize)]
+struct VolumeReport {
+    volume: String,
+    dims: [u32; 3],
+    stored: [u32; 3],
+    /// "pre-classified RGBT8" or "scalar, classified after the ALU".
+    classification: String,
+    planes: usize,
 }
 
 #[derive(Serialize)]
@@ -185,6 +198,19 @@ pub fn run(scene: &Path, out_dir: &Path, opt: &RunOptions) -> Result<()> {
         planes: s.scene.planes.len(),
         fragments: reference.fragments.len(),
         config: cfg,
+        volumes: (0..s.volumes.len())
+            .map(|v| VolumeReport {
+                volume: s.volume_names[v].clone(),
+                dims: s.volumes[v].dims(),
+                stored: s.volumes[v].sides(),
+                classification: if s.volumes[v].is_scalar() {
+                    "scalar, classified after the ALU".into()
+                } else {
+                    "pre-classified RGBT8".into()
+                },
+                planes: s.plane_volume.iter().filter(|p| **p == Some(v)).count(),
+            })
+            .collect(),
         compressed: pipe
             .programmed
             .compressed
@@ -291,8 +317,22 @@ fn report_text(r: &RunReport) -> String {
     s.push_str(&format!("scene        {} ({}x{}, {} planes)\n", r.scene, r.width, r.height, r.planes));
     s.push_str(&format!("fragments    {}\n", r.fragments));
     s.push_str("reference    f64, exact eq. 5 contour\n");
-    s.push_str("pipeline     bit-exact address generator -> texel memory -> trilinear ALU -> contour unit (eq. 7)\n");
+    s.push_str("pipeline     bit-exact address generator -> texel memory -> trilinear ALU -> contour unit (eq. 7) -> classification table\n");
     s.push_str(&format!("layout       {:?}\n", r.config.layout).to_lowercase());
+    for v in &r.volumes {
+        s.push_str(&format!(
+            "volume       {}: {}x{}x{} voxels (stored {}x{}x{}, bricked), {}, {} planes\n",
+            v.volume,
+            v.dims[0],
+            v.dims[1],
+            v.dims[2],
+            v.stored[0],
+            v.stored[1],
+            v.stored[2],
+            v.classification,
+            v.planes
+        ));
+    }
     for c in &r.compressed {
         s.push_str(&format!(
             "TC1          {}: grid offsets d_u {}, d_v {} (eq. 8), RMS colour error {:.3} LSB ({:.3} with d = 0)\n",

@@ -366,3 +366,29 @@ fn a_plane_on_the_horizon_of_every_pixel_renders_with_no_fragments() {
         assert_eq!(report["cycle_model"]["stats"]["fragments"].as_u64(), Some(n), "{w}x{h}: every fragment delivered");
     }
 }
+
+/// A volume scene with bad input: a missing volume file (named, with the fetch script), a
+/// plane that misses its volume's box, a NaN in a volume's placement, and a huge phantom.
+#[test]
+fn bad_volume_scenes_are_rejected() {
+    let scene = |source: &str, anchor_z: &str, vpu: &str| {
+        format!(
+            r#"{{"version": 0, "camera": {{"width": 8, "height": 8, "fov_y_deg": 60}}, "textures": {{}},
+              "volumes": {{"v": {{"source": {source}, "origin": [-1, 1, 2], "axes": [[1,0,0],[0,-1,0],[0,0,1]],
+                                 "voxels_per_unit": [8, 8, {vpu}]}}}},
+              "planes": [{{"polygon": [], "u_axis": [1,0,0], "v_axis": [0,-1,0], "anchor": [0,0,{anchor_z}],
+                          "texels_per_unit": 1.0, "texture": "v", "wrap_r": "clamp"}}]}}"#
+        )
+    };
+    let phantom = r#"{"shepp_logan": {"dims": [16, 16, 16]}}"#;
+    let (_, o) = bad_scene("volume_ok", &scene(phantom, "3", "8"));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (p, o) = bad_scene("volume_missing", &scene(r#"{"nifti": "../data/volumes/none.nii.gz"}"#, "3", "8"));
+    fails_with(&o, &[p.to_str().unwrap(), "volumes.v.source.nifti", "none.nii.gz", "tools/fetch_volumes.sh"]);
+    let (p, o) = bad_scene("volume_missed", &scene(phantom, "9", "8"));
+    fails_with(&o, &[p.to_str().unwrap(), "planes[0].polygon", "does not cut"]);
+    let (p, o) = bad_scene("volume_nan", &scene(phantom, "3", "1e999"));
+    fails_with(&o, &[p.to_str().unwrap()]);
+    let (p, o) = bad_scene("volume_huge", &scene(r#"{"shepp_logan": {"dims": [512, 512, 1024]}}"#, "3", "8"));
+    fails_with(&o, &[p.to_str().unwrap(), "dims[2]"]);
+}

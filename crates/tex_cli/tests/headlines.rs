@@ -310,8 +310,8 @@ fn volume_scenes_hold_their_figures() {
         SceneBounds {
             scene: "scenes/volume_mpr.json",
             lower_is_better: &[
-                b("RGB max (LSB)", "/pipeline/rgb_max_lsb", 1.289905, 0.002),
-                b("RGB mean (LSB)", "/pipeline/rgb_mean_lsb", 0.018562, 0.0005),
+                b("RGB max (LSB)", "/pipeline/rgb_max_lsb", 1.0, 0.002),
+                b("RGB mean (LSB)", "/pipeline/rgb_mean_lsb", 0.009826, 0.0005),
                 b("coordinate max (voxel)", "/coordinates/coord_max_texels", 0.001963, 0.00004),
                 b("coordinate mean (voxel)", "/coordinates/coord_mean_texels", 0.001351, 0.00003),
                 b("bytes filled per fragment", "/cycle_model/bytes_per_fragment", 76.499441, 0.15),
@@ -325,6 +325,16 @@ fn volume_scenes_hold_their_figures() {
                 b("RGB mean (LSB)", "/pipeline/rgb_mean_lsb", 0.117531, 0.0005),
                 b("coordinate max (voxel)", "/coordinates/coord_max_texels", 0.001964, 0.00004),
                 b("coordinate mean (voxel)", "/coordinates/coord_mean_texels", 0.001465, 0.00003),
+                b("bytes filled per fragment", "/cycle_model/bytes_per_fragment", 17.778854, 0.035),
+            ],
+            higher_is_better: &[b("fragments per clock", "/cycle_model/fragments_per_clock", 0.621105, 0.0012)],
+        },
+        SceneBounds {
+            scene: "scenes/volume_slices_post.json",
+            lower_is_better: &[
+                b("RGB max (LSB)", "/pipeline/rgb_max_lsb", 3.0, 0.002),
+                b("RGB mean (LSB)", "/pipeline/rgb_mean_lsb", 0.017884, 0.0005),
+                b("coordinate max (voxel)", "/coordinates/coord_max_texels", 0.001964, 0.00004),
                 b("bytes filled per fragment", "/cycle_model/bytes_per_fragment", 17.778854, 0.035),
             ],
             higher_is_better: &[b("fragments per clock", "/cycle_model/fragments_per_clock", 0.621105, 0.0012)],
@@ -366,6 +376,26 @@ fn volume_scenes_hold_their_figures() {
         units.push_str(&row(s.scene, &r, "units_only"));
     }
     table.push_str(&units);
+    // Post- against pre-classification of the same MRI: the two f64 references' images.
+    let png = |scene: &str| {
+        // run_report's output directory (not a fresh scratch one: that would empty it).
+        let d = repo().join("target/e2e-cli").join(format!("headline_{}_16", scene.replace(['/', '.'], "_")));
+        tex_texture::Texture::from_png(d.join("reference.png")).unwrap()
+    };
+    let (pre, post) = (png("scenes/volume_slices.json"), png("scenes/volume_slices_post.json"));
+    let (mut se, mut n, mut max) = (0.0f64, 0usize, 0u8);
+    for (a, b) in pre.texels.iter().zip(&post.texels) {
+        for c in 0..3 {
+            let d = a[c].abs_diff(b[c]);
+            max = max.max(d);
+            se += f64::from(d) * f64::from(d);
+            n += 1;
+        }
+    }
+    let psnr = 10.0 * (255.0f64 * 255.0 / (se / n as f64)).log10();
+    table.push_str(&format!(
+        "\nPre- against post-classification of the MRI (the f64 references of volume_slices and volume_slices_post, 8-bit RGB): PSNR {psnr:.2} dB, largest difference {max} codes.\n"
+    ));
     assert!(failures.is_empty(), "{}", failures.join("\n"));
     tex_tests::docs::check_block("docs/ARCHITECTURE.md", "volume-scenes", &table);
 }

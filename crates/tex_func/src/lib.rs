@@ -64,6 +64,11 @@ pub fn render_fixed_units(
         let (filtered, t_ext) = tex_trilinear::trilinear(alu, &texels, &w);
         let plane = scene.plane(frag.plane as usize);
         let out = tex_contour::contour(con, filtered, t_ext, quantise_lod(s.lod, con), plane.contour);
+        // A post-classified volume: the table after the contour unit (15.9).
+        let out = match scene.volume_of(frag.plane as usize).and_then(|v| v.table()) {
+            Some(t) => t.get(out[0] as u8).map(u32::from),
+            None => out,
+        };
         rgbt.push(out);
     }
     let samples: Vec<[f64; 4]> = rgbt.iter().map(|p| p.map(|c| c as f64)).collect();

@@ -58,8 +58,9 @@ pub fn addr_gen_fragments(frags: &[Fragment], order: &[usize]) -> Vec<tex_addr_g
         .collect()
 }
 
-/// One fragment through the ALU and contour unit, given its addresses.
-pub fn shade(cfg: &PipeConfig, memory: &[tex_texture::Rgbt], a: &AddrOut) -> [u32; 4] {
+/// One fragment through the ALU, the contour unit and the classification table (`table`:
+/// its entries, R in the low byte; empty when no plane classifies), given its addresses.
+pub fn shade(cfg: &PipeConfig, memory: &[tex_texture::Rgbt], table: &[u32], a: &AddrOut) -> [u32; 4] {
     let mut texels: Quads = [[[0; 4]; 4]; 2];
     for (k, addr) in a.addr.iter().enumerate() {
         let t = memory.get(*addr as usize).copied().unwrap_or([0; 4]);
@@ -67,7 +68,13 @@ pub fn shade(cfg: &PipeConfig, memory: &[tex_texture::Rgbt], a: &AddrOut) -> [u3
     }
     let w = Weights { alpha_f: a.alpha_f, beta_f: a.beta_f, alpha_c: a.alpha_c, beta_c: a.beta_c, gamma: a.gamma };
     let (rgbt, t_ext) = tex_trilinear::trilinear(&cfg.alu, &texels, &w);
-    tex_contour::contour(&cfg.contour, rgbt, t_ext, a.lod, a.contour)
+    let out = tex_contour::contour(&cfg.contour, rgbt, t_ext, a.lod, a.contour);
+    match table.get(out[0] as usize).filter(|_| a.classify) {
+        Some(&e) => e.to_le_bytes().map(u32::from),
+        // An unwritten entry of the RTL's table is undefined; the driver writes all of
+        // them whenever a plane classifies, so this is only reached with classify off.
+        None => out,
+    }
 }
 
 /// Renders a scene through the fixed-point pipeline.
@@ -80,7 +87,7 @@ pub fn render(scene: &LoadedScene, cfg: &PipeConfig) -> Result<PipeImage, String
     for f in &fragments {
         let p = &programmed.planes[f.plane as usize].state;
         let (a, probe) = tex_addr_gen::addr_gen_probe(&cfg.addr, p, f.x, f.y);
-        rgbt.push(shade(cfg, &programmed.memory, &a));
+        rgbt.push(shade(cfg, &programmed.memory, &programmed.class_table, &a));
         addr.push(a);
         probes.push(probe);
     }

@@ -56,7 +56,7 @@ impl Default for PipeConfig {
 }
 
 impl PipeConfig {
-    /// The ALU's tag carries `{contour, lod, id}` to the contour unit.
+    /// The ALU's tag carries `{contour, lod, classify, id}` to the contour unit (15.9).
     pub fn alu(&self) -> AluConfig {
         let a = &self.addr;
         AluConfig {
@@ -64,10 +64,11 @@ impl PipeConfig {
             weight_bits: a.weight_bits,
             lod_frac_bits: a.lod_frac_bits,
             guard_bits: self.guard_bits,
-            tag_bits: 1 + a.lod_bits() + a.tag_bits,
+            tag_bits: 2 + a.lod_bits() + a.tag_bits,
         }
     }
 
+    /// The contour unit's tag is `{classify, id}` (15.9).
     pub fn contour(&self) -> ContourConfig {
         let a = &self.addr;
         ContourConfig {
@@ -75,11 +76,12 @@ impl PipeConfig {
             guard_bits: self.guard_bits,
             lod_int_bits: a.lod_int_bits,
             lod_frac_bits: a.lod_frac_bits,
-            tag_bits: a.tag_bits,
+            tag_bits: a.tag_bits + 1,
         }
     }
 
-    /// The cache unit's parameters (`u_cache` in `rtl/tex_pipe.v`).
+    /// The cache unit's parameters (`u_cache` in `rtl/tex_pipe.v`): its fragment id is
+    /// `{classify, id}` (15.9).
     pub fn cache_unit(&self) -> CacheUnitConfig {
         let a = &self.addr;
         CacheUnitConfig {
@@ -87,7 +89,7 @@ impl PipeConfig {
             weight_bits: a.weight_bits,
             lod_int_bits: a.lod_int_bits,
             lod_frac_bits: a.lod_frac_bits,
-            tag_bits: a.tag_bits,
+            tag_bits: a.tag_bits + 1,
             set_bits: self.set_bits(),
             ways: self.cache.ways,
             policy: self.cache.policy,
@@ -172,8 +174,8 @@ impl PipeConfig {
         if self.addr.addr_bits < self.off_bits() + 1 + self.set_bits() + 1 {
             return Err(format!("{} address bits leave no tag bits", self.addr.addr_bits));
         }
-        if 1 + self.addr.lod_bits() + self.addr.tag_bits > 32 {
-            return Err("the ALU tag {contour, lod, id} must fit 32 bits".into());
+        if 2 + self.addr.lod_bits() + self.addr.tag_bits > 32 {
+            return Err("the ALU tag {contour, lod, classify, id} must fit 32 bits".into());
         }
         self.cache_unit().validate()?;
         self.fetch().validate()
@@ -213,6 +215,11 @@ pub struct PipeIn {
     pub frag: Fragment,
     pub out_ready: bool,
     pub mem: MemIn,
+    /// The classification table's write port (`cls_valid_i`, `cls_index_i`,
+    /// `cls_data_i`, 15.9).
+    pub cls_valid: bool,
+    pub cls_index: u32,
+    pub cls_data: u32,
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -248,6 +255,7 @@ pub struct PipeUnit {
     fetch: FetchUnit,
     tri: TrilinearUnit,
     con: ContourUnit,
+    cls: tex_classify::Table,
     cycles: u64,
     fragments_in: u64,
     fragments: u64,
@@ -263,6 +271,7 @@ impl PipeUnit {
             fetch: FetchUnit::new(cfg.fetch())?,
             tri: TrilinearUnit::new(cfg.alu()),
             con: ContourUnit::new(cfg.contour()),
+            cls: tex_classify::Table::new(8),
             cycles: 0,
             fragments_in: 0,
             fragments: 0,
@@ -277,6 +286,14 @@ impl PipeUnit {
     /// configuration port do).
     pub fn load_plane(&mut self, plane: usize, p: &PlaneState) {
         self.ag.load_plane(plane, p);
+    }
+
+    /// Writes the classification table straight (what its write port does, one entry a
+    /// cycle).
+    pub fn load_table(&mut self, entries: &[u32]) {
+        for (k, &e) in entries.iter().enumerate() {
+            self.cls.write(k as u32, e as u64);
+        }
     }
 
     /// The counters so far: the pipeline's own and its units'.
@@ -308,7 +325,8 @@ impl PipeUnit {
     /// ready, the cache's registered outputs (head, banks, memory port), the fetch, then
     /// the address generator, whose out_ready is the cache's in_ready.
     fn wires(&self, i: &PipeIn) -> Wires {
-        let tb = self.cfg.addr.tag_bits;
+        // The ALU tag {contour, lod, classify, id}: the contour unit's tag is {classify, id}.
+        let tb = self.cfg.addr.tag_bits + 1;
         let lb = self.cfg.addr.lod_bits();
         let c_probe = self.con.eval(&ContourIn { out_ready: i.out_ready, ..Default::default() });
         let t_probe = self.tri.eval(&TrilinearIn { out_ready: c_probe.in_ready, ..Default::default() });
@@ -361,16 +379,18 @@ impl PipeUnit {
         let ao = self.ag.eval(&ag);
         cache.in_valid = ao.out_valid;
         cache.frag = ao.out;
-        cache.id = ao.tag;
+        cache.id = ao.tag | (ao.out.classify as u32) << self.cfg.addr.tag_bits;
         cache.pop = fo.pop;
         cache.rd_en = fo.rd_en;
         cache.rd_addr = fo.rd_addr;
         let c_out = self.con.eval(&con);
+        let id_bits = self.cfg.addr.tag_bits;
+        let classify = c_out.out_valid && (c_out.tag >> id_bits) & 1 == 1;
         let out = PipeOut {
             in_ready: ao.in_ready,
             out_valid: c_out.out_valid,
-            out_rgbt: c_out.rgbt,
-            out_id: c_out.tag,
+            out_rgbt: self.cls.apply(c_out.rgbt, classify),
+            out_id: c_out.tag & ((1 << id_bits) - 1),
             mem_req_valid: co.mem_req_valid,
             mem_req_line: co.mem_req_line,
             mem_req_id: co.mem_req_id,
@@ -395,6 +415,9 @@ impl PipeUnit {
         self.fetch.tick_settled(&w.fetch, &w.fs);
         self.cache.tick_settled(&w.cache, &w.cs);
         self.ag.tick(&w.ag);
+        if i.cls_valid {
+            self.cls.write(i.cls_index, i.cls_data as u64);
+        }
     }
 }
 
@@ -412,6 +435,7 @@ pub fn run(
     for (k, pl) in planes.iter().enumerate() {
         p.load_plane(k, pl);
     }
+    p.load_table(&scene.class_table);
     let mut mem =
         Memory::new(cfg.mem, std::sync::Arc::from(scene.memory.as_slice()), std::sync::Arc::new(scene.tc1.clone()))
             .with_line_texels(cfg.addr.line_texels());

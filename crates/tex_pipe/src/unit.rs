@@ -62,6 +62,9 @@ impl Unit for PipeUnit {
             PortDef::input("mem_rsp_last_i", 1, "last beat of the line"),
             PortDef::input("mem_rsp_tc1_i", 1, "the beat is TC1-compressed"),
             PortDef::input("mem_rsp_data_i", 128, "four texels"),
+            PortDef::input("cls_valid_i", 1, "write cls_data_i to the classification table"),
+            PortDef::input("cls_index_i", 8, "table entry"),
+            PortDef::input("cls_data_i", 32, "RGBT entry, R in the low byte"),
         ]);
         v
     }
@@ -99,6 +102,9 @@ impl Unit for PipeUnit {
             Bits::from_bool(i.mem.rsp_last),
             Bits::from_bool(i.mem.rsp_tc1),
             texels(&i.mem.rsp_data),
+            Bits::from_bool(i.cls_valid),
+            Bits::from_u64(8, i.cls_index as u64),
+            Bits::from_u64(32, i.cls_data as u64),
         ]);
         v
     }
@@ -145,6 +151,9 @@ pub struct PipeStimulus {
     cfg: PipeConfig,
     rng: SplitMix64,
     program: Vec<(u32, u32)>,
+    /// Classification table entries written on the cls port, entry 0 first, one a cycle
+    /// beside the plane table's writes (15.9).
+    table: Vec<u32>,
     cycle: usize,
     source: Source,
     mem: Memory,
@@ -159,17 +168,31 @@ impl PipeStimulus {
         let mut rng = SplitMix64::new(seed ^ 0x919e);
         let program = tex_addr_gen::unit::random_program(&cfg.addr, &mut rng);
         let drv = tex_sim::stim::Driver::new(seed, 3000);
-        let mut s =
-            PipeStimulus::new(cfg, seed, program, Source::Random(drv), Arc::from(vec![]), Default::default(), true);
+        // Every entry of the classification table before any fragment: random planes may
+        // set classify, and an unwritten entry is undefined in the RTL.
+        let table: Vec<u32> = (0..256).map(|_| rng.next_u64() as u32).collect();
+        let mut s = PipeStimulus::new(
+            cfg,
+            seed,
+            program,
+            table,
+            Source::Random(drv),
+            Arc::from(vec![]),
+            Default::default(),
+            true,
+        );
         s.mem = s.mem.with_random_tc1();
         s
     }
 
-    /// A scene's fragments over its texel memory.
+    /// A scene's fragments over its texel memory; `table` the classification table's
+    /// entries (empty when no plane classifies).
+    #[allow(clippy::too_many_arguments)]
     pub fn list(
         cfg: PipeConfig,
         seed: u64,
         planes: &[PlaneState],
+        table: &[u32],
         image: Arc<[Rgbt]>,
         tc1: Arc<crate::mem::Tc1Lines>,
         frags: Vec<Fragment>,
@@ -182,13 +205,15 @@ impl PipeStimulus {
             }
         }
         let source = Source::List { frags, next: 0, ready_percent };
-        PipeStimulus::new(cfg, seed, program, source, image, tc1, false)
+        PipeStimulus::new(cfg, seed, program, table.to_vec(), source, image, tc1, false)
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn new(
         cfg: PipeConfig,
         seed: u64,
         program: Vec<(u32, u32)>,
+        table: Vec<u32>,
         source: Source,
         image: Arc<[Rgbt]>,
         tc1: Arc<crate::mem::Tc1Lines>,
@@ -199,6 +224,7 @@ impl PipeStimulus {
             cfg,
             rng: SplitMix64::new(seed ^ 0x5717),
             program,
+            table,
             cycle: 0,
             source,
             mem: Memory::new(mem_cfg, image, tc1).with_line_texels(cfg.addr.line_texels()),
@@ -226,11 +252,17 @@ impl Stimulus<PipeUnit> for PipeStimulus {
         let k = self.cycle;
         self.cycle += 1;
         let mut i = PipeIn { mem: self.mem.inputs(), ..Default::default() };
-        if k < self.program.len() {
-            let (a, d) = self.program[k];
-            i.cfg_valid = true;
-            i.cfg_addr = a;
-            i.cfg_data = d;
+        if k < self.program.len().max(self.table.len()) {
+            if let Some(&(a, d)) = self.program.get(k) {
+                i.cfg_valid = true;
+                i.cfg_addr = a;
+                i.cfg_data = d;
+            }
+            if let Some(&e) = self.table.get(k) {
+                i.cls_valid = true;
+                i.cls_index = k as u32;
+                i.cls_data = e;
+            }
             i.out_ready = true;
             self.last = i;
             return i;
@@ -255,6 +287,11 @@ impl Stimulus<PipeUnit> for PipeStimulus {
             i.cfg_valid = true;
             i.cfg_addr = plane << 6 | self.rng.below(PLANE_WORDS as u64) as u32;
             i.cfg_data = self.rng.next_u64() as u32;
+        }
+        if self.late_writes && self.rng.chance(1) {
+            i.cls_valid = true;
+            i.cls_index = self.rng.below(256) as u32;
+            i.cls_data = self.rng.next_u64() as u32;
         }
         self.last = i;
         i

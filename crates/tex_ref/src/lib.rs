@@ -309,10 +309,15 @@ pub fn sample_volume(setup: &PlaneSetup, vol: &tex_volume::Volume, plane: &Plane
     // A fragment has W > 0 and a validated scene a finite matrix, so (u, v, r) is finite
     // and neither call can fail; a zero sample would still be a visible, not a silent, error.
     let (vox, f) = tex_volume::reference::footprint(vol, [u, v, r], wrap).unwrap_or(([[0; 3]; 8], [0.0; 3]));
-    let filtered = tex_volume::reference::sample(vol, [u, v, r], wrap).map(|s| s.rgbt).unwrap_or([0.0; 4]);
+    let s = tex_volume::reference::sample(vol, [u, v, r], wrap)
+        .unwrap_or(tex_volume::reference::Sample { scalar: None, rgbt: [0.0; 4] });
+    // A scalar volume (post-classified, 15.9): the texels are the stored `[s, s, s, s]`,
+    // `filtered` the filtered scalar in every channel, `rgbt` its classification.
+    let filtered = s.scalar.map_or(s.rgbt, |sc| [sc; 4]);
     let quad = |q: usize| std::array::from_fn(|k| [vox[4 * q + k][0], vox[4 * q + k][1]]);
-    let texels =
-        [0, 1].map(|q| std::array::from_fn(|k| vol.rgbt_at(vox[4 * q + k][0], vox[4 * q + k][1], vox[4 * q + k][2])));
+    let stored =
+        |v: [u32; 3]| vol.scalar_at(v[0], v[1], v[2]).map_or_else(|| vol.rgbt_at(v[0], v[1], v[2]), |x| [x; 4]);
+    let texels = [0, 1].map(|q| std::array::from_fn(|k| stored(vox[4 * q + k])));
     let lod_z2 = setup.lod_z2(w);
     RefSample {
         u,
@@ -333,7 +338,7 @@ pub fn sample_volume(setup: &PlaneSetup, vol: &tex_volume::Volume, plane: &Plane
         texels,
         filtered,
         contour_active: false,
-        rgbt: filtered,
+        rgbt: s.rgbt,
         volume: true,
         r,
         slices: [vox[0][2], vox[4][2]],

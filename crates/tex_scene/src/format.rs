@@ -235,6 +235,10 @@ pub struct VolumeSpec {
     pub axes: [[f64; 3]; 3],
     /// Voxels per unit length along x, y, z, each in (0, 1e6].
     pub voxels_per_unit: [f64; 3],
+    /// Store the scalars and classify after filtering, in the pipeline's table (docs 15.9);
+    /// default false: classify the voxels before storage (pre-classified RGBT8).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub post_classify: bool,
 }
 
 /// Where the voxels come from. Exactly one key.

@@ -84,7 +84,9 @@
 //!     the plane is opaque.
 //!   - `wrap_r` (optional, default `"repeat"`, planes on a volume only): wrap along r.
 //! - `volumes` (optional): name -> a 3-D texture placed in viewer space,
-//!   `{source, classify?, origin, axes, voxels_per_unit}` (docs/ARCHITECTURE.md 15.7):
+//!   `{source, classify?, origin, axes, voxels_per_unit, post_classify?}`
+//!   (docs/ARCHITECTURE.md 15.7; `post_classify` stores the scalars and classifies after
+//!   the ALU, 15.9):
 //!   `source` one of `{"shepp_logan": {"dims": [x, y, z]}}`, `{"nifti": path}`,
 //!   `{"vti": path}`; `classify` a ramp table `{low, high, color, opacity}`; `origin` the
 //!   corner of voxel (0, 0, 0), `axes` three unit orthogonal directions, `voxels_per_unit`

@@ -45,8 +45,9 @@ pub struct LoadedScene {
     pub plane_texture: Vec<usize>,
     /// Volume names, index = volume index.
     pub volume_names: Vec<String>,
-    /// One volume per name, as the texel memory holds it: RGBT8, pre-classified (a scalar
-    /// source went through its classification table, docs/ARCHITECTURE.md 15.7).
+    /// One volume per name: RGBT8 pre-classified (a scalar source went through its
+    /// classification table, docs/ARCHITECTURE.md 15.7), or, with `post_classify`, the
+    /// 8-bit scalars and their table (15.9).
     pub volumes: Vec<tex_volume::Volume>,
     /// Volume index of each plane on a volume, `None` for a 2-D plane.
     pub plane_volume: Vec<Option<usize>>,
@@ -617,6 +618,15 @@ fn build_volume(spec: &VolumeSpec, base_dir: &Path) -> Result<tex_volume::Volume
             .ok_or((".classify", "the source has RGBT voxels: nothing to classify".to_string()))?,
         None => vol,
     };
+    if spec.post_classify {
+        if !vol.is_scalar() {
+            return Err((
+                ".post_classify",
+                "the source has RGBT voxels: no scalars to classify after filtering".into(),
+            ));
+        }
+        return Ok(vol);
+    }
     Ok(vol.pre_classified())
 }
 

@@ -249,7 +249,8 @@ fn scene_stimulus(sc: &PipeSession, path: &str, seed: u64) -> Result<tex_pipe::u
     let planes: Vec<tex_addr_gen::PlaneState> = img.programmed.planes.iter().map(|p| p.state.clone()).collect();
     let image: std::sync::Arc<[tex_texture::Rgbt]> = std::sync::Arc::from(img.programmed.memory.as_slice());
     let tc1 = std::sync::Arc::new(img.programmed.tc1.clone());
-    Ok(tex_pipe::unit::PipeStimulus::list(sc.pipe, seed, &planes, image, tc1, frags, sc.ready_percent))
+    let table = &img.programmed.class_table;
+    Ok(tex_pipe::unit::PipeStimulus::list(sc.pipe, seed, &planes, table, image, tc1, frags, sc.ready_percent))
 }
 
 /// Builds a unit at its default configuration with random stimulus from `seed`.
@@ -367,6 +368,7 @@ pub fn make_unit_with(
                     "rtl/tex_addr_gen_log2_rom.v",
                     "rtl/tex_trilinear.v",
                     "rtl/tex_contour.v",
+                    "rtl/tex_classify.v",
                 ],
                 config: serde_json::to_value(&sc).expect("config serialises"),
             }))
