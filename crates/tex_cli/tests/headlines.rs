@@ -125,6 +125,27 @@ fn row(scene: &str, r: &Value, part: &str) -> String {
     )
 }
 
+/// Checks a scene's report against its bounds, printing each figure; a figure past its
+/// bound is pushed to `failures`.
+fn check_bounds(s: &SceneBounds, r: &Value, failures: &mut Vec<String>) {
+    for bd in s.lower_is_better {
+        let v = num(r, bd.at, s.scene);
+        let limit = bd.measured + bd.margin;
+        println!("{}: {} = {v:.6} (bound {limit:.6} = measured {} + {})", s.scene, bd.what, bd.measured, bd.margin);
+        if v > limit {
+            failures.push(format!("{}: {} = {v:.6} over its bound {limit:.6}", s.scene, bd.what));
+        }
+    }
+    for bd in s.higher_is_better {
+        let v = num(r, bd.at, s.scene);
+        let limit = bd.measured - bd.margin;
+        println!("{}: {} = {v:.6} (bound {limit:.6} = measured {} - {})", s.scene, bd.what, bd.measured, bd.margin);
+        if v < limit {
+            failures.push(format!("{}: {} = {v:.6} under its bound {limit:.6}", s.scene, bd.what));
+        }
+    }
+}
+
 #[test]
 fn default_and_tc1_scenes_hold_their_figures() {
     let mut table = String::from(
@@ -134,22 +155,7 @@ fn default_and_tc1_scenes_hold_their_figures() {
     let (mut units_only, mut eq7, mut reports) = (String::new(), String::new(), Vec::new());
     for s in SCENES {
         let r = run_report(s.scene);
-        for bd in s.lower_is_better {
-            let v = num(&r, bd.at, s.scene);
-            let limit = bd.measured + bd.margin;
-            println!("{}: {} = {v:.6} (bound {limit:.6} = measured {} + {})", s.scene, bd.what, bd.measured, bd.margin);
-            if v > limit {
-                failures.push(format!("{}: {} = {v:.6} over its bound {limit:.6}", s.scene, bd.what));
-            }
-        }
-        for bd in s.higher_is_better {
-            let v = num(&r, bd.at, s.scene);
-            let limit = bd.measured - bd.margin;
-            println!("{}: {} = {v:.6} (bound {limit:.6} = measured {} - {})", s.scene, bd.what, bd.measured, bd.margin);
-            if v < limit {
-                failures.push(format!("{}: {} = {v:.6} under its bound {limit:.6}", s.scene, bd.what));
-            }
-        }
+        check_bounds(s, &r, &mut failures);
         table.push_str(&row(s.scene, &r, "pipeline"));
         reports.push(r.clone());
         if s.scene == "scenes/default.json" {
@@ -347,28 +353,7 @@ fn volume_scenes_hold_their_figures() {
     let mut units = String::new();
     for s in VOLUME_SCENES {
         let r = run_report(s.scene);
-        for bd in s.lower_is_better {
-            let v = num(&r, bd.at, s.scene);
-            if v > bd.measured + bd.margin {
-                failures.push(format!(
-                    "{}: {} = {v:.6} over its bound {:.6}",
-                    s.scene,
-                    bd.what,
-                    bd.measured + bd.margin
-                ));
-            }
-        }
-        for bd in s.higher_is_better {
-            let v = num(&r, bd.at, s.scene);
-            if v < bd.measured - bd.margin {
-                failures.push(format!(
-                    "{}: {} = {v:.6} under its bound {:.6}",
-                    s.scene,
-                    bd.what,
-                    bd.measured - bd.margin
-                ));
-            }
-        }
+        check_bounds(s, &r, &mut failures);
         // A volume has no LOD: the LOD columns of the 2-D table read "-" here.
         let pipe = row(s.scene, &r, "pipeline");
         let pipe = pipe.replacen(" | 0.00000 / 0.00000 |", " | - |", 1);
