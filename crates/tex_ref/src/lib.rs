@@ -306,11 +306,11 @@ pub fn sample_volume(setup: &PlaneSetup, vol: &tex_volume::Volume, plane: &Plane
     let [uw, vw, rw, w] = setup.uvrw(frag.x as f64, frag.y as f64);
     let (u, v, r) = (uw / w, vw / w, rw / w);
     let wrap = [plane.wrap[0], plane.wrap[1], plane.wrap_r.unwrap_or_default()].map(volume_wrap);
-    // A fragment has W > 0 and a validated scene a finite matrix, so (u, v, r) is finite
-    // and neither call can fail; a zero sample would still be a visible, not a silent, error.
-    let (vox, f) = tex_volume::reference::footprint(vol, [u, v, r], wrap).unwrap_or(([[0; 3]; 8], [0.0; 3]));
-    let s = tex_volume::reference::sample(vol, [u, v, r], wrap)
-        .unwrap_or(tex_volume::reference::Sample { scalar: None, rgbt: [0.0; 4] });
+    // A fragment has W > 0 and lies inside its polygon (coordinates within 1e6 of the
+    // eye), and a validated volume has finite scales, so (u, v, r) is finite and neither
+    // call can fail: an error here is a bug, loud rather than a wrong colour.
+    let (vox, f) = tex_volume::reference::footprint(vol, [u, v, r], wrap).expect("finite volume coordinates");
+    let s = tex_volume::reference::sample(vol, [u, v, r], wrap).expect("finite volume coordinates");
     // A scalar volume (post-classified, 15.9): the texels are the stored `[s, s, s, s]`,
     // `filtered` the filtered scalar in every channel, `rgbt` its classification.
     let filtered = s.scalar.map_or(s.rgbt, |sc| [sc; 4]);

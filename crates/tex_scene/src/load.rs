@@ -595,8 +595,9 @@ pub fn class_table(t: &ClassifySpec) -> tex_volume::volume::ClassTable {
     tex_volume::volume::ClassTable(e)
 }
 
-/// Builds a volume from its spec, classified into RGBT8 (the pre-classified form the texel
-/// memory holds). Errors: (path suffix after `volumes.<name>`, message).
+/// Builds a volume from its spec: classified into RGBT8 (the pre-classified form), or with
+/// `post_classify` kept as scalars with their table (15.9). Errors: (path suffix after
+/// `volumes.<name>`, message).
 fn build_volume(spec: &VolumeSpec, base_dir: &Path) -> Result<tex_volume::Volume, (&'static str, String)> {
     use tex_volume::{nifti, phantom, vti};
     let hint = |e: tex_volume::volume::VolumeError| {
