@@ -8,6 +8,8 @@
 //! a table; its write port is clocked: a write takes effect at the clock edge, after the
 //! cycle's lookups.
 
+pub mod unit;
+
 /// The `2^texel_bits` entries, RGBT each, entry 0 first; all zero out of reset in the
 /// model (the RTL has no reset: an entry nobody wrote is undefined, so whoever sets
 /// `classify` on a plane writes every entry first).

@@ -107,7 +107,7 @@ enum Cmd {
     /// with undefined outputs, each also as Xilinx .coe and Intel .mif, and a manifest)
     /// for one unit or all, or check the committed ones regenerate byte for byte.
     Vectors {
-        /// Unit name (addr_gen, trilinear, contour, pipe) or "all".
+        /// Unit name (addr_gen, cache, fetch, trilinear, contour, classify, pipe) or "all".
         #[arg(long, default_value = "all")]
         unit: String,
         #[arg(long, default_value_t = cmd_units::DEFAULT_VECTOR_SEED)]

@@ -194,6 +194,11 @@ struct TmuHandle {{
   V{module}* m;
 {t_field}}};
 
+// A unit without a reset port (tex_classify: its one state is a table without reset)
+// ignores the harness's reset: the overload taking `int` exists only when rst_ni does.
+template <class M> auto tmu_set_rst(M* m, uint32_t v, int) -> decltype(m->rst_ni = 0, void()) {{ m->rst_ni = v & 1; }}
+template <class M> void tmu_set_rst(M*, uint32_t, long) {{}}
+
 extern "C" {{
 void* tmu_new(int32_t rand_reset, int32_t seed) {{
   TmuHandle* h = new TmuHandle;
@@ -212,7 +217,7 @@ void tmu_free(void* p) {{
 }}
 void tmu_eval(void* p) {{ ((TmuHandle*)p)->m->eval(); }}
 void tmu_clk(void* p, uint32_t v) {{ ((TmuHandle*)p)->m->clk_i = v & 1; }}
-void tmu_rst_n(void* p, uint32_t v) {{ ((TmuHandle*)p)->m->rst_ni = v & 1; }}
+void tmu_rst_n(void* p, uint32_t v) {{ tmu_set_rst(((TmuHandle*)p)->m, v, 0); }}
 int tmu_set(void* p, uint32_t port, const uint32_t* w) {{
   V{module}* m = ((TmuHandle*)p)->m;
   switch (port) {{

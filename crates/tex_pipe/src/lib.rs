@@ -27,6 +27,7 @@ use tex_addr_gen::{AddrConfig, PlaneState};
 pub use tex_cache::assoc::{CacheConfig, Policy};
 pub use tex_cache::unit::bank_of;
 use tex_cache::unit::{CacheIn, CacheSettled, CacheUnit, CacheUnitConfig};
+use tex_classify::unit::{ClassifyConfig, ClassifyIn, ClassifyUnit};
 use tex_contour::{ContourConfig, ContourIn, ContourTxn, ContourUnit};
 use tex_fetch::{FetchConfig, FetchIn, FetchSettled, FetchUnit};
 use tex_sim::Unit;
@@ -78,6 +79,11 @@ impl PipeConfig {
             lod_frac_bits: a.lod_frac_bits,
             tag_bits: a.tag_bits + 1,
         }
+    }
+
+    /// The classification unit's parameters (`u_classify`): its tag is the fragment id.
+    pub fn classify(&self) -> ClassifyConfig {
+        ClassifyConfig { texel_bits: 8, tag_bits: self.addr.tag_bits }
     }
 
     /// The cache unit's parameters (`u_cache` in `rtl/tex_pipe.v`): its fragment id is
@@ -245,6 +251,7 @@ struct Wires {
     fs: FetchSettled,
     tri: TrilinearIn,
     con: ContourIn,
+    cls: ClassifyIn,
 }
 
 /// The whole pipeline: the five units, wired as `rtl/tex_pipe.v` wires them.
@@ -255,7 +262,7 @@ pub struct PipeUnit {
     fetch: FetchUnit,
     tri: TrilinearUnit,
     con: ContourUnit,
-    cls: tex_classify::Table,
+    cls: ClassifyUnit,
     cycles: u64,
     fragments_in: u64,
     fragments: u64,
@@ -271,7 +278,7 @@ impl PipeUnit {
             fetch: FetchUnit::new(cfg.fetch())?,
             tri: TrilinearUnit::new(cfg.alu()),
             con: ContourUnit::new(cfg.contour()),
-            cls: tex_classify::Table::new(8),
+            cls: ClassifyUnit::new(cfg.classify()),
             cycles: 0,
             fragments_in: 0,
             fragments: 0,
@@ -291,9 +298,8 @@ impl PipeUnit {
     /// Writes the classification table straight (what its write port does, one entry a
     /// cycle).
     pub fn load_table(&mut self, entries: &[u32]) {
-        for (k, &e) in entries.iter().enumerate() {
-            self.cls.write(k as u32, e as u64);
-        }
+        let e: Vec<u64> = entries.iter().map(|&w| w as u64).collect();
+        self.cls.load_table(&e);
     }
 
     /// The counters so far: the pipeline's own and its units'.
@@ -384,19 +390,30 @@ impl PipeUnit {
         cache.rd_en = fo.rd_en;
         cache.rd_addr = fo.rd_addr;
         let c_out = self.con.eval(&con);
+        // The contour unit's tag is {classify, id}: u_classify takes both (15.9).
         let id_bits = self.cfg.addr.tag_bits;
-        let classify = c_out.out_valid && (c_out.tag >> id_bits) & 1 == 1;
+        let cls = ClassifyIn {
+            cls_valid: i.cls_valid,
+            cls_index: i.cls_index,
+            cls_data: i.cls_data as u64,
+            in_valid: c_out.out_valid,
+            rgbt: c_out.rgbt,
+            classify: (c_out.tag >> id_bits) & 1 == 1,
+            tag: c_out.tag & ((1 << id_bits) - 1),
+            out_ready: i.out_ready,
+        };
+        let k_out = self.cls.eval(&cls);
         let out = PipeOut {
             in_ready: ao.in_ready,
-            out_valid: c_out.out_valid,
-            out_rgbt: self.cls.apply(c_out.rgbt, classify),
-            out_id: c_out.tag & ((1 << id_bits) - 1),
+            out_valid: k_out.out_valid,
+            out_rgbt: k_out.rgbt,
+            out_id: k_out.tag,
             mem_req_valid: co.mem_req_valid,
             mem_req_line: co.mem_req_line,
             mem_req_id: co.mem_req_id,
             mem_rsp_ready: co.mem_rsp_ready,
         };
-        Wires { out, ag, cache, cs, fetch, fs, tri, con }
+        Wires { out, ag, cache, cs, fetch, fs, tri, con, cls }
     }
 
     /// One cycle: the outputs settled for `i`, then the clock edge.
@@ -415,9 +432,7 @@ impl PipeUnit {
         self.fetch.tick_settled(&w.fetch, &w.fs);
         self.cache.tick_settled(&w.cache, &w.cs);
         self.ag.tick(&w.ag);
-        if i.cls_valid {
-            self.cls.write(i.cls_index, i.cls_data as u64);
-        }
+        self.cls.tick(&w.cls);
     }
 }
 

@@ -130,18 +130,9 @@ pub fn select_mip(lod: f64, levels: usize) -> (usize, usize, f64) {
     (fine, fine + 1, lod - fl)
 }
 
-/// Wraps one integer texel index onto `0..size` (`size >= 1`).
-pub fn wrap_index(i: i64, size: u32, mode: Wrap) -> u32 {
-    let n = i64::from(size.max(1));
-    match mode {
-        Wrap::Repeat => i.rem_euclid(n) as u32,
-        Wrap::Mirror => {
-            let m = i.rem_euclid(2 * n);
-            (if m < n { m } else { 2 * n - 1 - m }) as u32
-        }
-        Wrap::Clamp => i.clamp(0, n - 1) as u32,
-    }
-}
+/// Wraps one integer texel index onto `0..size` (a size of 0 is taken as 1): the rules of
+/// the crate docs, shared with the volume sampler.
+pub use tex_volume::brick::wrap_index;
 
 /// Integer index and fraction of one coordinate on level `l`:
 /// `c_l = c/2^l - 0.5`, `(floor(c_l), c_l - floor(c_l))`.
@@ -290,14 +281,6 @@ pub fn sample(
     }
 }
 
-fn volume_wrap(w: Wrap) -> tex_volume::brick::Wrap {
-    match w {
-        Wrap::Repeat => tex_volume::brick::Wrap::Repeat,
-        Wrap::Mirror => tex_volume::brick::Wrap::Mirror,
-        Wrap::Clamp => tex_volume::brick::Wrap::Clamp,
-    }
-}
-
 /// The reference for one fragment of a plane on a volume (docs/ARCHITECTURE.md 15.3,
 /// 15.7): `(u, v, r) = (UW, VW, RW) / W` through the plane's 3x4 matrix, then the f64
 /// trilinear sampler `tex_volume::reference::sample` of the volume with the plane's wrap
@@ -305,7 +288,7 @@ fn volume_wrap(w: Wrap) -> tex_volume::brick::Wrap {
 pub fn sample_volume(setup: &PlaneSetup, vol: &tex_volume::Volume, plane: &PlaneSpec, frag: &Fragment) -> RefSample {
     let [uw, vw, rw, w] = setup.uvrw(frag.x as f64, frag.y as f64);
     let (u, v, r) = (uw / w, vw / w, rw / w);
-    let wrap = [plane.wrap[0], plane.wrap[1], plane.wrap_r.unwrap_or_default()].map(volume_wrap);
+    let wrap = [plane.wrap[0], plane.wrap[1], plane.wrap_r.unwrap_or_default()];
     // A fragment has W > 0 and lies inside its polygon (coordinates within 1e6 of the
     // eye), and a validated volume has finite scales, so (u, v, r) is finite and neither
     // call can fail: an error here is a bug, loud rather than a wrong colour.

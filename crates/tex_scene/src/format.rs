@@ -84,18 +84,9 @@ pub enum LodMode {
     Z2,
 }
 
-/// Wrap mode of one texture axis, applied to integer texel indices.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Wrap {
-    /// `i mod size` (Euclidean).
-    #[default]
-    Repeat,
-    /// Mirrored repeat with period `2*size`: ..., 1, 0, 0, 1, ..., size-1, size-1, ...
-    Mirror,
-    /// `clamp(i, 0, size-1)`.
-    Clamp,
-}
+/// Wrap mode of one texture axis (`"repeat"`, `"mirror"`, `"clamp"`): one definition for
+/// textures and volumes, in the volume crate that both sit on.
+pub use tex_volume::brick::Wrap;
 
 fn default_wrap() -> [Wrap; 2] {
     [Wrap::Repeat, Wrap::Repeat]

@@ -96,7 +96,7 @@ impl<U: Unit, S: Stimulus<U>> DynUnit for Session<U, S> {
 }
 
 /// Short names of every unit, in pipeline order.
-pub const UNITS: &[&str] = &["addr_gen", "cache", "fetch", "trilinear", "contour", "pipe"];
+pub const UNITS: &[&str] = &["addr_gen", "cache", "fetch", "trilinear", "contour", "classify", "pipe"];
 
 #[derive(Debug, thiserror::Error)]
 pub enum UnitError {
@@ -301,6 +301,19 @@ pub fn make_unit_with(
                     ("TAG_BITS".into(), cfg.tag_bits as u64),
                 ],
                 files: vec!["rtl/tex_contour.v"],
+                config: serde_json::to_value(cfg).expect("config serialises"),
+            }))
+        }
+        "classify" => {
+            let cfg: tex_classify::unit::ClassifyConfig = parse_config(config).map_err(cfg_err)?;
+            cfg.validate().map_err(cfg_err)?;
+            Ok(Box::new(Session {
+                name: "classify",
+                unit: tex_classify::unit::ClassifyUnit::new(cfg),
+                stim: tex_classify::unit::RandomStimulus::new(cfg, seed),
+                seed,
+                params: vec![("TEXEL_BITS".into(), cfg.texel_bits as u64), ("TAG_BITS".into(), cfg.tag_bits as u64)],
+                files: vec!["rtl/tex_classify.v"],
                 config: serde_json::to_value(cfg).expect("config serialises"),
             }))
         }

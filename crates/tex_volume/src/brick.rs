@@ -6,15 +6,16 @@
 //! fine and coarse levels, always in different halves, and the Morton bank function
 //! `{o[1], o[0]} = {y0, x0}` keeps each slice's 2x2 quad conflict free.
 //!
-//! The wrap rules live here ([`Wrap`], [`wrap_index`]) rather than coming from
-//! `tex_scene`/`tex_ref`: the volume crate sits below both and must not depend on them.
-//! They are the same rules as `tex_ref::wrap_index`.
+//! The wrap rules of the f64 samplers live here ([`Wrap`], [`wrap_index`]): the volume
+//! crate sits below `tex_scene` and `tex_ref`, which use these same definitions for 2-D
+//! textures (the scene format's `wrap` values are this type).
 
 use crate::volume::{Volume, VolumeError};
 
-/// Texture-coordinate wrap of one axis; the same rules as `tex_scene::Wrap` (a separate
-/// type only because `tex_volume` must not depend on `tex_scene`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+/// Wrap mode of one texture axis, applied to integer texel (voxel) indices; the scene
+/// format's `"repeat"`, `"mirror"`, `"clamp"` (`tex_scene::Wrap` is this type).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Wrap {
     /// `i mod side` (Euclidean).
     #[default]

@@ -1,0 +1,123 @@
+// tb_tex_classify: self-checking vector testbench for rtl/tex_classify.v
+// (docs/ARCHITECTURE.md, sections 6 and 15.9).
+//
+// Files: one packed hex word per line, cycle 0 first.
+//   stimulus word, LSB first: cls_valid_i, cls_index_i, cls_data_i, in_valid_i, rgbt_i,
+//                             classify_i, tag_i, out_ready_i
+//   expected word, LSB first: in_ready_o, out_valid_o, rgbt_o, tag_o
+// Paths: parameters STIM_FILE / EXP_FILE / MASK_FILE, overridden by plusargs +stim=<path>
+// +exp=<path> +mask=<path> (a compare mask, rtl/tb/tb_vectors.svh; none by default).
+//
+// Number of cycles: the files are read line by line with $fscanf, so no size limit and
+// no line count are needed.
+//   +cycles=<N> given: run exactly N cycles; a file with fewer than N lines is an error.
+//   no +cycles:        run until the stimulus file ends; the expected file must end on
+//                      the same line (a different line count is an error).
+// Each line must hold exactly one hex word (no comments, no @address), which is the
+// format the vector writer emits. Hex words wider than the port sum are truncated from
+// the top (the fixed-width hex has up to 3 spare bits).
+//
+// Timing (10-unit clock, rising edges at 5, 15, ...): reset (which tex_classify does not
+// have: the testbench's rst_n drives nothing) with all inputs 0 for
+// the 4 rising edges at 5..35; at each falling edge + 1 the next stimulus line is applied
+// (rst_ni is released together with line 0 at t = 41), and at rising edge - 1 every
+// output is compared with the expected line. A cycle passes when all outputs match
+// (4-state compare: x or z on an output is a mismatch, except under a 0 bit of a mask). The first MAX_REPORT mismatching
+// ports are printed as "cycle <i>: <port> expected <hex> got <hex>".
+// At the end the line "<P> passed, <F> failed" is printed (P + F = cycles checked); then
+// $finish when every cycle passed, else $fatal(1): on failures, on a file error (missing
+// file, line-count mismatch) or when no cycle was run. vvp then exits with status 1;
+// the binary built by Verilator prints "%Error: ... Assertion failed" and aborts
+// (status 134).
+module tb_tex_classify;
+
+  parameter TEXEL_BITS = 8;
+  parameter TAG_BITS   = 17;
+  parameter STIM_FILE  = "vectors/classify/stimulus.hex";
+  parameter EXP_FILE   = "vectors/classify/expected.hex";
+  parameter MASK_FILE  = "";   // no compare mask (+mask=<path> gives one)
+  parameter MAX_REPORT = 10;
+
+  localparam T = TEXEL_BITS;
+
+  // Stimulus field offsets.
+  localparam I_CLS_VALID = 0;
+  localparam I_CLS_INDEX = I_CLS_VALID + 1;
+  localparam I_CLS_DATA  = I_CLS_INDEX + T;
+  localparam I_VALID     = I_CLS_DATA + 4*T;
+  localparam I_RGBT      = I_VALID + 1;
+  localparam I_CLASSIFY  = I_RGBT + 4*T;
+  localparam I_TAG       = I_CLASSIFY + 1;
+  localparam I_READY     = I_TAG + TAG_BITS;
+  localparam IN_W        = I_READY + 1;
+
+  // Expected field offsets.
+  localparam O_READY = 0;
+  localparam O_VALID = O_READY + 1;
+  localparam O_RGBT  = O_VALID + 1;
+  localparam O_TAG   = O_RGBT + 4*T;
+  localparam OUT_W   = O_TAG + TAG_BITS;
+
+  reg              clk;
+  /* verilator lint_off UNUSEDSIGNAL */
+  reg              rst_n;   // driven by tb_vectors.svh; the unit has no reset
+  /* verilator lint_on UNUSEDSIGNAL */
+  reg [IN_W-1:0]   stim;
+  reg [OUT_W-1:0]  expv;
+
+  wire                in_ready;
+  wire                out_valid;
+  wire [4*T-1:0]      rgbt;
+  wire [TAG_BITS-1:0] tag;
+  wire [OUT_W-1:0]    got;
+
+  tex_classify #(
+    .TEXEL_BITS(TEXEL_BITS),
+    .TAG_BITS  (TAG_BITS)
+  ) dut (
+    .clk_i      (clk),
+    .cls_valid_i(stim[I_CLS_VALID]),
+    .cls_index_i(stim[I_CLS_INDEX +: T]),
+    .cls_data_i (stim[I_CLS_DATA +: 4*T]),
+    .in_valid_i (stim[I_VALID]),
+    .in_ready_o (in_ready),
+    .rgbt_i     (stim[I_RGBT +: 4*T]),
+    .classify_i (stim[I_CLASSIFY]),
+    .tag_i      (stim[I_TAG +: TAG_BITS]),
+    .out_valid_o(out_valid),
+    .out_ready_i(stim[I_READY]),
+    .rgbt_o     (rgbt),
+    .tag_o      (tag)
+  );
+
+  assign got = {tag, rgbt, out_valid, in_ready};
+
+  // Optional waveform: +vcd=<path> dumps the DUT (Verilator: build with --trace).
+  string vcd_path;
+  initial begin
+    if ($value$plusargs("vcd=%s", vcd_path)) begin
+      $dumpfile(vcd_path);
+      $dumpvars(0, dut);
+    end
+  end
+
+  initial begin
+    clk = 1'b0;
+    forever #5 clk = !clk;
+  end
+
+  task automatic check_cycle(input integer i);
+    begin
+      bad = 0;
+      check_field(i, "in_ready_o",  O_READY, 1);
+      check_field(i, "out_valid_o", O_VALID, 1);
+      check_field(i, "rgbt_o",      O_RGBT, 4*T);
+      check_field(i, "tag_o",       O_TAG, TAG_BITS);
+      if (bad != 0) failed = failed + 1;
+      else          passed = passed + 1;
+    end
+  endtask
+
+  `include "tb_vectors.svh"
+
+endmodule
