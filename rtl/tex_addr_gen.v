@@ -40,6 +40,15 @@
 // level_base[0]. On a 2-D plane the acc_r, pr registers carry the plane's (unused) r form,
 // s5_ir_q is 0, and everything else is computed as before.
 //
+// Coordinate fragments (section 15.10): with coord_i = 1 the fragment brings its own u_i,
+// v_i, r_i (COORD_BITS two's complement, COORD_FRAC_BITS fraction bits, level-0 texels)
+// and lod_i (lod_o's format); the plane entry names the texture. S1 loads them, sign-
+// extended, into s1_acc_u_q, s1_acc_v_q, s1_acc_r_q and s1_acc_w_q (the LOD) in place of the
+// linear forms; S2 takes lod_raw from s1_acc_w_q (its normaliser runs on it and goes
+// unused); S4 passes acc as P (no product); S5 shifts by level + COORD_FRAC_BITS - W in
+// place of level + uv_shift + p - W. The flag rides in s1_coord_q .. s4_coord_q; the
+// latency is the same 6 cycles, so both kinds of fragment mix freely in one stream.
+//
 // Arithmetic note: as in the other units every signed value is held as its two's
 // complement in a vector of stated width and computed modulo 2^width with unsigned
 // operators; each width below is chosen so that the true value fits, so the wrapped
@@ -57,7 +66,8 @@
 // 4 <= X_BITS <= 15, 8 <= COEF_BITS <= 32, COEF_BITS + X_BITS + 2 <= ACC_BITS <= 62,
 // 8 <= MANT_BITS <= 30, 2 <= RECIP_TABLE_BITS <= 14 and < MANT_BITS, NR_ITERS in {0, 1},
 // 2 <= LOG_TABLE_BITS <= 12, 1 <= WEIGHT_BITS, LOD_FRAC_BITS <= 12, 3 <= LOD_INT_BITS <= 8,
-// 1 <= PLANE_BITS <= 6, 16 <= ADDR_BITS <= 32, 1 <= TAG_BITS <= 32, 2 <= TILE_BITS <= 4.
+// 1 <= PLANE_BITS <= 6, 16 <= ADDR_BITS <= 32, 1 <= TAG_BITS <= 32, 2 <= TILE_BITS <= 4,
+// WEIGHT_BITS < COORD_FRAC_BITS <= 24, COORD_FRAC_BITS + 2 <= COORD_BITS <= ACC_BITS.
 // Each unit is its own top level (co-simulated and synthesised alone); linting every
 // rtl/*.v in one run sees several tops, which is by design here.
 /* verilator lint_off MULTITOP */
@@ -75,7 +85,9 @@ module tex_addr_gen #(
   parameter PLANE_BITS       = 3,
   parameter ADDR_BITS        = 32,
   parameter TAG_BITS         = 16,
-  parameter TILE_BITS        = 3
+  parameter TILE_BITS        = 3,
+  parameter COORD_BITS       = 32,
+  parameter COORD_FRAC_BITS  = 16
 ) (
   input  wire                                  clk_i,
   input  wire                                  rst_ni,
@@ -87,6 +99,11 @@ module tex_addr_gen #(
   input  wire [X_BITS-1:0]                     x_i,
   input  wire [X_BITS-1:0]                     y_i,
   input  wire [PLANE_BITS-1:0]                 plane_i,
+  input  wire                                  coord_i,
+  input  wire [COORD_BITS-1:0]                 u_i,
+  input  wire [COORD_BITS-1:0]                 v_i,
+  input  wire [COORD_BITS-1:0]                 r_i,
+  input  wire [LOD_INT_BITS+LOD_FRAC_BITS-1:0] lod_i,
   input  wire [TAG_BITS-1:0]                   tag_i,
   output wire                                  out_valid_o,
   input  wire                                  out_ready_i,
@@ -131,6 +148,8 @@ module tex_addr_gen #(
   localparam TB  = TILE_BITS;      // tiles of 2^TB x 2^TB texels
   localparam integer TB2I = 2*TB;  // log2 of the texels of a tile
   localparam [4:0] TB2 = TB2I[4:0];
+  localparam CO  = COORD_BITS;
+  localparam CF  = COORD_FRAC_BITS;
 
   // S1: |2x - cx2| < 2^DXW (2x < 2^(X+1), cx2 < 2^16).
   localparam DXW  = (X + 1 > 16) ? X + 1 : 16;
@@ -158,6 +177,7 @@ module tex_addr_gen #(
   localparam XW  = ((PW > VB) ? PW : VB) + 1;  // width of q - 2^(W-1) before saturation
 
   localparam [SHW-1:0] W_SH    = W[SHW-1:0];
+  localparam [SHW-1:0] CF_SH   = CF[SHW-1:0];
   localparam [SHW-1:0] PW_SH   = PW[SHW-1:0];
   localparam [SHW-1:0] ONE_SH  = 1;
   localparam [SAW-1:0] PW_SA   = PW[SAW-1:0];
@@ -178,7 +198,7 @@ module tex_addr_gen #(
         M < 8 || M > 30 || RT < 2 || RT > 14 || RT >= M || NR_ITERS < 0 || NR_ITERS > 1 ||
         LT < 2 || LT > 12 || W < 1 || W > 12 || L < 1 || L > 12 || LI < 3 || LI > 8 ||
         PB < 1 || PB > 6 || AW < 16 || AW > 32 || TAG_BITS < 1 || TAG_BITS > 32 ||
-        TB < 2 || TB > 4)
+        TB < 2 || TB > 4 || CF <= W || CF > 24 || CO < CF + 2 || CO > AB)
     begin : g_param_error
       tex_addr_gen_illegal_parameters_see_header_constraints u_param_error ();
     end
@@ -386,7 +406,9 @@ module tex_addr_gen #(
   reg  [AB-1:0]       s1_acc_w_q;
   reg  [AB-1:0]       s1_acc_r_q;
   reg  [SB-1:0]       s1_s_q;
-  wire [4*AB-1:0]     s1_acc_d;     // u, v, w, r
+  reg                 s1_coord_q;
+  wire [4*AB-1:0]     s1_acc_d;     // u, v, w, r: the linear forms
+  wire [4*AB-1:0]     s1_cin_d;     // u, v, lod, r of a coordinate fragment, sign-extended
   wire [SB-1:0]       s1_s_d;
 
   wire [8*CB-1:0]     s1_ab;
@@ -435,6 +457,9 @@ module tex_addr_gen #(
                 + {{(2*DXW+1){1'b0}}, s1_f4};
   assign s1_s_d = s1_sum[SB-1:0];
 
+  assign s1_cin_d = {{{(AB-CO){r_i[CO-1]}}, r_i}, {{(AB-LW){lod_i[LW-1]}}, lod_i},
+                     {{(AB-CO){v_i[CO-1]}}, v_i}, {{(AB-CO){u_i[CO-1]}}, u_i}};
+
   wire unused_s1;   // |dx| < 2^DXW; the sum is taken modulo 2^S_BITS
   assign unused_s1 = ^{s1_adx[DXW], s1_ady[DXW], s1_sum[S1SW-1:SB]};
 
@@ -448,15 +473,17 @@ module tex_addr_gen #(
       s1_acc_w_q <= {AB{1'b0}};
       s1_acc_r_q <= {AB{1'b0}};
       s1_s_q     <= {SB{1'b0}};
+      s1_coord_q <= 1'b0;
     end else if (en_1) begin
       s1_valid_q <= in_valid_i;
       s1_plane_q <= plane_i;
       s1_tag_q   <= tag_i;
-      s1_acc_u_q <= s1_acc_d[0*AB +: AB];
-      s1_acc_v_q <= s1_acc_d[1*AB +: AB];
-      s1_acc_w_q <= s1_acc_d[2*AB +: AB];
-      s1_acc_r_q <= s1_acc_d[3*AB +: AB];
+      s1_acc_u_q <= coord_i ? s1_cin_d[0*AB +: AB] : s1_acc_d[0*AB +: AB];
+      s1_acc_v_q <= coord_i ? s1_cin_d[1*AB +: AB] : s1_acc_d[1*AB +: AB];
+      s1_acc_w_q <= coord_i ? s1_cin_d[2*AB +: AB] : s1_acc_d[2*AB +: AB];
+      s1_acc_r_q <= coord_i ? s1_cin_d[3*AB +: AB] : s1_acc_d[3*AB +: AB];
       s1_s_q     <= s1_s_d;
+      s1_coord_q <= coord_i;
     end
   end
 
@@ -472,6 +499,7 @@ module tex_addr_gen #(
   reg  [M-1:0]        s2_r0_q;
   reg  [7:0]          s2_p_q;
   reg  [LRB-1:0]      s2_lod_raw_q;
+  reg                 s2_coord_q;
 
   wire [WZW-1:0]      s2_w;         // max(acc_w, 1)
   wire [SZW-1:0]      s2_s;         // max(s, 1)
@@ -582,6 +610,7 @@ module tex_addr_gen #(
       s2_r0_q      <= {M{1'b0}};
       s2_p_q       <= 8'd0;
       s2_lod_raw_q <= {LRB{1'b0}};
+      s2_coord_q   <= 1'b0;
     end else if (en_2) begin
       s2_valid_q   <= s1_valid_q;
       s2_plane_q   <= s1_plane_q;
@@ -592,7 +621,8 @@ module tex_addr_gen #(
       s2_m_q       <= s2_m;
       s2_r0_q      <= s2_r0;
       s2_p_q       <= s2_p_d;
-      s2_lod_raw_q <= s2_lod_raw_d;
+      s2_lod_raw_q <= s1_coord_q ? s1_acc_w_q[LRB-1:0] : s2_lod_raw_d;
+      s2_coord_q   <= s1_coord_q;
     end
   end
 
@@ -610,6 +640,7 @@ module tex_addr_gen #(
   reg  [3:0]          s3_coarse_q;
   reg  [L-1:0]        s3_gamma_q;
   reg  [LW-1:0]       s3_lod_q;
+  reg                 s3_coord_q;
   wire [M:0]          s3_r_d;
   wire [3:0]          s3_fine_d;
   wire [3:0]          s3_coarse_d;
@@ -675,6 +706,7 @@ module tex_addr_gen #(
       s3_coarse_q <= 4'd0;
       s3_gamma_q  <= {L{1'b0}};
       s3_lod_q    <= {LW{1'b0}};
+      s3_coord_q  <= 1'b0;
     end else if (en_3) begin
       s3_valid_q  <= s2_valid_q;
       s3_plane_q  <= s2_plane_q;
@@ -688,12 +720,13 @@ module tex_addr_gen #(
       s3_coarse_q <= s3_vol ? 4'd0 : s3_coarse_d;
       s3_gamma_q  <= s3_vol ? {L{1'b0}} : s3_gamma_d;
       s3_lod_q    <= s3_vol ? {LW{1'b0}} : s3_lod_d;
+      s3_coord_q  <= s2_coord_q;
     end
   end
 
   // ---------------------------------------------------------------------------------
   // Stage 4: pu = acc_u * r, pv = acc_v * r, pr = acc_r * r (signed ACC x unsigned M+1,
-  // exact in P_BITS).
+  // exact in P_BITS); a coordinate fragment's P is its acc, sign-extended (no product).
   // ---------------------------------------------------------------------------------
   reg  [PB-1:0]       s4_plane_q;
   reg  [TAG_BITS-1:0] s4_tag_q;
@@ -705,6 +738,7 @@ module tex_addr_gen #(
   reg  [3:0]          s4_coarse_q;
   reg  [L-1:0]        s4_gamma_q;
   reg  [LW-1:0]       s4_lod_q;
+  reg                 s4_coord_q;
   wire [PW-1:0]       s4_pu_d;
   wire [PW-1:0]       s4_pv_d;
   wire [PW-1:0]       s4_pr_d;
@@ -729,18 +763,20 @@ module tex_addr_gen #(
       s4_coarse_q <= 4'd0;
       s4_gamma_q  <= {L{1'b0}};
       s4_lod_q    <= {LW{1'b0}};
+      s4_coord_q  <= 1'b0;
     end else if (en_4) begin
       s4_valid_q  <= s3_valid_q;
       s4_plane_q  <= s3_plane_q;
       s4_tag_q    <= s3_tag_q;
-      s4_pu_q     <= s4_pu_d;
-      s4_pv_q     <= s4_pv_d;
-      s4_pr_q     <= s4_pr_d;
+      s4_pu_q     <= s3_coord_q ? {{(M+1){s3_acc_u_q[AB-1]}}, s3_acc_u_q} : s4_pu_d;
+      s4_pv_q     <= s3_coord_q ? {{(M+1){s3_acc_v_q[AB-1]}}, s3_acc_v_q} : s4_pv_d;
+      s4_pr_q     <= s3_coord_q ? {{(M+1){s3_acc_r_q[AB-1]}}, s3_acc_r_q} : s4_pr_d;
       s4_p_q      <= s3_p_q;
       s4_fine_q   <= s3_fine_q;
       s4_coarse_q <= s3_coarse_q;
       s4_gamma_q  <= s3_gamma_q;
       s4_lod_q    <= s3_lod_q;
+      s4_coord_q  <= s3_coord_q;
     end
   end
 
@@ -803,6 +839,9 @@ module tex_addr_gen #(
   wire [DSW-1:0]      s5_desc;
   wire [5:0]          s5_vdesc;
   wire                s5_vol;
+  wire [SHW-1:0]      s5_exp;       // uv_shift + p, or COORD_FRAC_BITS (coordinate fragment)
+  assign s5_exp   = s4_coord_q ? CF_SH
+                  : {{(SHW-8){s5_desc[7]}}, s5_desc[7:0]} + {{(SHW-8){s4_p_q[7]}}, s4_p_q};
   assign s5_desc  = tab_desc[s4_plane_q*DSW +: DSW];
   assign s5_vdesc = tab_vdesc[s4_plane_q*6 +: 6];
   assign s5_vol   = s5_desc[24];
@@ -814,14 +853,12 @@ module tex_addr_gen #(
   generate
     for (lvl = 0; lvl < 2; lvl = lvl + 1) begin : g_s5_lvl
       wire [3:0]     level;
-      wire [SHW-1:0] sh;        // level + uv_shift + p - W
+      wire [SHW-1:0] sh;        // level + uv_shift + p - W (coordinate: level + CF - W)
       wire           sh_sat;    // sh < 1
       wire [SHW-1:0] shm1;      // min(sh, P_BITS) - 1
       wire [SAW-1:0] amt;
       assign level  = (lvl == 0) ? s4_fine_q : s4_coarse_q;
-      assign sh     = {{(SHW-4){1'b0}}, level}
-                    + {{(SHW-8){s5_desc[7]}}, s5_desc[7:0]}
-                    + {{(SHW-8){s4_p_q[7]}}, s4_p_q} - W_SH;
+      assign sh     = {{(SHW-4){1'b0}}, level} + s5_exp - W_SH;
       assign sh_sat = sh[SHW-1] || (sh == {SHW{1'b0}});
       assign shm1   = ((sh > PW_SH) ? PW_SH : sh) - ONE_SH;
       assign amt    = shm1[SAW-1:0];
@@ -869,7 +906,7 @@ module tex_addr_gen #(
   endgenerate
 
   // r on a volume plane: level 0, axis of 2^log2_d slices.
-  wire [SHW-1:0]   s5_sh0;      // uv_shift + p - W
+  wire [SHW-1:0]   s5_sh0;      // uv_shift + p - W (coordinate: CF - W)
   wire [VB-1:0]    s5_val_r;
   wire [32:0]      s5_i0_r;     // val_r >> W, sign-extended
   wire [32:0]      s5_i1_r;
@@ -879,8 +916,7 @@ module tex_addr_gen #(
   wire [W+L-1:0]   s5_fsh;      // (f_r << L) >> W (< 2^L)
   wire [L-1:0]     s5_gamma_r;
   wire [2*IB-1:0]  s5_ir_d;
-  assign s5_sh0     = {{(SHW-8){s5_desc[7]}}, s5_desc[7:0]}
-                    + {{(SHW-8){s4_p_q[7]}}, s4_p_q} - W_SH;
+  assign s5_sh0     = s5_exp - W_SH;
   assign s5_val_r   = level_coord(s4_pr_q, s5_sh0);
   assign s5_i0_r    = {s5_val_r[VB-1], s5_val_r[VB-1:W]};
   assign s5_i1_r    = s5_i0_r + 33'd1;

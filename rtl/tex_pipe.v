@@ -7,6 +7,8 @@
 //                                   cls_* -> tex_classify's table (15.9)
 //
 // Wiring (13.3 - 13.5):
+//   - The fragment ports (x_i .. tag_i, coordinate fragments' coord_i, u_i, v_i, r_i,
+//     lod_i of section 15.10 included) are tex_addr_gen's.
 //   - tex_addr_gen's out_ready_i is the tag stage's free (tex_cache in_ready_o); its
 //     outputs, with tag_o as the fragment id, are the tag stage's input.
 //   - tex_fetch takes the FIFO head and the pop / bank-read handshake of tex_cache and
@@ -41,7 +43,7 @@ module tex_pipe #(
   parameter X_BITS=14, COEF_BITS=32, ACC_BITS=48, MANT_BITS=24, RECIP_TABLE_BITS=10, NR_ITERS=1, LOG_TABLE_BITS=10,
   parameter WEIGHT_BITS=8, LOD_INT_BITS=5, LOD_FRAC_BITS=8, PLANE_BITS=3, ADDR_BITS=32, TAG_BITS=16,
   parameter TEXEL_BITS=8, GUARD_BITS=4, SET_BITS=3, WAYS=4, POLICY=0, FIFO_DEPTH=128,
-  parameter TILE_BITS=3
+  parameter TILE_BITS=3, COORD_BITS=32, COORD_FRAC_BITS=16
 ) (
   input  wire                              clk_i,
   input  wire                              rst_ni,
@@ -53,6 +55,11 @@ module tex_pipe #(
   input  wire [X_BITS-1:0]                 x_i,
   input  wire [X_BITS-1:0]                 y_i,
   input  wire [PLANE_BITS-1:0]             plane_i,
+  input  wire                              coord_i,
+  input  wire [COORD_BITS-1:0]             u_i,
+  input  wire [COORD_BITS-1:0]             v_i,
+  input  wire [COORD_BITS-1:0]             r_i,
+  input  wire [LOD_INT_BITS+LOD_FRAC_BITS-1:0] lod_i,
   input  wire [TAG_BITS-1:0]               tag_i,
   output wire                              out_valid_o,
   input  wire                              out_ready_i,
@@ -129,7 +136,9 @@ module tex_pipe #(
     .PLANE_BITS       (PLANE_BITS),
     .ADDR_BITS        (ADDR_BITS),
     .TAG_BITS         (TAG_BITS),
-    .TILE_BITS        (TILE_BITS)
+    .TILE_BITS        (TILE_BITS),
+    .COORD_BITS       (COORD_BITS),
+    .COORD_FRAC_BITS  (COORD_FRAC_BITS)
   ) u_addr_gen (
     .clk_i       (clk_i),
     .rst_ni      (rst_ni),
@@ -141,6 +150,11 @@ module tex_pipe #(
     .x_i         (x_i),
     .y_i         (y_i),
     .plane_i     (plane_i),
+    .coord_i     (coord_i),
+    .u_i         (u_i),
+    .v_i         (v_i),
+    .r_i         (r_i),
+    .lod_i       (lod_i),
     .tag_i       (tag_i),
     .out_valid_o (ag_valid),
     .out_ready_i (ag_ready),

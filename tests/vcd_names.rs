@@ -72,7 +72,8 @@ const CACHE_FIFO_16X16: &str =
 
 const ADDR_GEN_NARROW: &str = r#"{"x_bits": 10, "coef_bits": 16, "acc_bits": 30, "mant_bits": 24,
     "recip_table_bits": 10, "nr_iters": 0, "log_table_bits": 10, "weight_bits": 8, "lod_int_bits": 5,
-    "lod_frac_bits": 8, "plane_bits": 1, "addr_bits": 32, "tag_bits": 16, "tile_bits": 3}"#;
+    "lod_frac_bits": 8, "plane_bits": 1, "addr_bits": 32, "tag_bits": 16, "tile_bits": 3, "coord_bits": 24,
+    "coord_frac_bits": 12}"#;
 
 /// Stimulus seed of every case.
 const SEED: u64 = 11;

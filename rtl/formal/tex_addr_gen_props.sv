@@ -44,7 +44,9 @@ module tex_addr_gen_props #(
   parameter PLANE_BITS       = 1,
   parameter ADDR_BITS        = 16,
   parameter TAG_BITS         = 3,
-  parameter TILE_BITS        = 2
+  parameter TILE_BITS        = 2,
+  parameter COORD_BITS       = 6,
+  parameter COORD_FRAC_BITS  = 3
 ) (
   input wire                  clk_i,
   input wire                  rst_ni,
@@ -55,6 +57,11 @@ module tex_addr_gen_props #(
   input wire [X_BITS-1:0]     x_i,
   input wire [X_BITS-1:0]     y_i,
   input wire [PLANE_BITS-1:0] plane_i,
+  input wire                  coord_i,
+  input wire [COORD_BITS-1:0] u_i,
+  input wire [COORD_BITS-1:0] v_i,
+  input wire [COORD_BITS-1:0] r_i,
+  input wire [LOD_INT_BITS+LOD_FRAC_BITS-1:0] lod_i,
   input wire [TAG_BITS-1:0]   tag_i,
   input wire                  out_ready_i
 );
@@ -84,12 +91,14 @@ module tex_addr_gen_props #(
     .X_BITS(X_BITS), .COEF_BITS(COEF_BITS), .ACC_BITS(ACC_BITS), .MANT_BITS(MANT_BITS),
     .RECIP_TABLE_BITS(RECIP_TABLE_BITS), .NR_ITERS(NR_ITERS), .LOG_TABLE_BITS(LOG_TABLE_BITS),
     .WEIGHT_BITS(WEIGHT_BITS), .LOD_INT_BITS(LOD_INT_BITS), .LOD_FRAC_BITS(LOD_FRAC_BITS),
-    .PLANE_BITS(PLANE_BITS), .ADDR_BITS(ADDR_BITS), .TAG_BITS(TAG_BITS), .TILE_BITS(TILE_BITS)
+    .PLANE_BITS(PLANE_BITS), .ADDR_BITS(ADDR_BITS), .TAG_BITS(TAG_BITS), .TILE_BITS(TILE_BITS),
+    .COORD_BITS(COORD_BITS), .COORD_FRAC_BITS(COORD_FRAC_BITS)
   ) dut (
     .clk_i(clk_i), .rst_ni(rst_ni),
     .cfg_valid_i(cfg_valid_i), .cfg_addr_i(cfg_addr_i), .cfg_data_i(cfg_data_i),
     .in_valid_i(in_valid_i), .in_ready_o(in_ready_o),
-    .x_i(x_i), .y_i(y_i), .plane_i(plane_i), .tag_i(tag_i),
+    .x_i(x_i), .y_i(y_i), .plane_i(plane_i), .coord_i(coord_i), .u_i(u_i), .v_i(v_i),
+    .r_i(r_i), .lod_i(lod_i), .tag_i(tag_i),
     .out_valid_o(out_valid_o), .out_ready_i(out_ready_i),
     .addr_o(addr_o), .alpha_f_o(alpha_f_o), .beta_f_o(beta_f_o), .alpha_c_o(alpha_c_o),
     .beta_c_o(beta_c_o), .gamma_o(gamma_o), .lod_o(lod_o), .fine_o(fine_o),
@@ -135,7 +144,8 @@ module tex_addr_gen_props #(
   // ---------------------------------------------------------------------------------
   // Environment.
   // ---------------------------------------------------------------------------------
-  wire [2*X_BITS+PLANE_BITS+TAG_BITS-1:0] offer = {x_i, y_i, plane_i, tag_i};
+  wire [2*X_BITS+PLANE_BITS+1+3*COORD_BITS+LW+TAG_BITS-1:0] offer =
+    {x_i, y_i, plane_i, coord_i, u_i, v_i, r_i, lod_i, tag_i};
   wire [8*ADDR_BITS+4*W+L+LW+4+4+1+1+2+TAG_BITS-1:0] result =
     {addr_o, alpha_f_o, beta_f_o, alpha_c_o, beta_c_o, gamma_o, lod_o, fine_o, coarse_o,
      contour_o, classify_o, layout_o, tag_o};

@@ -3,7 +3,7 @@
 //
 // Files: one packed hex word per line, cycle 0 first.
 //   stimulus word, LSB first: cfg_valid_i, cfg_addr_i, cfg_data_i, in_valid_i, x_i, y_i,
-//                             plane_i, tag_i, out_ready_i
+//                             plane_i, coord_i, u_i, v_i, r_i, lod_i, tag_i, out_ready_i
 //   expected word, LSB first: in_ready_o, out_valid_o, addr_o, alpha_f_o, beta_f_o,
 //                             alpha_c_o, beta_c_o, gamma_o, lod_o, fine_o, coarse_o,
 //                             contour_o, classify_o, layout_o, tag_o
@@ -47,6 +47,8 @@ module tb_tex_addr_gen;
   parameter ADDR_BITS        = 32;
   parameter TAG_BITS         = 16;
   parameter TILE_BITS        = 3;
+  parameter COORD_BITS       = 32;
+  parameter COORD_FRAC_BITS  = 16;
   parameter STIM_FILE        = "vectors/addr_gen/stimulus.hex";
   parameter EXP_FILE         = "vectors/addr_gen/expected.hex";
   parameter MASK_FILE        = "";   // no compare mask (+mask=<path> gives one)
@@ -67,7 +69,12 @@ module tb_tex_addr_gen;
   localparam I_X         = I_VALID + 1;
   localparam I_Y         = I_X + X;
   localparam I_PLANE     = I_Y + X;
-  localparam I_TAG       = I_PLANE + PB;
+  localparam I_COORD     = I_PLANE + PB;
+  localparam I_U         = I_COORD + 1;
+  localparam I_V         = I_U + COORD_BITS;
+  localparam I_R         = I_V + COORD_BITS;
+  localparam I_LOD       = I_R + COORD_BITS;
+  localparam I_TAG       = I_LOD + LOD_INT_BITS + LOD_FRAC_BITS;
   localparam I_READY     = I_TAG + TAG_BITS;
   localparam IN_W        = I_READY + 1;
 
@@ -125,7 +132,9 @@ module tb_tex_addr_gen;
     .PLANE_BITS      (PLANE_BITS),
     .ADDR_BITS       (ADDR_BITS),
     .TAG_BITS        (TAG_BITS),
-    .TILE_BITS       (TILE_BITS)
+    .TILE_BITS       (TILE_BITS),
+    .COORD_BITS      (COORD_BITS),
+    .COORD_FRAC_BITS (COORD_FRAC_BITS)
   ) dut (
     .clk_i      (clk),
     .rst_ni     (rst_n),
@@ -137,6 +146,11 @@ module tb_tex_addr_gen;
     .x_i        (stim[I_X +: X]),
     .y_i        (stim[I_Y +: X]),
     .plane_i    (stim[I_PLANE +: PB]),
+    .coord_i    (stim[I_COORD]),
+    .u_i        (stim[I_U +: COORD_BITS]),
+    .v_i        (stim[I_V +: COORD_BITS]),
+    .r_i        (stim[I_R +: COORD_BITS]),
+    .lod_i      (stim[I_LOD +: LW]),
     .tag_i      (stim[I_TAG +: TAG_BITS]),
     .out_valid_o(out_valid),
     .out_ready_i(stim[I_READY]),

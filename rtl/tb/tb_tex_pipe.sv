@@ -6,7 +6,7 @@
 //
 // Files: one packed hex word per line, cycle 0 first.
 //   stimulus word, LSB first: cfg_valid_i, cfg_addr_i, cfg_data_i, in_valid_i, x_i, y_i,
-//                             plane_i, tag_i, out_ready_i, mem_req_ready_i,
+//                             plane_i, coord_i, u_i, v_i, r_i, lod_i, tag_i, out_ready_i, mem_req_ready_i,
 //                             mem_rsp_valid_i, mem_rsp_id_i, mem_rsp_last_i, mem_rsp_tc1_i,
 //                             mem_rsp_data_i, cls_valid_i, cls_index_i, cls_data_i
 //   expected word, LSB first: in_ready_o, out_valid_o, out_rgbt_o, out_id_o,
@@ -35,6 +35,8 @@ module tb_tex_pipe;
   parameter POLICY           = 0;
   parameter FIFO_DEPTH       = 128;
   parameter TILE_BITS        = 3;
+  parameter COORD_BITS       = 32;
+  parameter COORD_FRAC_BITS  = 16;
   parameter STIM_FILE        = "vectors/pipe/stimulus.hex";
   parameter EXP_FILE         = "vectors/pipe/expected.hex";
   parameter MASK_FILE        = "";   // no compare mask (+mask=<path> gives one)
@@ -52,7 +54,12 @@ module tb_tex_pipe;
   localparam I_X         = I_VALID + 1;
   localparam I_Y         = I_X + X_BITS;
   localparam I_PLANE     = I_Y + X_BITS;
-  localparam I_TAG       = I_PLANE + PLANE_BITS;
+  localparam I_COORD     = I_PLANE + PLANE_BITS;
+  localparam I_U         = I_COORD + 1;
+  localparam I_V         = I_U + COORD_BITS;
+  localparam I_R         = I_V + COORD_BITS;
+  localparam I_LOD       = I_R + COORD_BITS;
+  localparam I_TAG       = I_LOD + LOD_INT_BITS + LOD_FRAC_BITS;
   localparam I_READY     = I_TAG + TAG_BITS;
   localparam I_MREQ_RDY  = I_READY + 1;
   localparam I_MRSP_VAL  = I_MREQ_RDY + 1;
@@ -97,7 +104,8 @@ module tb_tex_pipe;
     .WEIGHT_BITS(WEIGHT_BITS), .LOD_INT_BITS(LOD_INT_BITS), .LOD_FRAC_BITS(LOD_FRAC_BITS),
     .PLANE_BITS(PLANE_BITS), .ADDR_BITS(ADDR_BITS), .TAG_BITS(TAG_BITS), .TEXEL_BITS(TEXEL_BITS),
     .GUARD_BITS(GUARD_BITS), .SET_BITS(SET_BITS), .WAYS(WAYS), .POLICY(POLICY),
-    .FIFO_DEPTH(FIFO_DEPTH), .TILE_BITS(TILE_BITS)
+    .FIFO_DEPTH(FIFO_DEPTH), .TILE_BITS(TILE_BITS),
+    .COORD_BITS(COORD_BITS), .COORD_FRAC_BITS(COORD_FRAC_BITS)
   ) dut (
     .clk_i          (clk),
     .rst_ni         (rst_n),
@@ -109,6 +117,11 @@ module tb_tex_pipe;
     .x_i            (stim[I_X +: X_BITS]),
     .y_i            (stim[I_Y +: X_BITS]),
     .plane_i        (stim[I_PLANE +: PLANE_BITS]),
+    .coord_i        (stim[I_COORD]),
+    .u_i            (stim[I_U +: COORD_BITS]),
+    .v_i            (stim[I_V +: COORD_BITS]),
+    .r_i            (stim[I_R +: COORD_BITS]),
+    .lod_i          (stim[I_LOD +: LOD_INT_BITS + LOD_FRAC_BITS]),
     .tag_i          (stim[I_TAG +: TAG_BITS]),
     .out_valid_o    (out_valid),
     .out_ready_i    (stim[I_READY]),

@@ -44,10 +44,24 @@ pub struct AddrConfig {
     /// texels square (2: 4x4, 64 bytes; 3: 8x8, 256 bytes; 4: 16x16, 1 KB).
     #[serde(default = "default_tile_bits")]
     pub tile_bits: u32,
+    /// A coordinate fragment's u, v, r (section 15.10): signed, in level-0 texels (voxels
+    /// along r) with `coord_frac_bits` fraction bits.
+    #[serde(default = "default_coord_bits")]
+    pub coord_bits: u32,
+    #[serde(default = "default_coord_frac_bits")]
+    pub coord_frac_bits: u32,
 }
 
 fn default_tile_bits() -> u32 {
     3
+}
+
+fn default_coord_bits() -> u32 {
+    32
+}
+
+fn default_coord_frac_bits() -> u32 {
+    16
 }
 
 impl Default for AddrConfig {
@@ -67,6 +81,8 @@ impl Default for AddrConfig {
             addr_bits: 32,
             tag_bits: 16,
             tile_bits: 3,
+            coord_bits: 32,
+            coord_frac_bits: 16,
         }
     }
 }
@@ -124,6 +140,20 @@ impl AddrConfig {
         }
         if !(2..=4).contains(&self.tile_bits) {
             return bad(format!("tile_bits = {}: must be 2..=4 (4x4 to 16x16-texel tiles)", self.tile_bits));
+        }
+        // A coordinate rides in the accumulators (coord_bits <= acc_bits); its level-0 shift
+        // coord_frac_bits - W must be at least 1 (section 15.10), and 15 integer bits
+        // reach every wrapped index.
+        if self.coord_bits > self.acc_bits
+            || self.coord_frac_bits <= self.weight_bits
+            || self.coord_frac_bits > 24
+            || self.coord_bits < self.coord_frac_bits + 2
+        {
+            return bad(format!(
+                "coord_bits = {}, coord_frac_bits = {}: need weight_bits < coord_frac_bits <= 24 and \
+                 coord_frac_bits + 2 <= coord_bits <= acc_bits",
+                self.coord_bits, self.coord_frac_bits
+            ));
         }
         Ok(())
     }
@@ -305,23 +335,79 @@ pub struct S1 {
     pub acc_w: i64,
     pub acc_r: i64,
     pub s: u64,
+    /// A coordinate fragment (section 15.10): `acc_u, acc_v, acc_r` hold its u, v, r and
+    /// `acc_w` its LOD, each sign-extended; no divide follows.
+    pub coord: bool,
+}
+
+/// The coordinates a coordinate fragment carries (section 15.10), as its ports hold them:
+/// `u`, `v`, `r` the low `coord_bits` (two's complement, `coord_frac_bits` fraction bits,
+/// level-0 texels), `lod` the low `lod_bits` (two's complement, `lod_frac_bits` fraction
+/// bits: the format of `lod_o`). Higher bits are ignored, as the ports would cut them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Coords {
+    pub u: i64,
+    pub v: i64,
+    pub r: i64,
+    pub lod: i64,
+}
+
+impl Coords {
+    /// The fixed-point coordinates nearest to real `u, v, r` (texels) and `lod` (levels),
+    /// saturated to the ports' ranges; `None` for a non-finite value.
+    pub fn quantise(cfg: &AddrConfig, u: f64, v: f64, r: f64, lod: f64) -> Option<Coords> {
+        let q = |x: f64, frac: u32, bits: u32| -> Option<i64> {
+            if !x.is_finite() {
+                return None;
+            }
+            let hi = ((1i128 << (bits - 1)) - 1) as f64;
+            Some((x * (1u64 << frac) as f64).round().clamp(-hi - 1.0, hi) as i64)
+        };
+        let (cf, cb) = (cfg.coord_frac_bits, cfg.coord_bits);
+        Some(Coords {
+            u: q(u, cf, cb)?,
+            v: q(v, cf, cb)?,
+            r: q(r, cf, cb)?,
+            lod: q(lod, cfg.lod_frac_bits, cfg.lod_bits())?,
+        })
+    }
 }
 
 /// Stage 1: eq. 1 in integers, wrapping at `acc_bits` like the RTL (the driver keeps real
 /// values in range), and `s = (2x - cx2)^2 + (2y - cy2)^2 + f4`.
 pub fn s1(cfg: &AddrConfig, p: &PlaneState, x: u32, y: u32) -> S1 {
+    s1_in(cfg, p, x, y, None)
+}
+
+/// Stage 1 of any fragment: a coordinate fragment (section 15.10) loads its u, v, r and
+/// LOD into the accumulators in place of the linear forms (`s` is formed from x, y as
+/// always, and unused).
+pub fn s1_in(cfg: &AddrConfig, p: &PlaneState, x: u32, y: u32, coord: Option<&Coords>) -> S1 {
     let x = (x as u64 & mask(cfg.x_bits)) as i128;
     let y = (y as u64 & mask(cfg.x_bits)) as i128;
     let lin = |a: i64, b: i64, c: i64| sext(a as i128 * x + b as i128 * y + c as i128, cfg.acc_bits) as i64;
     let dx = 2 * x - p.cx2 as i128;
     let dy = 2 * y - p.cy2 as i128;
     let s = ((dx * dx + dy * dy + p.f4 as i128) as u128 & mask(cfg.s_bits()) as u128) as u64;
+    if let Some(c) = coord {
+        let cb = cfg.coord_bits;
+        let ext = |v: i64, bits: u32| sext(v as i128, bits) as i64;
+        return S1 {
+            acc_u: ext(c.u, cb),
+            acc_v: ext(c.v, cb),
+            acc_w: ext(c.lod, cfg.lod_bits()),
+            acc_r: ext(c.r, cb),
+            s,
+            coord: true,
+        };
+    }
     S1 {
         acc_u: lin(p.au, p.bu, p.cu),
         acc_v: lin(p.av, p.bv, p.cv),
         acc_w: lin(p.aw, p.bw, p.cw),
         acc_r: lin(p.ar, p.br, p.cr),
         s,
+        coord: false,
     }
 }
 
@@ -350,6 +436,7 @@ pub struct S2 {
     pub p: i32,
     /// LOD before clamping, `lodr_bits` signed.
     pub lod_raw: i64,
+    pub coord: bool,
 }
 
 /// Stage 2: normalise W (W <= 0 is taken as 1: such a fragment is not on the plane and
@@ -365,6 +452,11 @@ pub fn s2(cfg: &AddrConfig, p: &PlaneState, a: &S1) -> S2 {
     if p.lod_exact {
         lod += log2_fixed(cfg, a.s as u128);
     }
+    // A coordinate fragment's LOD is its own (sign-extended in acc_w; the normaliser's
+    // m, r0, p are formed from it as from any w and go unused).
+    if a.coord {
+        lod = a.acc_w;
+    }
     S2 {
         acc_u: a.acc_u,
         acc_v: a.acc_v,
@@ -373,6 +465,7 @@ pub fn s2(cfg: &AddrConfig, p: &PlaneState, a: &S1) -> S2 {
         r0,
         p: e as i32 - (mm as i32 - 1),
         lod_raw: sat(lod as i128, cfg.lodr_bits()) as i64,
+        coord: a.coord,
     }
 }
 
@@ -390,6 +483,7 @@ pub struct S3 {
     pub gamma: u32,
     /// Saturated LOD for the contour unit (`lod_bits` two's complement).
     pub lod: u32,
+    pub coord: bool,
 }
 
 /// Newton-Raphson step `r1 = r0 * (2^(2M) - m*r0) >> (2M - 1)`, truncating; never above
@@ -414,7 +508,7 @@ pub fn s3(cfg: &AddrConfig, p: &PlaneState, b: &S2) -> S3 {
     let lod = (sat(b.lod_raw as i128, cfg.lod_bits()) as u64 & mask(cfg.lod_bits())) as u32;
     // A volume has no MIP levels (15.1): u and v are read on level 0; S5 sets the slices.
     let (fine, coarse, gamma, lod) = if p.volume { (0, 0, 0, 0) } else { (fine, coarse, gamma, lod) };
-    S3 { acc_u: b.acc_u, acc_v: b.acc_v, acc_r: b.acc_r, r, p: b.p, fine, coarse, gamma, lod }
+    S3 { acc_u: b.acc_u, acc_v: b.acc_v, acc_r: b.acc_r, r, p: b.p, fine, coarse, gamma, lod, coord: b.coord }
 }
 
 /// Stage 4 output: the block-floating-point pair (`pu`, `pv` share the exponent `p`).
@@ -428,20 +522,25 @@ pub struct S4 {
     pub coarse: u32,
     pub gamma: u32,
     pub lod: u32,
+    /// A coordinate fragment: `pu, pv, pr` are its u, v, r (no product), S5's shift is
+    /// `level + coord_frac_bits - W`.
+    pub coord: bool,
 }
 
-/// Stage 4: `P = acc * r` for u and v.
+/// Stage 4: `P = acc * r` for u, v and r; a coordinate fragment's `P` is its coordinate.
 pub fn s4(cfg: &AddrConfig, c: &S3) -> S4 {
     let _ = cfg;
+    let prod = |acc: i64| if c.coord { acc as i128 } else { acc as i128 * c.r as i128 };
     S4 {
-        pu: c.acc_u as i128 * c.r as i128,
-        pv: c.acc_v as i128 * c.r as i128,
-        pr: c.acc_r as i128 * c.r as i128,
+        pu: prod(c.acc_u),
+        pv: prod(c.acc_v),
+        pr: prod(c.acc_r),
         p: c.p,
         fine: c.fine,
         coarse: c.coarse,
         gamma: c.gamma,
         lod: c.lod,
+        coord: c.coord,
     }
 }
 
@@ -494,9 +593,11 @@ pub struct S5 {
     pub ir: [u32; 2],
 }
 
-/// `sh = level + uv_shift + p - W`: the common exponent and the level in one shift.
+/// `sh = level + uv_shift + p - W`: the common exponent and the level in one shift; a
+/// coordinate fragment's exponent is fixed, `sh = level + coord_frac_bits - W`.
 pub fn level_shift(cfg: &AddrConfig, p: &PlaneState, d: &S4, level: u32) -> i32 {
-    level as i32 + p.uv_shift + d.p - cfg.weight_bits as i32
+    let e = if d.coord { cfg.coord_frac_bits as i32 } else { p.uv_shift + d.p };
+    level as i32 + e - cfg.weight_bits as i32
 }
 
 fn level_quad(cfg: &AddrConfig, p: &PlaneState, d: &S4, level: u32) -> LevelQuad {
@@ -659,7 +760,12 @@ pub struct Probe {
 
 /// [`addr_gen`] plus the [`Probe`] of the same computation.
 pub fn addr_gen_probe(cfg: &AddrConfig, p: &PlaneState, x: u32, y: u32) -> (AddrOut, Probe) {
-    let a = s1(cfg, p, x, y);
+    addr_gen_probe_in(cfg, p, x, y, None)
+}
+
+/// [`addr_gen_probe`] of any fragment (a coordinate fragment with `Some`, section 15.10).
+pub fn addr_gen_probe_in(cfg: &AddrConfig, p: &PlaneState, x: u32, y: u32, coord: Option<&Coords>) -> (AddrOut, Probe) {
+    let a = s1_in(cfg, p, x, y, coord);
     let b = s2(cfg, p, &a);
     let c = s3(cfg, p, &b);
     let d = s4(cfg, &c);
@@ -673,7 +779,13 @@ pub fn addr_gen_probe(cfg: &AddrConfig, p: &PlaneState, x: u32, y: u32) -> (Addr
 
 /// The bit-exact address generator for one fragment.
 pub fn addr_gen(cfg: &AddrConfig, p: &PlaneState, x: u32, y: u32) -> AddrOut {
-    let a = s1(cfg, p, x, y);
+    addr_gen_in(cfg, p, x, y, None)
+}
+
+/// The bit-exact address generator for any fragment: a coordinate fragment (section
+/// 15.10) with `Some` coordinates, which skip the linear forms and the divide.
+pub fn addr_gen_in(cfg: &AddrConfig, p: &PlaneState, x: u32, y: u32, coord: Option<&Coords>) -> AddrOut {
+    let a = s1_in(cfg, p, x, y, coord);
     let b = s2(cfg, p, &a);
     let c = s3(cfg, p, &b);
     let d = s4(cfg, &c);

@@ -1,6 +1,6 @@
 use super::*;
 use crate::driver::{level_layout, plane_state, sample_planes, PlaneTexture};
-use crate::unit::{decode_plane, encode_plane, AddrGenIn, AddrGenUnit, Fragment};
+use crate::unit::{self, decode_plane, encode_plane, AddrGenIn, AddrGenUnit, Fragment};
 use proptest::prelude::*;
 use tex_scene::format::{Camera, LodMode, PlaneSpec, Wrap};
 use tex_scene::PlaneSetup;
@@ -358,11 +358,10 @@ fn cycle_model_equals_the_function_under_backpressure() {
     let mut sent = std::collections::VecDeque::new();
     let mut got = 0;
     for _ in 0..30_000 {
-        let d = drv.next(|r| Fragment {
-            x: r.below(640) as u32,
-            y: r.below(480) as u32,
-            plane: r.below(planes.len() as u64) as u32,
-            tag: r.bits(16) as u32,
+        // Pixel fragments and coordinate fragments (section 15.10) mixed in one stream.
+        let d = drv.next(|r| {
+            let f = unit::random_fragment(&c, r);
+            Fragment { plane: r.below(planes.len() as u64) as u32, tag: r.bits(16) as u32, ..f }
         });
         let inp = AddrGenIn {
             in_valid: d.in_valid,
@@ -375,7 +374,7 @@ fn cycle_model_equals_the_function_under_backpressure() {
         let o = u.eval(&inp);
         if o.out_valid && inp.out_ready {
             let f: Fragment = sent.pop_front().expect("output without input");
-            assert_eq!(o.out, addr_gen(&c, &planes[f.plane as usize], f.x, f.y));
+            assert_eq!(o.out, addr_gen_in(&c, &planes[f.plane as usize], f.x, f.y, f.coords()));
             assert_eq!(o.tag, f.tag);
             got += 1;
         }
@@ -511,5 +510,167 @@ fn a_volume_plane_reads_two_adjacent_slices() {
                 }
             }
         }
+    }
+}
+
+/// What a coordinate fragment must read (section 15.10), in f64: the level's coordinate
+/// `u / 2^level - 1/2` in units of `2^-W` rounded half up (exact in f64 for these ranges),
+/// its integer part and fraction.
+fn coord_axis(c: &AddrConfig, u: i64, level: u32) -> (i64, u32) {
+    let x = u as f64 / (1u64 << (c.coord_frac_bits + level)) as f64 - 0.5;
+    let val = (x * (1u64 << c.weight_bits) as f64 + 0.5).floor() as i64;
+    (val >> c.weight_bits, (val & ((1 << c.weight_bits) - 1)) as u32)
+}
+
+/// A plane whose linear forms are nonsense (W = 0 everywhere): a coordinate fragment
+/// must not read them.
+fn texture_plane(layout: Layout, wrap: [WrapMode; 2], log2: [u32; 2]) -> PlaneState {
+    let mut level_base = [0u32; LEVELS];
+    for (k, b) in level_base.iter_mut().enumerate() {
+        *b = 0x4000 + (k as u32) * 0x1_0000;
+    }
+    PlaneState {
+        au: 12345,
+        bv: -777,
+        cw: 0,
+        uv_shift: -100,
+        lod_k: 1 << 18,
+        lod_exact: true,
+        log2_w: log2[0],
+        log2_h: log2[1],
+        wrap_u: wrap[0],
+        wrap_v: wrap[1],
+        layout,
+        level_base,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn coordinate_fragments_read_the_texels_their_coordinates_name() {
+    let c = cfg();
+    let (l, cf) = (c.lod_frac_bits, c.coord_frac_bits);
+    let mut rng = tex_sim::SplitMix64::new(77);
+    let mut checked = 0;
+    for layout in [Layout::Tiled, Layout::Linear, Layout::Morton] {
+        for wrap_u in [WrapMode::Repeat, WrapMode::Mirror, WrapMode::Clamp] {
+            let p = texture_plane(layout, [wrap_u, WrapMode::Repeat], [8, 6]);
+            for k in 0..400 {
+                // Texel centres first (weights 0), then anywhere, LOD from magnified to
+                // past the last level.
+                let (u, v) = if k < 50 {
+                    ((((k * 7) as i64 % 300 - 20) << cf) + (1 << (cf - 1)), ((k as i64 % 64) << cf) + (1 << (cf - 1)))
+                } else {
+                    (rng.below(600 << cf) as i64 - (200 << cf), rng.below(200 << cf) as i64 - (50 << cf))
+                };
+                let lod = rng.below(14 << l) as i64 - (3 << l);
+                let co = Coords { u, v, r: rng.next_u64() as i64, lod };
+                let o = addr_gen_in(&c, &p, rng.below(640) as u32, rng.below(480) as u32, Some(&co));
+                let (mag, last) = (lod < 0, p.last_level());
+                let fine = if mag { 0 } else { ((lod >> l) as u32).min(last) };
+                let coarse = (fine + 1).min(last);
+                let gamma = if mag || fine == last { 0 } else { (lod & ((1 << l) - 1)) as u32 };
+                assert_eq!((o.fine, o.coarse, o.gamma), (fine, coarse, gamma), "{co:?}");
+                assert_eq!(o.lod, (lod & ((1 << c.lod_bits()) - 1)) as u32);
+                for (q, level) in [fine, coarse].into_iter().enumerate() {
+                    let (iu, a) = coord_axis(&c, u, level);
+                    let (iv, b) = coord_axis(&c, v, level);
+                    let (alpha, beta) = if q == 0 { (o.alpha_f, o.beta_f) } else { (o.alpha_c, o.beta_c) };
+                    assert_eq!((alpha, beta), (a, b), "{co:?} level {level}");
+                    if k < 50 && q == 0 && fine == 0 {
+                        assert_eq!((a, b), (0, 0), "a texel centre has zero weights");
+                    }
+                    let (lw, lh) = (8u32.saturating_sub(level), 6u32.saturating_sub(level));
+                    for n in 0..4 {
+                        let i = wrap(iu + (n & 1), lw, p.wrap_u);
+                        let j = wrap(iv + (n >> 1), lh, p.wrap_v);
+                        assert_eq!(o.addr[q * 4 + n as usize], texel_address(&c, &p, level, i, j), "{co:?} texel {n}");
+                    }
+                }
+                checked += 1;
+            }
+        }
+    }
+    assert_eq!(checked, 3600);
+}
+
+#[test]
+fn coordinate_fragments_on_a_volume_read_the_slices_of_their_r() {
+    let c = cfg();
+    let (w, l, cf) = (c.weight_bits, c.lod_frac_bits, c.coord_frac_bits);
+    let layout = tex_volume::brick::BrickLayout::new(c.tile_bits, [5, 4, 3]).unwrap();
+    let mut rng = tex_sim::SplitMix64::new(78);
+    for wrap_r in [WrapMode::Repeat, WrapMode::Mirror, WrapMode::Clamp] {
+        let p = PlaneState {
+            volume: true,
+            log2_d: 3,
+            wrap_r,
+            wrap_u: WrapMode::Clamp,
+            ..texture_plane(Layout::Morton, [WrapMode::Clamp, WrapMode::Repeat], [5, 4])
+        };
+        for k in 0..500 {
+            // Slice centres (gamma 0 on the first quad's slice) and boundaries first.
+            let r = match k {
+                0..=15 => ((k as i64 - 4) << cf) + (1 << (cf - 1)),
+                16..=31 => (k as i64 - 20) << cf,
+                _ => rng.below(16 << cf) as i64 - (4 << cf),
+            };
+            let (u, v) = (rng.below(40 << cf) as i64 - (4 << cf), rng.below(20 << cf) as i64);
+            let co = Coords { u, v, r, lod: rng.bits(c.lod_bits()) as i64 };
+            let o = addr_gen_in(&c, &p, 0, 0, Some(&co));
+            let (ir, fr) = coord_axis(&c, r, 0);
+            let ks = [wrap(ir, 3, wrap_r), wrap(ir + 1, 3, wrap_r)];
+            let gamma = if ks[0] == ks[1] { 0 } else { ((fr as u64) << l >> w) as u32 };
+            if k < 16 {
+                assert_eq!(fr, 0, "slice centre");
+            }
+            assert_eq!((o.fine, o.coarse, o.gamma, o.lod), (ks[0], ks[1], gamma, 0), "{co:?} {wrap_r:?}");
+            let (iu, a) = coord_axis(&c, u, 0);
+            let (iv, b) = coord_axis(&c, v, 0);
+            assert_eq!((o.alpha_f, o.beta_f, o.alpha_c, o.beta_c), (a, b, a, b));
+            for (n, addr) in o.addr.iter().enumerate() {
+                let x = wrap(iu + (n as i64 & 1), 5, WrapMode::Clamp);
+                let y = wrap(iv + (n as i64 >> 1 & 1), 4, WrapMode::Repeat);
+                let want = layout.address(p.level_base[0] as u64, x, y, ks[n / 4], c.addr_bits);
+                assert_eq!(*addr as u64, want, "{co:?} texel {n}");
+            }
+        }
+    }
+}
+
+#[test]
+fn coordinate_fragments_at_the_ports_extremes_saturate_and_wrap() {
+    let c = cfg();
+    let (cb, cf) = (c.coord_bits, c.coord_frac_bits);
+    let lo = -(1i64 << (cb - 1));
+    let hi = (1i64 << (cb - 1)) - 1;
+    for wrap_u in [WrapMode::Repeat, WrapMode::Mirror, WrapMode::Clamp] {
+        let p = texture_plane(Layout::Tiled, [wrap_u, WrapMode::Clamp], [10, 10]);
+        for (u, v) in [(lo, hi), (hi, lo), (0, 0), (lo, lo)] {
+            // Only the low coord_bits count: a value beyond them is cut as the port cuts it.
+            for extra in [0i64, 1 << cb] {
+                let co = Coords { u: u + extra, v, r: 0, lod: 0 };
+                let o = addr_gen_in(&c, &p, 0, 0, Some(&co));
+                let (iu, _) = coord_axis(&c, u, 0);
+                let (iv, _) = coord_axis(&c, v, 0);
+                assert_eq!(o.addr[0], texel_address(&c, &p, 0, wrap(iu, 10, wrap_u), wrap(iv, 10, WrapMode::Clamp)));
+            }
+        }
+    }
+    // The quantiser rounds to nearest, saturates at the port's range and refuses NaN.
+    let q = Coords::quantise(&c, 2.5, -1e30, 1e30, 100.0).unwrap();
+    assert_eq!((q.u, q.v, q.r), (5 << (cf - 1), lo, hi));
+    assert_eq!(q.lod, (1 << (c.lod_bits() - 1)) - 1);
+    assert!(Coords::quantise(&c, f64::NAN, 0.0, 0.0, 0.0).is_none());
+    assert!(Coords::quantise(&c, 0.0, 0.0, 0.0, f64::INFINITY).is_none());
+}
+
+#[test]
+fn coordinate_parameters_are_validated() {
+    for (cb, cf, ok) in
+        [(32, 16, true), (48, 24, true), (62, 16, false), (32, 8, false), (17, 16, false), (20, 9, true)]
+    {
+        let c = AddrConfig { coord_bits: cb, coord_frac_bits: cf, ..cfg() };
+        assert_eq!(c.validate().is_ok(), ok, "coord_bits {cb}, coord_frac_bits {cf}");
     }
 }

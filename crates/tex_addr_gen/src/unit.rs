@@ -2,7 +2,8 @@
 //! its configuration port (docs/ARCHITECTURE.md section 10).
 
 use crate::{
-    s1, s2, s3, s4, s5, s6, AddrConfig, AddrOut, Layout, PlaneState, WrapMode, LEVELS, PLANE_WORDS, S1, S2, S3, S4, S5,
+    s1_in, s2, s3, s4, s5, s6, AddrConfig, AddrOut, Coords, Layout, PlaneState, WrapMode, LEVELS, PLANE_WORDS, S1, S2,
+    S3, S4, S5,
 };
 use tex_sim::{stage_enables, Bits, PortDef, SplitMix64, Stimulus, Unit};
 
@@ -100,13 +101,30 @@ pub fn decode_plane(cfg: &AddrConfig, w: &[u32; PLANE_WORDS]) -> PlaneState {
     }
 }
 
-/// A fragment entering the unit.
+/// A fragment entering the unit: a pixel of a plane (`coord` false: eq. 1 gives its
+/// u, v, r and LOD from x, y), or a coordinate fragment (section 15.10: `coord` true, its
+/// u, v, r and LOD are `c`, the plane entry names the texture). The ports carry `c` in
+/// both cases; a pixel fragment's `c` is ignored.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Fragment {
     pub x: u32,
     pub y: u32,
     pub plane: u32,
+    pub coord: bool,
+    pub c: Coords,
     pub tag: u32,
+}
+
+impl Fragment {
+    /// A coordinate fragment of `plane` (x, y 0).
+    pub fn at(plane: u32, c: Coords) -> Fragment {
+        Fragment { plane, coord: true, c, ..Fragment::default() }
+    }
+
+    /// The coordinates the unit uses: `Some` for a coordinate fragment.
+    pub fn coords(&self) -> Option<&Coords> {
+        self.coord.then_some(&self.c)
+    }
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -257,6 +275,11 @@ impl Unit for AddrGenUnit {
             PortDef::input("x_i", c.x_bits, "pixel column"),
             PortDef::input("y_i", c.x_bits, "pixel row"),
             PortDef::input("plane_i", c.plane_bits, "plane table entry"),
+            PortDef::input("coord_i", 1, "a coordinate fragment: u_i, v_i, r_i, lod_i replace eq. 1 (15.10)"),
+            PortDef::input("u_i", c.coord_bits, "coordinate fragment: u in texels, signed fixed point"),
+            PortDef::input("v_i", c.coord_bits, "coordinate fragment: v in texels, signed fixed point"),
+            PortDef::input("r_i", c.coord_bits, "coordinate fragment: r in slices, signed fixed point"),
+            PortDef::input("lod_i", c.lod_bits(), "coordinate fragment: LOD, the format of lod_o"),
             PortDef::input("tag_i", c.tag_bits, "side band carried to tag_o"),
             PortDef::output("out_valid_o", 1, "addresses are offered"),
             PortDef::input("out_ready_i", 1, "the consumer accepts this cycle"),
@@ -314,7 +337,7 @@ impl Unit for AddrGenUnit {
             let f = i.frag;
             let plane = f.plane & ((1 << c.plane_bits) - 1);
             let tag = f.tag & ((1u64 << c.tag_bits) - 1) as u32;
-            self.st1 = Stage { valid: i.in_valid, plane, tag, d: s1(&c, self.plane(plane), f.x, f.y) };
+            self.st1 = Stage { valid: i.in_valid, plane, tag, d: s1_in(&c, self.plane(plane), f.x, f.y, f.coords()) };
         }
         // The table write lands at the same edge, after every stage has read the old
         // contents.
@@ -338,6 +361,11 @@ impl Unit for AddrGenUnit {
             Bits::from_u64(c.x_bits, i.frag.x as u64),
             Bits::from_u64(c.x_bits, i.frag.y as u64),
             Bits::from_u64(c.plane_bits, i.frag.plane as u64),
+            Bits::from_bool(i.frag.coord),
+            Bits::from_u64(c.coord_bits, i.frag.c.u as u64),
+            Bits::from_u64(c.coord_bits, i.frag.c.v as u64),
+            Bits::from_u64(c.coord_bits, i.frag.c.r as u64),
+            Bits::from_u64(c.lod_bits(), i.frag.c.lod as u64),
             Bits::from_u64(c.tag_bits, i.frag.tag as u64),
             Bits::from_bool(i.out_ready),
         ]
@@ -385,6 +413,7 @@ impl Unit for AddrGenUnit {
         };
         let s = &self.st1;
         common(1, s.valid, s.plane, s.tag, &mut r);
+        r.push(("s1_coord_q".into(), Bits::from_bool(s.d.coord)));
         r.push(("s1_acc_u_q".into(), bits(ab, s.d.acc_u as i128)));
         r.push(("s1_acc_v_q".into(), bits(ab, s.d.acc_v as i128)));
         r.push(("s1_acc_w_q".into(), bits(ab, s.d.acc_w as i128)));
@@ -392,6 +421,7 @@ impl Unit for AddrGenUnit {
         r.push(("s1_s_q".into(), bits(c.s_bits(), s.d.s as i128)));
         let s = &self.st2;
         common(2, s.valid, s.plane, s.tag, &mut r);
+        r.push(("s2_coord_q".into(), Bits::from_bool(s.d.coord)));
         r.push(("s2_acc_u_q".into(), bits(ab, s.d.acc_u as i128)));
         r.push(("s2_acc_v_q".into(), bits(ab, s.d.acc_v as i128)));
         r.push(("s2_acc_r_q".into(), bits(ab, s.d.acc_r as i128)));
@@ -401,6 +431,7 @@ impl Unit for AddrGenUnit {
         r.push(("s2_lod_raw_q".into(), bits(c.lodr_bits(), s.d.lod_raw as i128)));
         let s = &self.st3;
         common(3, s.valid, s.plane, s.tag, &mut r);
+        r.push(("s3_coord_q".into(), Bits::from_bool(s.d.coord)));
         r.push(("s3_acc_u_q".into(), bits(ab, s.d.acc_u as i128)));
         r.push(("s3_acc_v_q".into(), bits(ab, s.d.acc_v as i128)));
         r.push(("s3_acc_r_q".into(), bits(ab, s.d.acc_r as i128)));
@@ -412,6 +443,7 @@ impl Unit for AddrGenUnit {
         r.push(("s3_lod_q".into(), bits(c.lod_bits(), s.d.lod as i128)));
         let s = &self.st4;
         common(4, s.valid, s.plane, s.tag, &mut r);
+        r.push(("s4_coord_q".into(), Bits::from_bool(s.d.coord)));
         r.push(("s4_pu_q".into(), bits(c.p_bits(), s.d.pu)));
         r.push(("s4_pv_q".into(), bits(c.p_bits(), s.d.pv)));
         r.push(("s4_pr_q".into(), bits(c.p_bits(), s.d.pr)));
@@ -521,9 +553,29 @@ pub fn random_program(cfg: &AddrConfig, rng: &mut SplitMix64) -> Vec<(u32, u32)>
 }
 
 /// A random fragment: mostly inside a 640x480 screen, one in eight coordinates over the
-/// whole `x_bits` range, any plane and tag.
+/// whole `x_bits` range, any plane and tag; one in four a coordinate fragment (section
+/// 15.10) with u, v, r mostly in `[-64, 1088)` texels and the LOD in `[-4, 16)` levels,
+/// one in eight of each over the port's whole range (saturating, wrapping, far indices).
+/// The coordinate ports carry random bits on pixel fragments too (the unit ignores them).
 pub fn random_fragment(cfg: &AddrConfig, r: &mut SplitMix64) -> Fragment {
+    let (cb, cf, l) = (cfg.coord_bits, cfg.coord_frac_bits, cfg.lod_frac_bits);
+    let axis = |r: &mut SplitMix64| match r.below(8) {
+        0 => r.bits(cb) as i64,
+        _ => ((r.below(1152 << cf) as i64) - (64 << cf)) & ((1i64 << cb) - 1),
+    };
+    let c = Coords {
+        u: axis(r),
+        v: axis(r),
+        r: axis(r),
+        lod: match r.below(8) {
+            0 => r.bits(cfg.lod_bits()) as i64,
+            _ => (r.below(20 << l) as i64 - (4 << l)) & ((1i64 << cfg.lod_bits()) - 1),
+        },
+    };
+    let coord = r.below(4) == 0;
     Fragment {
+        coord,
+        c,
         x: match r.below(8) {
             0 => r.bits(cfg.x_bits) as u32,
             _ => r.below(640) as u32,

@@ -54,7 +54,7 @@ pub fn addr_gen_fragments(frags: &[Fragment], order: &[usize]) -> Vec<tex_addr_g
     order
         .iter()
         .map(|&k| &frags[k])
-        .map(|f| tex_addr_gen::unit::Fragment { x: f.x, y: f.y, plane: f.plane as u32, tag: 0 })
+        .map(|f| tex_addr_gen::unit::Fragment { x: f.x, y: f.y, plane: f.plane as u32, ..Default::default() })
         .collect()
 }
 
@@ -75,6 +75,67 @@ pub fn shade(cfg: &PipeConfig, memory: &[tex_texture::Rgbt], table: &[u32], a: &
         // them whenever a plane classifies, so this is only reached with classify off.
         None => out,
     }
+}
+
+/// The coordinate fragment (section 15.10) that samples what the f64 reference sampled
+/// for `frag`: the reference's own (u, v, r) and LOD, quantised to the ports' formats.
+/// A repeat or mirror axis is first reduced by whole wrap periods (`2^log2` or
+/// `2^(log2+1)` level-0 texels, which every level's wrap ignores) to the period nearest
+/// zero, as a producer must to stay inside the port's range; a clamp axis saturates.
+pub fn coord_fragment(
+    cfg: &AddrConfig,
+    p: &tex_addr_gen::PlaneState,
+    frag: &Fragment,
+    s: &tex_ref::RefSample,
+) -> Option<tex_addr_gen::unit::Fragment> {
+    use tex_addr_gen::WrapMode;
+    let reduce = |x: f64, log2: u32, mode: WrapMode| {
+        let period = match mode {
+            WrapMode::Repeat => (1u64 << log2) as f64,
+            WrapMode::Mirror => (1u64 << (log2 + 1)) as f64,
+            WrapMode::Clamp => return x,
+        };
+        x - period * (x / period).round()
+    };
+    let u = reduce(s.u, p.log2_w, p.wrap_u);
+    let v = reduce(s.v, p.log2_h, p.wrap_v);
+    let r = if s.volume { reduce(s.r, p.log2_d, p.wrap_r) } else { 0.0 };
+    let c = tex_addr_gen::Coords::quantise(cfg, u, v, r, s.lod)?;
+    Some(tex_addr_gen::unit::Fragment {
+        x: frag.x,
+        y: frag.y,
+        ..tex_addr_gen::unit::Fragment::at(frag.plane as u32, c)
+    })
+}
+
+/// A scene rendered through coordinate fragments: each fragment's colour from its
+/// [`coord_fragment`] and the composed image.
+#[derive(Clone, Debug)]
+pub struct CoordRoute {
+    pub fragments: Vec<tex_addr_gen::unit::Fragment>,
+    pub rgbt: Vec<[u32; 4]>,
+    pub pixels: Vec<[f64; 4]>,
+}
+
+/// Renders every fragment of `reference` a second way: as a coordinate fragment carrying
+/// the reference's coordinates (no linear forms, no divide), through the same address
+/// generator, ALU, contour unit and table. The difference to the pixel route's error is
+/// what eq. 1's fixed point costs; what remains is the filter's own rounding.
+pub fn render_coord_route(scene: &LoadedScene, cfg: &PipeConfig, reference: &RefImage) -> Result<CoordRoute, String> {
+    let programmed = program_scene(&cfg.addr, scene, cfg.layout).map_err(|e| e.to_string())?;
+    let mut fragments = Vec::with_capacity(reference.samples.len());
+    let mut rgbt = Vec::with_capacity(reference.samples.len());
+    for (f, s) in reference.fragments.iter().zip(&reference.samples) {
+        let p = &programmed.planes[f.plane as usize].state;
+        let cf = coord_fragment(&cfg.addr, p, f, s)
+            .ok_or_else(|| format!("fragment ({}, {}): non-finite reference coordinates", f.x, f.y))?;
+        let a = tex_addr_gen::addr_gen_in(&cfg.addr, p, cf.x, cf.y, cf.coords());
+        rgbt.push(shade(cfg, &programmed.memory, &programmed.class_table, &a));
+        fragments.push(cf);
+    }
+    let samples: Vec<[f64; 4]> = rgbt.iter().map(|p| p.map(|c| c as f64)).collect();
+    let pixels = scene.compose(&reference.fragments, &samples);
+    Ok(CoordRoute { fragments, rgbt, pixels })
 }
 
 /// Renders a scene through the fixed-point pipeline.

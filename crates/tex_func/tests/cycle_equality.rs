@@ -60,7 +60,7 @@ fn default_scene_through_the_cycle_models_equals_the_functional_pipeline() {
         .iter()
         .map(|&k| {
             let f = &pipe.fragments[k];
-            Fragment { x: f.x, y: f.y, plane: f.plane as u32, tag: k as u32 & 0xffff }
+            Fragment { x: f.x, y: f.y, plane: f.plane as u32, tag: k as u32 & 0xffff, ..Fragment::default() }
         })
         .collect();
     let outs = stream(

@@ -31,7 +31,8 @@ fn cycle_pipeline_equals_the_functional_pipeline_and_meets_throughput() {
 fn all_hits_run_at_one_fragment_per_clock() {
     // One plane textured with a 1x1 texture: after the first miss every reference hits.
     let (_, f) = default_scene();
-    let frags: Vec<Fragment> = (0..20_000u32).map(|k| Fragment { x: 300 + k % 8, y: 100, plane: 1, tag: 0 }).collect();
+    let frags: Vec<Fragment> =
+        (0..20_000u32).map(|k| Fragment { x: 300 + k % 8, y: 100, plane: 1, ..Fragment::default() }).collect();
     let (_, st) = run(PipeConfig::default(), &f.programmed, &frags, |_| {}).unwrap();
     let misses = st.cold + st.capacity + st.conflict;
     // Fill latency and pipeline depth once, then one per clock.

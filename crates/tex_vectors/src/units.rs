@@ -168,6 +168,8 @@ fn addr_gen_params(a: &tex_addr_gen::AddrConfig) -> Vec<(String, u64)> {
         ("ADDR_BITS".into(), a.addr_bits as u64),
         ("TAG_BITS".into(), a.tag_bits as u64),
         ("TILE_BITS".into(), a.tile_bits as u64),
+        ("COORD_BITS".into(), a.coord_bits as u64),
+        ("COORD_FRAC_BITS".into(), a.coord_frac_bits as u64),
     ]
 }
 
