@@ -23,7 +23,7 @@ use tex_tests::{repo, run, text};
 /// directory). The cache is proven under each of its three replacement policies (its
 /// victim choice is the policy's); the covers, which do not depend on the policy, run
 /// under the default one.
-const PROOFS: [(&str, &[&str], &str); 7] = [
+const PROOFS: [(&str, &[&str], &str); 8] = [
     ("tex_cache", &[], "tex_cache"),
     ("tex_cache", &["--set", "POLICY=1", "--only", "base,induction"], "tex_cache-fifo"),
     ("tex_cache", &["--set", "POLICY=2", "--only", "base,induction"], "tex_cache-plru"),
@@ -31,6 +31,7 @@ const PROOFS: [(&str, &[&str], &str); 7] = [
     ("tex_trilinear", &[], "tex_trilinear"),
     ("tex_addr_gen", &[], "tex_addr_gen"),
     ("tex_contour", &[], "tex_contour"),
+    ("tex_mapping", &[], "tex_mapping"),
 ];
 
 /// A broken copy: in `rtl/<file>`, `from` (exactly once) becomes `to`.
@@ -44,7 +45,7 @@ struct Break {
 }
 
 /// One broken copy per unit (docs/ARCHITECTURE.md, "Formal proofs of the handshakes", lists what each breaks).
-const BREAKS: [Break; 5] = [
+const BREAKS: [Break; 6] = [
     // The cache may replace a line that a queued fragment still needs: its victim ignores
     // refs. Needs three allocations in one set, so five cycles.
     Break {
@@ -86,6 +87,15 @@ const BREAKS: [Break; 5] = [
         unit: "tex_contour",
         file: "tex_contour.v",
         from: "  assign in_ready_o = en_1;",
+        to: "  assign in_ready_o = 1'b1;",
+        depth: None,
+    },
+    // The mapping unit's first stage ignores the ready chain: it loads while the stage
+    // after it is full and stalled, overwriting a point.
+    Break {
+        unit: "tex_mapping",
+        file: "tex_mapping.v",
+        from: "  assign in_ready_o = en[0];",
         to: "  assign in_ready_o = 1'b1;",
         depth: None,
     },

@@ -47,6 +47,7 @@ fn yosys_synthesises_every_unit() {
         ("tex_trilinear", &all, "cells", "`synth`"),
         ("tex_contour", &all, "cells", "`synth`"),
         ("tex_classify", &all, "cells", "`synth` (the table's memory mapped to flip-flops)"),
+        ("tex_mapping", &all, "cells", "`synth`"),
         ("tex_addr_gen", &all, "cells", "`synth`"),
         ("tex_fetch", &all, "cells", "`synth`"),
         ("tex_cache", &full, "cells", "`--full`: `synth`, memories kept as macros"),

@@ -53,6 +53,7 @@ impl Case {
 /// and the LOD sum within 32 bits (no `g_c[k].g_hi`, `g_f4_hi` registers), two planes and
 /// no Newton step.
 const CASES: &[Case] = &[
+    Case::new("mapping").cycles(400),
     Case::new("addr_gen").cycles(1000),
     Case::new("addr_gen").config(ADDR_GEN_NARROW),
     Case::new("cache").cycles(3000),

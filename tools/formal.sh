@@ -48,7 +48,7 @@
 #   --depth B     the base case's depth, instead of the unit's
 #   --deep        also the deep covers (FORMAL_DEEP_COVER: the cache's pop after a fill)
 #   --set P=V     a wrapper parameter (e.g. --set POLICY=1 for the cache's FIFO policy)
-#   unit          any of tex_trilinear tex_contour tex_addr_gen tex_fetch tex_cache
+#   unit          any of tex_trilinear tex_contour tex_addr_gen tex_fetch tex_cache tex_mapping
 #                 (default: all five, one after the other)
 set -euo pipefail
 
@@ -95,12 +95,14 @@ declare -A plan=(
   [tex_addr_gen]="1 12 16 16 tex_addr_gen.v tex_addr_gen_recip_rom.v tex_addr_gen_log2_rom.v"
   [tex_fetch]="1 8 10 10 tex_fetch.v"
   [tex_cache]="1 2 5 8 tex_cache.v"
+  [tex_mapping]="1 12 16 16 tex_mapping.v tex_mapping_rom.v"
 )
 # Units whose datapath is cut (see above): unit -> its module.
 declare -A cut=(
   [tex_addr_gen]=tex_addr_gen
+  [tex_mapping]=tex_mapping
 )
-order=(tex_trilinear tex_contour tex_addr_gen tex_fetch tex_cache)
+order=(tex_trilinear tex_contour tex_addr_gen tex_fetch tex_cache tex_mapping)
 
 if [ "$#" -gt 0 ]; then units=("$@"); else units=("${order[@]}"); fi
 

@@ -7,7 +7,7 @@
 # after it) and kept as submodules, so N, the last "Number of cells" that stat prints,
 # is the design-hierarchy total, every instance counted.
 # The units are the rtl/*.v files except the generated ROMs (rtl/*_rom.v), which are parts
-# of tex_addr_gen, synthesised with it and not reported on their own (name one explicitly
+# of tex_addr_gen and tex_mapping, synthesised with them and not reported on their own (name one explicitly
 # to synthesise it alone). A unit that instantiates others (tex_pipe) counts them too.
 #
 # The cache and the whole pipeline (tex_cache, tex_pipe) hold 128 Kbit of banks and a

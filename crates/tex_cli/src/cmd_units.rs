@@ -200,12 +200,14 @@ pub fn error(samples: u64, seed: u64) -> Result<()> {
     Ok(())
 }
 
-/// The ROM files of the address generator, generated from the model's tables.
+/// The ROM files of the address generator and the mapping unit, generated from the
+/// models' tables.
 pub fn rtl_table_files() -> Vec<(&'static str, String)> {
     let cfg = tex_addr_gen::AddrConfig::default();
     vec![
         ("tex_addr_gen_recip_rom.v", tex_addr_gen::tables::recip_rom_verilog(&cfg)),
         ("tex_addr_gen_log2_rom.v", tex_addr_gen::tables::log2_rom_verilog(&cfg)),
+        ("tex_mapping_rom.v", tex_mapping::rom_verilog(&tex_mapping::MapConfig::default())),
     ]
 }
 

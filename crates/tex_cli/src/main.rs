@@ -255,7 +255,7 @@ enum Cmd {
         #[arg(long)]
         markdown: bool,
     },
-    /// Regenerate the address generator's ROMs (rtl/tex_addr_gen_*_rom.v) from the model.
+    /// Regenerate the ROMs (rtl/tex_addr_gen_*_rom.v, rtl/tex_mapping_rom.v) from the models.
     RtlTables {
         #[arg(long, default_value = "rtl")]
         out: PathBuf,

@@ -96,7 +96,7 @@ impl<U: Unit, S: Stimulus<U>> DynUnit for Session<U, S> {
 }
 
 /// Short names of every unit, in pipeline order.
-pub const UNITS: &[&str] = &["addr_gen", "cache", "fetch", "trilinear", "contour", "classify", "pipe"];
+pub const UNITS: &[&str] = &["mapping", "addr_gen", "cache", "fetch", "trilinear", "contour", "classify", "pipe"];
 
 #[derive(Debug, thiserror::Error)]
 pub enum UnitError {
@@ -303,6 +303,27 @@ pub fn make_unit_with(
                     ("TAG_BITS".into(), cfg.tag_bits as u64),
                 ],
                 files: vec!["rtl/tex_contour.v"],
+                config: serde_json::to_value(cfg).expect("config serialises"),
+            }))
+        }
+        "mapping" => {
+            let cfg: tex_mapping::MapConfig = parse_config(config).map_err(cfg_err)?;
+            cfg.validate().map_err(cfg_err)?;
+            Ok(Box::new(Session {
+                name: "mapping",
+                unit: tex_mapping::unit::MappingUnit::new(cfg).map_err(cfg_err)?,
+                stim: tex_mapping::unit::RandomStimulus::new(cfg, seed),
+                seed,
+                params: vec![
+                    ("IN_BITS".into(), cfg.in_bits as u64),
+                    ("IN_FRAC".into(), cfg.in_frac as u64),
+                    ("ITERS".into(), cfg.iters as u64),
+                    ("GUARD_BITS".into(), cfg.guard_bits as u64),
+                    ("OUT_FRAC".into(), cfg.out_frac as u64),
+                    ("GAIN_BITS".into(), cfg.gain_bits as u64),
+                    ("TAG_BITS".into(), cfg.tag_bits as u64),
+                ],
+                files: vec!["rtl/tex_mapping.v", "rtl/tex_mapping_rom.v"],
                 config: serde_json::to_value(cfg).expect("config serialises"),
             }))
         }
