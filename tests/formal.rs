@@ -186,7 +186,7 @@ fn every_broken_copy_fails_its_proof_with_a_counterexample() {
         eprint!("broken {}: {t}", b.unit);
         let vcd = out.join(b.unit).join("base.vcd");
         let failed_on_assert = line_of(&t, b.unit)
-            .is_some_and(|l| l.starts_with(&format!("{} FAILED base case", b.unit)) && l.contains("_props.sv:"));
+            .is_some_and(|l| l.starts_with(&format!("{} FAILED base case", b.unit)) && l.contains("rtl/formal/"));
         let trace = std::fs::metadata(&vcd).map(|m| m.len() > 0).unwrap_or(false);
         if o.status.success() || !failed_on_assert || !trace {
             failures.push(format!(

@@ -163,7 +163,7 @@ for unit in "${units[@]}"; do
       select -set keep @ctrl $m/t:\\\$adff $m/t:\\\$adffe %u %u;
       cutpoint $m/c:* @keep %d;"
   fi
-  script="$reads read_verilog -formal -sv $props_defs $repo/rtl/formal/${unit}_props.sv;
+  script="$reads read_verilog -formal -sv -I$repo/rtl/formal $props_defs $repo/rtl/formal/${unit}_props.sv;
     ${params:+chparam$params ${unit}_props;}
     hierarchy -check -top ${unit}_props; proc; chformal -early; $cutting
     flatten; opt_clean; check -assert; opt -full; memory; opt -full;

@@ -73,98 +73,13 @@ module tex_trilinear_props #(
   wire [N*TAG_BITS-1:0] st_tag   = \dut.f_tag ;
 
   // ---------------------------------------------------------------------------------
-  // Bookkeeping: first cycle, transfers, tags in and out, transactions in flight.
-  // ---------------------------------------------------------------------------------
-  reg f_init = 1'b1;               // the first cycle
-  reg f_past = 1'b0;               // $past is meaningful
-  always @(posedge clk_i) begin
-    f_init <= 1'b0;
-    f_past <= 1'b1;
-  end
-
-  wire take = in_valid_i && in_ready_o;
-  wire give = out_valid_o && out_ready_i;
-  reg  [TAG_BITS-1:0] f_in_tag;    // the tag the next transfer in carries
-  reg  [TAG_BITS-1:0] f_out_tag;   // the tag the next transfer out must carry
-  reg  [CW-1:0]       f_flight;    // taken, not yet given
-  always @(posedge clk_i or negedge rst_ni) begin
-    if (!rst_ni) begin
-      f_in_tag  <= {TAG_BITS{1'b0}};
-      f_out_tag <= {TAG_BITS{1'b0}};
-      f_flight  <= {CW{1'b0}};
-    end else begin
-      if (take) f_in_tag <= f_in_tag + 1'b1;
-      if (give) f_out_tag <= f_out_tag + 1'b1;
-      f_flight <= f_flight + {{(CW-1){1'b0}}, take} - {{(CW-1){1'b0}}, give};
-    end
-  end
-
-  // f_out_tag + f_flight mod 2^TAG_BITS (the tag of the next transfer in, by the counts)
-  wire [TAG_BITS-1:0] in_tag_want = f_out_tag + f_flight;
-
-  // ---------------------------------------------------------------------------------
-  // Environment.
+  // What must hold while stalled (the offer) and what a stalled output keeps (the result);
+  // the bookkeeping, environment and properties are rtl/formal/pipeline_props.svh's.
   // ---------------------------------------------------------------------------------
   wire [32*T+4*WEIGHT_BITS+LOD_FRAC_BITS+TAG_BITS-1:0] offer =
     {texels_i, alpha_f_i, beta_f_i, alpha_c_i, beta_c_i, gamma_i, tag_i};
+  wire [4*T+TG+TAG_BITS-1:0] result = {rgbt_o, t_ext_o, tag_o};
 
-  always @* begin
-    if (f_init) assume(!rst_ni);                                   // E1
-    if (in_valid_i) assume(tag_i == f_in_tag);                     // E3
-  end
-  always @(posedge clk_i) begin
-    if (f_past && $past(rst_ni) && rst_ni && $past(in_valid_i && !in_ready_o))
-      assume(in_valid_i && offer == $past(offer));                 // E2
-  end
-
-  // ---------------------------------------------------------------------------------
-  // Properties.
-  // ---------------------------------------------------------------------------------
-  always @* begin
-    if (!rst_ni) assert(!out_valid_o);                             // P1
-    if (rst_ni) begin
-      if (out_valid_o) assert(tag_o == f_out_tag);                 // P3
-      assert(f_flight <= N);                                       // P4
-      assert(f_in_tag == in_tag_want);                            // P5
-      assert(in_ready_o == !(f_flight == N && !out_ready_i));      // P4
-    end
-  end
-
-  always @(posedge clk_i) begin
-    if (f_past && rst_ni && !$past(rst_ni)) begin                  // P1
-      assert(!out_valid_o);
-      assert(in_ready_o);
-    end
-    if (f_past && rst_ni && $past(rst_ni) && $past(out_valid_o && !out_ready_i)) begin
-      assert(out_valid_o);                                         // P2
-      assert(rgbt_o == $past(rgbt_o));
-      assert(t_ext_o == $past(t_ext_o));
-      assert(tag_o == $past(tag_o));
-    end
-  end
-
-  always @(posedge clk_i) begin
-    if (f_past && rst_ni && $past(rst_ni)) begin
-      cover($past(out_valid_o && !out_ready_i) && give && f_flight == N);
-      cover(give && f_out_tag == {TAG_BITS{1'b1}});
-    end
-  end
-
-  // P5: the j-th valid stage from the output (stage N is the output) holds f_out_tag + j.
-  always @* begin : p_stages
-    integer k;
-    reg [CW-1:0]       j;
-    reg [TAG_BITS-1:0] want;
-    j    = {CW{1'b0}};
-    want = f_out_tag;
-    for (k = N - 1; k >= 0; k = k - 1) begin
-      if (st_valid[k]) begin
-        if (rst_ni) assert(st_tag[k*TAG_BITS +: TAG_BITS] == want);
-        want = want + 1'b1;
-        j    = j + 1'b1;
-      end
-    end
-    if (rst_ni) assert(j == f_flight);
-  end
+`include "pipeline_props.svh"
 
 endmodule
