@@ -143,6 +143,21 @@ pub fn rom_verilog(cfg: &MapConfig) -> String {
     s
 }
 
+/// The unit's constants (the ROM's contents for one config): the angle table `A_i` and
+/// `INVK`. Built once per unit or per call of [`map_fixed`], not per stage: the stages are
+/// the simulator's inner loop.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct MapConsts {
+    pub atan: Vec<i64>,
+    pub inv_gain: i64,
+}
+
+impl MapConsts {
+    pub fn new(cfg: &MapConfig) -> MapConsts {
+        MapConsts { atan: (0..cfg.iters).map(|i| atan_entry(cfg, i)).collect(), inv_gain: inv_gain(cfg) }
+    }
+}
+
 /// What one stage holds (the RTL's stage registers): the mode, the CORDIC's `x`, `y` and
 /// angle `a` (F fraction bits; `a` modulo 1 turn), `z` the aligned Z (for the second pass),
 /// and the results `u`, `v`, `w` as far as they are known.
@@ -215,9 +230,9 @@ fn pre_rotate(cfg: &MapConfig, s: &mut MapState, x: i64, y: i64) {
 
 /// CORDIC iteration `i` (vectoring): rotate by `-+atan(2^-i)` towards `y = 0`, with
 /// arithmetic (floor) shifts.
-fn iterate(cfg: &MapConfig, s: &mut MapState, i: u32) {
+fn iterate(cfg: &MapConfig, k: &MapConsts, s: &mut MapState, i: u32) {
     let (x, y) = (s.x, s.y);
-    let e = atan_entry(cfg, i);
+    let e = k.atan[i as usize];
     if y >= 0 {
         (s.x, s.y, s.a) = (x + (y >> i), y - (x >> i), turns(cfg, s.a + e));
     } else {
@@ -226,13 +241,13 @@ fn iterate(cfg: &MapConfig, s: &mut MapState, i: u32) {
 }
 
 /// The CORDIC's `x` times `1/K_N`, truncated: the radius.
-fn radius(cfg: &MapConfig, x: i64) -> i64 {
-    ((x as i128 * inv_gain(cfg) as i128) >> cfg.gain_bits) as i64
+fn radius(cfg: &MapConfig, k: &MapConsts, x: i64) -> i64 {
+    ((x as i128 * k.inv_gain as i128) >> cfg.gain_bits) as i64
 }
 
 /// Stage `k` (0 ..= 2N + 2) of the unit: its register transfer from the previous stage's
 /// registers (`prev`; stage 0 reads the input instead).
-pub fn stage(cfg: &MapConfig, k: usize, prev: &MapState, inp: &MapIn) -> MapState {
+pub fn stage(cfg: &MapConfig, c: &MapConsts, k: usize, prev: &MapState, inp: &MapIn) -> MapState {
     let n = cfg.iters as usize;
     let mut s = *prev;
     if k == 0 {
@@ -247,11 +262,11 @@ pub fn stage(cfg: &MapConfig, k: usize, prev: &MapState, inp: &MapIn) -> MapStat
         }
         pre_rotate(cfg, &mut s, x, y);
     } else if k <= n {
-        iterate(cfg, &mut s, (k - 1) as u32);
+        iterate(cfg, c, &mut s, (k - 1) as u32);
     } else if k == n + 1 {
         // First pass done: U the turn of (X, Y), rho its radius; the second pass measures
         // the angle of (Z, rho) from +Z.
-        let rho = radius(cfg, s.x);
+        let rho = radius(cfg, c, s.x);
         let m = Mapping::from_code(s.mode);
         if m != Mapping::Linear {
             s.u = s.a;
@@ -262,14 +277,14 @@ pub fn stage(cfg: &MapConfig, k: usize, prev: &MapState, inp: &MapIn) -> MapStat
         let z = s.z;
         pre_rotate(cfg, &mut s, z, rho);
     } else if k <= 2 * n + 1 {
-        iterate(cfg, &mut s, (k - n - 2) as u32);
+        iterate(cfg, c, &mut s, (k - n - 2) as u32);
     } else {
         if Mapping::from_code(s.mode) == Mapping::Spherical {
             // theta in [0, 1/2] turn read with its wrap at -1/4 (away from both poles),
             // then V = theta / pi = 2 theta in turns.
             let q = 1i64 << (cfg.frac() - 2);
             s.v = 2 * (turns(cfg, s.a + q) - q);
-            s.w = radius(cfg, s.x);
+            s.w = radius(cfg, c, s.x);
         }
         // The results rounded half up from F to out_frac fraction bits, registered (the
         // output ports are the last stage's registers).
@@ -287,9 +302,10 @@ pub fn outputs(cfg: &MapConfig, s: &MapState) -> [i64; 3] {
 
 /// The whole unit for one fragment: `(U, V, W)` with `out_frac` fraction bits.
 pub fn map_fixed(cfg: &MapConfig, inp: &MapIn) -> [i64; 3] {
+    let c = MapConsts::new(cfg);
     let mut s = MapState::default();
     for k in 0..cfg.stages() {
-        s = stage(cfg, k, &s, inp);
+        s = stage(cfg, &c, k, &s, inp);
     }
     outputs(cfg, &s)
 }

@@ -3,7 +3,7 @@
 //! predecessor's registers. The RTL (`rtl/tex_mapping.v`) is not written yet; the port
 //! and register names below are the ones it is to take.
 
-use crate::{outputs, stage, MapConfig, MapIn, MapState};
+use crate::{outputs, stage, MapConfig, MapConsts, MapIn, MapState};
 use tex_sim::{Bits, PortDef, SplitMix64, Stimulus, Unit};
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -33,13 +33,14 @@ struct Stage {
 #[derive(Clone, Debug)]
 pub struct MappingUnit {
     cfg: MapConfig,
+    consts: MapConsts,
     st: Vec<Stage>,
 }
 
 impl MappingUnit {
     pub fn new(cfg: MapConfig) -> Result<Self, String> {
         cfg.validate()?;
-        Ok(MappingUnit { cfg, st: vec![Stage::default(); cfg.stages()] })
+        Ok(MappingUnit { cfg, consts: MapConsts::new(&cfg), st: vec![Stage::default(); cfg.stages()] })
     }
 
     /// `en[k]`: stage k loads this cycle (bubble-collapsing, ready through every stage).
@@ -101,10 +102,10 @@ impl Unit for MappingUnit {
             }
             self.st[k] = if k == 0 {
                 let tag = (i.tag as u64 & ((1u64 << c.tag_bits) - 1)) as u32;
-                Stage { valid: i.in_valid, tag, s: stage(&c, 0, &MapState::default(), &i.inp) }
+                Stage { valid: i.in_valid, tag, s: stage(&c, &self.consts, 0, &MapState::default(), &i.inp) }
             } else {
                 let p = self.st[k - 1];
-                Stage { valid: p.valid, tag: p.tag, s: stage(&c, k, &p.s, &i.inp) }
+                Stage { valid: p.valid, tag: p.tag, s: stage(&c, &self.consts, k, &p.s, &i.inp) }
             };
         }
     }
