@@ -126,25 +126,12 @@ module tex_mapping #(
     end
   endfunction
 
-  // Stage registers, flat: stage k's field at [k*width +: width].
-  // en[k]: stage k loads; en[S] = out_ready_i. Each bit depends only on the bits above it
-  // (the ready chain of section 3), which Verilator's per-vector ordering cannot see.
-  /* verilator lint_off UNOPTFLAT */
-  wire [S:0]          en;
-  /* verilator lint_on UNOPTFLAT */
-  wire [S-1:0]        st_valid;
-  wire [S*TAG_BITS-1:0] st_tag;
-  wire [2*S-1:0]      st_mode;
-  wire [S*D-1:0]      st_x;
-  wire [S*D-1:0]      st_y;
-  wire [S*F-1:0]      st_a;
-  wire [S*D-1:0]      st_z;
-  wire [S*D-1:0]      st_u;
-  wire [S*D-1:0]      st_v;
-  wire [S*D-1:0]      st_w;
-
-  assign en[S]      = out_ready_i;
-  assign in_ready_o = en[0];
+  // Each stage reads the previous stage's registers by name (g_st[k-1].x_q), not through
+  // flat S-stage vectors: a flat vector wakes every stage's reader whenever any stage
+  // loads, which made Icarus 10^4 times slower than Verilator on this unit.
+  // in_ready_o is stage 0's load enable; stage k's enable g_st[k].en is
+  // !valid_q || g_st[k+1].en, and the last stage's uses out_ready_i (section 3's chain).
+  assign in_ready_o = g_st[0].en;
 
   // Stage 0's inputs.
   wire [D-1:0] ax;
@@ -181,7 +168,12 @@ module tex_mapping #(
       wire [D-1:0]        v_d;
       wire [D-1:0]        w_d;
 
-      assign en[k] = !valid_q || en[k+1];
+      wire en;
+      if (k == S - 1) begin : g_en_last
+        assign en = !valid_q || out_ready_i;
+      end else begin : g_en_next
+        assign en = !valid_q || g_st[k+1].en;
+      end
 
       if (k == 0) begin : g_first
         wire lin;
@@ -209,16 +201,16 @@ module tex_mapping #(
         wire [D-1:0] pv;
         wire [D-1:0] pw;
         wire [1:0]   pm;
-        assign px      = st_x[(k-1)*D +: D];
-        assign py      = st_y[(k-1)*D +: D];
-        assign pa      = st_a[(k-1)*F +: F];
-        assign pz      = st_z[(k-1)*D +: D];
-        assign pu      = st_u[(k-1)*D +: D];
-        assign pv      = st_v[(k-1)*D +: D];
-        assign pw      = st_w[(k-1)*D +: D];
-        assign pm      = st_mode[(k-1)*2 +: 2];
-        assign valid_d = st_valid[k-1];
-        assign tag_d   = st_tag[(k-1)*TAG_BITS +: TAG_BITS];
+        assign px      = g_st[k-1].x_q;
+        assign py      = g_st[k-1].y_q;
+        assign pa      = g_st[k-1].a_q;
+        assign pz      = g_st[k-1].z_q;
+        assign pu      = g_st[k-1].u_q;
+        assign pv      = g_st[k-1].v_q;
+        assign pw      = g_st[k-1].w_q;
+        assign pm      = g_st[k-1].mode_q;
+        assign valid_d = g_st[k-1].valid_q;
+        assign tag_d   = g_st[k-1].tag_q;
         assign mode_d  = pm;
         assign z_d     = pz;
 
@@ -292,7 +284,7 @@ module tex_mapping #(
           u_q     <= {D{1'b0}};
           v_q     <= {D{1'b0}};
           w_q     <= {D{1'b0}};
-        end else if (en[k]) begin
+        end else if (en) begin
           valid_q <= valid_d;
           tag_q   <= tag_d;
           mode_q  <= mode_d;
@@ -306,38 +298,41 @@ module tex_mapping #(
         end
       end
 
-      assign st_valid[k]                  = valid_q;
-      assign st_tag[k*TAG_BITS +: TAG_BITS] = tag_q;
-      assign st_mode[k*2 +: 2]            = mode_q;
-      assign st_x[k*D +: D]               = x_q;
-      assign st_y[k*D +: D]               = y_q;
-      assign st_a[k*F +: F]               = a_q;
-      assign st_z[k*D +: D]               = z_q;
-      assign st_u[k*D +: D]               = u_q;
-      assign st_v[k*D +: D]               = v_q;
-      assign st_w[k*D +: D]               = w_q;
     end
   endgenerate
 
-  assign out_valid_o = st_valid[S-1];
-  assign tag_o       = st_tag[(S-1)*TAG_BITS +: TAG_BITS];
   // The outputs are the last stage's registers (rounded there), their low OB bits.
-  assign u_o = st_u[(S-1)*D +: OB];
-  assign v_o = st_v[(S-1)*D +: OB];
-  assign w_o = st_w[(S-1)*D +: OB];
+  wire [D-1:0] last_u;
+  wire [D-1:0] last_v;
+  wire [D-1:0] last_w;
+  assign last_u      = g_st[S-1].u_q;
+  assign last_v      = g_st[S-1].v_q;
+  assign last_w      = g_st[S-1].w_q;
+  assign out_valid_o = g_st[S-1].valid_q;
+  assign tag_o       = g_st[S-1].tag_q;
+  assign u_o         = last_u[OB-1:0];
+  assign v_o         = last_v[OB-1:0];
+  assign w_o         = last_w[OB-1:0];
   wire unused_out;     // the sign extension above OB bits
-  assign unused_out = ^{st_u[S*D-1 -: G], st_v[S*D-1 -: G], st_w[S*D-1 -: G]};
+  assign unused_out = ^{last_u[D-1:OB], last_v[D-1:OB], last_w[D-1:OB]};
 
   wire unused_last_stage;   // the last stage's CORDIC state, z and mode feed no output
-  assign unused_last_stage = ^{st_x[(S-1)*D +: D], st_y[(S-1)*D +: D], st_a[(S-1)*F +: F],
-                               st_z[(S-1)*D +: D], st_mode[(S-1)*2 +: 2], unused_atan};
+  assign unused_last_stage = ^{g_st[S-1].x_q, g_st[S-1].y_q, g_st[S-1].a_q, g_st[S-1].z_q,
+                               g_st[S-1].mode_q, unused_atan};
 
 `ifdef FORMAL
   // Formal-only view of the stage registers, no logic: rtl/formal/tex_mapping_props.sv
   // reads these as dut.f_valid, dut.f_tag (Yosys `hierconn` wires, joined when the design
   // is flattened; see tools/formal.sh). Stage k is at bit / field k.
-  (* hierconn, keep *) wire [S-1:0]          f_valid = st_valid;
-  (* hierconn, keep *) wire [S*TAG_BITS-1:0] f_tag   = st_tag;
+  (* hierconn, keep *) wire [S-1:0]          f_valid;
+  (* hierconn, keep *) wire [S*TAG_BITS-1:0] f_tag;
+  genvar fk;
+  generate
+    for (fk = 0; fk < S; fk = fk + 1) begin : g_formal
+      assign f_valid[fk]                    = g_st[fk].valid_q;
+      assign f_tag[fk*TAG_BITS +: TAG_BITS] = g_st[fk].tag_q;
+    end
+  endgenerate
 `endif
 
 endmodule

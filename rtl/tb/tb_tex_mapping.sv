@@ -74,7 +74,7 @@ module tb_tex_mapping;
   wire                out_valid;
   wire [OB-1:0]       u;
   wire [OB-1:0]       v;
-  wire [OB-1:0]       w;
+  wire [OB-1:0]       w_out;
   wire [TAG_BITS-1:0] tag;
   wire [OUT_W-1:0]    got;
 
@@ -100,11 +100,11 @@ module tb_tex_mapping;
     .out_ready_i(stim[I_READY]),
     .u_o        (u),
     .v_o        (v),
-    .w_o        (w),
+    .w_o        (w_out),
     .tag_o      (tag)
   );
 
-  assign got = {tag, w, v, u, out_valid, in_ready};
+  assign got = {tag, w_out, v, u, out_valid, in_ready};
 
   // Optional waveform: +vcd=<path> dumps the DUT (Verilator: build with --trace).
   string vcd_path;
