@@ -1,0 +1,139 @@
+//! Free forms (BRIEF.md, "Free forms and volumes"; our reading of the paper's refs. 6-7):
+//! a base quadric perturbed by functions of compact support,
+//! `F'(X) = F(X) + sum_i f_i R_i(X)`, `R_i = Q_i^3` where `Q_i >= 0` and 0 elsewhere.
+//!
+//! Each `Q_i` here is an ellipsoidal cap `1 - sum_a ((X_a - c_a) / r_a)^2` in model space:
+//! positive inside the ellipsoid of centre `c` and radii `r`, so `R_i` has that ellipsoid
+//! as its support, peaks at `f_i` at the centre and is C^2 at the border. A positive
+//! strength pushes `F'` up (a dent into the solid), a negative one down (a bump out of it).
+
+use crate::interval::{Aabb, Interval};
+use crate::quadric::{Affine, Quadric};
+use crate::ObjectError;
+
+/// One perturbation, in model coordinates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bump {
+    pub centre: [f64; 3],
+    pub radius: [f64; 3],
+    pub strength: f64,
+}
+
+impl Bump {
+    pub fn new(centre: [f64; 3], radius: [f64; 3], strength: f64) -> Result<Bump, ObjectError> {
+        if centre.iter().chain(radius.iter()).chain([strength].iter()).any(|x| !x.is_finite()) {
+            return Err(ObjectError::NonFinite("perturbation"));
+        }
+        if let Some(&r) = radius.iter().find(|&&r| r <= 0.0) {
+            return Err(ObjectError::NotPositive("perturbation radius", r));
+        }
+        Ok(Bump { centre, radius, strength })
+    }
+
+    /// `Q_i` as a quadric of model space.
+    fn cap(&self) -> Quadric {
+        let [cx, cy, cz] = self.centre;
+        let k = self.radius.map(|r| 1.0 / (r * r));
+        // 1 - sum k_a (x_a - c_a)^2, expanded.
+        let j = 1.0 - (k[0] * cx * cx + k[1] * cy * cy + k[2] * cz * cz);
+        Quadric::from_coefficients([
+            -k[0],
+            -k[1],
+            -k[2],
+            0.0,
+            0.0,
+            0.0,
+            2.0 * k[0] * cx,
+            2.0 * k[1] * cy,
+            2.0 * k[2] * cz,
+            j,
+        ])
+        .expect("a cap with positive radii is a quadric")
+    }
+
+    /// The support's model box.
+    fn support(&self) -> Aabb {
+        Aabb {
+            lo: [0, 1, 2].map(|a| self.centre[a] - self.radius[a]),
+            hi: [0, 1, 2].map(|a| self.centre[a] + self.radius[a]),
+        }
+    }
+}
+
+/// A perturbation placed in world coordinates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct WorldBump {
+    cap: Quadric,
+    support: Aabb,
+    strength: f64,
+}
+
+/// A free form (or a plain quadric: no bumps) in world coordinates, ready for the
+/// subdivision: every query is one evaluation, no transform.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FreeForm {
+    pub base: Quadric,
+    bumps: Vec<WorldBump>,
+}
+
+impl FreeForm {
+    /// `base` and `bumps` in model coordinates, placed by `t`.
+    pub fn new(base: &Quadric, bumps: &[Bump], t: &Affine) -> FreeForm {
+        FreeForm {
+            base: base.to_world(t),
+            bumps: bumps
+                .iter()
+                .map(|b| WorldBump {
+                    cap: b.cap().to_world(t),
+                    support: t.box_to_world(&b.support()),
+                    strength: b.strength,
+                })
+                .collect(),
+        }
+    }
+
+    pub fn eval(&self, p: [f64; 3]) -> f64 {
+        let mut f = self.base.eval(p);
+        for b in &self.bumps {
+            let q = b.cap.eval(p);
+            if q > 0.0 {
+                f += b.strength * q * q * q;
+            }
+        }
+        f
+    }
+
+    pub fn gradient(&self, p: [f64; 3]) -> [f64; 3] {
+        let mut g = self.base.gradient(p);
+        for b in &self.bumps {
+            let q = b.cap.eval(p);
+            if q > 0.0 {
+                let gq = b.cap.gradient(p);
+                let k = 3.0 * b.strength * q * q;
+                for a in 0..3 {
+                    g[a] += k * gq[a];
+                }
+            }
+        }
+        g
+    }
+
+    /// A sound enclosure of `F'` over the box: the base's centred form plus, for each
+    /// bump whose support meets the box, `f_i` times the enclosure of `max(Q_i, 0)^3`
+    /// (monotone in `Q_i`, so the cube of `Q_i`'s enclosure clipped at 0).
+    pub fn bound(&self, b: &Aabb) -> Interval {
+        self.bound_hull(&b.corners(), b)
+    }
+
+    /// The same over the convex hull of `vertices` (`hull` their box), as
+    /// [`Quadric::bound_hull`].
+    pub fn bound_hull(&self, vertices: &[[f64; 3]], hull: &Aabb) -> Interval {
+        let mut f = self.base.bound_hull(vertices, hull);
+        for w in &self.bumps {
+            if w.support.overlaps(hull) {
+                f = f.plus(w.cap.bound_hull(vertices, hull).positive_cube().scale(w.strength));
+            }
+        }
+        f
+    }
+}
