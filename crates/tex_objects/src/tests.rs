@@ -485,3 +485,56 @@ fn terrain_matches_its_marched_intersection() {
     // 25 rays may miss where the surface first enters between them).
     assert!(early <= 4.7, "a leaf {early} voxels in front of the nearest footprint hit");
 }
+
+/// Every kind of object in one view (an ellipsoid, a cylinder cut by its clip box, a free
+/// form with three perturbations, a height grid): occlusion between them, each one seen,
+/// and the work, which docs/ARCHITECTURE.md 17.4 quotes.
+#[test]
+fn every_kind_of_object_in_one_view() {
+    let view = View::new(320, 240, 50.0);
+    let t1 = Affine::from_parts([1.0; 3], [0.0; 3], [-1.6, 0.2, 6.0]).unwrap();
+    let ball = Solid::analytic(
+        FreeForm::new(&Quadric::ellipsoid([1.0, 0.8, 1.0]).unwrap(), &[], &t1),
+        t1,
+        Aabb { lo: [-1.1; 3], hi: [1.1; 3] },
+    );
+    let t2 = Affine::from_parts([1.0; 3], [90.0, 0.0, 0.0], [1.4, 0.0, 7.0]).unwrap();
+    let cyl = Solid::analytic(
+        FreeForm::new(&Quadric::cylinder(0.7, 0.7).unwrap(), &[], &t2),
+        t2,
+        Aabb { lo: [-1.0, -1.0, -1.2], hi: [1.0, 1.0, 1.2] },
+    );
+    let t3 = Affine::from_parts([1.0; 3], [0.0; 3], [0.0, 1.6, 9.0]).unwrap();
+    let bumps = [
+        Bump::new([0.0, 0.0, -1.0], [0.5; 3], -2.0).unwrap(),
+        Bump::new([0.7, 0.7, -0.3], [0.4; 3], 3.0).unwrap(),
+        Bump::new([-0.8, 0.2, -0.4], [0.5; 3], -1.5).unwrap(),
+    ];
+    let blob = Solid::analytic(
+        FreeForm::new(&Quadric::ellipsoid([1.0; 3]).unwrap(), &bumps, &t3),
+        t3,
+        Aabb { lo: [-1.6; 3], hi: [1.6; 3] },
+    );
+    let n = 65;
+    let h: Vec<f64> = (0..n * n)
+        .map(|k| {
+            let (i, j) = ((k % n) as f64, (k / n) as f64);
+            3.0 + 2.0 * (i / 6.0).sin() * (j / 7.0).cos()
+        })
+        .collect();
+    let tr = Affine::new([[0.15, 0.0, 0.0], [0.0, 0.0, 0.15], [0.0, 0.15, 0.0]], [-4.8, -2.6, 4.0]).unwrap();
+    let terrain = Solid::terrain(Terrain::new(n, n, h, 1.0).unwrap(), tr);
+    let solids = [ball.unwrap(), cyl.unwrap(), blob.unwrap(), terrain];
+    let out = render(&view, &solids).unwrap();
+    let mut seen = [0usize; 4];
+    for h in out.hits.iter().flatten() {
+        seen[h.solid] += 1;
+    }
+    eprintln!("every kind: pixels per object {seen:?}, {:?}", out.stats);
+    assert!(seen.iter().all(|&n| n > 500), "{seen:?}");
+    assert_eq!(out.stats.leaves as usize, seen.iter().sum::<usize>());
+    // The ellipsoid's centre pixel: (x, y) = (-1.6, 0.2) at depth 6, in front of everything.
+    let f = view.focal();
+    let (i, j) = ((-1.6 / 6.0 * f + 159.5).round() as u32, (119.5 - 0.2 / 6.0 * f).round() as u32);
+    assert_eq!(out.hits[(j * 320 + i) as usize].unwrap().solid, 0);
+}
