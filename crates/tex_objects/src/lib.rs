@@ -16,6 +16,7 @@ pub mod quadric;
 pub mod render;
 pub mod shade;
 pub mod terrain;
+pub mod texture;
 
 pub use freeform::{Bump, FreeForm};
 pub use interval::{Aabb, Interval};
@@ -23,6 +24,7 @@ pub use quadric::{Affine, Quadric};
 pub use render::{render, Analytic, Hit, Render, Solid, Stats, View};
 pub use shade::{phong, Light, Properties};
 pub use terrain::Terrain;
+pub use texture::TextureObject;
 
 /// What can be wrong with an object, named for the scene loader's messages.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

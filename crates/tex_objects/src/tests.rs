@@ -538,3 +538,52 @@ fn every_kind_of_object_in_one_view() {
     let (i, j) = ((-1.6 / 6.0 * f + 159.5).round() as u32, (119.5 - 0.2 / 6.0 * f).round() as u32);
     assert_eq!(out.hits[(j * 320 + i) as usize].unwrap().solid, 0);
 }
+
+/// The two LOD rules on a sphere with a spherical texture object (256 x 128 texels, so the
+/// map is isotropic on the equator and stretched along U towards the poles): they agree
+/// where the sphere faces the eye, and apart from it the voxel rule misses the footprint's
+/// stretch along the slope, up to `log2(1 / cos theta)` (theta between the normal and the
+/// ray); where the map is anisotropic the two can differ the other way too (the voxel
+/// rule takes the map's largest stretch over every tangent direction, the exact rule the
+/// longer of the two pixel steps). Figures: docs/ARCHITECTURE.md 17.4.
+#[test]
+fn voxel_lod_against_the_exact_footprint() {
+    let view = View::new(96, 96, 40.0);
+    let (c, r) = ([0.0, 0.0, 5.0], 1.2);
+    let s = ball(c, r);
+    let tex = TextureObject {
+        frame: Affine::IDENTITY,
+        mapping: tex_mapping::reference::Mapping::Spherical,
+        texels: [256.0, 128.0, 1.0],
+    };
+    let out = render(&view, std::slice::from_ref(&s)).unwrap();
+    let (mut head_on, mut above, mut lo, mut hi, mut sum, mut n) =
+        (0.0f64, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY, 0.0, 0);
+    for j in 0..view.height {
+        for i in 0..view.width {
+            let Some(h) = out.hits[(j * view.width + i) as usize] else { continue };
+            // Away from the poles (U's stretch is singular there) and the silhouette.
+            let cos = -quadric::dot(h.normal, quadric::normalise(h.point));
+            if h.model[2].abs() > 0.9 || cos < 0.2 {
+                continue;
+            }
+            n += 1;
+            let gap = tex.exact_lod(&h, s.transform(), &view, i, j) - tex.voxel_lod(&h, s.transform(), view.focal());
+            if cos > 0.95 {
+                head_on = head_on.max(gap.abs());
+            }
+            above = above.max(gap - (1.0 / cos).log2());
+            lo = lo.min(gap);
+            hi = hi.max(gap);
+            sum += gap;
+        }
+    }
+    let mean = sum / n as f64;
+    eprintln!("lod: {n} pixels; exact - voxel in [{lo:.4}, {hi:.4}], mean {mean:.4}; head on (cos > 0.95) |exact - voxel| <= {head_on:.6}; exact - voxel - log2(1/cos) <= {above:.4}");
+    assert!(n > 2000);
+    // Measured: head on 0.000000 (the map is isotropic there); never more than the slope's
+    // stretch (-0.1784 below it at most); the range [-0.2977, 2.1427], mean 0.3671.
+    assert!(head_on <= 1e-6, "head on {head_on}");
+    assert!(above <= -0.17, "exact - voxel exceeds log2(1/cos) by {above}");
+    assert!(lo >= -0.30 && hi <= 2.15, "[{lo}, {hi}]");
+}
