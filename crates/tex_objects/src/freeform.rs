@@ -127,13 +127,40 @@ impl FreeForm {
 
     /// The same over the convex hull of `vertices` (`hull` their box), as
     /// [`Quadric::bound_hull`].
+    ///
+    /// With perturbations, the sum of the terms' enclosures does not see the terms cancel
+    /// (a dent that flattens the quadric: each term's slope is large, their sum's is not).
+    /// So the mean value form of the whole `F'` is also taken,
+    /// `F'(c) + sum_i [dF'/dx_i](box) [-r_i, r_i]` with
+    /// `grad F' = grad F + sum_i 3 f_i max(Q_i, 0)^2 grad Q_i` enclosed term by term, and the
+    /// result is the intersection of the two (both hold, so it does).
     pub fn bound_hull(&self, vertices: &[[f64; 3]], hull: &Aabb) -> Interval {
         let mut f = self.base.bound_hull(vertices, hull);
+        let mut grad = self.base.gradient_bound(hull);
+        let mut any = false;
         for w in &self.bumps {
             if w.support.overlaps(hull) {
-                f = f.plus(w.cap.bound_hull(vertices, hull).positive_cube().scale(w.strength));
+                any = true;
+                let q = w.cap.bound_hull(vertices, hull);
+                f = f.plus(q.positive_cube().scale(w.strength));
+                let k = q.positive_square().scale(3.0 * w.strength);
+                let gq = w.cap.gradient_bound(hull);
+                for a in 0..3 {
+                    grad[a] = grad[a].plus(k.times(gq[a]));
+                }
             }
         }
-        f
+        if !any {
+            return f;
+        }
+        let c = hull.centre();
+        let r = hull.half_extent();
+        let fc = self.eval(c);
+        let spread: f64 = (0..3).map(|a| grad[a].mag() * r[a]).sum();
+        // Rounding: F'(c) is a sum of terms each within BOUND_SLACK of their magnitudes
+        // (as the quadric's bound assumes); f's own width bounds those magnitudes here.
+        let slack = crate::quadric::BOUND_SLACK * (fc.abs() + spread + (f.hi - f.lo) + f.mag());
+        let mv = Interval::point(fc).plus(Interval::symmetric(spread)).widen(slack);
+        Interval { lo: f.lo.max(mv.lo), hi: f.hi.min(mv.hi) }
     }
 }

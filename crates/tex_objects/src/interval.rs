@@ -37,6 +37,25 @@ impl Interval {
         }
     }
 
+    pub fn times(self, o: Interval) -> Interval {
+        let p = [self.lo * o.lo, self.lo * o.hi, self.hi * o.lo, self.hi * o.hi];
+        Interval {
+            lo: p.iter().copied().fold(f64::INFINITY, f64::min),
+            hi: p.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        }
+    }
+
+    /// The largest magnitude in the interval.
+    pub fn mag(self) -> f64 {
+        self.lo.abs().max(self.hi.abs())
+    }
+
+    /// The interval of `max(x, 0)^2` for `x` in `self` (monotone).
+    pub fn positive_square(self) -> Interval {
+        let c = |x: f64| x.max(0.0).powi(2);
+        Interval { lo: c(self.lo), hi: c(self.hi) }
+    }
+
     /// Widened by `e >= 0` on both sides.
     pub fn widen(self, e: f64) -> Interval {
         Interval { lo: self.lo - e, hi: self.hi + e }

@@ -316,6 +316,21 @@ impl Quadric {
     }
 }
 
+impl Quadric {
+    /// An enclosure of each component of `grad F = 2 (A x + b)` over the box (linear in
+    /// `x`, so exact but for rounding: `2 (A c + b)_i +- 2 sum_j |A_ij| r_j`).
+    pub fn gradient_bound(&self, b: &Aabb) -> [Interval; 3] {
+        let c = b.centre();
+        let r = b.half_extent();
+        let g = self.gradient(c);
+        [0, 1, 2].map(|i| {
+            let w: f64 = (0..3).map(|j| 2.0 * self.q[i][j].abs() * r[j]).sum();
+            let e = BOUND_SLACK * (g[i].abs() + w + 2.0 * self.q[i][3].abs());
+            Interval::point(g[i]).plus(Interval::symmetric(w)).widen(e)
+        })
+    }
+}
+
 fn hom(c: [f64; 3], i: usize) -> f64 {
     if i < 3 {
         c[i]

@@ -88,11 +88,18 @@ impl Analytic {
 
     fn normal(&self, p: [f64; 3]) -> [f64; 3] {
         let (_, clip) = self.estimate(p);
-        if clip {
+        let n = if clip {
             let m = self.transform.to_model(p);
             self.transform.normal_to_world(box_face_normal(&self.clip, m))
         } else {
             normalise(self.form.gradient(p))
+        };
+        // Where the gradient vanishes (a perturbation cancelling the quadric's slope) the
+        // surface has no normal: face the eye, so shading stays defined.
+        if n == [0.0; 3] {
+            normalise(p.map(|x| -x))
+        } else {
+            n
         }
     }
 }

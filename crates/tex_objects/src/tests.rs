@@ -587,3 +587,45 @@ fn voxel_lod_against_the_exact_footprint() {
     assert!(above <= -0.17, "exact - voxel exceeds log2(1/cos) by {above}");
     assert!(lo >= -0.30 && hi <= 2.15, "[{lo}, {hi}]");
 }
+
+fn finite_hit(h: &Hit) -> bool {
+    [h.z, h.dz].iter().chain(h.point.iter()).chain(h.model.iter()).all(|x| x.is_finite())
+        && (quadric::dot(h.normal, h.normal) - 1.0).abs() < 1e-9
+}
+
+/// Hard cases: huge and far objects, a perturbation that cancels the quadric down to one
+/// point of zero gradient, an object inside another. No NaN, unit normals, nothing lost.
+#[test]
+fn hard_cases_stay_finite_and_bounded() {
+    let view = View::new(48, 48, 60.0);
+    // A sphere of radius 1e6 whose near side is a wall at depth 10.
+    let huge = ball([0.0, 0.0, 1e6 + 10.0], 1e6);
+    let out = render(&view, std::slice::from_ref(&huge)).unwrap();
+    for (k, h) in out.hits.iter().enumerate() {
+        let h = h.unwrap_or_else(|| panic!("pixel {k}: the wall is lost"));
+        assert!(finite_hit(&h));
+        let (_, far) = ray_sphere(view.ray(k as u32 % 48, k as u32 / 48), [0.0, 0.0, 1e6 + 10.0], 1e6).unwrap();
+        assert!(far > h.z);
+    }
+    // The same far away: a sphere of radius 1 at depth 1e5 (a twentieth of a pixel) is found.
+    let far = render(&view, &[ball([0.0, 0.0, 1e5], 1.0)]).unwrap();
+    let n = far.hits.iter().flatten().inspect(|h| assert!(finite_hit(h))).count();
+    assert!((1..=4).contains(&n), "{n} pixels");
+    // F' = |x|^2 - 1 + (1 - |x|^2/4)^3 >= 0, zero only at the centre, where the gradient
+    // vanishes: the solid shrinks to a point, drawn with a normal facing the eye. The
+    // enclosures are conservative where terms cancel (F' ~ r^2/4 while each term's slope
+    // is ~2r): measured 52 pixels (a disc of about 4 pixels' radius) with the mean value
+    // form, 132 without it.
+    let t = Affine::new([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [0.0, 0.0, 5.0]).unwrap();
+    let cancel =
+        FreeForm::new(&Quadric::ellipsoid([1.0; 3]).unwrap(), &[Bump::new([0.0; 3], [2.0; 3], 1.0).unwrap()], &t);
+    assert!(cancel.eval([0.0, 0.0, 5.0]).abs() < 1e-15);
+    let s = Solid::analytic(cancel, t, Aabb { lo: [-2.0; 3], hi: [2.0; 3] }).unwrap();
+    let out = render(&view, &[s]).unwrap();
+    let n = out.hits.iter().flatten().inspect(|h| assert!(finite_hit(h))).count();
+    assert!(n <= 52, "a point object covers {n} pixels");
+    // A small sphere inside a big one: only the outer is seen (both opaque).
+    let out = render(&view, &[ball([0.0, 0.0, 6.0], 0.5), ball([0.0, 0.0, 6.0], 2.0)]).unwrap();
+    assert!(out.hits.iter().flatten().all(|h| h.solid == 1));
+    assert!(out.hits.iter().flatten().count() > 100);
+}
