@@ -143,8 +143,9 @@ fn pipe_matches_its_rtl_under_unique_x() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
-#[test]
-fn pipe_matches_its_rtl_on_every_bundled_scene() {
+/// Every bundled scene (`scenes/*.json`, `scenes/hard/*.json`), sorted; the run of scene `k`
+/// (its rough run's layout, whether it has one) depends on `k` alone.
+fn bundled_scenes() -> Vec<String> {
     let root = tex_cosim::repo_root();
     let mut scenes: Vec<String> = ["scenes", "scenes/hard"]
         .iter()
@@ -165,9 +166,27 @@ fn pipe_matches_its_rtl_on_every_bundled_scene() {
         scenes.iter().any(|p| p == "scenes/volume_slices.json") && scenes.iter().any(|p| p == "scenes/volume_mpr.json")
     );
     tex_volume::data::fetched(&root, "example4d.nii.gz").unwrap_or_else(|e| panic!("{e}"));
+    scenes
+}
+
+/// The scenes go in two tests that the harness runs side by side (the machine's two
+/// cores): scene `k` in part `(k / 2) % 2`, so each part has half the rough runs.
+#[test]
+fn pipe_matches_its_rtl_on_every_bundled_scene_part_0() {
+    run_scenes(0);
+}
+
+#[test]
+fn pipe_matches_its_rtl_on_every_bundled_scene_part_1() {
+    run_scenes(1);
+}
+
+fn run_scenes(part: usize) {
+    let root = tex_cosim::repo_root();
+    let scenes = bundled_scenes();
     let mut cases = Vec::new();
     let mut failures = Vec::new();
-    for (k, path) in scenes.iter().enumerate() {
+    for (k, path) in scenes.iter().enumerate().filter(|(k, _)| (k / 2) % 2 == part) {
         // The default configuration, fixed latency, output always ready (the run of
         // `tmu run`); every other scene also with jitter and 70% output readiness. Raster
         // order, but scenes with volumes in 16x16 tiles (as `tmu run`): in raster order a
@@ -206,8 +225,16 @@ fn pipe_matches_its_rtl_on_every_bundled_scene() {
             failures.extend(run_case(&name, &rough, 2, cycles * 4, Some(n), &mut cases));
         }
     }
-    // Other line sizes on whole scenes: 4x4-texel lines with Morton textures, 16x16 with
-    // linear ones.
+    write_junit(&cases, &format!("cosim-pipe-scenes-{part}.xml"));
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Other line sizes on whole scenes: 4x4-texel lines with Morton textures, 16x16 with
+/// linear ones.
+#[test]
+fn pipe_matches_its_rtl_on_scenes_at_other_line_sizes() {
+    let mut cases = Vec::new();
+    let mut failures = Vec::new();
     // Cycle budgets: the default scene runs near one fragment a clock; 1 KB linear lines
     // (64 beats, up to four lines a level) near one in six.
     for (path, tile_bits, layout, per_fragment) in [
@@ -230,7 +257,7 @@ fn pipe_matches_its_rtl_on_every_bundled_scene() {
         let cycles = (n as f64 * per_fragment) as u64 + 20_000;
         failures.extend(run_case(&name, &sc, 3, cycles, Some(n), &mut cases));
     }
-    write_junit(&cases, "cosim-pipe-scenes.xml");
+    write_junit(&cases, "cosim-pipe-line-sizes.xml");
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
