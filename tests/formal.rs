@@ -90,12 +90,12 @@ const BREAKS: [Break; 6] = [
         to: "  assign in_ready_o = 1'b1;",
         depth: None,
     },
-    // The mapping unit's first stage ignores the ready chain: it loads while the stage
-    // after it is full and stalled, overwriting a point.
+    // The mapping unit says it is ready while its first stage, full and stalled, will not
+    // load: the point offered is dropped.
     Break {
         unit: "tex_mapping",
         file: "tex_mapping.v",
-        from: "  assign in_ready_o = en[0];",
+        from: "  assign in_ready_o = g_st[0].en;",
         to: "  assign in_ready_o = 1'b1;",
         depth: None,
     },
