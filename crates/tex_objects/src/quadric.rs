@@ -73,6 +73,11 @@ impl Affine {
         Affine::new(m, translate)
     }
 
+    /// The cube root of `|det m|`: the transform's mean length scale (model units to world).
+    pub fn mean_scale(&self) -> f64 {
+        det3(&self.m).abs().cbrt()
+    }
+
     pub fn to_world(&self, p: [f64; 3]) -> [f64; 3] {
         let q = mul3(&self.m, p);
         [q[0] + self.t[0], q[1] + self.t[1], q[2] + self.t[2]]

@@ -78,7 +78,7 @@ impl Analytic {
         let f = self.form.eval(p);
         let d_form = if gn > 0.0 { f / gn } else { f64::INFINITY * f.signum() };
         let m = self.transform.to_model(p);
-        let d_clip = box_distance(&self.clip, m) * mean_scale(&self.transform);
+        let d_clip = box_distance(&self.clip, m) * self.transform.mean_scale();
         if d_clip > d_form {
             (d_clip, true)
         } else {
@@ -158,7 +158,7 @@ impl Solid {
     pub fn estimate(&self, p: [f64; 3]) -> f64 {
         match self {
             Solid::Analytic(a) => a.estimate(p).0,
-            Solid::Terrain(t) => t.grid.estimate(t.transform.to_model(p)).0 * mean_scale(&t.transform),
+            Solid::Terrain(t) => t.grid.estimate(t.transform.to_model(p)).0 * t.transform.mean_scale(),
         }
     }
 
@@ -171,13 +171,6 @@ impl Solid {
             Solid::Terrain(t) => t.transform.normal_to_world(t.grid.estimate(t.transform.to_model(p)).1),
         }
     }
-}
-
-fn mean_scale(t: &Affine) -> f64 {
-    let m = &t.m;
-    let d = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
-    d.abs().cbrt()
 }
 
 /// Signed Euclidean distance from `p` to the box (negative inside).
