@@ -59,7 +59,7 @@ struct RunReport {
     /// The ALU and contour unit alone, fed with the reference's addresses and weights.
     units_only: tex_func::ErrorReport,
     /// The cycle model of the whole pipeline (cache, memory, fetch): docs section 13.
-    cycle_model: CycleReport,
+    cycle_model: tex_cli::cmd_objects::CycleReport,
     eq7_vs_eq5: Eq7VsEq5,
     outputs: Vec<String>,
 }
@@ -82,21 +82,6 @@ struct VolumeReport {
     /// "pre-classified RGBT8" or "scalar, classified after the ALU".
     classification: String,
     planes: usize,
-}
-
-#[derive(Serialize)]
-struct CycleReport {
-    config: tex_pipe::PipeConfig,
-    /// Screen tile of the rasterisation order (0 or 1: raster order).
-    raster_tile: u32,
-    stats: tex_pipe::PipeStats,
-    fragments_per_clock: f64,
-    hit_rate: f64,
-    hit_rate_fine: f64,
-    hit_rate_coarse: f64,
-    bytes_per_fragment: f64,
-    uncached_bytes_per_fragment: f64,
-    memory_bus_utilisation: f64,
 }
 
 #[derive(Serialize)]
@@ -163,6 +148,12 @@ pub struct RunOptions {
 /// error report. The cycle model joins it with issue 4.
 pub fn run(scene: &Path, out_dir: &Path, opt: &RunOptions) -> Result<()> {
     let s = Scene::load(scene)?;
+    if s.objects.is_some() {
+        if !s.scene.planes[..s.objects.as_ref().map_or(0, |o| o.first_slot)].is_empty() {
+            bail!("{}: planes and objects in one scene are not composed yet: give one or the other", scene.display());
+        }
+        return tex_cli::cmd_objects::run_objects(&s, scene, out_dir, opt.pipe, opt.tile, opt.layout);
+    }
     mkdir(out_dir)?;
     let t0 = Instant::now();
     let reference = tex_ref::render(&s, &RefOptions { contour: ContourForm::Eq5, lod_mode: None });
@@ -255,45 +246,15 @@ pub fn run(scene: &Path, out_dir: &Path, opt: &RunOptions) -> Result<()> {
 }
 
 /// The pipeline's cycle model on the same fragments; its colours must equal the
-/// functional pipeline's (they are the same arithmetic), which is checked here.
-fn cycle_model(pipe: &tex_func::pipeline::PipeImage, cfg: tex_pipe::PipeConfig, tile: u32) -> Result<CycleReport> {
-    let order = tex_func::pipeline::tile_order(&pipe.fragments, tile);
-    let frags = tex_func::pipeline::addr_gen_fragments(&pipe.fragments, &order);
-    let bar = indicatif::ProgressBar::new(frags.len() as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("cycle model {bar:40} {pos}/{len} fragments").expect("template"),
-    );
-    if frags.len() < 1_000_000 {
-        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
-    let (rgbt, st) = tex_pipe::run(cfg, &pipe.programmed, &frags, |n| bar.set_position(n)).map_err(|e| anyhow!(e))?;
-    bar.finish_and_clear();
-    if let Some(k) = (0..rgbt.len()).find(|&k| rgbt[k] != pipe.rgbt[order[k]]) {
-        let f = &pipe.fragments[order[k]];
-        bail!(
-            "cycle model and functional pipeline disagree at pixel ({}, {}): {:?} vs {:?}",
-            f.x,
-            f.y,
-            rgbt[k],
-            pipe.rgbt[order[k]]
-        );
-    }
-    let refs = st.refs_by_level[0] + st.refs_by_level[1];
-    let hits = st.hits_by_level[0] + st.hits_by_level[1];
-    let ratio = |a: u64, b: u64| if b == 0 { 0.0 } else { a as f64 / b as f64 };
-    let reads: u64 = pipe.addr.iter().map(|a| tex_cache::fragment_reads(a).count() as u64).sum();
-    Ok(CycleReport {
-        config: cfg,
-        raster_tile: tile,
-        fragments_per_clock: ratio(st.fragments, st.cycles),
-        hit_rate: ratio(hits, refs),
-        hit_rate_fine: ratio(st.hits_by_level[0], st.refs_by_level[0]),
-        hit_rate_coarse: ratio(st.hits_by_level[1], st.refs_by_level[1]),
-        bytes_per_fragment: ratio(st.bytes_filled, st.fragments),
-        uncached_bytes_per_fragment: ratio(reads * tex_cache::TEXEL_BYTES, st.fragments),
-        memory_bus_utilisation: ratio(st.mem_busy_cycles, st.cycles),
-        stats: st,
-    })
+/// functional pipeline's (they are the same arithmetic), which is checked there.
+fn cycle_model(
+    pipe: &tex_func::pipeline::PipeImage,
+    cfg: tex_pipe::PipeConfig,
+    tile: u32,
+) -> Result<tex_cli::cmd_objects::CycleReport> {
+    let all: Vec<usize> = (0..pipe.fragments.len()).collect();
+    let gen = tex_func::pipeline::addr_gen_fragments(&pipe.fragments, &all);
+    tex_cli::cmd_objects::cycle_model_of(&pipe.programmed, &pipe.fragments, &gen, &pipe.rgbt, &pipe.addr, cfg, tile)
 }
 
 fn colour_lines(s: &mut String, e: &tex_func::ErrorReport) {
@@ -352,51 +313,7 @@ fn report_text(r: &RunReport) -> String {
     ));
     s.push_str("the ALU and contour unit alone (reference addresses, weights truncated to 8 bits):\n");
     colour_lines(&mut s, &r.units_only);
-    let c = &r.cycle_model;
-    let st = &c.stats;
-    s.push_str(&format!(
-        "cycle model  {}-way {} KB cache of {}-byte lines ({:?}{}), fragment FIFO {}, memory latency {} cycles, {} B/cycle, {}\n",
-        c.config.cache.ways,
-        c.config.cache.size_bytes / 1024,
-        c.config.cache.line_bytes(),
-        c.config.cache.policy,
-        if c.config.cache.split_by_level { ", halves by level parity" } else { "" },
-        c.config.fifo_depth,
-        c.config.mem.latency,
-        c.config.mem.bytes_per_cycle,
-        if c.raster_tile > 1 { format!("{0}x{0} screen tiles", c.raster_tile) } else { "raster order".into() }
-    ));
-    s.push_str(&format!(
-        "  {} cycles, {} fragments: {:.4} fragments/clock; colours equal the functional pipeline\n",
-        st.cycles, st.fragments, c.fragments_per_clock
-    ));
-    s.push_str(&format!(
-        "  hit rate {:.3}% (fine {:.3}%, coarse {:.3}%); misses cold {}, capacity {}, conflict {}\n",
-        100.0 * c.hit_rate,
-        100.0 * c.hit_rate_fine,
-        100.0 * c.hit_rate_coarse,
-        st.cold,
-        st.capacity,
-        st.conflict
-    ));
-    s.push_str(&format!(
-        "  filled {} bytes, {:.3} B/fragment (uncached {:.2} with the coarse skip, 32 without: {:.1}x saved); memory bus busy {:.2}% of cycles\n",
-        st.bytes_filled,
-        c.bytes_per_fragment,
-        c.uncached_bytes_per_fragment,
-        if c.bytes_per_fragment > 0.0 { 32.0 / c.bytes_per_fragment } else { f64::INFINITY },
-        100.0 * c.memory_bus_utilisation
-    ));
-    s.push_str(&format!(
-        "  stall cycles: tag stage waiting for a victim {}, for the memory queue {}, behind another miss {}, FIFO full {}; FIFO head waiting for a fill {}; fetch backpressure {}, extra rounds for bank conflicts {}\n",
-        st.stall_victim,
-        st.stall_mem_queue,
-        st.stall_second_miss,
-        st.stall_fifo_full,
-        st.head_waiting_fill,
-        st.fetch_backpressure,
-        st.fetch_bank_conflicts
-    ));
+    tex_cli::cmd_objects::cycle_lines(&mut s, &r.cycle_model);
     s.push_str(&format!(
         "eq. 7 vs eq. 5 in f64: {} contour fragments, max {:.3} codes, mean {:.4}\n",
         r.eq7_vs_eq5.contour_fragments, r.eq7_vs_eq5.max_abs_codes, r.eq7_vs_eq5.mean_abs_codes

@@ -5,6 +5,7 @@
 //! cannot compute a figure two ways.
 
 pub mod cmd_cache;
+pub mod cmd_objects;
 pub mod cmd_sweep;
 pub mod cmd_tradeoffs;
 pub mod cmd_volume;

@@ -392,3 +392,79 @@ fn bad_volume_scenes_are_rejected() {
     let (p, o) = bad_scene("volume_huge", &scene(r#"{"shepp_logan": {"dims": [512, 512, 1024]}}"#, "3", "8"));
     fails_with(&o, &[p.to_str().unwrap(), "dims[2]"]);
 }
+
+/// The objects scene (format v1) through the main job: every class of object drawn, the
+/// cycle models' results checked inside the run, and byte-identical outputs run to run.
+#[test]
+fn objects_scene_runs_the_full_report_deterministically() {
+    let a = scratch("objects_a");
+    let b = scratch("objects_b");
+    for d in [&a, &b] {
+        let o = tmu(&["run", "scenes/objects.json", "--out", d.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    for f in ["reference.png", "fixed.png", "heatmap.png", "report.txt", "report.json"] {
+        let x = std::fs::read(a.join(f)).unwrap();
+        assert!(!x.is_empty());
+        assert!(x == std::fs::read(b.join(f)).unwrap(), "{f} differs between runs");
+    }
+    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(a.join("report.json")).unwrap()).unwrap();
+    let shapes: Vec<&str> = r["objects"].as_array().unwrap().iter().map(|o| o["shape"].as_str().unwrap()).collect();
+    for s in ["ellipsoid", "cylinder", "free_form", "height_grid"] {
+        assert!(shapes.contains(&s), "{s} not in {shapes:?}");
+    }
+    assert!(r["objects"].as_array().unwrap().iter().all(|o| o["pixels"].as_u64().unwrap() > 1000));
+    assert!(r["translucent_pixels"].as_u64().unwrap() > 1000);
+    assert!(r["cycle_model"]["stats"]["fragments"].as_u64().unwrap() == r["textured_fragments"].as_u64().unwrap());
+    assert!(r["mapping_unit"]["equal"].as_bool().unwrap());
+}
+
+/// Bad v1 scenes: each a one-line error naming the file and the JSON path.
+#[test]
+fn bad_object_scenes_are_rejected() {
+    let scene = |version: u32, texture_objects: &str, objects: &str| {
+        format!(
+            r#"{{"version": {version}, "camera": {{"width": 8, "height": 8, "fov_y_deg": 60}},
+              "textures": {{"c": {{"solid": {{"log2_width": 2, "log2_height": 2, "color": [1, 2, 3, 255]}}}}}},
+              "texture_objects": {{{texture_objects}}}, "objects": [{objects}]}}"#
+        )
+    };
+    let t = r#""t": {"array": "c", "mapping": "spherical"}"#;
+    let ball =
+        r#"{"shape": {"ellipsoid": {"radii": [1, 1, 1]}}, "transform": {"translate": [0, 0, 4]}, "texture": "t"}"#;
+    let (_, o) = bad_scene("objects_ok", &scene(1, t, ball));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let cases: [(&str, String, &[&str]); 9] = [
+        ("v0", scene(0, t, ball), &["objects", "version"]),
+        ("v2", scene(2, t, ball), &["version", "unknown version 2"]),
+        ("shape", scene(1, t, &ball.replace("ellipsoid", "torus")), &["objects[0].shape", "torus"]),
+        ("radius", scene(1, t, &ball.replace("[1, 1, 1]", "[1, -1, 1]")), &["objects[0].shape.ellipsoid.radii[1]"]),
+        ("inf", scene(1, t, &ball.replace("[0, 0, 4]", "[0, 0, 1e999]")), &["objects[0].transform.translate"]),
+        (
+            "clip",
+            scene(1, t, &ball.replace(r#"{"ellipsoid": {"radii": [1, 1, 1]}}"#, r#"{"cylinder": {"radii": [1, 1]}}"#)),
+            &["objects[0].clip", "clip box"],
+        ),
+        (
+            "texture",
+            scene(1, t, &ball.replace(r#""texture": "t""#, r#""texture": "nope""#)),
+            &["objects[0].texture", "nope"],
+        ),
+        ("array", scene(1, &t.replace(r#""c""#, r#""d""#), ball), &["texture_objects.t.array", "\"d\""]),
+        (
+            "grid",
+            scene(
+                1,
+                t,
+                r#"{"shape": {"height_grid": {"heights": {"values": {"nx": 2, "ny": 2, "values": [0, 1, 2]}}}}}"#,
+            ),
+            &["objects[0].shape.height_grid.heights.values.values", "3 heights"],
+        ),
+    ];
+    for (name, body, needles) in &cases {
+        let (p, o) = bad_scene(&format!("objects_{name}"), body);
+        let mut n = vec![p.to_str().unwrap()];
+        n.extend_from_slice(needles);
+        fails_with(&o, &n);
+    }
+}

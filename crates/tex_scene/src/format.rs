@@ -1,4 +1,5 @@
-//! Scene format v0: the JSON a scene file holds, as serde types.
+//! Scene formats v0 and v1: the JSON a scene file holds, as serde types. v1 adds the
+//! objects of section 5 ([`crate::objects`]); a v0 file is a v1 file without them.
 //!
 //! Every struct rejects unknown fields (`#[serde(deny_unknown_fields)]`), so a typo in a
 //! field name is an error that names the field, never a silently ignored setting. The
@@ -8,8 +9,8 @@
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-/// The only version this build reads.
-pub const FORMAT_VERSION: u32 = 0;
+/// The newest version this build reads (it reads every version from 0 up).
+pub const FORMAT_VERSION: u32 = 1;
 
 /// Largest accepted `camera.width` / `camera.height`.
 pub const MAX_RESOLUTION: u32 = 16384;
@@ -21,7 +22,7 @@ pub const MAX_LOG2_SIZE: u32 = 12;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scene {
-    /// Must be [`FORMAT_VERSION`] (0).
+    /// 0 or 1 ([`FORMAT_VERSION`]); the v1 fields below need 1.
     pub version: u32,
     pub camera: Camera,
     /// Which form of eq. 3 selects the MIP level. Default `"exact"`.
@@ -46,8 +47,19 @@ pub struct Scene {
     /// `textures` (one name cannot be both). Default: none.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub volumes: BTreeMap<String, VolumeSpec>,
-    /// Textured convex planar polygons, in viewer coordinates.
+    /// Textured convex planar polygons, in viewer coordinates. Default (v1): none.
+    #[serde(default)]
     pub planes: Vec<PlaneSpec>,
+    /// v1: analytic and array objects (section 17), rendered by recursive subdivision.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub objects: Vec<crate::objects::ObjectSpec>,
+    /// v1: texture objects by name; an object's `texture` names one.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub texture_objects: BTreeMap<String, crate::objects::TextureObjectSpec>,
+    /// v1: how the objects are subdivided, lit and their LODs chosen. Default: see
+    /// [`crate::objects::RenderSpec`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub render: Option<crate::objects::RenderSpec>,
 }
 
 fn default_background() -> [u8; 4] {

@@ -39,7 +39,8 @@
 //! ```
 //!
 //! Fields:
-//! - `version`: must be 0.
+//! - `version`: 0, or 1 for the objects of [`objects`] (format v1: scenes/README.md,
+//!   docs/ARCHITECTURE.md 17.6).
 //! - `camera`: `width`, `height` in pixels (1..=16384); `fov_y_deg` the full vertical field
 //!   of view in the open interval (0, 180).
 //! - `lod_mode` (optional, default `"exact"`): `"exact"` (D^2) or `"z2"` (the paper's
@@ -112,6 +113,7 @@ pub mod driver;
 pub mod error;
 pub mod format;
 pub mod load;
+pub mod objects;
 pub mod raster;
 
 pub use driver::PlaneSetup;

@@ -3,6 +3,7 @@
 use crate::driver::{cross, dot, norm, signed_area2, sub, PlaneSetup};
 use crate::error::{ErrorKind, SceneError};
 use crate::format::*;
+use crate::objects::ObjectScene;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use tex_texture::{MipPyramid, Texture};
@@ -53,6 +54,9 @@ pub struct LoadedScene {
     pub plane_volume: Vec<Option<usize>>,
     /// Driver setup of each plane.
     pub setups: Vec<PlaneSetup>,
+    /// The v1 objects, built; `None` when the scene has none. Their texture objects' plane
+    /// entries are `scene.planes[objects.first_slot..]` (edge-on: they draw nothing).
+    pub objects: Option<crate::objects::ObjectScene>,
 }
 
 impl LoadedScene {
@@ -124,6 +128,42 @@ impl LoadedScene {
             volume_names.push(name.clone());
             volumes.push(vol);
         }
+        // The objects (v1), then one edge-on plane per texture object: its plane-table
+        // entry (the module docs of `objects`).
+        let mut sizes: Vec<(String, [u32; 3])> = texture_names
+            .iter()
+            .zip(&pyramids)
+            .map(|(n, p)| (n.clone(), [p.base().width.trailing_zeros(), p.base().height.trailing_zeros(), 0]))
+            .collect();
+        sizes.extend(volume_names.iter().zip(&volumes).map(|(n, v)| (n.clone(), v.log2())));
+        let mut objects = build_objects(&scene, file, &BTreeMap::new(), &sizes)?;
+        if let Some(o) = objects.as_mut() {
+            for t in o.textures.iter_mut() {
+                let spec = &scene.texture_objects[&t.name];
+                t.texture = texture_names.iter().position(|n| *n == spec.array).unwrap_or(usize::MAX);
+                scene.planes.push(PlaneSpec {
+                    name: format!("texture object {}", t.name),
+                    polygon: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+                    u_axis: [1.0, 0.0, 0.0],
+                    v_axis: [0.0, 1.0, 0.0],
+                    anchor: [0.0, 0.0, 0.0],
+                    texels_per_unit: 1.0,
+                    texture: spec.array.clone(),
+                    wrap: [t.wraps[0], t.wraps[1]],
+                    contour: t.contour,
+                    blend: false,
+                    wrap_r: t.volume.map(|_| t.wraps[2]),
+                });
+            }
+            if scene.planes.len() > MAX_PLANES {
+                return Err(SceneError::new(
+                    file,
+                    "texture_objects",
+                    ErrorKind::Invalid,
+                    format!("{} planes and texture objects, at most {MAX_PLANES}", scene.planes.len()),
+                ));
+            }
+        }
         let plane_volume: Vec<Option<usize>> =
             scene.planes.iter().map(|p| volume_names.iter().position(|n| *n == p.texture)).collect();
         // A volume plane given no polygon gets the plane's section of the volume's data box.
@@ -174,6 +214,7 @@ impl LoadedScene {
             volumes,
             plane_volume,
             setups,
+            objects,
         })
     }
 }
@@ -211,16 +252,16 @@ impl Scene {
                     file,
                     "version",
                     ErrorKind::Version,
-                    format!("missing (this build reads version {FORMAT_VERSION})"),
+                    format!("missing (this build reads versions 0 to {FORMAT_VERSION})"),
                 ))
             }
-            Some(v) if v.as_u64() == Some(FORMAT_VERSION as u64) => {}
+            Some(v) if v.as_u64().is_some_and(|v| v <= FORMAT_VERSION as u64) => {}
             Some(v) => {
                 return Err(SceneError::new(
                     file,
                     "version",
                     ErrorKind::Version,
-                    format!("unknown version {v} (this build reads version {FORMAT_VERSION})"),
+                    format!("unknown version {v} (this build reads versions 0 to {FORMAT_VERSION})"),
                 ))
             }
         }
@@ -320,13 +361,24 @@ impl Checker<'_> {
 
 fn validate(scene: &Scene, file: &Path, extra: &BTreeMap<String, MipPyramid>) -> Result<(), SceneError> {
     let c = Checker { file };
-    if scene.version != FORMAT_VERSION {
+    if scene.version > FORMAT_VERSION {
         return Err(SceneError::new(
             file,
             "version",
             ErrorKind::Version,
-            format!("unknown version {} (this build reads version {FORMAT_VERSION})", scene.version),
+            format!("unknown version {} (this build reads versions 0 to {FORMAT_VERSION})", scene.version),
         ));
+    }
+    if scene.version < 1 {
+        for (field, used) in [
+            ("objects", !scene.objects.is_empty()),
+            ("texture_objects", !scene.texture_objects.is_empty()),
+            ("render", scene.render.is_some()),
+        ] {
+            if used {
+                return Err(c.err(field, "a field of scene format v1: the scene says \"version\": 0"));
+            }
+        }
     }
     let cam = &scene.camera;
     for (name, v) in [("width", cam.width), ("height", cam.height)] {
@@ -416,7 +468,113 @@ fn validate(scene: &Scene, file: &Path, extra: &BTreeMap<String, MipPyramid>) ->
     for (k, pl) in scene.planes.iter().enumerate() {
         validate_plane(&c, &format!("planes[{k}]"), pl, scene, extra)?;
     }
+    build_objects(scene, file, extra, &[])?;
     Ok(())
+}
+
+/// Checks and builds the v1 objects and texture objects. `pyramids` (by `textures` name
+/// order plus `extra`, as [`LoadedScene::texture_names`]) give the 2-D arrays' sizes when
+/// built; during validation (empty) the sizes come from the specs where they say them.
+fn build_objects(
+    scene: &Scene,
+    file: &Path,
+    extra: &BTreeMap<String, MipPyramid>,
+    sizes: &[(String, [u32; 3])],
+) -> Result<Option<ObjectScene>, SceneError> {
+    use crate::objects::*;
+    if scene.objects.is_empty() && scene.texture_objects.is_empty() {
+        if scene.render.is_some() {
+            return Err(SceneError::new(file, "render", ErrorKind::Invalid, "a render section without objects"));
+        }
+        return Ok(None);
+    }
+    let c = Ck { file };
+    if scene.objects.len() > MAX_OBJECTS {
+        return Err(c.err("objects", format!("{} objects, at most {MAX_OBJECTS}", scene.objects.len())));
+    }
+    let r = scene.render.unwrap_or_default();
+    let (view, light) = c.render(&r, &scene.camera)?;
+    let volume_names: Vec<&String> = scene.volumes.keys().collect();
+    let mut textures = Vec::new();
+    let first_slot = scene.planes.len();
+    for (k, (name, t)) in scene.texture_objects.iter().enumerate() {
+        let p = format!("texture_objects.{name}");
+        let volume = volume_names.iter().position(|n| **n == t.array);
+        let in_2d = scene.textures.contains_key(&t.array) || extra.contains_key(&t.array);
+        if volume.is_none() && !in_2d {
+            return Err(
+                c.err(format!("{p}.array"), format!("unknown array {:?} (not in textures or volumes)", t.array))
+            );
+        }
+        if volume.is_some() && t.contour {
+            return Err(c.err(format!("{p}.contour"), "a contour texture is 2-D; the array is a volume"));
+        }
+        if volume.is_none() && t.wrap_r.is_some() {
+            return Err(c.err(format!("{p}.wrap_r"), "wrap along r is for a 3-D array; the array is 2-D"));
+        }
+        if t.modifies.is_empty() {
+            return Err(c.err(format!("{p}.modifies"), "empty: a texture object modifies at least one property"));
+        }
+        for (i, m) in t.modifies.iter().enumerate() {
+            if t.modifies[..i].contains(m) {
+                return Err(c.err(format!("{p}.modifies[{i}]"), format!("{m:?} listed twice").to_lowercase()));
+            }
+        }
+        let bias = c_finite(&c, &format!("{p}.lod_bias"), t.lod_bias)?;
+        if bias.abs() > MAX_LOD_BIAS {
+            return Err(c.err(format!("{p}.lod_bias"), format!("{bias} out of range (at most {MAX_LOD_BIAS} levels)")));
+        }
+        let frame = c.transform(&format!("{p}.frame"), &t.frame)?;
+        let log2 = sizes.iter().find(|(n, _)| *n == t.array).map(|s| s.1).unwrap_or([0; 3]);
+        let texels = log2.map(|l| (1u64 << l) as f64);
+        textures.push(BuiltTextureObject {
+            name: name.clone(),
+            object: tex_objects::TextureObject { frame, mapping: t.mapping.mapping(), texels },
+            plane: first_slot + k,
+            volume,
+            texture: usize::MAX,
+            modifies: t.modifies.clone(),
+            wraps: t.wraps(),
+            contour: t.contour,
+            lod_bias: bias,
+            log2,
+        });
+    }
+    let names_to: Vec<&String> = scene.texture_objects.keys().collect();
+    let mut out = ObjectScene {
+        names: Vec::new(),
+        solids: Vec::new(),
+        properties: Vec::new(),
+        texture_of: Vec::new(),
+        textures,
+        first_slot,
+        view,
+        light,
+        lod_rule: r.lod_rule,
+    };
+    for (k, o) in scene.objects.iter().enumerate() {
+        let solid = c.object(k, o)?;
+        let props = c.properties(&format!("objects[{k}].properties"), &o.properties)?;
+        let tex = match &o.texture {
+            None => None,
+            Some(n) => Some(names_to.iter().position(|m| *m == n).ok_or_else(|| {
+                c.err(format!("objects[{k}].texture"), format!("unknown texture object {n:?} (not in texture_objects)"))
+            })?),
+        };
+        out.names.push(if o.name.is_empty() { format!("objects[{k}]") } else { o.name.clone() });
+        out.solids.push(solid);
+        out.properties.push(props);
+        out.texture_of.push(tex);
+    }
+    Ok(Some(out))
+}
+
+fn c_finite(c: &crate::objects::Ck, path: &str, x: f64) -> Result<f64, SceneError> {
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(c.err(path, format!("not a finite number ({x})")))
+    }
 }
 
 fn validate_plane(

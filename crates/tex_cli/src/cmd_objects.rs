@@ -1,0 +1,426 @@
+//! `tmu run` on a scene with objects (format v1, docs/ARCHITECTURE.md 17.6): the
+//! subdivision renderer's visible voxels, each textured one through the mapping unit and
+//! the pipeline, shaded; the f64 reference of the same hits beside it; the mapping unit's
+//! and the pipeline's cycle models on the same points and fragments, which must give
+//! exactly the functional results; and the full report.
+//!
+//! The pipeline's cycle model and its report are shared with planar scenes
+//! ([`cycle_model_of`]).
+
+use anyhow::{anyhow, bail, Context, Result};
+use serde::Serialize;
+use std::path::Path;
+use std::time::Instant;
+use tex_func::objects::{render_objects, run_mapping_unit, ObjectOptions, ObjectRender};
+use tex_scene::LoadedScene;
+
+/// The pipeline's cycle model over a run's fragments.
+#[derive(Clone, Debug, Serialize)]
+pub struct CycleReport {
+    pub config: tex_pipe::PipeConfig,
+    /// Screen tile of the rasterisation order (0 or 1: raster order).
+    pub raster_tile: u32,
+    pub stats: tex_pipe::PipeStats,
+    pub fragments_per_clock: f64,
+    pub hit_rate: f64,
+    pub hit_rate_fine: f64,
+    pub hit_rate_coarse: f64,
+    pub bytes_per_fragment: f64,
+    pub uncached_bytes_per_fragment: f64,
+    pub memory_bus_utilisation: f64,
+}
+
+/// The pipeline's cycle model on `gen` (the address generator's inputs, in the order
+/// `order` gives `scene_frags`); its colours must equal `expected` (the functional
+/// pipeline's, same order as `scene_frags`), which is checked here. `addr` gives each
+/// fragment's texel reads for the uncached figure.
+pub fn cycle_model_of(
+    programmed: &tex_addr_gen::driver::ProgrammedScene,
+    scene_frags: &[tex_scene::Fragment],
+    gen: &[tex_addr_gen::unit::Fragment],
+    expected: &[[u32; 4]],
+    addr: &[tex_addr_gen::AddrOut],
+    cfg: tex_pipe::PipeConfig,
+    tile: u32,
+) -> Result<CycleReport> {
+    let order = tex_func::pipeline::tile_order(scene_frags, tile);
+    let frags: Vec<tex_addr_gen::unit::Fragment> = order.iter().map(|&k| gen[k]).collect();
+    let bar = indicatif::ProgressBar::new(frags.len() as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("cycle model {bar:40} {pos}/{len} fragments").expect("template"),
+    );
+    if frags.len() < 1_000_000 {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let (rgbt, st) = tex_pipe::run(cfg, programmed, &frags, |n| bar.set_position(n)).map_err(|e| anyhow!(e))?;
+    bar.finish_and_clear();
+    if let Some(k) = (0..rgbt.len()).find(|&k| rgbt[k] != expected[order[k]]) {
+        let f = &scene_frags[order[k]];
+        bail!(
+            "cycle model and functional pipeline disagree at pixel ({}, {}): {:?} vs {:?}",
+            f.x,
+            f.y,
+            rgbt[k],
+            expected[order[k]]
+        );
+    }
+    let refs = st.refs_by_level[0] + st.refs_by_level[1];
+    let hits = st.hits_by_level[0] + st.hits_by_level[1];
+    let ratio = |a: u64, b: u64| if b == 0 { 0.0 } else { a as f64 / b as f64 };
+    let reads: u64 = addr.iter().map(|a| tex_cache::fragment_reads(a).count() as u64).sum();
+    Ok(CycleReport {
+        config: cfg,
+        raster_tile: tile,
+        fragments_per_clock: ratio(st.fragments, st.cycles),
+        hit_rate: ratio(hits, refs),
+        hit_rate_fine: ratio(st.hits_by_level[0], st.refs_by_level[0]),
+        hit_rate_coarse: ratio(st.hits_by_level[1], st.refs_by_level[1]),
+        bytes_per_fragment: ratio(st.bytes_filled, st.fragments),
+        uncached_bytes_per_fragment: ratio(reads * tex_cache::TEXEL_BYTES, st.fragments),
+        memory_bus_utilisation: ratio(st.mem_busy_cycles, st.cycles),
+        stats: st,
+    })
+}
+
+/// The cycle model's lines of a report.
+pub fn cycle_lines(s: &mut String, c: &CycleReport) {
+    let st = &c.stats;
+    s.push_str(&format!(
+        "cycle model  {}-way {} KB cache of {}-byte lines ({:?}{}), fragment FIFO {}, memory latency {} cycles, {} B/cycle, {}\n",
+        c.config.cache.ways,
+        c.config.cache.size_bytes / 1024,
+        c.config.cache.line_bytes(),
+        c.config.cache.policy,
+        if c.config.cache.split_by_level { ", halves by level parity" } else { "" },
+        c.config.fifo_depth,
+        c.config.mem.latency,
+        c.config.mem.bytes_per_cycle,
+        if c.raster_tile > 1 { format!("{0}x{0} screen tiles", c.raster_tile) } else { "raster order".into() }
+    ));
+    s.push_str(&format!(
+        "  {} cycles, {} fragments: {:.4} fragments/clock; colours equal the functional pipeline\n",
+        st.cycles, st.fragments, c.fragments_per_clock
+    ));
+    s.push_str(&format!(
+        "  hit rate {:.3}% (fine {:.3}%, coarse {:.3}%); misses cold {}, capacity {}, conflict {}\n",
+        100.0 * c.hit_rate,
+        100.0 * c.hit_rate_fine,
+        100.0 * c.hit_rate_coarse,
+        st.cold,
+        st.capacity,
+        st.conflict
+    ));
+    s.push_str(&format!(
+        "  filled {} bytes, {:.3} B/fragment (uncached {:.2} with the coarse skip, 32 without: {:.1}x saved); memory bus busy {:.2}% of cycles\n",
+        st.bytes_filled,
+        c.bytes_per_fragment,
+        c.uncached_bytes_per_fragment,
+        if c.bytes_per_fragment > 0.0 { 32.0 / c.bytes_per_fragment } else { f64::INFINITY },
+        100.0 * c.memory_bus_utilisation
+    ));
+    s.push_str(&format!(
+        "  stall cycles: tag stage waiting for a victim {}, for the memory queue {}, behind another miss {}, FIFO full {}; FIFO head waiting for a fill {}; fetch backpressure {}, extra rounds for bank conflicts {}\n",
+        st.stall_victim,
+        st.stall_mem_queue,
+        st.stall_second_miss,
+        st.stall_fifo_full,
+        st.head_waiting_fill,
+        st.fetch_backpressure,
+        st.fetch_bank_conflicts
+    ));
+}
+
+#[derive(Serialize)]
+struct ObjectLine {
+    name: String,
+    shape: String,
+    texture: Option<String>,
+    /// Pixels whose front surface it is.
+    pixels: usize,
+}
+
+#[derive(Serialize)]
+struct TextureObjectLine {
+    name: String,
+    array: String,
+    mapping: String,
+    size: [u32; 3],
+    plane_entry: usize,
+    fragments: usize,
+}
+
+#[derive(Serialize)]
+struct LodLine {
+    rule: String,
+    /// The rule's LOD minus the other rule's, over the textured fragments (levels).
+    minus_other_min: f64,
+    minus_other_max: f64,
+    minus_other_mean: f64,
+    /// LODs not finite (a zero stretch), clamped.
+    clamped: usize,
+}
+
+#[derive(Serialize)]
+struct MappingLine {
+    config: tex_mapping::MapConfig,
+    points: usize,
+    cycles: u64,
+    /// The cycle model's results equal `map_fixed`'s (checked; a difference is an error).
+    equal: bool,
+}
+
+#[derive(Serialize)]
+struct CoordLine {
+    /// The coordinate fragment's (u, v, r) against the f64 map, level-0 texels (voxels).
+    max_texels: f64,
+    mean_texels: f64,
+    over_2_pow_minus_8: usize,
+}
+
+#[derive(Serialize)]
+struct SubdivisionLine {
+    voxel: f64,
+    cells: u64,
+    tests: u64,
+    leaves: u64,
+    cells_per_pixel_drawn: f64,
+}
+
+#[derive(Serialize)]
+struct ObjectsReport {
+    scene: String,
+    width: u32,
+    height: u32,
+    objects: Vec<ObjectLine>,
+    texture_objects: Vec<TextureObjectLine>,
+    hits: usize,
+    textured_fragments: usize,
+    translucent_pixels: usize,
+    subdivision: SubdivisionLine,
+    lod: LodLine,
+    mapping_unit: MappingLine,
+    coordinates: CoordLine,
+    /// The texture samples of the pipeline against the f64 reference's (codes), and the
+    /// shaded images' PSNR.
+    pipeline: tex_func::ErrorReport,
+    cycle_model: CycleReport,
+    outputs: Vec<String>,
+}
+
+/// The shape's kind as the scene names it (its one key).
+fn shape_name(s: &tex_scene::objects::ShapeSpec) -> String {
+    serde_json::to_value(s).ok().and_then(|v| v.as_object().and_then(|o| o.keys().next().cloned())).unwrap_or_default()
+}
+
+/// The main job on an objects scene.
+pub fn run_objects(
+    s: &LoadedScene,
+    scene: &Path,
+    out_dir: &Path,
+    pipe: tex_pipe::PipeConfig,
+    tile: u32,
+    layout: tex_addr_gen::Layout,
+) -> Result<()> {
+    let os = s.objects.as_ref().ok_or_else(|| anyhow!("{}: no objects", scene.display()))?;
+    let cfg = tex_func::pipeline::PipeConfig { addr: pipe.addr, alu: pipe.alu(), contour: pipe.contour(), layout };
+    let opt = ObjectOptions::default();
+    let t0 = Instant::now();
+    let r = render_objects(s, &cfg, &opt).map_err(|e| anyhow!("{}: {e}", scene.display()))?;
+    let render_s = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+    let inputs: Vec<tex_mapping::MapIn> = r.samples.iter().map(|x| x.map_in).collect();
+    let (outs, map_cycles) = run_mapping_unit(&opt.map, &inputs).map_err(|e| anyhow!(e))?;
+    if let Some(k) = (0..outs.len()).find(|&k| outs[k] != r.samples[k].map_out) {
+        let x = &r.samples[k];
+        bail!(
+            "mapping unit cycle model and map_fixed disagree at pixel ({}, {}): {:?} vs {:?}",
+            x.x,
+            x.y,
+            outs[k],
+            x.map_out
+        );
+    }
+    let reference = r.reference_image(os);
+    let gen: Vec<_> = r.samples.iter().map(|x| x.frag).collect();
+    let addr: Vec<_> = r
+        .samples
+        .iter()
+        .map(|x| {
+            let st = &r.programmed.planes[x.frag.plane as usize].state;
+            tex_addr_gen::addr_gen_in(&cfg.addr, st, x.x, x.y, x.frag.coords())
+        })
+        .collect();
+    let rgbt = r.fixed_rgbt();
+    let cycle = cycle_model_of(&r.programmed, &reference.fragments, &gen, &rgbt, &addr, pipe, tile)?;
+    let cycle_s = t1.elapsed().as_secs_f64();
+    std::fs::create_dir_all(out_dir).with_context(|| format!("{}: cannot create directory", out_dir.display()))?;
+    let files = [
+        ("reference.png", r.reference_pixels.clone()),
+        ("fixed.png", r.fixed_pixels.clone()),
+        ("heatmap.png", tex_func::pipeline::heat_map(&r.reference_pixels, &r.fixed_pixels)),
+    ];
+    for (name, px) in &files {
+        let p = out_dir.join(name);
+        tex_scene::write_png(&p, r.width, r.height, px).map_err(|e| anyhow!("{}: {e}", p.display()))?;
+    }
+    let report = report(s, scene, os, &r, &opt, map_cycles, &reference, cycle);
+    let text = report_text(&report);
+    print!("{text}");
+    println!("written to   {}", out_dir.display());
+    println!(
+        "time         subdivision, mapping and pipeline (both routes) {render_s:.3} s, cycle models {cycle_s:.3} s"
+    );
+    let rt = out_dir.join("report.txt");
+    std::fs::write(&rt, &text).with_context(|| format!("{}: cannot write", rt.display()))?;
+    let rj = out_dir.join("report.json");
+    let mut json = serde_json::to_string_pretty(&report)?;
+    json.push('\n');
+    std::fs::write(&rj, json).with_context(|| format!("{}: cannot write", rj.display()))?;
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn report(
+    s: &LoadedScene,
+    scene: &Path,
+    os: &tex_scene::objects::ObjectScene,
+    r: &ObjectRender,
+    opt: &ObjectOptions,
+    map_cycles: u64,
+    reference: &tex_ref::RefImage,
+    cycle: CycleReport,
+) -> ObjectsReport {
+    let front = &r.front_pixels;
+    let n = r.samples.len().max(1) as f64;
+    let diffs: Vec<f64> = r.samples.iter().map(|x| x.lod - x.lod_other).filter(|d| d.is_finite()).collect();
+    let errs: Vec<f64> = r.samples.iter().map(|x| x.coord_err).collect();
+    let drawn = front.iter().sum::<usize>().max(1) as f64;
+    ObjectsReport {
+        scene: scene.display().to_string(),
+        width: r.width,
+        height: r.height,
+        objects: (0..os.solids.len())
+            .map(|k| ObjectLine {
+                name: os.names[k].clone(),
+                shape: shape_name(&s.scene.objects[k].shape),
+                texture: os.texture_of[k].map(|t| os.textures[t].name.clone()),
+                pixels: front[k],
+            })
+            .collect(),
+        texture_objects: os
+            .textures
+            .iter()
+            .enumerate()
+            .map(|(k, t)| {
+                let st = &r.programmed.planes[t.plane].state;
+                TextureObjectLine {
+                    name: t.name.clone(),
+                    array: s.scene.texture_objects[&t.name].array.clone(),
+                    mapping: format!("{:?}", t.object.mapping).to_lowercase(),
+                    size: [1 << st.log2_w, 1 << st.log2_h, if st.volume { 1 << st.log2_d } else { 1 }],
+                    plane_entry: t.plane,
+                    fragments: r.samples.iter().filter(|x| x.texture == k).count(),
+                }
+            })
+            .collect(),
+        hits: r.hits,
+        textured_fragments: r.samples.len(),
+        translucent_pixels: r.translucent_pixels,
+        subdivision: SubdivisionLine {
+            voxel: r.view.voxel,
+            cells: r.stats.cells,
+            tests: r.stats.tests,
+            leaves: r.stats.leaves,
+            cells_per_pixel_drawn: r.stats.cells as f64 / drawn,
+        },
+        lod: LodLine {
+            rule: format!("{:?}", os.lod_rule).to_lowercase(),
+            minus_other_min: diffs.iter().copied().fold(f64::INFINITY, f64::min),
+            minus_other_max: diffs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            minus_other_mean: diffs.iter().sum::<f64>() / diffs.len().max(1) as f64,
+            clamped: r.lod_clamped,
+        },
+        mapping_unit: MappingLine { config: opt.map, points: r.samples.len(), cycles: map_cycles, equal: true },
+        coordinates: CoordLine {
+            max_texels: errs.iter().copied().fold(0.0, f64::max),
+            mean_texels: errs.iter().sum::<f64>() / n,
+            over_2_pow_minus_8: errs.iter().filter(|&&e| e > 1.0 / 256.0).count(),
+        },
+        pipeline: tex_func::error_report_of(reference, &r.fixed_rgbt(), &r.fixed_pixels),
+        cycle_model: cycle,
+        outputs: ["reference.png", "fixed.png", "heatmap.png", "report.txt", "report.json"].map(String::from).to_vec(),
+    }
+}
+
+fn report_text(r: &ObjectsReport) -> String {
+    let mut s = String::new();
+    s.push_str(&format!(
+        "scene        {} ({}x{}, {} objects, {} texture objects)\n",
+        r.scene,
+        r.width,
+        r.height,
+        r.objects.len(),
+        r.texture_objects.len()
+    ));
+    for o in &r.objects {
+        s.push_str(&format!(
+            "object       {}: {}, {} pixels in front, {}\n",
+            o.name,
+            o.shape,
+            o.pixels,
+            o.texture.as_deref().map_or("no texture (its properties)".to_string(), |t| format!("texture object {t}"))
+        ));
+    }
+    for t in &r.texture_objects {
+        s.push_str(&format!(
+            "texture obj  {}: {} mapping of {} ({}x{}x{}), plane entry {}, {} fragments\n",
+            t.name, t.mapping, t.array, t.size[0], t.size[1], t.size[2], t.plane_entry, t.fragments
+        ));
+    }
+    let d = &r.subdivision;
+    s.push_str(&format!(
+        "subdivision  voxel {} pixel widths: {} cells, {} object tests, {} leaves ({:.2} cells per pixel drawn)\n",
+        d.voxel, d.cells, d.tests, d.leaves, d.cells_per_pixel_drawn
+    ));
+    s.push_str(&format!(
+        "hits         {} drawn ({} pixels show a second layer through a translucent front), {} textured fragments\n",
+        r.hits, r.translucent_pixels, r.textured_fragments
+    ));
+    s.push_str("reference    f64 mapping (ARCHITECTURE 16.1), f64 sampler, eq. 5 contour\n");
+    s.push_str("pipeline     bit-exact mapping unit -> coordinate fragment -> address generator -> texel memory -> trilinear ALU -> contour unit -> classification table\n");
+    let l = &r.lod;
+    s.push_str(&format!(
+        "LOD rule     {}: minus the other rule, levels: min {:.4}, max {:.4}, mean {:.4}; {} not finite (clamped)\n",
+        l.rule, l.minus_other_min, l.minus_other_max, l.minus_other_mean, l.clamped
+    ));
+    let m = &r.mapping_unit;
+    s.push_str(&format!(
+        "mapping unit {} iterations: {} points in {} cycles ({} stages); results equal map_fixed\n",
+        m.config.iters,
+        m.points,
+        m.cycles,
+        m.config.stages()
+    ));
+    let c = &r.coordinates;
+    s.push_str(&format!(
+        "coordinates  against the f64 map: max {:.6} texel, mean {:.6}; {} fragments over 2^-8\n",
+        c.max_texels, c.mean_texels, c.over_2_pow_minus_8
+    ));
+    let e = &r.pipeline;
+    s.push_str("texture samples of the pipeline against the reference, per fragment (LSB):\n");
+    s.push_str(&format!(
+        "  RGB (worst of R, G, B per fragment)  max {:.3}  mean {:.4}\n",
+        e.rgb_max_lsb, e.rgb_mean_lsb
+    ));
+    for (k, name) in ["R", "G", "B", "T"].iter().enumerate() {
+        s.push_str(&format!("  {name}  max {:.3}  mean {:.4}\n", e.max_lsb[k], e.mean_lsb[k]));
+    }
+    s.push_str(&format!("  worst-channel histogram [0,1) [1,2) ... [8,inf): {:?}\n", e.histogram));
+    match e.image_psnr_db {
+        Some(p) => s.push_str(&format!("  shaded image PSNR {p:.2} dB\n")),
+        None => s.push_str("  shaded image PSNR infinite (identical)\n"),
+    }
+    cycle_lines(&mut s, &r.cycle_model);
+    s.push_str(&format!("outputs      {}\n", r.outputs.join(", ")));
+    s
+}
