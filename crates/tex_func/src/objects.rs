@@ -91,7 +91,7 @@ impl ObjectRender {
                 depth: 0.0,
             })
             .collect();
-        let samples = self.samples.iter().map(|s| ref_sample(s)).collect();
+        let samples = self.samples.iter().map(ref_sample).collect();
         RefImage { width: self.width, height: self.height, pixels: self.reference_pixels.clone(), fragments, samples }
     }
 
@@ -197,7 +197,7 @@ pub fn render_objects(scene: &LoadedScene, cfg: &PipeConfig, opt: &ObjectOptions
             tex_objects::Solid::Terrain(t) => t.grid.model_box(),
         };
         let t = &os.textures[ti];
-        let reach = b.corners().iter().map(|&c| t.object.frame.to_model(c)).flatten().map(f64::abs).fold(0.0, f64::max);
+        let reach = b.corners().iter().flat_map(|&c| t.object.frame.to_model(c)).map(f64::abs).fold(0.0, f64::max);
         if reach >= limit {
             return Err(format!(
                 "objects[{k}] ({}): its box reaches {reach:.4e} in texture object {:?}'s frame; the mapping unit takes |X|, |Y|, |Z| < {limit} (scale the frame up)",

@@ -445,12 +445,10 @@ impl Ck<'_> {
     fn clip(&self, path: &str, c: &[[f64; 3]; 2]) -> Result<Aabb, SceneError> {
         self.nums(&format!("{path}[0]"), &c[0])?;
         self.nums(&format!("{path}[1]"), &c[1])?;
-        for a in 0..3 {
-            if c[0][a] >= c[1][a] {
-                return Err(self.err(
-                    path,
-                    format!("empty on axis {a}: lo {} >= hi {} (give [[lo x, y, z], [hi x, y, z]])", c[0][a], c[1][a]),
-                ));
+        for (a, (lo, hi)) in c[0].iter().zip(&c[1]).enumerate() {
+            if lo >= hi {
+                return Err(self
+                    .err(path, format!("empty on axis {a}: lo {lo} >= hi {hi} (give [[lo x, y, z], [hi x, y, z]])")));
             }
         }
         Ok(Aabb { lo: c[0], hi: c[1] })
