@@ -12,6 +12,8 @@
 
 pub mod freeform;
 pub mod interval;
+/// Triangle meshes: the legacy VTK POLYDATA reader and ray intersection (the globe of 17.7).
+pub mod mesh;
 pub mod quadric;
 pub mod render;
 pub mod shade;

@@ -29,7 +29,7 @@ pub fn fetched(root: &Path, name: &str) -> Result<PathBuf, String> {
 /// Fetches every real volume a scene file under `root` names (`"../data/volumes/..."`
 /// sources), so a test that loads every bundled scene has them.
 pub fn fetch_for_scene(root: &Path, scene_text: &str) -> Result<(), String> {
-    for name in ["example4d.nii.gz", "frog_tissues.vti"] {
+    for name in ["example4d.nii.gz", "frog_tissues.vti", "globe.vtk", "2k_earth_daymap.jpg"] {
         if scene_text.contains(&format!("data/volumes/{name}")) {
             fetched(root, name)?;
         }
