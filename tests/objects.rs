@@ -72,8 +72,8 @@ fn objects_scene_renders_every_class_within_its_bounds() {
     }
     assert!(r.translucent_pixels > 1000, "{} pixels through the glass", r.translucent_pixels);
     assert!(r.samples.iter().any(|s| s.layer == 1), "a textured surface seen through the glass");
-    assert!(f.rgb_max <= 0.906 && f.rgb_mean <= 0.1024, "RGB error {} / {}", f.rgb_max, f.rgb_mean);
-    assert!(f.coord_max <= 1.66e-4, "coordinates {}", f.coord_max);
+    assert!(f.rgb_max <= 0.909 && f.rgb_mean <= 0.1047, "RGB error {} / {}", f.rgb_max, f.rgb_mean);
+    assert!(f.coord_max <= 3.12e-4, "coordinates {}", f.coord_max);
 }
 
 fn sphere_scene(transform: &str, radius: f64, mapping: &str, shape: Option<&str>, clip: &str) -> String {
@@ -101,13 +101,13 @@ fn hard_cases_of_the_maps_stay_defined_and_bounded() {
         (
             "pole",
             sphere_scene(r#"{"rotate_deg": [0, 180, 0], "translate": [0, 0, 5]}"#, 1.0, "spherical", None, ""),
-            [0.666, 0.2702, 2.70e-4],
+            [0.648, 0.2683, 2.46e-4],
         ),
         // The seam (+X, Y = 0) faces the eye: U runs to 1 and restarts at 0 mid-image.
         (
             "seam",
             sphere_scene(r#"{"rotate_deg": [0, 90, 0], "translate": [0, 0, 5]}"#, 1.0, "spherical", None, ""),
-            [0.757, 0.1900, 1.10e-4],
+            [0.724, 0.1976, 1.17e-4],
         ),
         // A cylinder end on: its cap's centre is on the axis, atan2(0, 0).
         (
@@ -119,16 +119,16 @@ fn hard_cases_of_the_maps_stay_defined_and_bounded() {
                 Some(r#"{"cylinder": {"radii": [1, 1]}}"#),
                 r#""clip": [[-1.5, -1.5, -1], [1.5, 1.5, 1]],"#,
             ),
-            [0.569, 0.2276, 2.46e-4],
+            [0.569, 0.2684, 2.46e-4],
         ),
         // The camera inside a textured sphere: every pixel its inner wall.
-        ("inside", sphere_scene(r#"{"translate": [0, 0, 1]}"#, 4.0, "spherical", None, ""), [0.869, 0.1519, 8.72e-4]),
+        ("inside", sphere_scene(r#"{"translate": [0, 0, 1]}"#, 4.0, "spherical", None, ""), [1.135, 0.1524, 6.62e-4]),
         // Tiny (a few pixels) and huge (a wall: radius 1e5, 10 units away) objects. The huge
         // one is the mapping unit's limit: its input has 2^-20 of the frame (0.095 units
         // here, 1.3 pixels) and the view looks at the pole, where U turns fastest: the
         // coordinates are off by up to 103 texels of U (ARCHITECTURE 17.6).
         ("tiny", sphere_scene(r#"{"translate": [0, 0, 20]}"#, 0.02, "spherical", None, ""), [0.001, 0.001, 6.2e-5]),
-        ("huge", sphere_scene(r#"{"translate": [0, 0, 100010]}"#, 1e5, "spherical", None, ""), [139.17, 7.423, 103.1]),
+        ("huge", sphere_scene(r#"{"translate": [0, 0, 100010]}"#, 1e5, "spherical", None, ""), [139.17, 7.329, 103.1]),
     ];
     for (name, text, [max_bound, mean_bound, coord_bound]) in &cases {
         let scene = load(name, text);
@@ -163,4 +163,129 @@ fn an_object_beyond_the_mapping_units_range_is_an_error() {
     let scene = load("far", &text);
     let e = render_objects(&scene, &PipeConfig::default(), &ObjectOptions::default()).err().expect("an error");
     assert!(e.contains("objects[0]") && e.contains("mapping unit") && e.contains("frame"), "{e}");
+}
+
+/// `scenes/globe.json`: pyvista's Earth daymap (2048 x 1024, docs 17.7) on a sphere by the
+/// spherical texture object, through the mapping unit and the pipeline.
+#[test]
+fn globe_scene_through_the_pipeline_within_its_bounds() {
+    let root = tex_tests::repo();
+    let path = root.join("scenes/globe.json");
+    let text = std::fs::read_to_string(&path).unwrap();
+    tex_volume::data::fetch_for_scene(&root, &text).unwrap_or_else(|e| panic!("{e}"));
+    let scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let (_, f) = run("globe.json", &scene);
+    assert!(f.samples > 50_000, "{} fragments", f.samples);
+    assert!(f.rgb_max <= 0.755 && f.rgb_mean <= 0.1400, "RGB error {} / {}", f.rgb_max, f.rgb_mean);
+    assert!(f.coord_max <= 9.7e-4, "coordinates {}", f.coord_max);
+}
+
+/// Every leaf of a small objects scene (the example of scenes/README.md at 32 x 24 pixels,
+/// plus a free form, a cylinder and a height grid) replaced by hostile values: loading
+/// and rendering through the mapping unit and the pipeline give a result or an error,
+/// never a panic, and every image they give is finite.
+#[test]
+fn hostile_object_scenes_never_panic() {
+    use serde_json::{json, Value};
+    fn leaves(v: &Value, path: &mut Vec<Value>, out: &mut Vec<Vec<Value>>) {
+        match v {
+            Value::Object(m) => {
+                for (k, x) in m {
+                    path.push(json!(k));
+                    leaves(x, path, out);
+                    path.pop();
+                }
+            }
+            Value::Array(a) => {
+                for (k, x) in a.iter().enumerate() {
+                    path.push(json!(k));
+                    leaves(x, path, out);
+                    path.pop();
+                }
+            }
+            _ => out.push(path.clone()),
+        }
+    }
+    fn at<'a>(v: &'a mut Value, path: &[Value]) -> &'a mut Value {
+        path.iter().fold(v, |v, k| match k {
+            Value::String(s) => &mut v[s.as_str()],
+            Value::Number(n) => &mut v[n.as_u64().unwrap() as usize],
+            _ => unreachable!(),
+        })
+    }
+    let base = || -> Value {
+        json!({
+            "version": 1,
+            "camera": {"width": 32, "height": 24, "fov_y_deg": 50},
+            "textures": {"g": {"checkerboard": {"log2_width": 4, "log2_height": 4, "cell": 2,
+                                                 "a": [250, 250, 250, 255], "b": [10, 10, 10, 128]}}},
+            "volumes": {"p": {"source": {"shepp_logan": {"dims": [8, 8, 8]}}, "origin": [0, 0, 0],
+                              "axes": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "voxels_per_unit": [1, 1, 1]}},
+            "texture_objects": {
+                "s": {"array": "g", "mapping": "spherical", "frame": {"scale": [1, 1, 1]}, "modifies": ["color", "opacity"]},
+                "c": {"array": "g", "mapping": "cylindrical", "wrap": ["mirror", "clamp"], "lod_bias": 0.5},
+                "v": {"array": "p", "mapping": "linear", "wrap_r": "clamp"}
+            },
+            "render": {"voxel": 1.0, "refine": 4, "near": 0.001, "lod_rule": "exact", "light": [-0.4, 0.6, -0.7]},
+            "objects": [
+                {"shape": {"ellipsoid": {"radii": [1, 1, 1]}}, "transform": {"translate": [-1, 0, 5]},
+                 "properties": {"translucency": 0.3}, "texture": "s"},
+                {"shape": {"cylinder": {"radii": [0.5, 0.5]}}, "clip": [[-1, -1, -1], [1, 1, 1]],
+                 "transform": {"rotate_deg": [-90, 0, 0], "translate": [1, 0, 6]}, "texture": "c"},
+                {"shape": {"free_form": {"base": {"ellipsoid": {"radii": [1, 1, 1]}},
+                  "perturbations": [{"centre": [0.8, 0, 0], "radius": [0.5, 0.5, 0.5], "strength": -0.5}]}},
+                 "transform": {"scale": [0.5, 0.5, 0.5], "translate": [0, 1, 6]}, "texture": "v"},
+                {"shape": {"height_grid": {"heights": {"values": {"nx": 2, "ny": 2, "values": [0, 1, 1, 0]}}, "thickness": 0.5}},
+                 "transform": {"scale": [2, 2, 1], "rotate_deg": [-90, 0, 0], "translate": [-2, -2, 9]}}
+            ]
+        })
+    };
+    let mut paths = Vec::new();
+    leaves(&base(), &mut Vec::new(), &mut paths);
+    let hostile = [
+        json!(0),
+        json!(-1),
+        json!(1e308),
+        json!(-1e308),
+        json!(1e-308),
+        json!(u64::MAX),
+        json!(0.5),
+        json!(65),
+        json!("x"),
+        json!(null),
+        json!([]),
+        json!({}),
+    ];
+    let (mut rendered, mut refused) = (0, 0);
+    for p in &paths {
+        for h in &hostile {
+            let mut v = base();
+            *at(&mut v, p) = h.clone();
+            let path = std::path::Path::new("hostile.json");
+            let Ok(s) = Scene::from_json_str(&v.to_string(), path) else {
+                refused += 1;
+                continue;
+            };
+            let Ok(s) = LoadedScene::from_scene(s, path, Default::default()) else {
+                refused += 1;
+                continue;
+            };
+            match render_objects(&s, &PipeConfig::default(), &ObjectOptions::default()) {
+                Ok(r) => {
+                    rendered += 1;
+                    assert!(
+                        r.fixed_pixels.iter().chain(&r.reference_pixels).flatten().all(|x| x.is_finite()),
+                        "{p:?} = {h}: a pixel not finite"
+                    );
+                }
+                Err(_) => refused += 1,
+            }
+        }
+    }
+    println!(
+        "hostile object scenes: {} leaves x {} values: {rendered} rendered, {refused} refused",
+        paths.len(),
+        hostile.len()
+    );
+    assert!(rendered > 100 && refused > 100, "{rendered} rendered, {refused} refused");
 }

@@ -180,6 +180,8 @@ struct CoordLine {
 #[derive(Serialize)]
 struct SubdivisionLine {
     voxel: f64,
+    /// Steps of false position refining each hit along its ray (17.3).
+    refine: u32,
     cells: u64,
     tests: u64,
     leaves: u64,
@@ -328,6 +330,7 @@ fn report(
         translucent_pixels: r.translucent_pixels,
         subdivision: SubdivisionLine {
             voxel: r.view.voxel,
+            refine: r.view.refine,
             cells: r.stats.cells,
             tests: r.stats.tests,
             leaves: r.stats.leaves,
@@ -379,8 +382,8 @@ fn report_text(r: &ObjectsReport) -> String {
     }
     let d = &r.subdivision;
     s.push_str(&format!(
-        "subdivision  voxel {} pixel widths: {} cells, {} object tests, {} leaves ({:.2} cells per pixel drawn)\n",
-        d.voxel, d.cells, d.tests, d.leaves, d.cells_per_pixel_drawn
+        "subdivision  voxel {} pixel widths, hits refined by {} steps: {} cells, {} object tests, {} leaves ({:.2} cells per pixel drawn)\n",
+        d.voxel, d.refine, d.cells, d.tests, d.leaves, d.cells_per_pixel_drawn
     ));
     s.push_str(&format!(
         "hits         {} drawn ({} pixels show a second layer through a translucent front), {} textured fragments\n",

@@ -10,13 +10,14 @@ use std::path::{Path, PathBuf};
 /// Default scene list: the bundled scenes of 2-D textures. The targets are the 2-D cache's
 /// (issue 4: MIP-mapped textures, where a cache saves 15x); scenes with volumes have their
 /// own figures (docs/ARCHITECTURE.md 15.8): a volume has no MIP levels, so a slice at one
-/// voxel a pixel reads every line once and no cache can save 15x there.
+/// voxel a pixel reads every line once and no cache can save 15x there. Scenes of objects
+/// (format v1) have theirs in 17.6.
 pub fn bundled_scenes(root: &Path) -> Result<Vec<PathBuf>> {
     Ok(all_bundled_scenes(root)?
         .into_iter()
         .filter(|p| {
             let text = std::fs::read_to_string(p).unwrap_or_default();
-            tex_scene::Scene::parse_json(&text, p).map(|s| s.volumes.is_empty()).unwrap_or(true)
+            tex_scene::Scene::parse_json(&text, p).map(|s| s.volumes.is_empty() && s.objects.is_empty()).unwrap_or(true)
         })
         .collect())
 }

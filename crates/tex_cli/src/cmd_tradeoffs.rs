@@ -194,6 +194,20 @@ pub fn markdown_table(rows: &[Row]) -> String {
 }
 
 pub fn tradeoffs(scene_path: &Path, cells: bool, markdown: bool) -> Result<()> {
+    if Scene::load(scene_path)?.objects.is_some() {
+        // Five timed runs a row; the machine is shared, so the median.
+        let rows = measure_objects(scene_path, cells, 5)?;
+        if !markdown {
+            println!(
+                "scene {}: the objects' subdivision depth, mapping-unit iterations and LOD rule against error and time \
+                 (time: tex_func::objects::render_objects, both routes, median of 5; PSNR of the pipeline's image \
+                 against the f64 image at voxel 1/4 with the exact LOD)",
+                scene_path.display()
+            );
+        }
+        print!("{}", objects_markdown(&rows));
+        return Ok(());
+    }
     let vars = variants();
     let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
     let (fragments, rows) = measure(scene_path, &vars, &|_| cells, threads)?;
@@ -232,4 +246,170 @@ pub fn tradeoffs(scene_path: &Path, cells: bool, markdown: bool) -> Result<()> {
         println!("{lod:>8.3} {:>14.3} {:>16.4}", (s7 / s5 - 1.0) * 100.0, (d7 - d5).abs());
     }
     Ok(())
+}
+
+/// One row of the objects' table (`tmu tradeoffs scenes/objects.json`, docs 17.8): a
+/// subdivision depth, mapping-unit precision and LOD rule, against error and work.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObjectRow {
+    /// What the row varies: `"voxel"`, `"refine"`, `"iterations"` or `"lod rule"` (`"default"`).
+    pub varies: &'static str,
+    pub voxel: f64,
+    pub refine: u32,
+    pub iters: u32,
+    pub rule: tex_scene::objects::LodRule,
+    /// The descent's cells (both passes).
+    pub cells: u64,
+    /// The row's pipeline image against the f64 image of the finest row (voxel 1/4,
+    /// exact LOD): everything the row gives up (geometry, mapping, filter, LOD rule).
+    pub psnr_vs_finest: f64,
+    pub pixels_over_1_lsb: usize,
+    /// The texture path alone: the pipeline's samples against the f64 reference of the
+    /// same hits, and the coordinate fragments against the f64 map.
+    pub rgb_max: f64,
+    pub rgb_mean: f64,
+    pub coord_max: f64,
+    /// Yosys cells of `tex_mapping` at these iterations (`None`: not synthesised).
+    pub mapping_cells: Option<u64>,
+    /// Median wall time of [`tex_func::objects::render_objects`] (both routes), seconds;
+    /// `None` when not timed (the docs' block, which must not vary run to run).
+    pub seconds: Option<f64>,
+}
+
+/// The rows: the default (voxel 1, 4 refining steps, 20 iterations, the exact LOD), then
+/// voxels of 1/4 to 2 pixel widths (beyond 2 the leaves do not change: the descent halves a
+/// cell in depth while it is deeper than twice its width, 17.3), then other refining steps
+/// (0: the leaf's middle), then 8 to 24 iterations, then the voxel LOD rule.
+pub fn object_variants() -> Vec<(&'static str, f64, u32, u32, tex_scene::objects::LodRule)> {
+    use tex_scene::objects::LodRule;
+    let mut v = vec![("default", 1.0, 4, 20, LodRule::Exact)];
+    for voxel in [0.25, 0.5, 2.0] {
+        v.push(("voxel", voxel, 4, 20, LodRule::Exact));
+    }
+    for (voxel, refine) in [(1.0, 0), (1.0, 2), (1.0, 8), (0.25, 0), (2.0, 0)] {
+        v.push(("refine", voxel, refine, 20, LodRule::Exact));
+    }
+    for iters in [8, 12, 16, 24] {
+        v.push(("iterations", 1.0, 4, iters, LodRule::Exact));
+    }
+    v.push(("lod rule", 1.0, 4, 20, LodRule::Voxel));
+    v
+}
+
+/// Yosys `synth` cells of `tex_mapping` with `iters` iterations (its ROM generated for them).
+pub fn mapping_cells(iters: u32, scratch: &Path) -> Result<u64> {
+    std::fs::create_dir_all(scratch)?;
+    let cfg = tex_mapping::MapConfig { iters, ..Default::default() };
+    let rom = scratch.join("tex_mapping_rom.v");
+    std::fs::write(&rom, tex_mapping::rom_verilog(&cfg))?;
+    let files = vec![tex_cosim::repo_root().join("rtl/tex_mapping.v"), rom];
+    Ok(tex_cosim::synth_cells("tex_mapping", &files, &[("ITERS".to_string(), iters as u64)])?)
+}
+
+fn psnr(a: &[[f64; 4]], b: &[[f64; 4]]) -> (f64, usize) {
+    let (mut se, mut over) = (0.0, 0);
+    for (x, y) in a.iter().zip(b) {
+        let q = |v: f64| f64::from(tex_scene::quantize_code(v));
+        let mut worst = 0.0f64;
+        for c in 0..3 {
+            let d = q(x[c]) - q(y[c]);
+            se += d * d;
+            worst = worst.max(d.abs());
+        }
+        if worst > 1.0 {
+            over += 1;
+        }
+    }
+    let mse = se / (3 * a.len().max(1)) as f64;
+    (if mse == 0.0 { f64::INFINITY } else { 10.0 * (255.0f64 * 255.0 / mse).log10() }, over)
+}
+
+/// Measures [`object_variants`] on an objects scene; `cells`: synthesise the mapping unit
+/// per distinct iteration count; `runs`: timed runs per row (0: not timed).
+pub fn measure_objects(scene_path: &Path, cells: bool, runs: usize) -> Result<Vec<ObjectRow>> {
+    use tex_func::objects::{render_objects, ObjectOptions};
+    use tex_scene::objects::LodRule;
+    let scene = Scene::load(scene_path)?;
+    let os = scene
+        .objects
+        .as_ref()
+        .ok_or_else(|| anyhow!("{}: no objects (the objects' table needs a v1 scene)", scene_path.display()))?;
+    let cfg = PipeConfig::default();
+    let e = |x: String| anyhow!("{}: {x}", scene_path.display());
+    let finest = render_objects(
+        &scene,
+        &cfg,
+        &ObjectOptions { voxel: Some(0.25), refine: Some(16), lod_rule: Some(LodRule::Exact), ..Default::default() },
+    )
+    .map_err(e)?;
+    let scratch = std::env::temp_dir().join(format!("tmu_tradeoffs_map_{}", std::process::id()));
+    let mut rows = Vec::new();
+    for (varies, voxel, refine, iters, rule) in object_variants() {
+        let opt = ObjectOptions {
+            map: tex_mapping::MapConfig { iters, ..Default::default() },
+            voxel: Some(voxel),
+            lod_rule: Some(rule),
+            refine: Some(refine),
+        };
+        let r = render_objects(&scene, &cfg, &opt).map_err(e)?;
+        let mut times = Vec::new();
+        for _ in 0..runs {
+            let t = std::time::Instant::now();
+            render_objects(&scene, &cfg, &opt).map_err(e)?;
+            times.push(t.elapsed().as_secs_f64());
+        }
+        times.sort_by(f64::total_cmp);
+        let er = tex_func::error_report_of(&r.reference_image(os), &r.fixed_rgbt(), &r.fixed_pixels);
+        let (p, over) = psnr(&finest.reference_pixels, &r.fixed_pixels);
+        let synth = cells && (varies == "default" || varies == "iterations");
+        rows.push(ObjectRow {
+            varies,
+            voxel,
+            refine,
+            iters,
+            rule,
+            cells: r.stats.cells,
+            psnr_vs_finest: p,
+            pixels_over_1_lsb: over,
+            rgb_max: er.rgb_max_lsb,
+            rgb_mean: er.rgb_mean_lsb,
+            coord_max: r.samples.iter().map(|s| s.coord_err).fold(0.0, f64::max),
+            mapping_cells: if synth {
+                Some(mapping_cells(iters, &scratch.join(iters.to_string())).map_err(|e| anyhow!("cell count: {e}"))?)
+            } else {
+                None
+            },
+            seconds: times.get(times.len() / 2).copied(),
+        });
+    }
+    let _ = std::fs::remove_dir_all(&scratch);
+    Ok(rows)
+}
+
+/// The objects' table in Markdown; times and cells print `-` when not measured.
+pub fn objects_markdown(rows: &[ObjectRow]) -> String {
+    let mut s = String::from(
+        "| varies | voxel (px) | refine | iterations | LOD rule | cells visited | PSNR vs finest (dB) | pixels > 1 LSB | texture RGB max / mean (LSB) | coordinates max (texel) | mapping unit cells | time (s, median) |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {:.2} | {} | {:.3} / {:.4} | {:.2e} | {} | {} |",
+            r.varies,
+            r.voxel,
+            r.refine,
+            r.iters,
+            format!("{:?}", r.rule).to_lowercase(),
+            r.cells,
+            r.psnr_vs_finest,
+            r.pixels_over_1_lsb,
+            r.rgb_max,
+            r.rgb_mean,
+            r.coord_max,
+            r.mapping_cells.map_or("-".to_string(), |n| n.to_string()),
+            r.seconds.map_or("-".to_string(), |t| format!("{t:.3}")),
+        );
+    }
+    s
 }

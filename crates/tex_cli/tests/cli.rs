@@ -461,6 +461,17 @@ fn bad_object_scenes_are_rejected() {
             &["objects[0].shape.height_grid.heights.values.values", "3 heights"],
         ),
     ];
+    // A JPEG texture that is missing or is not a JPEG.
+    let jpeg = |path: &str| {
+        scene(1, t, ball).replace(
+            r#"{"solid": {"log2_width": 2, "log2_height": 2, "color": [1, 2, 3, 255]}}"#,
+            &format!(r#"{{"jpeg": "{path}"}}"#),
+        )
+    };
+    let (p, o) = bad_scene("objects_jpeg_missing", &jpeg("no_such.jpg"));
+    fails_with(&o, &[p.to_str().unwrap(), "textures.c.jpeg", "no_such.jpg"]);
+    let (p, o) = bad_scene("objects_jpeg_garbage", &jpeg("objects_jpeg_garbage.json"));
+    fails_with(&o, &[p.to_str().unwrap(), "textures.c.jpeg", "not a valid JPEG"]);
     for (name, body, needles) in &cases {
         let (p, o) = bad_scene(&format!("objects_{name}"), body);
         let mut n = vec![p.to_str().unwrap()];

@@ -113,6 +113,16 @@ fn tradeoffs_table_is_todays() {
     check("tradeoffs", &cmd_tradeoffs::markdown_table(&rows));
 }
 
+/// `tmu tradeoffs scenes/objects.json` without its timings and Yosys runs (both would make
+/// the block differ run to run or take minutes): section 17.8's table.
+#[test]
+fn objects_tradeoffs_table_is_todays() {
+    let rows = cmd_tradeoffs::measure_objects(&repo().join("scenes/objects.json"), false, 0)
+        .unwrap_or_else(|e| panic!("tmu tradeoffs: {e:#}"));
+    assert_eq!(rows[0].varies, "default");
+    check("objects-tradeoffs", &cmd_tradeoffs::objects_markdown(&rows));
+}
+
 /// The runs of section 13.6's sweep tables, each once.
 #[derive(Default)]
 struct Runs {

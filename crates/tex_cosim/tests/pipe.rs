@@ -166,6 +166,11 @@ fn bundled_scenes() -> Vec<String> {
         scenes.iter().any(|p| p == "scenes/volume_slices.json") && scenes.iter().any(|p| p == "scenes/volume_mpr.json")
     );
     tex_volume::data::fetched(&root, "example4d.nii.gz").unwrap_or_else(|e| panic!("{e}"));
+    for s in &scenes {
+        let text = std::fs::read_to_string(root.join(s)).unwrap();
+        tex_volume::data::fetch_for_scene(&root, &text).unwrap_or_else(|e| panic!("{s}: {e}"));
+    }
+    assert!(scenes.iter().any(|p| p == "scenes/objects.json") && scenes.iter().any(|p| p == "scenes/globe.json"));
     scenes
 }
 

@@ -24,6 +24,8 @@ pub struct ObjectOptions {
     pub lod_rule: Option<LodRule>,
     /// Overrides the scene's `render.voxel`.
     pub voxel: Option<f64>,
+    /// Overrides the scene's `render.refine`.
+    pub refine: Option<u32>,
 }
 
 /// One textured visible point: its fragment through the pipeline and the reference's.
@@ -185,6 +187,9 @@ pub fn render_objects(scene: &LoadedScene, cfg: &PipeConfig, opt: &ObjectOptions
     let mut view = os.view;
     if let Some(v) = opt.voxel {
         view.voxel = v;
+    }
+    if let Some(r) = opt.refine {
+        view.refine = r;
     }
     let rule = opt.lod_rule.unwrap_or(os.lod_rule);
     // Every textured point must reach the mapping unit inside its input range: the

@@ -27,28 +27,28 @@ impl Bump {
         if let Some(&r) = radius.iter().find(|&&r| r <= 0.0) {
             return Err(ObjectError::NotPositive("perturbation radius", r));
         }
-        Ok(Bump { centre, radius, strength })
+        let b = Bump { centre, radius, strength };
+        // A radius so small or so large (or a centre so far) that the cap's coefficients
+        // leave f64 or vanish.
+        let k = b.cap_coefficients();
+        if k.iter().any(|x| !x.is_finite()) || k[..3].contains(&0.0) {
+            return Err(ObjectError::NonFinite("perturbation cap (radius out of f64's range or centre too far)"));
+        }
+        Ok(b)
+    }
+
+    /// `1 - sum k_a (x_a - c_a)^2`, `k_a = 1/r_a^2`, expanded into the ten coefficients.
+    fn cap_coefficients(&self) -> [f64; 10] {
+        let [cx, cy, cz] = self.centre;
+        let k = self.radius.map(|r| 1.0 / (r * r));
+        let j = 1.0 - (k[0] * cx * cx + k[1] * cy * cy + k[2] * cz * cz);
+        [-k[0], -k[1], -k[2], 0.0, 0.0, 0.0, 2.0 * k[0] * cx, 2.0 * k[1] * cy, 2.0 * k[2] * cz, j]
     }
 
     /// `Q_i` as a quadric of model space.
     fn cap(&self) -> Quadric {
-        let [cx, cy, cz] = self.centre;
-        let k = self.radius.map(|r| 1.0 / (r * r));
-        // 1 - sum k_a (x_a - c_a)^2, expanded.
-        let j = 1.0 - (k[0] * cx * cx + k[1] * cy * cy + k[2] * cz * cz);
-        Quadric::from_coefficients([
-            -k[0],
-            -k[1],
-            -k[2],
-            0.0,
-            0.0,
-            0.0,
-            2.0 * k[0] * cx,
-            2.0 * k[1] * cy,
-            2.0 * k[2] * cz,
-            j,
-        ])
-        .expect("a cap with positive radii is a quadric")
+        Quadric::from_coefficients(self.cap_coefficients())
+            .expect("Bump::new checked the coefficients finite and -k_a nonzero: a quadric")
     }
 
     /// The support's model box.

@@ -15,6 +15,8 @@ pub struct Affine {
     pub t: [f64; 3],
     /// `m^-1`, kept so every world-to-model map uses the same rounding.
     pub inv: [[f64; 3]; 3],
+    /// `cbrt(|det m|)`, kept: the distance estimates of a terrain ask for it at every step.
+    mean: f64,
 }
 
 fn det3(m: &[[f64; 3]; 3]) -> f64 {
@@ -31,6 +33,7 @@ impl Affine {
         m: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
         t: [0.0; 3],
         inv: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        mean: 1.0,
     };
 
     /// Fails on a non-finite entry or a matrix whose determinant is below `1e-12` times
@@ -53,7 +56,7 @@ impl Affine {
                 *x = (m[r0][c0] * m[r1][c1] - m[r0][c1] * m[r1][c0]) / d;
             }
         }
-        Ok(Affine { m, t, inv })
+        Ok(Affine { m, t, inv, mean: d.abs().cbrt() })
     }
 
     /// Scale per axis, then rotate about the axes in the order x, y, z (degrees), then
@@ -75,7 +78,7 @@ impl Affine {
 
     /// The cube root of `|det m|`: the transform's mean length scale (model units to world).
     pub fn mean_scale(&self) -> f64 {
-        det3(&self.m).abs().cbrt()
+        self.mean
     }
 
     pub fn to_world(&self, p: [f64; 3]) -> [f64; 3] {

@@ -125,7 +125,8 @@ impl Solid {
     }
 
     pub fn terrain(grid: Terrain, transform: Affine) -> Solid {
-        Solid::Terrain(PlacedTerrain { grid, transform })
+        let world = transform.box_to_world(&grid.model_box());
+        Solid::Terrain(PlacedTerrain { grid, transform, world })
     }
 
     pub fn transform(&self) -> &Affine {
@@ -139,7 +140,7 @@ impl Solid {
     pub fn world_box(&self) -> Aabb {
         match self {
             Solid::Analytic(a) => a.clip_world,
-            Solid::Terrain(t) => t.transform.box_to_world(&t.grid.model_box()),
+            Solid::Terrain(t) => t.world,
         }
     }
 
@@ -206,6 +207,10 @@ fn box_face_normal(b: &Aabb, p: [f64; 3]) -> [f64; 3] {
     best.1
 }
 
+/// How far past its leaf a refined hit looks for the centre ray's crossing, in pixel widths
+/// at the leaf's depth (stepped by the leaf's length, at most 1024 steps).
+pub const REFINE_REACH: f64 = 16.0;
+
 /// The camera: as `tex_scene`'s, plus the nearest depth rendered.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct View {
@@ -216,11 +221,15 @@ pub struct View {
     pub near: f64,
     /// A leaf's depth range, in pixel widths at its depth (1: cubic voxels).
     pub voxel: f64,
+    /// Steps of false position (Illinois) that refine a leaf's hit along the pixel's
+    /// centre ray to the root of the solid's signed estimate, when the estimate changes
+    /// sign across the leaf; 0: the leaf's middle depth (17.3).
+    pub refine: u32,
 }
 
 impl View {
     pub fn new(width: u32, height: u32, fov_y_deg: f64) -> View {
-        View { width, height, fov_y_deg, near: 1e-3, voxel: 1.0 }
+        View { width, height, fov_y_deg, near: 1e-3, voxel: 1.0, refine: 0 }
     }
 
     pub fn focal(&self) -> f64 {
@@ -239,6 +248,9 @@ impl View {
         }
         if !(self.voxel > 0.0 && self.voxel <= 64.0) {
             return Err(ObjectError::View("voxel must be in (0, 64]"));
+        }
+        if self.refine > 64 {
+            return Err(ObjectError::View("refine must be at most 64 steps"));
         }
         Ok(())
     }
@@ -379,6 +391,82 @@ impl Ctx<'_> {
         }
     }
 
+    /// The first crossing of pixel `(i, j)`'s centre ray with any solid's surface, from
+    /// the leaf's near depth `z0` over [`REFINE_REACH`] pixel widths: the ray
+    /// is stepped by `dz` until some solid's signed estimate changes sign from its sign at
+    /// `z0` (the leaf holds the pixel's footprint's first contact, which at a slant lies in
+    /// front of the centre ray's crossing), then `view.refine` steps of the Illinois
+    /// variant of false position on that solid's estimate. `None` (keep the leaf's middle)
+    /// when no sign changes within the reach (a silhouette pixel whose centre ray misses)
+    /// or an estimate is not finite. An object thinner than `dz` along the ray between two
+    /// steps is stepped over, as the descent's own voxels would.
+    fn refine(&self, i: u32, j: u32, z0: f64, dz: f64) -> Option<(usize, f64, [f64; 3])> {
+        let at = |z: f64| [(i as f64 + self.cx) / self.f * z, (self.cy - j as f64) / self.f * z, z];
+        let est = |s: usize, z: f64| self.solids[s].estimate(at(z));
+        let steps = ((REFINE_REACH * z0 / self.f) / dz).ceil().clamp(1.0, 1024.0) as u32;
+        // Only the solids whose world box meets the reach's segment of the ray.
+        let seg = Aabb::of_points(&[at(z0), at(z0 + steps as f64 * dz)]);
+        let near: Vec<usize> = (0..self.solids.len()).filter(|&s| self.solids[s].world_box().overlaps(&seg)).collect();
+        let mut fa: Vec<f64> = near.iter().map(|&s| est(s, z0)).collect();
+        if fa.iter().any(|f| !f.is_finite()) {
+            return None;
+        }
+        let f0: Vec<bool> = fa.iter().map(|&f| f > 0.0).collect();
+        let mut fb = vec![0.0; near.len()];
+        let mut a = z0;
+        let mut found = None;
+        for k in 1..=steps {
+            let b = z0 + k as f64 * dz;
+            // Of the solids whose sign changes in [a, b], the one crossing first (by the
+            // secant's estimate of where).
+            let mut best: Option<(f64, usize)> = None;
+            for (n, &s) in near.iter().enumerate() {
+                fb[n] = est(s, b);
+                if !fb[n].is_finite() {
+                    return None;
+                }
+                if (fb[n] > 0.0) != f0[n] {
+                    let c = (a * fb[n] - b * fa[n]) / (fb[n] - fa[n]);
+                    if best.map_or(true, |x| c < x.0) {
+                        best = Some((c, n));
+                    }
+                }
+            }
+            if let Some((_, n)) = best {
+                found = Some((near[n], a, b, fa[n], fb[n]));
+                break;
+            }
+            std::mem::swap(&mut fa, &mut fb);
+            a = b;
+        }
+        let (s, mut a, mut b, mut fa, mut fb) = found?;
+        let mut side = 0i8;
+        for _ in 0..self.view.refine {
+            let c = (a * fb - b * fa) / (fb - fa);
+            let c = if c > a && c < b { c } else { 0.5 * (a + b) };
+            let fc = est(s, c);
+            if !fc.is_finite() {
+                return None;
+            }
+            if (fc > 0.0) == (fa > 0.0) {
+                (a, fa) = (c, fc);
+                if side == -1 {
+                    fb *= 0.5;
+                }
+                side = -1;
+            } else {
+                (b, fb) = (c, fc);
+                if side == 1 {
+                    fa *= 0.5;
+                }
+                side = 1;
+            }
+        }
+        let z = (a * fb - b * fa) / (fb - fa);
+        let z = if z >= a && z <= b { z } else { 0.5 * (a + b) };
+        Some((s, z, at(z)))
+    }
+
     fn leaf(&mut self, i: u32, j: u32, z0: f64, z1: f64, keep: &[usize]) {
         self.stats.leaves += 1;
         let z = 0.5 * (z0 + z1);
@@ -390,9 +478,13 @@ impl Ctx<'_> {
                 best = (d, s);
             }
         }
-        let s = &self.solids[best.1];
-        let hit =
-            Hit { solid: best.1, z, dz: z1 - z0, point: p, model: s.transform().to_model(p), normal: s.normal(p) };
+        let (solid, z, p) = if self.view.refine > 0 {
+            self.refine(i, j, z0, z1 - z0).unwrap_or((best.1, z, p))
+        } else {
+            (best.1, z, p)
+        };
+        let s = &self.solids[solid];
+        let hit = Hit { solid, z, dz: z1 - z0, point: p, model: s.transform().to_model(p), normal: s.normal(p) };
         self.hits[j as usize * self.view.width as usize + i as usize] = Some(hit);
     }
 }

@@ -227,6 +227,8 @@ impl Terrain {
 pub struct PlacedTerrain {
     pub grid: Terrain,
     pub transform: Affine,
+    /// The world box of the grid's model box (kept: the descent and the refinement ask).
+    pub world: Aabb,
 }
 
 impl PlacedTerrain {

@@ -225,6 +225,39 @@ fn sphere_matches_the_analytic_intersection() {
     assert!(edge_only <= 80, "{edge_only} silhouette pixels");
 }
 
+/// `View::refine`: the centre ray's crossing, found past the leaf (the footprint's first
+/// contact) and refined by false position; the leaf's middle is up to half a leaf plus the
+/// slope's spread off. Every pixel the centre ray hits comes out within 2.46e-11 relative of
+/// the exact depth after 16 steps (the grazing rays at the silhouette converge slowest: a near
+/// double root), and the depth error falls with the steps.
+#[test]
+fn refined_hits_converge_to_the_exact_depth() {
+    let (c, r) = ([0.4, -0.3, 5.0], 1.3);
+    let mut worst_by_steps = Vec::new();
+    for steps in [0, 2, 4, 16] {
+        let view = View { refine: steps, ..View::new(96, 64, 50.0) };
+        let out = render(&view, &[ball(c, r)]).unwrap();
+        let (mut worst, mut n) = (0.0f64, 0);
+        for j in 0..view.height {
+            for i in 0..view.width {
+                let (Some((z, _)), Some(h)) =
+                    (ray_sphere(view.ray(i, j), c, r), out.hits[(j * view.width + i) as usize])
+                else {
+                    continue;
+                };
+                worst = worst.max((h.z - z).abs() / z);
+                n += 1;
+            }
+        }
+        assert!(n > 1000, "{n} pixels");
+        eprintln!("refine {steps}: worst relative depth error {worst:.3e} over {n} pixels");
+        worst_by_steps.push(worst);
+    }
+    assert!(worst_by_steps.windows(2).all(|w| w[1] < w[0]), "{worst_by_steps:?}");
+    // Measured 2.45e-11: the slowest are grazing rays at the silhouette (a near double root).
+    assert!(worst_by_steps[3] <= 2.46e-11, "{worst_by_steps:?}");
+}
+
 /// The camera inside a sphere sees its inner wall everywhere, at the far intersection,
 /// and the normal points outward (away from the eye).
 #[test]

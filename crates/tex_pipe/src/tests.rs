@@ -57,7 +57,26 @@ fn every_bundled_scene_gives_the_functional_pipeline_colours() {
     assert!(scenes.len() > 10);
     tex_volume::data::fetched(&root, "example4d.nii.gz").unwrap_or_else(|e| panic!("{e}"));
     for path in scenes {
+        let text = std::fs::read_to_string(&path).unwrap();
+        tex_volume::data::fetch_for_scene(&root, &text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let scene = tex_scene::Scene::load(&path).unwrap();
+        if scene.objects.is_some() {
+            // Objects: their coordinate fragments (docs 17.6), checked the same way.
+            let r = tex_func::objects::render_objects(&scene, &Default::default(), &Default::default()).unwrap();
+            let frags: Vec<_> = r.samples.iter().map(|s| s.frag).collect();
+            let cfg = PipeConfig {
+                cache: CacheConfig::new(4096, 2, Policy::Plru, true),
+                fifo_depth: 8,
+                ..Default::default()
+            };
+            let (rgbt, _) = run(cfg, &r.programmed, &frags, |_| {}).unwrap();
+            assert!(
+                rgbt == r.fixed_rgbt(),
+                "{}: cycle model colours differ from the functional pipeline",
+                path.display()
+            );
+            continue;
+        }
         let f = tex_func::pipeline::render(&scene, &Default::default()).unwrap();
         let frags =
             tex_func::pipeline::addr_gen_fragments(&f.fragments, &tex_func::pipeline::tile_order(&f.fragments, 0));

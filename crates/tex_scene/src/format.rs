@@ -146,6 +146,8 @@ pub enum TextureSpec {
     /// A PNG file, path relative to the scene file's directory. Both sides must be powers
     /// of two.
     Png(String),
+    /// A JPEG file, the same way (T = 255).
+    Jpeg(String),
     Checkerboard(CheckerboardSpec),
     LabelledGrid(LabelledGridSpec),
     Solid(SolidSpec),

@@ -51,6 +51,7 @@
 //! - `textures`: name -> source, each exactly one of
 //!   - `{"png": path}`: a PNG (any colour type; alpha becomes T), path relative to the
 //!     scene file's directory; both sides powers of two;
+//!   - `{"jpeg": path}`: the same from a JPEG (T = 255);
 //!   - `{"checkerboard": {log2_width, log2_height, cell, a, b}}`: squares of `cell` texels,
 //!     colour `a` at texel (0, 0);
 //!   - `{"labelled_grid": {log2_width, log2_height, cell, background, line, text}}`: grid

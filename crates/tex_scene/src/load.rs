@@ -403,6 +403,11 @@ fn validate(scene: &Scene, file: &Path, extra: &BTreeMap<String, MipPyramid>) ->
                     return Err(c.err(format!("{p}.png"), "empty path"));
                 }
             }
+            TextureSpec::Jpeg(path) => {
+                if path.is_empty() {
+                    return Err(c.err(format!("{p}.jpeg"), "empty path"));
+                }
+            }
             TextureSpec::Checkerboard(s) => {
                 c.log2_size(&format!("{p}.checkerboard.log2_width"), s.log2_width)?;
                 c.log2_size(&format!("{p}.checkerboard.log2_height"), s.log2_height)?;
@@ -852,6 +857,12 @@ fn build_texture(spec: &TextureSpec, base_dir: &Path) -> Result<Texture, (&'stat
             let path = base_dir.join(rel);
             let t = Texture::from_png(&path).map_err(|e| (".png", e.to_string()))?;
             check_pow2(&t, &format!("{}: ", path.display())).map_err(|m| (".png", m))?;
+            Ok(t)
+        }
+        TextureSpec::Jpeg(rel) => {
+            let path = base_dir.join(rel);
+            let t = Texture::from_jpeg(&path).map_err(|e| (".jpeg", e.to_string()))?;
+            check_pow2(&t, &format!("{}: ", path.display())).map_err(|m| (".jpeg", m))?;
             Ok(t)
         }
         TextureSpec::Checkerboard(s) => procedural::try_checkerboard(s.log2_width, s.log2_height, s.cell, s.a, s.b)

@@ -268,11 +268,19 @@ pub struct RenderSpec {
     /// Nothing nearer than this is drawn, > 0. Default 1e-3.
     #[serde(default = "default_near")]
     pub near: f64,
+    /// Steps of false position refining each hit along its ray (`tex_objects::View::refine`),
+    /// 0..=64 (0: the leaf's middle). Default 4 (`tmu tradeoffs`, docs 17.8).
+    #[serde(default = "default_refine")]
+    pub refine: u32,
     #[serde(default)]
     pub lod_rule: LodRule,
     /// Towards the light, world coordinates (normalised). Default `[-0.4, 0.6, -0.7]`.
     #[serde(default = "default_light")]
     pub light: [f64; 3],
+}
+
+fn default_refine() -> u32 {
+    4
 }
 
 fn default_near() -> f64 {
@@ -285,7 +293,13 @@ fn default_light() -> [f64; 3] {
 
 impl Default for RenderSpec {
     fn default() -> Self {
-        RenderSpec { voxel: 1.0, near: default_near(), lod_rule: LodRule::Exact, light: default_light() }
+        RenderSpec {
+            voxel: 1.0,
+            near: default_near(),
+            refine: default_refine(),
+            lod_rule: LodRule::Exact,
+            light: default_light(),
+        }
     }
 }
 
@@ -531,7 +545,10 @@ impl Ck<'_> {
         if len < 1e-9 {
             return Err(self.err("render.light", "a zero direction"));
         }
-        (v.voxel, v.near) = (r.voxel, r.near);
+        if r.refine > 64 {
+            return Err(self.err("render.refine", format!("{}: at most 64 steps", r.refine)));
+        }
+        (v.voxel, v.near, v.refine) = (r.voxel, r.near, r.refine);
         Ok((v, Light { direction: r.light.map(|x| x / len) }))
     }
 }

@@ -108,8 +108,13 @@ fn malformed_and_truncated_json() {
 #[test]
 fn version_errors() {
     let mut v = base();
-    v["version"] = json!(1);
-    expect_err(&v, ErrorKind::Version, "version", "unknown version 1");
+    v["version"] = json!(2);
+    expect_err(&v, ErrorKind::Version, "version", "unknown version 2 (this build reads versions 0 to 1)");
+    // A v0 scene may not use the fields of v1.
+    v["version"] = json!(0);
+    v["render"] = json!({});
+    expect_err(&v, ErrorKind::Invalid, "render", "scene format v1");
+    v.as_object_mut().unwrap().remove("render");
     v["version"] = json!("0");
     expect_err(&v, ErrorKind::Version, "version", "unknown version \"0\"");
     v.as_object_mut().unwrap().remove("version");
@@ -589,6 +594,8 @@ fn shipped_scenes_load() {
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "json") {
+            let text = std::fs::read_to_string(&path).unwrap();
+            tex_volume::data::fetch_for_scene(&dir.join(".."), &text).unwrap_or_else(|e| panic!("{e}"));
             Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
             n += 1;
         }
@@ -611,6 +618,23 @@ fn readme_example_parses() {
         }
     }
     load(&v).unwrap();
+}
+
+/// The objects example of scenes/README.md (format v1) loads, with every field it shows.
+#[test]
+fn readme_objects_example_loads() {
+    let readme = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/README.md")).unwrap();
+    let at = readme.find("## Objects (format v1)").expect("the objects section");
+    let start = at + readme[at..].find("```json").expect("a json block") + 7;
+    let end = start + readme[start..].find("```").unwrap();
+    let v: Value = serde_json::from_str(&readme[start..end]).unwrap();
+    assert_eq!(v["version"], 1);
+    let s = load(&v).unwrap();
+    let o = s.objects.as_ref().expect("objects");
+    assert_eq!((o.solids.len(), o.textures.len(), o.view.refine), (1, 1, 4));
+    // The texture object's plane entry follows the scene's (no) planes and draws nothing.
+    assert_eq!(o.textures[0].plane, 0);
+    assert!(s.setups[0].edge_on);
 }
 
 /// Every leaf of the base scene replaced by hostile values, and every truncation of its

@@ -145,6 +145,14 @@ impl Texture {
         decode_png(&bytes).map_err(|msg| file_err(path, msg))
     }
 
+    /// A baseline or progressive JPEG file (photographs: the globe's daymap, section 17.7);
+    /// T is 255. Errors name the path.
+    pub fn from_jpeg(path: impl AsRef<Path>) -> Result<Texture, TextureError> {
+        let path = path.as_ref();
+        let bytes = std::fs::read(path).map_err(|e| file_err(path, format!("cannot read file: {e}")))?;
+        decode_jpeg(&bytes).map_err(|msg| file_err(path, msg))
+    }
+
     /// [`Texture::from_png`] for PNG data already in memory (embedded assets, tests).
     pub fn from_png_bytes(bytes: &[u8]) -> Result<Texture, TextureError> {
         decode_png(bytes).map_err(|msg| TextureError::Invalid(format!("PNG data: {msg}")))
@@ -187,6 +195,23 @@ fn decode_png(bytes: &[u8]) -> Result<Texture, String> {
     check_size("PNG image", width, height).map_err(|e| e.to_string())?;
     let img = image::DynamicImage::from_decoder(decoder)
         .map_err(|e| format!("cannot decode PNG (truncated or corrupt?): {e}"))?;
+    let rgba = img.to_rgba8();
+    let texels = rgba.as_raw().chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect();
+    Ok(Texture { width, height, texels })
+}
+
+/// Decodes JPEG bytes; the error is a bare message so the caller can attach the path.
+fn decode_jpeg(bytes: &[u8]) -> Result<Texture, String> {
+    use image::codecs::jpeg::JpegDecoder;
+    use image::ImageDecoder;
+    if bytes.is_empty() {
+        return Err("not a JPEG file: file is empty".into());
+    }
+    let decoder = JpegDecoder::new(Cursor::new(bytes)).map_err(|e| format!("not a valid JPEG file: {e}"))?;
+    let (width, height) = decoder.dimensions();
+    check_size("JPEG image", width, height).map_err(|e| e.to_string())?;
+    let img = image::DynamicImage::from_decoder(decoder)
+        .map_err(|e| format!("cannot decode JPEG (truncated or corrupt?): {e}"))?;
     let rgba = img.to_rgba8();
     let texels = rgba.as_raw().chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect();
     Ok(Texture { width, height, texels })

@@ -237,21 +237,30 @@ fn scene_stimulus(sc: &PipeSession, path: &str, seed: u64) -> Result<tex_pipe::u
         contour: sc.pipe.contour(),
         layout: sc.layout,
     };
-    let img = tex_func::pipeline::render(&scene, &fcfg).map_err(|e| format!("{path}: {e}"))?;
     let inside = |f: &tex_addr_gen::unit::Fragment| match sc.window {
         None => true,
         Some([x0, y0, w, h]) => f.x >= x0 && f.x < x0.saturating_add(w) && f.y >= y0 && f.y < y0.saturating_add(h),
     };
-    let order = tex_func::pipeline::tile_order(&img.fragments, sc.tile);
-    let mut frags = tex_func::pipeline::addr_gen_fragments(&img.fragments, &order);
+    // A scene of objects (format v1): the coordinate fragments of its textured hits
+    // (docs/ARCHITECTURE.md 17.6), in the same tile order as `tmu run`.
+    let (mut frags, programmed) = if let Some(os) = scene.objects.as_ref() {
+        let r = tex_func::objects::render_objects(&scene, &fcfg, &Default::default())
+            .map_err(|e| format!("{path}: {e}"))?;
+        let order = tex_func::pipeline::tile_order(&r.reference_image(os).fragments, sc.tile);
+        (order.iter().map(|&k| r.samples[k].frag).collect::<Vec<_>>(), r.programmed)
+    } else {
+        let img = tex_func::pipeline::render(&scene, &fcfg).map_err(|e| format!("{path}: {e}"))?;
+        let order = tex_func::pipeline::tile_order(&img.fragments, sc.tile);
+        (tex_func::pipeline::addr_gen_fragments(&img.fragments, &order), img.programmed)
+    };
     frags.retain(inside);
     if frags.is_empty() {
         return Err(format!("{path}: no fragments inside the window {:?}", sc.window));
     }
-    let planes: Vec<tex_addr_gen::PlaneState> = img.programmed.planes.iter().map(|p| p.state.clone()).collect();
-    let image: std::sync::Arc<[tex_texture::Rgbt]> = std::sync::Arc::from(img.programmed.memory.as_slice());
-    let tc1 = std::sync::Arc::new(img.programmed.tc1.clone());
-    let table = &img.programmed.class_table;
+    let planes: Vec<tex_addr_gen::PlaneState> = programmed.planes.iter().map(|p| p.state.clone()).collect();
+    let image: std::sync::Arc<[tex_texture::Rgbt]> = std::sync::Arc::from(programmed.memory.as_slice());
+    let tc1 = std::sync::Arc::new(programmed.tc1.clone());
+    let table = &programmed.class_table;
     Ok(tex_pipe::unit::PipeStimulus::list(sc.pipe, seed, &planes, table, image, tc1, frags, sc.ready_percent))
 }
 
