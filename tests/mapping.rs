@@ -84,18 +84,7 @@ fn mapped_lookups_meet_their_colour_bounds() {
         let q = inp.p.map(|x| x as f64 / 2f64.powi(mc.in_frac as i32));
         let [u, v, _] = tex_mapping::reference::map(Mapping::Spherical, q);
         // f64: the sampler of tex_ref at (u w, v h) and the LOD.
-        let (fine, coarse, gamma) = tex_ref::select_mip(lod, pyr.levels.len());
-        let (qf, af, bf) = tex_ref::level_coords(u * w, v * h, fine, &pyr.levels[fine], wrap);
-        let (qc, ac, bc) = tex_ref::level_coords(u * w, v * h, coarse, &pyr.levels[coarse], wrap);
-        let want = tex_ref::trilinear(
-            &tex_ref::fetch_quad(&pyr.levels[fine], &qf),
-            &tex_ref::fetch_quad(&pyr.levels[coarse], &qc),
-            af,
-            bf,
-            ac,
-            bc,
-            gamma,
-        );
+        let want = tex_ref::sample_pyramid(pyr, u * w, v * h, lod, wrap);
         // Fixed point: the mapping unit's U, V scaled to texels, and the f64 U, V quantised.
         let uvw = map_fixed(&mc, &inp);
         let via_unit = tex_addr_gen::Coords {

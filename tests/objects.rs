@@ -187,32 +187,7 @@ fn globe_scene_through_the_pipeline_within_its_bounds() {
 #[test]
 fn hostile_object_scenes_never_panic() {
     use serde_json::{json, Value};
-    fn leaves(v: &Value, path: &mut Vec<Value>, out: &mut Vec<Vec<Value>>) {
-        match v {
-            Value::Object(m) => {
-                for (k, x) in m {
-                    path.push(json!(k));
-                    leaves(x, path, out);
-                    path.pop();
-                }
-            }
-            Value::Array(a) => {
-                for (k, x) in a.iter().enumerate() {
-                    path.push(json!(k));
-                    leaves(x, path, out);
-                    path.pop();
-                }
-            }
-            _ => out.push(path.clone()),
-        }
-    }
-    fn at<'a>(v: &'a mut Value, path: &[Value]) -> &'a mut Value {
-        path.iter().fold(v, |v, k| match k {
-            Value::String(s) => &mut v[s.as_str()],
-            Value::Number(n) => &mut v[n.as_u64().unwrap() as usize],
-            _ => unreachable!(),
-        })
-    }
+    use tex_scene::hostile::{at, leaves};
     let base = || -> Value {
         json!({
             "version": 1,
@@ -240,22 +215,8 @@ fn hostile_object_scenes_never_panic() {
             ]
         })
     };
-    let mut paths = Vec::new();
-    leaves(&base(), &mut Vec::new(), &mut paths);
-    let hostile = [
-        json!(0),
-        json!(-1),
-        json!(1e308),
-        json!(-1e308),
-        json!(1e-308),
-        json!(u64::MAX),
-        json!(0.5),
-        json!(65),
-        json!("x"),
-        json!(null),
-        json!([]),
-        json!({}),
-    ];
+    let paths = leaves(&base());
+    let hostile = tex_scene::hostile::values();
     let (mut rendered, mut refused) = (0, 0);
     for p in &paths {
         for h in &hostile {

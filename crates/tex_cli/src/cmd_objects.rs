@@ -82,6 +82,32 @@ pub fn cycle_model_of(
     })
 }
 
+/// `reference.png`, `fixed.png` and the heat map of their difference in `out_dir`.
+pub fn write_images(out_dir: &Path, w: u32, h: u32, reference: &[[f64; 4]], fixed: &[[f64; 4]]) -> Result<()> {
+    let heat = tex_func::pipeline::heat_map(reference, fixed);
+    for (name, px) in [("reference.png", reference), ("fixed.png", fixed), ("heatmap.png", &heat[..])] {
+        let p = out_dir.join(name);
+        tex_scene::write_png(&p, w, h, px).map_err(|e| anyhow!("{}: {e}", p.display()))?;
+    }
+    Ok(())
+}
+
+/// The colour error's lines of a report (`image`: what the PSNR line compares).
+pub fn colour_lines(s: &mut String, e: &tex_func::ErrorReport, image: &str) {
+    s.push_str(&format!(
+        "  RGB (worst of R, G, B per fragment)  max {:.3}  mean {:.4}\n",
+        e.rgb_max_lsb, e.rgb_mean_lsb
+    ));
+    for (k, name) in ["R", "G", "B", "T"].iter().enumerate() {
+        s.push_str(&format!("  {name}  max {:.3}  mean {:.4}\n", e.max_lsb[k], e.mean_lsb[k]));
+    }
+    s.push_str(&format!("  worst-channel histogram [0,1) [1,2) ... [8,inf): {:?}\n", e.histogram));
+    match e.image_psnr_db {
+        Some(p) => s.push_str(&format!("  {image} PSNR {p:.2} dB\n")),
+        None => s.push_str(&format!("  {image} PSNR infinite (identical)\n")),
+    }
+}
+
 /// The cycle model's lines of a report.
 pub fn cycle_lines(s: &mut String, c: &CycleReport) {
     let st = &c.stats;
@@ -256,15 +282,7 @@ pub fn run_objects(
     let cycle = cycle_model_of(&r.programmed, &reference.fragments, &gen, &rgbt, &addr, pipe, tile)?;
     let cycle_s = t1.elapsed().as_secs_f64();
     std::fs::create_dir_all(out_dir).with_context(|| format!("{}: cannot create directory", out_dir.display()))?;
-    let files = [
-        ("reference.png", r.reference_pixels.clone()),
-        ("fixed.png", r.fixed_pixels.clone()),
-        ("heatmap.png", tex_func::pipeline::heat_map(&r.reference_pixels, &r.fixed_pixels)),
-    ];
-    for (name, px) in &files {
-        let p = out_dir.join(name);
-        tex_scene::write_png(&p, r.width, r.height, px).map_err(|e| anyhow!("{}: {e}", p.display()))?;
-    }
+    write_images(out_dir, r.width, r.height, &r.reference_pixels, &r.fixed_pixels)?;
     let report = report(s, scene, os, &r, &opt, map_cycles, &reference, cycle);
     let text = report_text(&report);
     print!("{text}");
@@ -272,10 +290,16 @@ pub fn run_objects(
     println!(
         "time         subdivision, mapping and pipeline (both routes) {render_s:.3} s, cycle models {cycle_s:.3} s"
     );
+    write_reports(out_dir, &text, &report)
+}
+
+/// `report.txt` and `report.json` in `out_dir` (the JSON pretty, one newline at the end:
+/// byte-identical run to run).
+pub fn write_reports(out_dir: &Path, text: &str, report: &impl Serialize) -> Result<()> {
     let rt = out_dir.join("report.txt");
-    std::fs::write(&rt, &text).with_context(|| format!("{}: cannot write", rt.display()))?;
+    std::fs::write(&rt, text).with_context(|| format!("{}: cannot write", rt.display()))?;
     let rj = out_dir.join("report.json");
-    let mut json = serde_json::to_string_pretty(&report)?;
+    let mut json = serde_json::to_string_pretty(report)?;
     json.push('\n');
     std::fs::write(&rj, json).with_context(|| format!("{}: cannot write", rj.display()))?;
     Ok(())
@@ -409,20 +433,8 @@ fn report_text(r: &ObjectsReport) -> String {
         "coordinates  against the f64 map: max {:.6} texel, mean {:.6}; {} fragments over 2^-8\n",
         c.max_texels, c.mean_texels, c.over_2_pow_minus_8
     ));
-    let e = &r.pipeline;
     s.push_str("texture samples of the pipeline against the reference, per fragment (LSB):\n");
-    s.push_str(&format!(
-        "  RGB (worst of R, G, B per fragment)  max {:.3}  mean {:.4}\n",
-        e.rgb_max_lsb, e.rgb_mean_lsb
-    ));
-    for (k, name) in ["R", "G", "B", "T"].iter().enumerate() {
-        s.push_str(&format!("  {name}  max {:.3}  mean {:.4}\n", e.max_lsb[k], e.mean_lsb[k]));
-    }
-    s.push_str(&format!("  worst-channel histogram [0,1) [1,2) ... [8,inf): {:?}\n", e.histogram));
-    match e.image_psnr_db {
-        Some(p) => s.push_str(&format!("  shaded image PSNR {p:.2} dB\n")),
-        None => s.push_str("  shaded image PSNR infinite (identical)\n"),
-    }
+    colour_lines(&mut s, &r.pipeline, "shaded image");
     cycle_lines(&mut s, &r.cycle_model);
     s.push_str(&format!("outputs      {}\n", r.outputs.join(", ")));
     s

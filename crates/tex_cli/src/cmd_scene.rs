@@ -173,15 +173,7 @@ pub fn run(scene: &Path, out_dir: &Path, opt: &RunOptions) -> Result<()> {
     let cycle = cycle_model(&pipe, opt.pipe, opt.tile)?;
     let cycle_s = t2.elapsed().as_secs_f64();
     let cf = tex_ref::contour_form_error(&s, None);
-    let files = [
-        ("reference.png", reference.pixels.clone()),
-        ("fixed.png", pipe.pixels.clone()),
-        ("heatmap.png", tex_func::pipeline::heat_map(&reference.pixels, &pipe.pixels)),
-    ];
-    for (name, px) in &files {
-        let p = out_dir.join(name);
-        tex_scene::write_png(&p, s.width(), s.height(), px).map_err(|e| anyhow!("{}: {e}", p.display()))?;
-    }
+    tex_cli::cmd_objects::write_images(out_dir, s.width(), s.height(), &reference.pixels, &pipe.pixels)?;
     let report = RunReport {
         scene: scene.display().to_string(),
         width: s.width(),
@@ -236,13 +228,7 @@ pub fn run(scene: &Path, out_dir: &Path, opt: &RunOptions) -> Result<()> {
         "time         reference {ref_s:.3} s, fixed-point pipeline {pipe_s:.3} s, cycle model {cycle_s:.3} s ({:.2} M cycles/s)",
         report.cycle_model.stats.cycles as f64 / cycle_s / 1e6
     );
-    let rt = out_dir.join("report.txt");
-    std::fs::write(&rt, &text).with_context(|| format!("{}: cannot write", rt.display()))?;
-    let rj = out_dir.join("report.json");
-    let mut json = serde_json::to_string_pretty(&report)?;
-    json.push('\n');
-    std::fs::write(&rj, json).with_context(|| format!("{}: cannot write", rj.display()))?;
-    Ok(())
+    tex_cli::cmd_objects::write_reports(out_dir, &text, &report)
 }
 
 /// The pipeline's cycle model on the same fragments; its colours must equal the
@@ -258,18 +244,7 @@ fn cycle_model(
 }
 
 fn colour_lines(s: &mut String, e: &tex_func::ErrorReport) {
-    s.push_str(&format!(
-        "  RGB (worst of R, G, B per fragment)  max {:.3}  mean {:.4}\n",
-        e.rgb_max_lsb, e.rgb_mean_lsb
-    ));
-    for (c, name) in ["R", "G", "B", "T"].iter().enumerate() {
-        s.push_str(&format!("  {name}  max {:.3}  mean {:.4}\n", e.max_lsb[c], e.mean_lsb[c]));
-    }
-    s.push_str(&format!("  worst-channel histogram [0,1) [1,2) ... [8,inf): {:?}\n", e.histogram));
-    match e.image_psnr_db {
-        Some(p) => s.push_str(&format!("  composed image PSNR {p:.2} dB\n")),
-        None => s.push_str("  composed image PSNR infinite (identical)\n"),
-    }
+    tex_cli::cmd_objects::colour_lines(s, e, "composed image");
     s.push_str(&format!("  contour fragments {}: max T error {:.3}\n", e.contour_fragments, e.contour_max_lsb));
 }
 

@@ -180,30 +180,7 @@ mod tests {
     }
 
     fn sample(rgbt: [f64; 4]) -> tex_ref::RefSample {
-        tex_ref::RefSample {
-            u: 0.0,
-            v: 0.0,
-            w: 1.0,
-            lod_z2: 0.0,
-            lod_exact: 0.0,
-            lod: 0.0,
-            fine: 0,
-            coarse: 0,
-            gamma: 0.0,
-            alpha_f: 0.0,
-            beta_f: 0.0,
-            alpha_c: 0.0,
-            beta_c: 0.0,
-            quad_f: [[0; 2]; 4],
-            quad_c: [[0; 2]; 4],
-            texels: [[[0; 4]; 4]; 2],
-            filtered: rgbt,
-            contour_active: false,
-            rgbt,
-            volume: false,
-            r: 0.0,
-            slices: [0, 0],
-        }
+        tex_ref::RefSample::of_colour(rgbt)
     }
 
     /// The one colour metric: the worst of R, G, B per fragment, then max and mean over

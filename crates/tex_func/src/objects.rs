@@ -106,26 +106,10 @@ fn ref_sample(s: &TexSample) -> RefSample {
     RefSample {
         u: s.uvr[0],
         v: s.uvr[1],
-        w: 0.0,
-        lod_z2: s.lod,
-        lod_exact: s.lod,
-        lod: s.lod,
-        fine: 0,
-        coarse: 0,
-        gamma: 0.0,
-        alpha_f: 0.0,
-        beta_f: 0.0,
-        alpha_c: 0.0,
-        beta_c: 0.0,
-        quad_f: [[0; 2]; 4],
-        quad_c: [[0; 2]; 4],
-        texels: [[[0; 4]; 4]; 2],
-        filtered: s.reference,
-        contour_active: s.contour_active,
-        rgbt: s.reference,
-        volume: false,
         r: s.uvr[2],
-        slices: [0, 0],
+        lod: s.lod,
+        contour_active: s.contour_active,
+        ..RefSample::of_colour(s.reference)
     }
 }
 
@@ -364,19 +348,7 @@ fn sample(
         }
         None => {
             let pyr = &scene.pyramids[t.texture];
-            let wrap = [t.wraps[0], t.wraps[1]];
-            let (fine, coarse, gamma) = tex_ref::select_mip(lod, pyr.levels.len());
-            let (qf, af, bf) = tex_ref::level_coords(uvr[0], uvr[1], fine, &pyr.levels[fine], wrap);
-            let (qc, ac, bc) = tex_ref::level_coords(uvr[0], uvr[1], coarse, &pyr.levels[coarse], wrap);
-            let mut rgbt = tex_ref::trilinear(
-                &tex_ref::fetch_quad(&pyr.levels[fine], &qf),
-                &tex_ref::fetch_quad(&pyr.levels[coarse], &qc),
-                af,
-                bf,
-                ac,
-                bc,
-                gamma,
-            );
+            let mut rgbt = tex_ref::sample_pyramid(pyr, uvr[0], uvr[1], lod, [t.wraps[0], t.wraps[1]]);
             let active = t.contour && lod < 0.0;
             if active {
                 rgbt[3] = tex_ref::contour_eq5(rgbt[3], lod);

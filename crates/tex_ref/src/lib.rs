@@ -94,6 +94,37 @@ pub struct RefSample {
     pub slices: [u32; 2],
 }
 
+impl RefSample {
+    /// A sample known by its colour alone (its coordinates and footprint computed
+    /// elsewhere, or not at all): every other field zero, `w` 1.
+    pub fn of_colour(rgbt: [f64; 4]) -> RefSample {
+        RefSample {
+            u: 0.0,
+            v: 0.0,
+            w: 1.0,
+            lod_z2: 0.0,
+            lod_exact: 0.0,
+            lod: 0.0,
+            fine: 0,
+            coarse: 0,
+            gamma: 0.0,
+            alpha_f: 0.0,
+            beta_f: 0.0,
+            alpha_c: 0.0,
+            beta_c: 0.0,
+            quad_f: [[0; 2]; 4],
+            quad_c: [[0; 2]; 4],
+            texels: [[[0; 4]; 4]; 2],
+            filtered: rgbt,
+            contour_active: false,
+            rgbt,
+            volume: false,
+            r: 0.0,
+            slices: [0, 0],
+        }
+    }
+}
+
 /// Eq. 2 through the plane's matrix: `(u, v, W)` at pixel `(i, j)`.
 pub fn uv_matrix(setup: &PlaneSetup, i: f64, j: f64) -> (f64, f64, f64) {
     let [uw, vw, w] = setup.uvw(i, j);
@@ -185,6 +216,16 @@ pub fn trilinear(
     let f = bilinear(fine, alpha_f, beta_f);
     let c = bilinear(coarse, alpha_c, beta_c);
     std::array::from_fn(|k| f[k] + gamma * (c[k] - f[k]))
+}
+
+/// Eq. 4 at level-0 texel coordinates `(u, v)` and `lod` on `pyr` with `wrap`: the MIP
+/// selection, both levels' quads and weights, the trilinear blend (no contour). The
+/// sampler a caller with its own coordinates uses (texture objects, section 17.6).
+pub fn sample_pyramid(pyr: &MipPyramid, u: f64, v: f64, lod: f64, wrap: [Wrap; 2]) -> [f64; 4] {
+    let (fine, coarse, gamma) = select_mip(lod, pyr.levels.len());
+    let (qf, af, bf) = level_coords(u, v, fine, &pyr.levels[fine], wrap);
+    let (qc, ac, bc) = level_coords(u, v, coarse, &pyr.levels[coarse], wrap);
+    trilinear(&fetch_quad(&pyr.levels[fine], &qf), &fetch_quad(&pyr.levels[coarse], &qc), af, bf, ac, bc, gamma)
 }
 
 /// The paper's printed (4d), kept only to show it is wrong:

@@ -113,6 +113,7 @@
 pub mod driver;
 pub mod error;
 pub mod format;
+pub mod hostile;
 pub mod load;
 pub mod objects;
 pub mod raster;

@@ -641,49 +641,9 @@ fn readme_objects_example_loads() {
 /// text: loading gives a result or an error, never a panic.
 #[test]
 fn hostile_inputs_never_panic() {
-    fn leaves(v: &Value, path: &mut Vec<Value>, out: &mut Vec<Vec<Value>>) {
-        match v {
-            Value::Object(m) => {
-                for (k, x) in m {
-                    path.push(json!(k));
-                    leaves(x, path, out);
-                    path.pop();
-                }
-            }
-            Value::Array(a) => {
-                for (k, x) in a.iter().enumerate() {
-                    path.push(json!(k));
-                    leaves(x, path, out);
-                    path.pop();
-                }
-            }
-            _ => out.push(path.clone()),
-        }
-    }
-    fn at<'a>(v: &'a mut Value, path: &[Value]) -> &'a mut Value {
-        path.iter().fold(v, |v, k| match k {
-            Value::String(s) => &mut v[s.as_str()],
-            Value::Number(n) => &mut v[n.as_u64().unwrap() as usize],
-            _ => unreachable!(),
-        })
-    }
-    let mut paths = Vec::new();
-    leaves(&base(), &mut Vec::new(), &mut paths);
-    let hostile = [
-        json!(0),
-        json!(-1),
-        json!(1e308),
-        json!(-1e308),
-        json!(1e-308),
-        json!(u64::MAX),
-        json!(4294967296u64),
-        json!(0.5),
-        json!("x"),
-        json!(null),
-        json!([]),
-        json!({}),
-        json!(true),
-    ];
+    use crate::hostile::{at, leaves};
+    let paths = leaves(&base());
+    let hostile = crate::hostile::values();
     let mut n = 0;
     for p in &paths {
         for h in &hostile {

@@ -184,34 +184,31 @@ impl Texture {
 
 /// Decodes PNG bytes; the error is a bare message so the caller can attach the path.
 fn decode_png(bytes: &[u8]) -> Result<Texture, String> {
-    use image::codecs::png::PngDecoder;
-    use image::ImageDecoder;
     if bytes.is_empty() {
         return Err("not a PNG file: file is empty".into());
     }
-    let decoder = PngDecoder::new(Cursor::new(bytes)).map_err(|e| format!("not a valid PNG file: {e}"))?;
-    let (width, height) = decoder.dimensions();
-    // Check before decoding so an oversized image is refused without allocating it.
-    check_size("PNG image", width, height).map_err(|e| e.to_string())?;
-    let img = image::DynamicImage::from_decoder(decoder)
-        .map_err(|e| format!("cannot decode PNG (truncated or corrupt?): {e}"))?;
-    let rgba = img.to_rgba8();
-    let texels = rgba.as_raw().chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect();
-    Ok(Texture { width, height, texels })
+    let decoder =
+        image::codecs::png::PngDecoder::new(Cursor::new(bytes)).map_err(|e| format!("not a valid PNG file: {e}"))?;
+    decode_with(decoder, "PNG")
 }
 
-/// Decodes JPEG bytes; the error is a bare message so the caller can attach the path.
+/// Decodes JPEG bytes, as [`decode_png`].
 fn decode_jpeg(bytes: &[u8]) -> Result<Texture, String> {
-    use image::codecs::jpeg::JpegDecoder;
-    use image::ImageDecoder;
     if bytes.is_empty() {
         return Err("not a JPEG file: file is empty".into());
     }
-    let decoder = JpegDecoder::new(Cursor::new(bytes)).map_err(|e| format!("not a valid JPEG file: {e}"))?;
+    let decoder =
+        image::codecs::jpeg::JpegDecoder::new(Cursor::new(bytes)).map_err(|e| format!("not a valid JPEG file: {e}"))?;
+    decode_with(decoder, "JPEG")
+}
+
+/// The texels of an opened image decoder, its size checked before anything is decoded so
+/// that an oversized image is refused without allocating it.
+fn decode_with(decoder: impl image::ImageDecoder, kind: &str) -> Result<Texture, String> {
     let (width, height) = decoder.dimensions();
-    check_size("JPEG image", width, height).map_err(|e| e.to_string())?;
+    check_size(&format!("{kind} image"), width, height).map_err(|e| e.to_string())?;
     let img = image::DynamicImage::from_decoder(decoder)
-        .map_err(|e| format!("cannot decode JPEG (truncated or corrupt?): {e}"))?;
+        .map_err(|e| format!("cannot decode {kind} (truncated or corrupt?): {e}"))?;
     let rgba = img.to_rgba8();
     let texels = rgba.as_raw().chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect();
     Ok(Texture { width, height, texels })
