@@ -275,6 +275,15 @@ fn scene_fragments(path: &str) -> u64 {
 /// tiles (0: raster order) at the default configuration.
 fn scene_fragments_and_cycles(path: &str, tile: u32) -> (u64, u64) {
     let scene = tex_scene::Scene::load(tex_cosim::repo_root().join(path)).unwrap();
+    if let Some(os) = scene.objects.as_ref() {
+        // Objects: the coordinate fragments of their textured hits (docs 17.6), in the
+        // order of the session's stimulus (tex_vectors' scene traffic).
+        let r = tex_func::objects::render_objects(&scene, &Default::default(), &Default::default()).unwrap();
+        let order = tex_func::pipeline::tile_order(&r.reference_image(os).fragments, tile);
+        let frags: Vec<_> = order.iter().map(|&k| r.samples[k].frag).collect();
+        let (_, st) = tex_pipe::run(tex_pipe::PipeConfig::default(), &r.programmed, &frags, |_| {}).unwrap();
+        return (frags.len() as u64, st.cycles);
+    }
     let f = tex_func::pipeline::render(&scene, &Default::default()).unwrap();
     let frags =
         tex_func::pipeline::addr_gen_fragments(&f.fragments, &tex_func::pipeline::tile_order(&f.fragments, tile));
