@@ -10,7 +10,7 @@
 use crate::pipeline::{shade, PipeConfig};
 use tex_addr_gen::driver::{program_scene, ProgrammedScene};
 use tex_addr_gen::{Coords, WrapMode};
-use tex_mapping::{map_fixed, reference, to_texels, MapConfig, MapIn};
+use tex_mapping::{map_fixed_with, reference, to_texels, MapConfig, MapConsts, MapIn};
 use tex_objects::{phong, Hit, Properties, Stats, View};
 use tex_ref::{RefImage, RefSample};
 use tex_scene::objects::{LodRule, Modifies, ObjectScene};
@@ -195,6 +195,7 @@ pub fn render_objects(scene: &LoadedScene, cfg: &PipeConfig, opt: &ObjectOptions
         }
     }
     let programmed = program_scene(&cfg.addr, scene, cfg.layout).map_err(|e| e.to_string())?;
+    let consts = MapConsts::new(&opt.map);
     let front = tex_objects::render(&view, &os.solids).map_err(|e| e.to_string())?;
     let mut stats = front.stats;
     // A translucent object shows what lies behind it: the opaque objects rendered once
@@ -233,35 +234,55 @@ pub fn render_objects(scene: &LoadedScene, cfg: &PipeConfig, opt: &ObjectOptions
                 continue;
             };
             front_pixels[f.solid] += 1;
-            let mut layers = vec![(0u8, f)];
+            // The front surface and, through a translucent one, the surface behind it.
+            let mut layers = [Some((0u8, f)), None];
             if translucent[f.solid] {
                 translucent_pixels += 1;
-                if let Some(b) = behind.as_ref().and_then(|b| b[k]) {
-                    layers.push((1, b));
-                }
+                layers[1] = behind.as_ref().and_then(|b| b[k]).map(|b| (1, b));
             }
             // Each layer shaded both ways: [reference, fixed] RGB in [0, 1] and translucency.
-            let mut shaded: Vec<[([f64; 3], f64); 2]> = Vec::with_capacity(2);
-            for (layer, hit) in layers {
+            let mut shaded = [[([0.0; 3], 0.0); 2]; 2];
+            let mut drawn = 0;
+            for (layer, hit) in layers.into_iter().flatten() {
                 hits += 1;
                 let props = os.properties[hit.solid];
                 let Some(ti) = os.texture_of[hit.solid] else {
                     let c = phong(&props, &os.light, hit.point, hit.normal);
-                    shaded.push([(c, props.translucency), (c, props.translucency)]);
+                    shaded[drawn] = [(c, props.translucency), (c, props.translucency)];
+                    drawn += 1;
                     continue;
                 };
-                let s = sample(scene, os, &programmed, cfg, opt, &view, rule, x, y, layer, &hit, ti, &mut lod_clamped)?;
+                let s = sample(
+                    scene,
+                    os,
+                    &programmed,
+                    cfg,
+                    opt,
+                    &view,
+                    rule,
+                    x,
+                    y,
+                    layer,
+                    &hit,
+                    ti,
+                    &consts,
+                    &mut lod_clamped,
+                )?;
                 let t = &os.textures[ti];
                 let two = [s.reference, s.fixed.map(f64::from)].map(|texel| {
                     let p = modify(props, &t.modifies, texel);
                     (phong(&p, &os.light, hit.point, hit.normal), p.translucency)
                 });
-                shaded.push(two);
+                shaded[drawn] = two;
+                drawn += 1;
                 samples.push(s);
             }
-            let behind_colour = |route: usize| match shaded.get(1) {
-                Some(l) => l[route].0,
-                None => [bg[0] / 255.0, bg[1] / 255.0, bg[2] / 255.0],
+            let behind_colour = |route: usize| {
+                if drawn > 1 {
+                    shaded[1][route].0
+                } else {
+                    [bg[0] / 255.0, bg[1] / 255.0, bg[2] / 255.0]
+                }
             };
             for (route, out) in [&mut reference_pixels, &mut fixed_pixels].into_iter().enumerate() {
                 let (c, t) = shaded[0][route];
@@ -317,6 +338,7 @@ fn sample(
     layer: u8,
     hit: &Hit,
     ti: usize,
+    consts: &MapConsts,
     lod_clamped: &mut usize,
 ) -> Result<TexSample, String> {
     let t = &os.textures[ti];
@@ -333,8 +355,8 @@ fn sample(
     };
     let mut lod = raw + t.lod_bias;
     if !lod.is_finite() {
-        // log2 of a zero stretch (a constant map along the surface): the finest level;
-        // NaN (no tangent plane) the same.
+        // log2 of a zero stretch (a constant map along the surface) is -inf: the finest
+        // level; +inf the coarsest; NaN (no tangent plane) the finest.
         *lod_clamped += 1;
         lod = if lod == f64::INFINITY { 32.0 } else { -32.0 };
     }
@@ -358,7 +380,7 @@ fn sample(
     };
     // The hardware: the mapping unit, the coordinate fragment, the pipeline.
     let map_in = MapIn::quantise(&opt.map, m, q).ok_or_else(|| format!("pixel ({x}, {y}): non-finite model point"))?;
-    let map_out = map_fixed(&opt.map, &map_in);
+    let map_out = map_fixed_with(&opt.map, consts, &map_in);
     let state = &programmed.planes[t.plane].state;
     let c = coords_of(&cfg.addr, &opt.map, state, map_out, lod);
     let frag = tex_addr_gen::unit::Fragment { x, y, ..tex_addr_gen::unit::Fragment::at(t.plane as u32, c) };

@@ -302,10 +302,15 @@ pub fn outputs(cfg: &MapConfig, s: &MapState) -> [i64; 3] {
 
 /// The whole unit for one fragment: `(U, V, W)` with `out_frac` fraction bits.
 pub fn map_fixed(cfg: &MapConfig, inp: &MapIn) -> [i64; 3] {
-    let c = MapConsts::new(cfg);
+    map_fixed_with(cfg, &MapConsts::new(cfg), inp)
+}
+
+/// [`map_fixed`] with the constants already built (a caller mapping many points builds
+/// them once: `MapConsts::new` takes N arctangents).
+pub fn map_fixed_with(cfg: &MapConfig, c: &MapConsts, inp: &MapIn) -> [i64; 3] {
     let mut s = MapState::default();
     for k in 0..cfg.stages() {
-        s = stage(cfg, &c, k, &s, inp);
+        s = stage(cfg, c, k, &s, inp);
     }
     outputs(cfg, &s)
 }

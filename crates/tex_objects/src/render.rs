@@ -307,6 +307,8 @@ struct Ctx<'a> {
     cy: f64,
     hits: Vec<Option<Hit>>,
     stats: Stats,
+    /// The refinement's buffer ([`Ctx::refine`]).
+    scratch: Vec<(usize, f64, bool, f64)>,
 }
 
 /// Renders `solids` as seen by `view`.
@@ -320,6 +322,7 @@ pub fn render(view: &View, solids: &[Solid]) -> Result<Render, ObjectError> {
         cy: view.height as f64 / 2.0 - 0.5,
         hits: vec![None; view.width as usize * view.height as usize],
         stats: Stats::default(),
+        scratch: Vec::with_capacity(solids.len()),
     };
     // The depth range: from the near plane to the farthest clip box.
     let far = solids.iter().map(|s| s.world_box().hi[2]).fold(f64::NEG_INFINITY, f64::max);
@@ -400,19 +403,37 @@ impl Ctx<'_> {
     /// when no sign changes within the reach (a silhouette pixel whose centre ray misses)
     /// or an estimate is not finite. An object thinner than `dz` along the ray between two
     /// steps is stepped over, as the descent's own voxels would.
-    fn refine(&self, i: u32, j: u32, z0: f64, dz: f64) -> Option<(usize, f64, [f64; 3])> {
+    fn refine(&mut self, i: u32, j: u32, z0: f64, dz: f64) -> Option<(usize, f64, [f64; 3])> {
+        // One buffer for every leaf: this runs once a pixel, in the renderer's hot loop.
+        let mut near = std::mem::take(&mut self.scratch);
+        let r = self.refine_in(&mut near, i, j, z0, dz);
+        self.scratch = near;
+        r
+    }
+
+    /// [`Self::refine`] with `near` as the buffer of the candidate solids: `(solid, its
+    /// estimate at the step's start, its sign at z0 (true: outside), at the step's end)`.
+    fn refine_in(
+        &self,
+        near: &mut Vec<(usize, f64, bool, f64)>,
+        i: u32,
+        j: u32,
+        z0: f64,
+        dz: f64,
+    ) -> Option<(usize, f64, [f64; 3])> {
         let at = |z: f64| [(i as f64 + self.cx) / self.f * z, (self.cy - j as f64) / self.f * z, z];
         let est = |s: usize, z: f64| self.solids[s].estimate(at(z));
         let steps = ((REFINE_REACH * z0 / self.f) / dz).ceil().clamp(1.0, 1024.0) as u32;
         // Only the solids whose world box meets the reach's segment of the ray.
         let seg = Aabb::of_points(&[at(z0), at(z0 + steps as f64 * dz)]);
-        let near: Vec<usize> = (0..self.solids.len()).filter(|&s| self.solids[s].world_box().overlaps(&seg)).collect();
-        let mut fa: Vec<f64> = near.iter().map(|&s| est(s, z0)).collect();
-        if fa.iter().any(|f| !f.is_finite()) {
-            return None;
+        near.clear();
+        for s in (0..self.solids.len()).filter(|&s| self.solids[s].world_box().overlaps(&seg)) {
+            let f = est(s, z0);
+            if !f.is_finite() {
+                return None;
+            }
+            near.push((s, f, f > 0.0, 0.0));
         }
-        let f0: Vec<bool> = fa.iter().map(|&f| f > 0.0).collect();
-        let mut fb = vec![0.0; near.len()];
         let mut a = z0;
         let mut found = None;
         for k in 1..=steps {
@@ -420,23 +441,26 @@ impl Ctx<'_> {
             // Of the solids whose sign changes in [a, b], the one crossing first (by the
             // secant's estimate of where).
             let mut best: Option<(f64, usize)> = None;
-            for (n, &s) in near.iter().enumerate() {
-                fb[n] = est(s, b);
-                if !fb[n].is_finite() {
+            for (n, c) in near.iter_mut().enumerate() {
+                c.3 = est(c.0, b);
+                if !c.3.is_finite() {
                     return None;
                 }
-                if (fb[n] > 0.0) != f0[n] {
-                    let c = (a * fb[n] - b * fa[n]) / (fb[n] - fa[n]);
-                    if best.map_or(true, |x| c < x.0) {
-                        best = Some((c, n));
+                if (c.3 > 0.0) != c.2 {
+                    let x = (a * c.3 - b * c.1) / (c.3 - c.1);
+                    if best.map_or(true, |y| x < y.0) {
+                        best = Some((x, n));
                     }
                 }
             }
             if let Some((_, n)) = best {
-                found = Some((near[n], a, b, fa[n], fb[n]));
+                let c = near[n];
+                found = Some((c.0, a, b, c.1, c.3));
                 break;
             }
-            std::mem::swap(&mut fa, &mut fb);
+            for c in near.iter_mut() {
+                c.1 = c.3;
+            }
             a = b;
         }
         let (s, mut a, mut b, mut fa, mut fb) = found?;
