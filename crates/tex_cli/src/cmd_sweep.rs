@@ -6,9 +6,18 @@
 //! [`run_points`] and [`Summary`] are the whole measurement; the sweep tables of
 //! docs/ARCHITECTURE.md section 13.6 are rendered from them by
 //! `crates/tex_cli/tests/figures.rs`.
+//!
+//! Beyond one machine (section 13.7): the grid is (workload x configuration), where a
+//! workload set is a list of weighted scenes ([`WorkloadSet`]). `--shard i/n` runs the cells
+//! whose index is `i` modulo `n` and writes a [`ShardFile`]; `tmu merge` ([`merge_files`])
+//! checks that a set of shard files is exactly one grid's `n` shards and combines them into
+//! the same table an unsharded run gives. Cells are dealt round robin so that every shard
+//! gets a share of every scene and every size, which keeps shards about equally long.
 
-use anyhow::{anyhow, bail, Result};
-use std::path::Path;
+use anyhow::{anyhow, bail, Context, Result};
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::path::{Path, PathBuf};
 use tex_addr_gen::Layout;
 use tex_pipe::{CacheConfig, PipeConfig, PipeStats, Policy};
 use tex_scene::{LoadedScene, Scene};
@@ -72,6 +81,16 @@ impl Summary {
 /// functional render (addresses, texel memory) per layout and tile size, one fragment
 /// order per rasterisation order. Every point's configuration must be valid.
 pub fn run_points(scene: &LoadedScene, points: &[Point], threads: usize) -> Result<Vec<PipeStats>> {
+    run_points_with(scene, points, threads, &|| {})
+}
+
+/// [`run_points`], calling `done` once as each point finishes (a progress bar).
+pub fn run_points_with(
+    scene: &LoadedScene,
+    points: &[Point],
+    threads: usize,
+    done: &(dyn Fn() + Sync),
+) -> Result<Vec<PipeStats>> {
     // (layout, tile bits, order, the render's index, fragments in that order)
     type Stream = (Layout, u32, u32, usize, Vec<tex_addr_gen::unit::Fragment>);
     let mut streams: Vec<Stream> = Vec::new();
@@ -116,7 +135,9 @@ pub fn run_points(scene: &LoadedScene, points: &[Point], threads: usize) -> Resu
                         .filter(|(i, _)| i % threads == th)
                         .map(|(i, p)| {
                             let (programmed, frags) = stream(p);
-                            (i, tex_pipe::run(p.cfg, programmed, frags, |_| {}).map(|r| r.1))
+                            let r = tex_pipe::run(p.cfg, programmed, frags, |_| {}).map(|r| r.1);
+                            done();
+                            (i, r)
                         })
                         .collect::<Vec<_>>()
                 })
@@ -129,46 +150,204 @@ pub fn run_points(scene: &LoadedScene, points: &[Point], threads: usize) -> Resu
     results.into_iter().zip(points).map(|(r, p)| r.map_err(|e| anyhow!("sweep point {p:?}: {e}"))).collect()
 }
 
-/// `tmu sweep`: the cycle model over a grid of cache geometries and line sizes.
-#[allow(clippy::too_many_arguments)]
-pub fn sweep(
-    scene: &Path,
-    tile: u32,
-    sizes: &str,
-    ways: &str,
-    policies: &str,
-    latency: u64,
-    layout: &str,
-    tile_bits: &str,
-    bandwidth: &str,
-) -> Result<()> {
-    let layout = crate::cmd_cache::parse_layout(layout)?;
-    let sizes = parse_list(sizes, "sizes", |x| x.parse::<u64>().ok().filter(|&k| (1..=1 << 16).contains(&k)))?;
-    let ways = parse_list(ways, "ways", |x| x.parse::<usize>().ok())?;
-    let policies = parse_list(policies, "policies", |x| match x {
+/// One scene of a workload set, with its weight in the combined figures.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Workload {
+    /// The scene file, relative to the set file.
+    pub scene: String,
+    #[serde(default = "one")]
+    pub weight: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// A workload set file: `{"workloads": [{"scene": "default.json", "weight": 2}, ...]}`.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct WorkloadSet {
+    pub workloads: Vec<Workload>,
+}
+
+/// The scenes to sweep and where their files are: a workload set, or one scene of weight 1.
+/// A file is a set when its JSON object has a `workloads` member.
+pub fn load_workloads(path: &Path) -> Result<Vec<(Workload, PathBuf)>> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| anyhow!("{}: not JSON: {e}", path.display()))?;
+    if v.get("workloads").is_none() {
+        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        return Ok(vec![(Workload { scene: name, weight: 1.0 }, path.to_path_buf())]);
+    }
+    let set: WorkloadSet =
+        serde_json::from_value(v).map_err(|e| anyhow!("{}: not a workload set: {e}", path.display()))?;
+    if set.workloads.is_empty() {
+        bail!("{}: workloads: empty (a set needs at least one scene)", path.display());
+    }
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let mut out: Vec<(Workload, PathBuf)> = Vec::new();
+    for (k, w) in set.workloads.into_iter().enumerate() {
+        if !(w.weight.is_finite() && w.weight > 0.0 && w.weight <= 1e9) {
+            bail!("{}: workloads[{k}].weight {}: must be in (0, 1e9]", path.display(), w.weight);
+        }
+        if out.iter().any(|(o, _)| o.scene == w.scene) {
+            bail!("{}: workloads[{k}].scene {}: listed twice", path.display(), w.scene);
+        }
+        let file = dir.join(&w.scene);
+        out.push((w, file));
+    }
+    Ok(out)
+}
+
+/// The cache and memory of one column of the grid.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(deny_unknown_fields)]
+pub struct ConfigDesc {
+    pub kb: u64,
+    pub ways: usize,
+    pub policy: Policy,
+    pub tile_bits: u32,
+    pub line_bytes: u64,
+    pub bandwidth: u64,
+    pub latency: u64,
+}
+
+/// What a shard's results are results of. Two shard files belong together exactly when their
+/// grids are equal, which [`grid_id`] condenses; the scenes enter by their bytes' SHA-256, so
+/// an edited scene file is a different grid.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GridDesc {
+    pub workloads: Vec<WorkloadDesc>,
+    pub layout: String,
+    pub tile: u32,
+    pub configs: Vec<ConfigDesc>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct WorkloadDesc {
+    pub scene: String,
+    pub weight: f64,
+    pub sha256: String,
+}
+
+/// The counts of one cell: raw counts only, so merging is exact and the derived figures are
+/// computed once, the same way, whoever ran the cell.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(deny_unknown_fields)]
+pub struct Row {
+    pub cell: usize,
+    pub workload: usize,
+    pub config: usize,
+    pub fragments: u64,
+    pub cycles: u64,
+    pub refs: u64,
+    pub hits: u64,
+    pub cold: u64,
+    pub capacity: u64,
+    pub conflict: u64,
+    pub bytes_filled: u64,
+}
+
+/// A `tmu sweep --out` result file: shard `index` of `count` of one grid.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ShardFile {
+    pub format: String,
+    pub version: u32,
+    pub grid_id: String,
+    pub shard: Shard,
+    pub grid: GridDesc,
+    pub rows: Vec<Row>,
+}
+
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(deny_unknown_fields)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+const FORMAT: &str = "tmu-sweep-shard";
+const VERSION: u32 = 1;
+
+/// `--shard i/n`.
+pub fn parse_shard(s: &str) -> Result<Shard> {
+    let bad = || anyhow!("--shard {s}: expected i/n with 0 <= i < n <= 100000");
+    let (i, n) = s.split_once('/').ok_or_else(bad)?;
+    let (index, count): (usize, usize) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+    if count == 0 || count > 100_000 || index >= count {
+        return Err(bad());
+    }
+    Ok(Shard { index, count })
+}
+
+/// The first 16 hex digits of the SHA-256 of the grid's canonical JSON.
+pub fn grid_id(g: &GridDesc) -> String {
+    let json = serde_json::to_string(g).expect("a grid serialises");
+    Sha256::digest(json.as_bytes()).iter().take(8).map(|b| format!("{b:02x}")).collect()
+}
+
+/// The grid's cells that shard `s` runs: every cell whose index is `s.index` modulo `s.count`.
+pub fn shard_cells(cells: usize, s: Shard) -> impl Iterator<Item = usize> {
+    (s.index..cells).step_by(s.count)
+}
+
+/// The sweep's options, as the command line gives them.
+#[derive(Clone, Debug)]
+pub struct SweepArgs {
+    pub tile: u32,
+    pub sizes: String,
+    pub ways: String,
+    pub policies: String,
+    pub latency: String,
+    pub layout: String,
+    pub tile_bits: String,
+    pub bandwidth: String,
+}
+
+/// The grid's configurations (bandwidth, latency, line size, size, ways, policy; the last
+/// varies fastest) and the ones skipped as invalid, each with why.
+pub fn configs(a: &SweepArgs) -> Result<(Vec<ConfigDesc>, Vec<String>)> {
+    let sizes = parse_list(&a.sizes, "sizes", |x| x.parse::<u64>().ok().filter(|&k| (1..=1 << 16).contains(&k)))?;
+    let ways = parse_list(&a.ways, "ways", |x| x.parse::<usize>().ok().filter(|&w| (1..=1 << 16).contains(&w)))?;
+    let policies = parse_list(&a.policies, "policies", |x| match x {
         "lru" => Some(Policy::Lru),
         "fifo" => Some(Policy::Fifo),
         "plru" => Some(Policy::Plru),
         _ => None,
     })?;
-    let tile_bits = parse_list(tile_bits, "tile-bits", |x| x.parse::<u32>().ok().filter(|t| (2..=4).contains(t)))?;
+    let latency = parse_list(&a.latency, "latency", |x| x.parse::<u64>().ok().filter(|&l| (1..=100_000).contains(&l)))?;
+    let tile_bits = parse_list(&a.tile_bits, "tile-bits", |x| x.parse::<u32>().ok().filter(|t| (2..=4).contains(t)))?;
     let bandwidth =
-        parse_list(bandwidth, "bandwidth", |x| x.parse::<u64>().ok().filter(|b| [1, 2, 4, 8, 16].contains(b)))?;
+        parse_list(&a.bandwidth, "bandwidth", |x| x.parse::<u64>().ok().filter(|b| [1, 2, 4, 8, 16].contains(b)))?;
     let mut grid = Vec::new();
     let mut skipped = Vec::new();
     for &bw in &bandwidth {
-        for &t in &tile_bits {
-            for &kb in &sizes {
-                for &w in &ways {
-                    for &p in &policies {
-                        let c = config(kb, w, p, t, bw, latency);
-                        match c.validate() {
-                            Ok(()) => grid.push(Point { layout, tile, cfg: c }),
-                            Err(e) => skipped.push(format!(
-                                "{kb} KB {w}-way {} {}-byte lines: {e}",
-                                format!("{p:?}").to_lowercase(),
-                                c.cache.line_bytes()
-                            )),
+        for &lat in &latency {
+            for &t in &tile_bits {
+                for &kb in &sizes {
+                    for &w in &ways {
+                        for &p in &policies {
+                            let c = config(kb, w, p, t, bw, lat);
+                            match c.validate() {
+                                Ok(()) => grid.push(ConfigDesc {
+                                    kb,
+                                    ways: w,
+                                    policy: p,
+                                    tile_bits: t,
+                                    line_bytes: c.cache.line_bytes(),
+                                    bandwidth: bw,
+                                    latency: lat,
+                                }),
+                                Err(e) => skipped.push(format!(
+                                    "{kb} KB {w}-way {} {}-byte lines: {e}",
+                                    policy_name(p),
+                                    c.cache.line_bytes()
+                                )),
+                            }
                         }
                     }
                 }
@@ -178,52 +357,382 @@ pub fn sweep(
     if grid.is_empty() {
         bail!("no valid configuration in the grid ({})", skipped.join("; "));
     }
-    let s = Scene::load(scene)?;
-    let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
-    let results = run_points(&s, &grid, threads).map_err(|e| anyhow!("{}: {e}", scene.display()))?;
-    let order = if tile > 1 { format!("{tile}x{tile} screen tiles") } else { "raster order".into() };
-    println!(
-        "{}: {} fragments, {order}, {} layout, memory latency {latency}, FIFO {}, halves by level parity",
-        scene.display(),
-        results[0].fragments_in,
-        format!("{layout:?}").to_lowercase(),
-        grid[0].cfg.fifo_depth
+    Ok((grid, skipped))
+}
+
+fn policy_name(p: Policy) -> String {
+    format!("{p:?}").to_lowercase()
+}
+
+fn layout_name(l: Layout) -> String {
+    format!("{l:?}").to_lowercase()
+}
+
+/// Runs shard `shard` of the grid of `set` (a scene or a workload set) and `args`.
+pub fn run_shard(set: &Path, args: &SweepArgs, shard: Shard, threads: usize, progress: bool) -> Result<ShardFile> {
+    let layout = crate::cmd_cache::parse_layout(&args.layout)?;
+    let (cfgs, _) = configs(args)?;
+    let workloads = load_workloads(set)?;
+    let mut descs = Vec::new();
+    for (k, (w, file)) in workloads.iter().enumerate() {
+        let bytes = std::fs::read(file).map_err(|e| match file == set {
+            true => anyhow!("{}: cannot read: {e}", file.display()),
+            false => {
+                anyhow!("{}: workloads[{k}].scene {}: cannot read {}: {e}", set.display(), w.scene, file.display())
+            }
+        })?;
+        let sha256 = Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect();
+        descs.push(WorkloadDesc { scene: w.scene.clone(), weight: w.weight, sha256 });
+    }
+    let grid = GridDesc { workloads: descs, layout: layout_name(layout), tile: args.tile, configs: cfgs.clone() };
+    let cells: Vec<usize> = shard_cells(workloads.len() * cfgs.len(), shard).collect();
+    let bar = indicatif::ProgressBar::new(cells.len() as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("sweep {bar:40} {pos}/{len} cells, {elapsed} (eta {eta})")
+            .expect("template"),
     );
-    println!(
-        "{:>6} {:>5} {:>6} {:>6} {:>5} {:>9} {:>8} {:>7} {:>9} {:>9} {:>8} {:>8}",
-        "KB",
-        "ways",
-        "policy",
-        "line",
-        "B/cyc",
-        "frag/clk",
-        "hit %",
-        "cold",
-        "capacity",
-        "conflict",
-        "B/frag",
-        "saving"
-    );
-    for (p, st) in grid.iter().zip(&results) {
-        let (c, m) = (&p.cfg, Summary::of(st));
-        println!(
-            "{:>6} {:>5} {:>6} {:>6} {:>5} {:>9.4} {:>8.3} {:>7} {:>9} {:>9} {:>8.3} {:>7.1}x",
-            c.cache.size_bytes / 1024,
-            c.cache.ways,
-            format!("{:?}", c.cache.policy).to_lowercase(),
-            c.cache.line_bytes(),
-            c.mem.bytes_per_cycle,
-            m.fragments_per_clock,
-            100.0 * m.hit_rate,
-            st.cold,
-            st.capacity,
-            st.conflict,
-            m.bytes_per_fragment,
-            m.saving
+    if !progress {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let mut rows = Vec::new();
+    for (wi, (_, file)) in workloads.iter().enumerate() {
+        let mine: Vec<usize> = cells.iter().copied().filter(|c| c / cfgs.len() == wi).collect();
+        if mine.is_empty() {
+            continue;
+        }
+        let scene = Scene::load(file)?;
+        let points: Vec<Point> = mine
+            .iter()
+            .map(|c| {
+                let d = &cfgs[c % cfgs.len()];
+                Point {
+                    layout,
+                    tile: args.tile,
+                    cfg: config(d.kb, d.ways, d.policy, d.tile_bits, d.bandwidth, d.latency),
+                }
+            })
+            .collect();
+        let stats = run_points_with(&scene, &points, threads, &|| bar.inc(1))
+            .map_err(|e| anyhow!("{}: {e}", file.display()))?;
+        for (&cell, st) in mine.iter().zip(&stats) {
+            rows.push(Row {
+                cell,
+                workload: wi,
+                config: cell % cfgs.len(),
+                fragments: st.fragments,
+                cycles: st.cycles,
+                refs: st.refs_by_level[0] + st.refs_by_level[1],
+                hits: st.hits_by_level[0] + st.hits_by_level[1],
+                cold: st.cold,
+                capacity: st.capacity,
+                conflict: st.conflict,
+                bytes_filled: st.bytes_filled,
+            });
+        }
+    }
+    bar.finish_and_clear();
+    Ok(ShardFile { format: FORMAT.into(), version: VERSION, grid_id: grid_id(&grid), shard, grid, rows })
+}
+
+/// A complete grid's results: every cell's row, in cell order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Merged {
+    pub grid: GridDesc,
+    pub rows: Vec<Row>,
+}
+
+fn read_shard(path: &Path) -> Result<ShardFile> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    let f: ShardFile =
+        serde_json::from_str(&text).map_err(|e| anyhow!("{}: not a sweep shard file: {e}", path.display()))?;
+    if f.format != FORMAT || f.version != VERSION {
+        bail!("{}: format {} version {}: expected {FORMAT} version {VERSION}", path.display(), f.format, f.version);
+    }
+    if grid_id(&f.grid) != f.grid_id {
+        bail!("{}: grid_id {} does not match its grid (edited by hand?)", path.display(), f.grid_id);
+    }
+    if f.shard.count == 0 || f.shard.index >= f.shard.count {
+        bail!("{}: shard {}/{}: not a shard", path.display(), f.shard.index, f.shard.count);
+    }
+    let cells = f.grid.workloads.len() * f.grid.configs.len();
+    let want: Vec<usize> = shard_cells(cells, f.shard).collect();
+    let have: Vec<usize> = f.rows.iter().map(|r| r.cell).collect();
+    let nc = f.grid.configs.len().max(1);
+    if have != want || f.rows.iter().any(|r| r.workload != r.cell / nc || r.config != r.cell % nc) {
+        bail!(
+            "{}: its rows are not the cells of shard {}/{} ({} rows, {} expected)",
+            path.display(),
+            f.shard.index,
+            f.shard.count,
+            have.len(),
+            want.len()
         );
+    }
+    Ok(f)
+}
+
+/// Combines shard files into one grid's results. Refuses, naming the files: a file that is
+/// not a shard, shards of different grids or counts, a shard given twice, and missing
+/// shards.
+pub fn merge_files(paths: &[PathBuf]) -> Result<Merged> {
+    if paths.is_empty() {
+        bail!("merge: no shard files given");
+    }
+    let files: Vec<ShardFile> = paths.iter().map(|p| read_shard(p)).collect::<Result<_>>()?;
+    let (first, p0) = (&files[0], &paths[0]);
+    let n = first.shard.count;
+    let mut by_index: Vec<Option<usize>> = vec![None; n];
+    for (k, (f, p)) in files.iter().zip(paths).enumerate() {
+        if f.grid_id != first.grid_id {
+            bail!(
+                "{}: a shard of another grid (grid {}, {} has grid {}): the scenes, weights or configurations differ",
+                p.display(),
+                f.grid_id,
+                p0.display(),
+                first.grid_id
+            );
+        }
+        if f.shard.count != n {
+            bail!("{}: shard {}/{}, but {} is one of {n}", p.display(), f.shard.index, f.shard.count, p0.display());
+        }
+        if let Some(j) = by_index[f.shard.index] {
+            bail!("shard {}/{n} given twice: {} and {}", f.shard.index, paths[j].display(), p.display());
+        }
+        by_index[f.shard.index] = Some(k);
+    }
+    let missing: Vec<String> =
+        by_index.iter().enumerate().filter(|(_, k)| k.is_none()).map(|(i, _)| format!("{i}/{n}")).collect();
+    if !missing.is_empty() {
+        bail!("missing shards {} of grid {} (given: {} files)", missing.join(", "), first.grid_id, paths.len());
+    }
+    let mut rows: Vec<Row> = files.iter().flat_map(|f| f.rows.iter().copied()).collect();
+    rows.sort_by_key(|r| r.cell);
+    Ok(Merged { grid: first.grid.clone(), rows })
+}
+
+/// The derived figures of a row, or of a weighted sum of rows.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Figures {
+    pub fragments_per_clock: f64,
+    pub hit_rate: f64,
+    pub miss_rate: f64,
+    pub bytes_per_fragment: f64,
+}
+
+impl Figures {
+    /// Weighted sums of counts: `(fragments, cycles, refs, hits, bytes_filled)`.
+    pub fn of(s: [f64; 5]) -> Figures {
+        let [fr, cy, refs, hits, bytes] = s;
+        let hit_rate = if refs > 0.0 { hits / refs } else { 0.0 };
+        Figures {
+            fragments_per_clock: if cy > 0.0 { fr / cy } else { 0.0 },
+            hit_rate,
+            miss_rate: if refs > 0.0 { 1.0 - hit_rate } else { 0.0 },
+            bytes_per_fragment: if fr > 0.0 { bytes / fr } else { 0.0 },
+        }
+    }
+}
+
+fn sums(r: &Row, w: f64) -> [f64; 5] {
+    [r.fragments as f64 * w, r.cycles as f64 * w, r.refs as f64 * w, r.hits as f64 * w, r.bytes_filled as f64 * w]
+}
+
+impl Merged {
+    /// Per configuration, the workloads' counts summed with their weights: a weight-2 scene
+    /// counts as the scene drawn twice.
+    pub fn combined(&self) -> Vec<Figures> {
+        let nc = self.grid.configs.len();
+        let mut acc = vec![[0.0f64; 5]; nc];
+        for r in &self.rows {
+            let s = sums(r, self.grid.workloads[r.workload].weight);
+            for (a, v) in acc[r.config].iter_mut().zip(s) {
+                *a += v;
+            }
+        }
+        acc.into_iter().map(Figures::of).collect()
+    }
+
+    /// The table as CSV: a row per cell, then the weighted combination per configuration
+    /// (scene `*`).
+    pub fn csv(&self) -> String {
+        let mut s = String::from(
+            "scene,weight,kb,ways,policy,line_bytes,bandwidth,latency,fragments,cycles,refs,hits,cold,capacity,conflict,bytes_filled,fragments_per_clock,hit_rate,bytes_per_fragment\n",
+        );
+        for r in &self.rows {
+            let (w, c) = (&self.grid.workloads[r.workload], &self.grid.configs[r.config]);
+            let f = Figures::of(sums(r, 1.0));
+            s += &format!(
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.6},{:.6},{:.6}\n",
+                w.scene,
+                w.weight,
+                c.kb,
+                c.ways,
+                policy_name(c.policy),
+                c.line_bytes,
+                c.bandwidth,
+                c.latency,
+                r.fragments,
+                r.cycles,
+                r.refs,
+                r.hits,
+                r.cold,
+                r.capacity,
+                r.conflict,
+                r.bytes_filled,
+                f.fragments_per_clock,
+                f.hit_rate,
+                f.bytes_per_fragment
+            );
+        }
+        for (c, f) in self.grid.configs.iter().zip(self.combined()) {
+            s += &format!(
+                "*,,{},{},{},{},{},{},,,,,,,,,{:.6},{:.6},{:.6}\n",
+                c.kb,
+                c.ways,
+                policy_name(c.policy),
+                c.line_bytes,
+                c.bandwidth,
+                c.latency,
+                f.fragments_per_clock,
+                f.hit_rate,
+                f.bytes_per_fragment
+            );
+        }
+        s
+    }
+
+    /// The table as JSON: the grid, its id, every cell's counts and the weighted
+    /// combination.
+    pub fn json(&self) -> String {
+        let combined: Vec<serde_json::Value> = self
+            .grid
+            .configs
+            .iter()
+            .zip(self.combined())
+            .map(|(c, f)| {
+                serde_json::json!({
+                    "config": c,
+                    "fragments_per_clock": f.fragments_per_clock,
+                    "hit_rate": f.hit_rate,
+                    "bytes_per_fragment": f.bytes_per_fragment,
+                })
+            })
+            .collect();
+        let v = serde_json::json!({
+            "format": "tmu-sweep-table",
+            "version": VERSION,
+            "grid_id": grid_id(&self.grid),
+            "grid": self.grid,
+            "rows": self.rows,
+            "combined": combined,
+        });
+        serde_json::to_string_pretty(&v).expect("a table serialises") + "\n"
+    }
+
+    /// The table for a terminal: the weighted combination per configuration and, when there
+    /// are several scenes, each scene's figures.
+    pub fn text(&self) -> String {
+        let g = &self.grid;
+        let order = if g.tile > 1 { format!("{0}x{0} screen tiles", g.tile) } else { "raster order".into() };
+        let scenes: Vec<String> = g.workloads.iter().map(|w| format!("{} (weight {})", w.scene, w.weight)).collect();
+        let mut s = format!("grid {}: {}; {order}, {} layout\n", grid_id(g), scenes.join(", "), g.layout);
+        s += &format!(
+            "{:>6} {:>5} {:>6} {:>6} {:>5} {:>7} {:>9} {:>8} {:>8}  scene\n",
+            "KB", "ways", "policy", "line", "B/cyc", "latency", "frag/clk", "hit %", "B/frag"
+        );
+        let line = |c: &ConfigDesc, f: Figures, name: &str| {
+            format!(
+                "{:>6} {:>5} {:>6} {:>6} {:>5} {:>7} {:>9.4} {:>8.3} {:>8.3}  {name}\n",
+                c.kb,
+                c.ways,
+                policy_name(c.policy),
+                c.line_bytes,
+                c.bandwidth,
+                c.latency,
+                f.fragments_per_clock,
+                100.0 * f.hit_rate,
+                f.bytes_per_fragment
+            )
+        };
+        for (ci, (c, f)) in g.configs.iter().zip(self.combined()).enumerate() {
+            let all = if g.workloads.len() > 1 { "all, weighted" } else { g.workloads[0].scene.as_str() };
+            s += &line(c, f, all);
+            if g.workloads.len() > 1 {
+                for r in self.rows.iter().filter(|r| r.config == ci) {
+                    s += &line(c, Figures::of(sums(r, 1.0)), &g.workloads[r.workload].scene);
+                }
+            }
+        }
+        s
+    }
+
+    /// Writes `--csv` and `--json` where asked.
+    pub fn write(&self, csv: Option<&Path>, json: Option<&Path>) -> Result<()> {
+        if let Some(p) = csv {
+            std::fs::write(p, self.csv()).with_context(|| format!("{}: cannot write", p.display()))?;
+        }
+        if let Some(p) = json {
+            std::fs::write(p, self.json()).with_context(|| format!("{}: cannot write", p.display()))?;
+        }
+        Ok(())
+    }
+}
+
+/// Where `tmu sweep` and `tmu merge` write their results.
+#[derive(Clone, Debug, Default)]
+pub struct Outputs {
+    pub out: Option<PathBuf>,
+    pub csv: Option<PathBuf>,
+    pub json: Option<PathBuf>,
+}
+
+/// `tmu sweep`: the cycle model over the grid of (scene x cache geometry, line size, memory
+/// latency and bandwidth), or over one shard of it.
+pub fn sweep(set: &Path, args: &SweepArgs, shard: Option<&str>, outs: &Outputs) -> Result<()> {
+    let shard = match shard {
+        Some(s) => parse_shard(s)?,
+        None => Shard { index: 0, count: 1 },
+    };
+    if shard.count > 1 && outs.out.is_none() {
+        bail!(
+            "--shard {}/{}: give --out FILE for the shard's results (tmu merge combines them)",
+            shard.index,
+            shard.count
+        );
+    }
+    let (_, skipped) = configs(args)?;
+    let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    let f = run_shard(set, args, shard, threads, true)?;
+    if let Some(p) = &outs.out {
+        let json = serde_json::to_string_pretty(&f).expect("a shard serialises") + "\n";
+        std::fs::write(p, json).with_context(|| format!("{}: cannot write", p.display()))?;
+    }
+    if shard.count == 1 {
+        let m = Merged { grid: f.grid, rows: f.rows };
+        print!("{}", m.text());
+        m.write(outs.csv.as_deref(), outs.json.as_deref())?;
+    } else {
+        println!(
+            "shard {}/{} of grid {}: {} of {} cells",
+            shard.index,
+            shard.count,
+            f.grid_id,
+            f.rows.len(),
+            f.grid.workloads.len() * f.grid.configs.len()
+        );
+        if outs.csv.is_some() || outs.json.is_some() {
+            bail!("--csv and --json need the whole grid: merge the shards with tmu merge");
+        }
     }
     for k in &skipped {
         println!("skipped {k}");
     }
     Ok(())
+}
+
+/// `tmu merge`: shard files into one table.
+pub fn merge(paths: &[PathBuf], outs: &Outputs) -> Result<()> {
+    let m = merge_files(paths)?;
+    print!("{}", m.text());
+    m.write(outs.csv.as_deref(), outs.json.as_deref())
 }

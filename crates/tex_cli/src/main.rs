@@ -182,8 +182,10 @@ enum Cmd {
         #[arg(long)]
         check: Option<PathBuf>,
     },
-    /// The cycle model over a grid of cache geometries on a scene: throughput, hit rate,
-    /// misses by kind, fill bandwidth (timed counterpart of `tmu cache`).
+    /// The cycle model over a grid of cache geometries on a scene or a workload set
+    /// (`{"workloads": [{"scene": ..., "weight": ...}]}`): throughput, hit rate, misses,
+    /// fill bandwidth (timed counterpart of `tmu cache`). `--shard i/n --out F` runs one
+    /// deterministic share of the grid for `tmu merge`.
     Sweep {
         #[arg(default_value = "scenes/default.json")]
         scene: PathBuf,
@@ -197,9 +199,9 @@ enum Cmd {
         /// Replacement policies: lru, fifo, plru.
         #[arg(long, default_value = "lru,fifo,plru")]
         policies: String,
-        /// Memory latency in cycles.
-        #[arg(long, default_value_t = 100)]
-        latency: u64,
+        /// Memory latencies in cycles.
+        #[arg(long, default_value = "100")]
+        latency: String,
         /// Texture layout: tiled, morton or linear.
         #[arg(long, default_value = "tiled")]
         layout: String,
@@ -210,6 +212,28 @@ enum Cmd {
         /// Memory return bandwidths in bytes per cycle: 16, 8, 4, 2, 1.
         #[arg(long, default_value = "16")]
         bandwidth: String,
+        /// Run only shard i of n (cells whose index is i modulo n); needs --out.
+        #[arg(long)]
+        shard: Option<String>,
+        /// Write the results as a shard file (JSON) for `tmu merge`.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Write the table as CSV (whole grid only).
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        /// Write the table as JSON (whole grid only).
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
+    /// Combine `tmu sweep --shard` result files into one table; refuses missing,
+    /// duplicated or mismatched shards, naming them.
+    Merge {
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        #[arg(long)]
+        json: Option<PathBuf>,
     },
     /// Benchmarks: each cycle model against Verilator on the same inputs (ratio), and the
     /// functional pipeline's trilinear samples per second. Medians of --repeats runs.
@@ -299,9 +323,25 @@ fn main() {
             cmd_units::trace(&unit, cycles, from, seed, &out, config.as_deref())
         }
         Cmd::Targets { scenes, tile, check } => cmd_targets::targets(&scenes, tile, check.as_deref()),
-        Cmd::Sweep { scene, tile, sizes, ways, policies, latency, layout, tile_bits, bandwidth } => {
-            cmd_sweep::sweep(&scene, tile, &sizes, &ways, &policies, latency, &layout, &tile_bits, &bandwidth)
+        Cmd::Sweep {
+            scene,
+            tile,
+            sizes,
+            ways,
+            policies,
+            latency,
+            layout,
+            tile_bits,
+            bandwidth,
+            shard,
+            out,
+            csv,
+            json,
+        } => {
+            let args = cmd_sweep::SweepArgs { tile, sizes, ways, policies, latency, layout, tile_bits, bandwidth };
+            cmd_sweep::sweep(&scene, &args, shard.as_deref(), &cmd_sweep::Outputs { out, csv, json })
         }
+        Cmd::Merge { shards, csv, json } => cmd_sweep::merge(&shards, &cmd_sweep::Outputs { out: None, csv, json }),
         Cmd::Bench { scene, cycles, repeats } => cmd_bench::bench(&scene, cycles, repeats),
         Cmd::Cache { scene, din, compare, tile, layout, tile_bits } => {
             cmd_cache::cache(&scene, din.as_deref(), compare, tile, &layout, tile_bits)
