@@ -8,14 +8,21 @@ set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 missing=()
-for tool in verilator iverilog yosys z3 g++; do
+# slurmctld, slurmd, sbatch and munged: the single-node Slurm that the cluster-sweep test starts
+# (crates/tex_cli/tests/cluster.rs); parallel: GNU parallel, for the one-box sharded sweep.
+for tool in verilator iverilog yosys z3 g++ slurmctld slurmd sbatch munged parallel; do
   command -v "$tool" >/dev/null 2>&1 || missing+=("$tool")
 done
 if [ "${#missing[@]}" -gt 0 ]; then
   pkgs=()
   for t in "${missing[@]}"; do
-    case "$t" in g++) pkgs+=(g++) ;; *) pkgs+=("$t") ;; esac
+    case "$t" in
+      slurmctld | slurmd | sbatch) pkgs+=(slurm-wlm) ;;
+      munged) pkgs+=(munge) ;;
+      *) pkgs+=("$t") ;;
+    esac
   done
+  mapfile -t pkgs < <(printf '%s\n' "${pkgs[@]}" | sort -u)
   if [ "$(id -u)" -eq 0 ] && command -v apt-get >/dev/null 2>&1; then
     echo "test.sh: installing ${pkgs[*]}"
     apt-get update -qq
@@ -25,7 +32,7 @@ if [ "${#missing[@]}" -gt 0 ]; then
     exit 1
   fi
 fi
-echo "test.sh: $(verilator --version | head -1); $(iverilog -V 2>&1 | head -1); $(yosys -V); $(z3 --version)"
+echo "test.sh: $(verilator --version | head -1); $(iverilog -V 2>&1 | head -1); $(yosys -V); $(z3 --version); $(sbatch --version); $(parallel --version | head -1)"
 
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets --quiet -- -D warnings

@@ -89,6 +89,15 @@ pub fn write_images(out_dir: &Path, w: u32, h: u32, reference: &[[f64; 4]], fixe
         let p = out_dir.join(name);
         tex_scene::write_png(&p, w, h, px).map_err(|e| anyhow!("{}: {e}", p.display()))?;
     }
+    // The error beside the image: the worst channel's unrounded difference in LSB, so the
+    // scale shows how far below one code the errors sit, which heatmap.png's bands do not.
+    let err: Vec<f64> =
+        reference.iter().zip(fixed).map(|(a, b)| (0..3).map(|c| (a[c] - b[c]).abs()).fold(0.0, f64::max)).collect();
+    let rgb: Vec<u8> = fixed.iter().flat_map(|p| (0..3).map(move |c| tex_scene::quantize_code(p[c]))).collect();
+    let svg = tex_plot::heat_map_svg("fixed-point image and its error against f64 (LSB)", w, h, &err, Some(&rgb))
+        .map_err(|e| anyhow!("error.svg: {e}"))?;
+    let p = out_dir.join("error.svg");
+    std::fs::write(&p, svg).map_err(|e| anyhow!("{}: cannot write: {e}", p.display()))?;
     Ok(())
 }
 
@@ -375,7 +384,9 @@ fn report(
         },
         pipeline: tex_func::error_report_of(reference, &r.fixed_rgbt(), &r.fixed_pixels),
         cycle_model: cycle,
-        outputs: ["reference.png", "fixed.png", "heatmap.png", "report.txt", "report.json"].map(String::from).to_vec(),
+        outputs: ["reference.png", "fixed.png", "heatmap.png", "error.svg", "report.txt", "report.json"]
+            .map(String::from)
+            .to_vec(),
     }
 }
 

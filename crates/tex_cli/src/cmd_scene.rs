@@ -218,7 +218,9 @@ pub fn run(scene: &Path, out_dir: &Path, opt: &RunOptions) -> Result<()> {
             max_abs_codes: cf.max_abs,
             mean_abs_codes: cf.mean_abs,
         },
-        outputs: ["reference.png", "fixed.png", "heatmap.png", "report.txt", "report.json"].map(String::from).to_vec(),
+        outputs: ["reference.png", "fixed.png", "heatmap.png", "error.svg", "report.txt", "report.json"]
+            .map(String::from)
+            .to_vec(),
     };
     let text = report_text(&report);
     print!("{text}");

@@ -666,16 +666,118 @@ impl Merged {
         s
     }
 
-    /// Writes `--csv` and `--json` where asked.
-    pub fn write(&self, csv: Option<&Path>, json: Option<&Path>) -> Result<()> {
-        if let Some(p) = csv {
+    /// Writes `--csv`, `--json` and `--plots` where asked.
+    pub fn write(&self, outs: &Outputs) -> Result<()> {
+        if let Some(p) = &outs.csv {
             std::fs::write(p, self.csv()).with_context(|| format!("{}: cannot write", p.display()))?;
         }
-        if let Some(p) = json {
+        if let Some(p) = &outs.json {
             std::fs::write(p, self.json()).with_context(|| format!("{}: cannot write", p.display()))?;
+        }
+        if let Some(d) = &outs.plots {
+            std::fs::create_dir_all(d).with_context(|| format!("{}: cannot create", d.display()))?;
+            for (name, svg) in self.plots()? {
+                let p = d.join(name);
+                std::fs::write(&p, svg).with_context(|| format!("{}: cannot write", p.display()))?;
+            }
         }
         Ok(())
     }
+
+    /// The weighted figures as SVG plots: `cache.svg`, miss rate and bytes per fragment
+    /// against cache size, a curve per (ways, line, policy), at the grid's first latency and
+    /// bandwidth; and, when the grid varies them, `throughput.svg`, fragments per clock
+    /// against memory latency (a curve per bandwidth) and against bandwidth (a curve per
+    /// latency), at the grid's largest cache of its first ways, line and policy.
+    pub fn plots(&self) -> Result<Vec<(&'static str, String)>> {
+        use tex_plot::{panels, LineChart, Series};
+        let g = &self.grid;
+        let f = self.combined();
+        let c0 = g.configs[0];
+        let weighted = if g.workloads.len() > 1 { ", weighted" } else { "" };
+        let mut curves: Vec<((usize, u64, Policy), Vec<(f64, f64, f64)>)> = Vec::new();
+        for (c, f) in g.configs.iter().zip(&f) {
+            if (c.latency, c.bandwidth) != (c0.latency, c0.bandwidth) {
+                continue;
+            }
+            let key = (c.ways, c.line_bytes, c.policy);
+            let pt = (c.kb as f64, f.miss_rate, f.bytes_per_fragment);
+            match curves.iter_mut().find(|(k, _)| *k == key) {
+                Some((_, v)) => v.push(pt),
+                None => curves.push((key, vec![pt])),
+            }
+        }
+        let name = |(w, l, p): (usize, u64, Policy)| format!("{w}-way, {l} B lines, {}", policy_name(p));
+        let sub = format!("latency {}, {} B/cycle{weighted}", c0.latency, c0.bandwidth);
+        let miss = LineChart {
+            log2_x: true,
+            series: curves.iter().map(|(k, v)| Series::new(name(*k), v.iter().map(|p| (p.0, p.1)).collect())).collect(),
+            ..LineChart::new(format!("Miss rate ({sub})"), "cache size (KB)", "miss rate")
+        };
+        let bytes = LineChart {
+            log2_x: true,
+            series: curves.iter().map(|(k, v)| Series::new(name(*k), v.iter().map(|p| (p.0, p.2)).collect())).collect(),
+            ..LineChart::new(format!("Fill bytes per fragment ({sub})"), "cache size (KB)", "bytes per fragment")
+        };
+        let mut out = vec![("cache.svg", panels(&[miss, bytes], 2).map_err(|e| anyhow!("cache.svg: {e}"))?)];
+        let lat: Vec<u64> = dedup(g.configs.iter().map(|c| c.latency));
+        let bw: Vec<u64> = dedup(g.configs.iter().map(|c| c.bandwidth));
+        if lat.len() > 1 || bw.len() > 1 {
+            let kb = g
+                .configs
+                .iter()
+                .filter(|c| (c.ways, c.line_bytes, c.policy) == (c0.ways, c0.line_bytes, c0.policy))
+                .map(|c| c.kb)
+                .max()
+                .unwrap_or(c0.kb);
+            let at = |l: u64, b: u64| {
+                g.configs.iter().position(|c| {
+                    (c.kb, c.ways, c.line_bytes, c.policy, c.latency, c.bandwidth)
+                        == (kb, c0.ways, c0.line_bytes, c0.policy, l, b)
+                })
+            };
+            let series = |outer: &[u64], inner: &[u64], by_latency: bool| -> Vec<Series> {
+                outer
+                    .iter()
+                    .map(|&o| {
+                        let pts = inner
+                            .iter()
+                            .filter_map(|&i| {
+                                let (l, b) = if by_latency { (i, o) } else { (o, i) };
+                                at(l, b).map(|k| (i as f64, f[k].fragments_per_clock))
+                            })
+                            .collect();
+                        let label = if by_latency { format!("{o} B/cycle") } else { format!("latency {o}") };
+                        Series::new(label, pts)
+                    })
+                    .filter(|s| !s.points.is_empty())
+                    .collect()
+            };
+            let cache = format!("{kb} KB {}-way{weighted}", c0.ways);
+            let a = LineChart {
+                series: series(&bw, &lat, true),
+                ..LineChart::new(format!("Throughput ({cache})"), "memory latency (cycles)", "fragments per clock")
+            };
+            let b = LineChart {
+                log2_x: true,
+                series: series(&lat, &bw, false),
+                ..LineChart::new(
+                    format!("Throughput ({cache})"),
+                    "memory bandwidth (bytes per cycle)",
+                    "fragments per clock",
+                )
+            };
+            out.push(("throughput.svg", panels(&[a, b], 2).map_err(|e| anyhow!("throughput.svg: {e}"))?));
+        }
+        Ok(out)
+    }
+}
+
+fn dedup(it: impl Iterator<Item = u64>) -> Vec<u64> {
+    let mut v: Vec<u64> = it.collect();
+    v.sort_unstable();
+    v.dedup();
+    v
 }
 
 /// Where `tmu sweep` and `tmu merge` write their results.
@@ -684,6 +786,8 @@ pub struct Outputs {
     pub out: Option<PathBuf>,
     pub csv: Option<PathBuf>,
     pub json: Option<PathBuf>,
+    /// A folder for the SVG plots ([`Merged::plots`]).
+    pub plots: Option<PathBuf>,
 }
 
 /// `tmu sweep`: the cycle model over the grid of (scene x cache geometry, line size, memory
@@ -710,7 +814,7 @@ pub fn sweep(set: &Path, args: &SweepArgs, shard: Option<&str>, outs: &Outputs) 
     if shard.count == 1 {
         let m = Merged { grid: f.grid, rows: f.rows };
         print!("{}", m.text());
-        m.write(outs.csv.as_deref(), outs.json.as_deref())?;
+        m.write(outs)?;
     } else {
         println!(
             "shard {}/{} of grid {}: {} of {} cells",
@@ -720,8 +824,8 @@ pub fn sweep(set: &Path, args: &SweepArgs, shard: Option<&str>, outs: &Outputs) 
             f.rows.len(),
             f.grid.workloads.len() * f.grid.configs.len()
         );
-        if outs.csv.is_some() || outs.json.is_some() {
-            bail!("--csv and --json need the whole grid: merge the shards with tmu merge");
+        if outs.csv.is_some() || outs.json.is_some() || outs.plots.is_some() {
+            bail!("--csv, --json and --plots need the whole grid: merge the shards with tmu merge");
         }
     }
     for k in &skipped {
@@ -734,5 +838,5 @@ pub fn sweep(set: &Path, args: &SweepArgs, shard: Option<&str>, outs: &Outputs) 
 pub fn merge(paths: &[PathBuf], outs: &Outputs) -> Result<()> {
     let m = merge_files(paths)?;
     print!("{}", m.text());
-    m.write(outs.csv.as_deref(), outs.json.as_deref())
+    m.write(outs)
 }

@@ -224,6 +224,9 @@ enum Cmd {
         /// Write the table as JSON (whole grid only).
         #[arg(long)]
         json: Option<PathBuf>,
+        /// Write SVG plots into this folder (whole grid only): cache.svg, throughput.svg.
+        #[arg(long)]
+        plots: Option<PathBuf>,
     },
     /// Combine `tmu sweep --shard` result files into one table; refuses missing,
     /// duplicated or mismatched shards, naming them.
@@ -234,6 +237,9 @@ enum Cmd {
         csv: Option<PathBuf>,
         #[arg(long)]
         json: Option<PathBuf>,
+        /// Write SVG plots into this folder: cache.svg, throughput.svg.
+        #[arg(long)]
+        plots: Option<PathBuf>,
     },
     /// Benchmarks: each cycle model against Verilator on the same inputs (ratio), and the
     /// functional pipeline's trilinear samples per second. Medians of --repeats runs.
@@ -337,11 +343,14 @@ fn main() {
             out,
             csv,
             json,
+            plots,
         } => {
             let args = cmd_sweep::SweepArgs { tile, sizes, ways, policies, latency, layout, tile_bits, bandwidth };
-            cmd_sweep::sweep(&scene, &args, shard.as_deref(), &cmd_sweep::Outputs { out, csv, json })
+            cmd_sweep::sweep(&scene, &args, shard.as_deref(), &cmd_sweep::Outputs { out, csv, json, plots })
         }
-        Cmd::Merge { shards, csv, json } => cmd_sweep::merge(&shards, &cmd_sweep::Outputs { out: None, csv, json }),
+        Cmd::Merge { shards, csv, json, plots } => {
+            cmd_sweep::merge(&shards, &cmd_sweep::Outputs { out: None, csv, json, plots })
+        }
         Cmd::Bench { scene, cycles, repeats } => cmd_bench::bench(&scene, cycles, repeats),
         Cmd::Cache { scene, din, compare, tile, layout, tile_bits } => {
             cmd_cache::cache(&scene, din.as_deref(), compare, tile, &layout, tile_bits)

@@ -28,7 +28,7 @@ fn main_job_writes_images_and_reports_deterministically() {
         let o = tmu(&["run", "scenes/default.json", "--out", d.to_str().unwrap()]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
-    for f in ["reference.png", "fixed.png", "heatmap.png", "report.txt", "report.json"] {
+    for f in ["reference.png", "fixed.png", "heatmap.png", "error.svg", "report.txt", "report.json"] {
         let x = std::fs::read(a.join(f)).unwrap();
         assert!(!x.is_empty());
         assert!(x == std::fs::read(b.join(f)).unwrap(), "{f} differs between runs");
@@ -403,7 +403,7 @@ fn objects_scene_runs_the_full_report_deterministically() {
         let o = tmu(&["run", "scenes/objects.json", "--out", d.to_str().unwrap()]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
-    for f in ["reference.png", "fixed.png", "heatmap.png", "report.txt", "report.json"] {
+    for f in ["reference.png", "fixed.png", "heatmap.png", "error.svg", "report.txt", "report.json"] {
         let x = std::fs::read(a.join(f)).unwrap();
         assert!(!x.is_empty());
         assert!(x == std::fs::read(b.join(f)).unwrap(), "{f} differs between runs");

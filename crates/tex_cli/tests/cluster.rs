@@ -17,9 +17,10 @@ use common::{repo, scratch, tmu};
 
 const SET: &str = "scenes/workloads/planar.json";
 
-/// A small grid that still varies every axis the plots use: 3 scenes x 2 sizes x 2 ways x 2
-/// latencies = 24 cells.
-const GRID: [&str; 8] = ["--sizes", "4,16", "--ways", "2,4", "--policies", "lru", "--latency", "50,200"];
+/// A small grid that still varies every axis the plots use: 3 scenes x 22 configurations (4
+/// sizes x 3 ways x 2 latencies, less 4 KB 8-way, which has one set a half) = 66 cells (the
+/// README's plot, docs/img/sweep_cache.svg).
+const GRID: [&str; 8] = ["--sizes", "4,8,16,32", "--ways", "2,4,8", "--policies", "lru", "--latency", "50,200"];
 
 fn ok(o: &Output, what: &str) -> String {
     assert!(
@@ -51,13 +52,18 @@ fn unsharded() -> &'static (String, String, PathBuf) {
     static ONCE: OnceLock<(String, String, PathBuf)> = OnceLock::new();
     ONCE.get_or_init(|| {
         let d = scratch("cluster_unsharded");
-        let (csv, json, out) = (d.join("sweep.csv"), d.join("sweep.json"), d.join("full.json"));
+        let (csv, json, out, plots) = (d.join("sweep.csv"), d.join("sweep.json"), d.join("full.json"), d.join("plots"));
         let mut args = vec!["sweep", SET];
         args.extend(GRID);
-        args.extend(["--csv", s(&csv), "--json", s(&json), "--out", s(&out)]);
+        args.extend(["--csv", s(&csv), "--json", s(&json), "--out", s(&out), "--plots", s(&plots)]);
         ok(&tmu(&args), "unsharded sweep");
         (std::fs::read_to_string(&csv).unwrap(), std::fs::read_to_string(&json).unwrap(), out)
     })
+}
+
+/// The plots of a `--plots` folder.
+fn plots(d: &Path) -> Vec<String> {
+    ["cache.svg", "throughput.svg"].iter().map(|f| std::fs::read_to_string(d.join(f)).unwrap()).collect()
 }
 
 /// Runs shard `i` of `n` into `dir/shard_i.json`, with `extra` options after the grid's.
@@ -77,6 +83,7 @@ fn merge(files: &[&Path], dir: &Path) -> Output {
     let mut args = vec!["merge".to_string()];
     args.extend(files.iter().map(|f| s(f).to_string()));
     args.extend(["--csv".into(), s(&csv).into(), "--json".into(), s(&json).into()]);
+    args.extend(["--plots".into(), s(&dir.join("plots")).into()]);
     let a: Vec<&str> = args.iter().map(|x| x.as_str()).collect();
     tmu(&a)
 }
@@ -91,22 +98,41 @@ fn merged(dir: &Path) -> (String, String) {
 #[test]
 fn shards_merged_equal_the_unsharded_run() {
     let (csv, json, full) = unsharded();
-    // 24 cells, a header and 8 weighted rows.
-    assert_eq!(csv.lines().count(), 1 + 24 + 8, "{csv}");
+    // A header, 66 cells and 22 weighted rows.
+    assert_eq!(csv.lines().count(), 1 + 66 + 22, "{csv}");
     let d = scratch("cluster_shards");
-    for n in [1, 5, 24, 30] {
+    // 80 shards: some run no cell at all.
+    for n in [1, 7, 80] {
         let files: Vec<PathBuf> = (0..n).rev().map(|i| shard(&d, i, n, &[])).collect();
         let refs: Vec<&Path> = files.iter().map(|p| p.as_path()).collect();
         ok(&merge(&refs, &d), &format!("merge of {n}"));
         let (c, j) = merged(&d);
         assert!(c == *csv, "{n} shards merged: CSV differs from the unsharded run");
         assert!(j == *json, "{n} shards merged: JSON differs from the unsharded run");
+        let p = plots(&d.join("plots"));
+        assert!(p == plots(&repo().join("target/e2e-cli/cluster_unsharded/plots")), "{n} shards: plots differ");
+        assert!(p[0].starts_with("<svg") && p[0].contains("2-way, 256 B lines, lru") && p[0].contains("Miss rate"));
+        assert!(p[1].contains("latency 200") && p[1].contains("16 B/cycle"), "throughput.svg lacks its curves");
         for f in &files {
             std::fs::remove_file(f).unwrap();
         }
     }
     ok(&merge(&[full], &d), "merge of the unsharded file");
     assert!(merged(&d) == (csv.clone(), json.clone()));
+}
+
+/// The README's plot is this grid's cache.svg (`TMU_BLESS=1` rewrites it).
+#[test]
+fn the_readme_plot_is_the_sweeps() {
+    unsharded();
+    let fresh = std::fs::read_to_string(repo().join("target/e2e-cli/cluster_unsharded/plots/cache.svg")).unwrap();
+    let doc = repo().join("docs/img/sweep_cache.svg");
+    if std::env::var_os("TMU_BLESS").is_some() {
+        std::fs::create_dir_all(doc.parent().unwrap()).unwrap();
+        std::fs::write(&doc, &fresh).unwrap();
+    }
+    let committed = std::fs::read_to_string(&doc).unwrap_or_default();
+    assert!(committed == fresh, "docs/img/sweep_cache.svg is not the sweep's plot: TMU_BLESS=1 rewrites it");
 }
 
 #[test]
