@@ -8,8 +8,11 @@
 //!
 //! [`StackDistance`] is Mattson's stack algorithm: one pass over the line stream gives the
 //! miss count of a fully-associative LRU cache of **every** size at once, which is what an
-//! architect sizing a texture cache wants, at the cost of one simulation.
+//! architect sizing a texture cache wants, at the cost of one simulation;
+//! [`allassoc::AllAssoc`] does the same for set-associative LRU caches, every set count and
+//! every associativity in one pass.
 
+pub mod allassoc;
 pub mod assoc;
 pub mod mem;
 pub mod unit;

@@ -1,14 +1,18 @@
-//! `tmu cache`: the scene's texel address stream, its Dinero IV trace, and fully
-//! associative LRU miss rates and fill bandwidth for every cache size in one pass.
+//! `tmu cache`: the scene's texel address stream, its Dinero IV trace, fully associative
+//! LRU miss rates and fill bandwidth for every cache size in one pass, and set-associative
+//! LRU misses for every size and associativity in one pass.
 //!
 //! The measurement is [`render`], [`Stream::new`], [`one_pass`], [`sizes`], [`kinds`]
-//! and [`separate_runs`]; [`cache`] prints them. Section 12 of docs/ARCHITECTURE.md is
-//! rendered from the same functions by `crates/tex_cli/tests/figures.rs`.
+//! and [`separate_runs`], and for set-associative LRU sizing [`assoc_pass`],
+//! [`assoc_sizes`] and [`assoc_separate_runs`]; [`cache`] prints them. Section 12 of
+//! docs/ARCHITECTURE.md is rendered from the same functions by
+//! `crates/tex_cli/tests/figures.rs`.
 
 use anyhow::{anyhow, Context, Result};
 use std::path::Path;
 use std::time::Instant;
 use tex_addr_gen::{AddrOut, Layout};
+use tex_cache::allassoc::AllAssoc;
 use tex_cache::assoc::{simulate, CacheConfig, CacheStats, Policy};
 use tex_cache::{fragment_lines, fragment_reads, lru_misses, write_din, StackDistance, TEXEL_BYTES};
 use tex_func::pipeline::{PipeConfig, PipeImage};
@@ -191,6 +195,82 @@ pub fn separate_runs(s: &Stream, sd: &StackDistance, kbs: &[u64]) -> Result<Vec<
         .collect()
 }
 
+/// The ways of the one-pass set-associative LRU table (its sizes are [`SIZES_KB`]).
+pub const ASSOC_WAYS: [usize; 5] = [1, 2, 4, 8, 16];
+
+/// The LRU cache of `kb` KB with `ways` ways on `s`'s lines (halves by level parity when
+/// `split`), `None` unless the geometry exists (a whole, power-of-two number of sets).
+pub fn assoc_config(s: &Stream, kb: u64, ways: usize, split: bool) -> Option<CacheConfig> {
+    let cfg = CacheConfig { line_texels: s.line_texels, ..CacheConfig::new(kb * 1024, ways, Policy::Lru, split) };
+    cfg.validate().ok().map(|_| cfg)
+}
+
+/// The one pass ([`AllAssoc`]) over `s`'s references as [`simulate`] makes them, deep
+/// and wide enough for every geometry of `kbs` x `ways` that exists.
+pub fn assoc_pass(s: &Stream, kbs: &[u64], ways: &[usize], split: bool) -> AllAssoc {
+    let cfgs = kbs.iter().flat_map(|&kb| ways.iter().filter_map(move |&w| assoc_config(s, kb, w, split)));
+    let (sets_log2, max_ways) = cfgs.fold((0, 1), |(j, w), c| (j.max(c.sets().trailing_zeros()), w.max(c.ways)));
+    AllAssoc::of_fragments(&s.addr, s.line_texels, sets_log2, max_ways, split)
+}
+
+/// One size of the set-associative LRU table: per way count of the table, the misses
+/// (`None`: no such geometry, fewer lines than ways).
+#[derive(Clone, Debug, PartialEq)]
+pub struct AssocRow {
+    pub kb: u64,
+    pub lines: usize,
+    pub misses: Vec<Option<u64>>,
+}
+
+/// The set-associative LRU table at `kbs` x `ways`, from the one pass `aa` over `s`
+/// ([`assoc_pass`] with the same sizes, ways and split).
+pub fn assoc_sizes(s: &Stream, aa: &AllAssoc, kbs: &[u64], ways: &[usize]) -> Vec<AssocRow> {
+    kbs.iter()
+        .map(|&kb| AssocRow {
+            kb,
+            lines: s.cache_lines(kb),
+            misses: ways
+                .iter()
+                .map(|&w| assoc_config(s, kb, w, aa.split_by_level()).and_then(|c| aa.misses_of(&c)))
+                .collect(),
+        })
+        .collect()
+}
+
+/// One [`simulate`] per geometry of `kbs` x `ways` that exists, the slow way: their miss
+/// counts (rows as [`assoc_sizes`]'), an error unless each equals the one pass `aa`'s.
+pub fn assoc_separate_runs(s: &Stream, aa: &AllAssoc, kbs: &[u64], ways: &[usize]) -> Result<Vec<AssocRow>> {
+    kbs.iter()
+        .map(|&kb| {
+            let misses = ways
+                .iter()
+                .map(|&w| {
+                    let Some(cfg) = assoc_config(s, kb, w, aa.split_by_level()) else { return Ok(None) };
+                    let m = simulate(cfg, &s.addr).map_err(|e| anyhow!("cache geometry: {e}"))?.misses();
+                    match aa.misses_of(&cfg) {
+                        Some(one) if one == m => Ok(Some(m)),
+                        one => Err(anyhow!("one pass and simulate disagree at {kb} KB, {w} ways: {one:?} vs {m}")),
+                    }
+                })
+                .collect::<Result<Vec<_>>>()?;
+            Ok(AssocRow { kb, lines: s.cache_lines(kb), misses })
+        })
+        .collect()
+}
+
+/// The median of `repeats` timings of `f`, in seconds, and its last result.
+fn median_time<T>(repeats: usize, mut f: impl FnMut() -> Result<T>) -> Result<(f64, T)> {
+    let mut times = Vec::with_capacity(repeats);
+    let mut last = None;
+    for _ in 0..repeats.max(1) {
+        let t = Instant::now();
+        last = Some(f()?);
+        times.push(t.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    Ok((times[times.len() / 2], last.expect("one repeat at least")))
+}
+
 pub fn cache(
     scene_path: &Path,
     din: Option<&Path>,
@@ -271,6 +351,26 @@ pub fn cache(
             r.bytes_per_fragment
         );
     }
+    let aa = assoc_pass(&s, &SIZES_KB, &ASSOC_WAYS, false);
+    println!(
+        "\nset-associative LRU, {line_bytes}-byte lines, one pass (Mattson per set count): misses (miss rate) by size and ways"
+    );
+    print!("{:>8}", "size");
+    for w in ASSOC_WAYS {
+        print!(" {:>19}", format!("{w} way{}", if w == 1 { "" } else { "s" }));
+    }
+    println!();
+    let refs = aa.refs().max(1) as f64;
+    for r in assoc_sizes(&s, &aa, &SIZES_KB, &ASSOC_WAYS) {
+        print!("{:>6}KB", r.kb);
+        for m in &r.misses {
+            match m {
+                Some(m) => print!(" {:>19}", format!("{m} ({:.3}%)", 100.0 * *m as f64 / refs)),
+                None => print!(" {:>19}", "-"),
+            }
+        }
+        println!();
+    }
     if compare {
         // The same table by separate simulations, one per size: the one-pass speed-up.
         let t1 = Instant::now();
@@ -282,6 +382,15 @@ pub fn cache(
             SIZES_KB.len(),
             separate,
             separate / one_pass_s.max(1e-9)
+        );
+        // The set-associative table by one simulate per geometry, median of 3 each.
+        let table = assoc_sizes(&s, &aa, &SIZES_KB, &ASSOC_WAYS);
+        let geometries = table.iter().flat_map(|r| &r.misses).filter(|m| m.is_some()).count();
+        let (one, _) = median_time(3, || Ok(assoc_pass(&s, &SIZES_KB, &ASSOC_WAYS, false)))?;
+        let (sep, _) = median_time(3, || assoc_separate_runs(&s, &aa, &SIZES_KB, &ASSOC_WAYS))?;
+        println!(
+            "set-associative: one pass {one:.3} s vs {geometries} separate simulate runs {sep:.3} s (medians of 3): {:.1}x (same miss counts)",
+            sep / one.max(1e-9)
         );
     }
     Ok(())

@@ -4,7 +4,7 @@
 //! (`tex_tests::docs::check_block`; `TMU_BLESS=1` rewrites the blocks).
 //!
 //! Blocks: `alu-error` (section 9), `tradeoffs` (section 11), `cache-stream`,
-//! `cache-sizes`, `cache-kinds`, `cache-closing`, `cache-layouts` (section 12),
+//! `cache-sizes`, `cache-kinds`, `cache-closing`, `cache-layouts`, `cache-assoc` (section 12),
 //! `sweep-sizing`, `sweep-morton`, `sweep-line-size`, `sweep-bandwidth`, `sweep-linear`
 //! (section 13.6).
 
@@ -564,6 +564,70 @@ fn cache_layouts_are_todays() {
         assert!(*m > t, "raster order, column {k}: Morton {m} B/fragment does not lose to tiled {t}");
     }
     check("cache-layouts", &t);
+}
+
+/// `tmu cache` on the default scene: the one-pass set-associative LRU table of section 12,
+/// every geometry checked against its own `simulate` run (also split by level parity,
+/// which the table does not show).
+#[test]
+fn cache_assoc_table_is_todays() {
+    use cmd_cache::{assoc_pass, assoc_separate_runs, assoc_sizes, ASSOC_WAYS, SIZES_KB};
+    let t0 = std::time::Instant::now();
+    let scene = tex_scene::Scene::load(repo().join("scenes/default.json")).unwrap();
+    let pipe = cmd_cache::render(&scene, Layout::Tiled, 3).unwrap_or_else(|e| panic!("{e:#}"));
+    let s = Stream::new(&pipe, Layout::Tiled, 3, 1);
+    let aa = assoc_pass(&s, &SIZES_KB, &ASSOC_WAYS, false);
+    let rows = assoc_sizes(&s, &aa, &SIZES_KB, &ASSOC_WAYS);
+    let separate = assoc_separate_runs(&s, &aa, &SIZES_KB, &ASSOC_WAYS).unwrap_or_else(|e| panic!("{e:#}"));
+    assert_eq!(rows, separate);
+    let split = assoc_pass(&s, &SIZES_KB, &ASSOC_WAYS, true);
+    let split_rows = assoc_separate_runs(&s, &split, &SIZES_KB, &ASSOC_WAYS).unwrap_or_else(|e| panic!("split: {e:#}"));
+    assert_eq!(split_rows, assoc_sizes(&s, &split, &SIZES_KB, &ASSOC_WAYS));
+    let geometries = |rows: &[cmd_cache::AssocRow]| rows.iter().flat_map(|r| &r.misses).flatten().count();
+    eprintln!(
+        "cache assoc: {} + {} geometries, each equal to simulate, in {:.1?}",
+        geometries(&rows),
+        geometries(&split_rows),
+        t0.elapsed()
+    );
+    // Each column is a fully associative size where ways = lines (one set).
+    let sd = cmd_cache::one_pass(&s);
+    for r in &rows {
+        for (w, m) in ASSOC_WAYS.iter().zip(&r.misses) {
+            if *w == r.lines {
+                assert_eq!(*m, Some(sd.misses(r.lines)), "{} KB, one set of {w} ways", r.kb);
+            }
+        }
+    }
+    assert_eq!(aa.refs(), s.lines.len() as u64, "simulate's references are the stream's line references");
+
+    let refs = aa.refs() as f64;
+    let mut t = String::from("| cache |");
+    for w in ASSOC_WAYS {
+        write!(t, " {w} way{} |", if w == 1 { "" } else { "s" }).unwrap();
+    }
+    t.push_str("\n|---|");
+    t.push_str(&"---|".repeat(ASSOC_WAYS.len()));
+    t.push('\n');
+    for r in &rows {
+        write!(t, "| {} KB |", r.kb).unwrap();
+        for m in &r.misses {
+            match m {
+                Some(m) => write!(t, " {m} ({:.3}%) |", 100.0 * *m as f64 / refs).unwrap(),
+                None => t.push_str(" - |"),
+            }
+        }
+        t.push('\n');
+    }
+    t.push('\n');
+    t.push_str(&wrap(&format!(
+        "{} geometries from one pass over {} line references; each equals its own `simulate` run (LRU), and so \
+         do the {} geometries of two halves by level parity. A dash: fewer lines than ways.",
+        geometries(&rows),
+        aa.refs(),
+        geometries(&split_rows)
+    )));
+    check("cache-assoc", &t);
 }
 
 /// Section 15.5: the cache on volume traffic (`tmu volume-cache`, its defaults).
