@@ -271,6 +271,40 @@ fn median_time<T>(repeats: usize, mut f: impl FnMut() -> Result<T>) -> Result<(f
     Ok((times[times.len() / 2], last.expect("one repeat at least")))
 }
 
+/// `cache.svg` of `tmu cache --plots`: miss rate and fill bytes per fragment against cache
+/// size, the fully associative curve from the stack distances `sd` and one curve per way
+/// count from the set-associative one pass `aa`.
+pub fn plots(s: &Stream, sd: &StackDistance, aa: &AllAssoc, kbs: &[u64], ways: &[usize]) -> Result<String> {
+    use tex_plot::{panels, LineChart, Series};
+    let refs = aa.refs().max(1) as f64;
+    let frags = s.fragments().max(1) as f64;
+    let lb = s.line_bytes() as f64;
+    let mut curves: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+    for (k, &w) in ways.iter().enumerate() {
+        let pts = assoc_sizes(s, aa, kbs, ways)
+            .iter()
+            .filter_map(|r| r.misses[k].map(|m| (r.kb as f64, m as f64)))
+            .collect::<Vec<_>>();
+        if !pts.is_empty() {
+            curves.push((format!("{w}-way"), pts));
+        }
+    }
+    let fully: Vec<(f64, f64)> = sizes(s, sd, kbs).iter().map(|r| (r.kb as f64, r.misses as f64)).collect();
+    curves.push(("fully associative".into(), fully));
+    let chart = |title: &str, y: &str, scale: f64| LineChart {
+        log2_x: true,
+        series: curves
+            .iter()
+            .map(|(n, v)| Series::new(n.clone(), v.iter().map(|p| (p.0, p.1 * scale)).collect()))
+            .collect(),
+        ..LineChart::new(title, "cache size (KB)", y)
+    };
+    let miss = chart(&format!("LRU miss rate, {} B lines", s.line_bytes()), "miss rate", 1.0 / refs);
+    let bytes = chart("Fill bytes per fragment", "bytes per fragment", lb / frags);
+    panels(&[miss, bytes], 2).map_err(|e| anyhow!("cache.svg: {e}"))
+}
+
+#[allow(clippy::too_many_arguments)]
 pub fn cache(
     scene_path: &Path,
     din: Option<&Path>,
@@ -278,6 +312,7 @@ pub fn cache(
     tile: u32,
     layout: &str,
     tile_bits: u32,
+    plots_dir: Option<&Path>,
 ) -> Result<()> {
     let layout = parse_layout(layout)?;
     let scene = Scene::load(scene_path)?;
@@ -370,6 +405,13 @@ pub fn cache(
             }
         }
         println!();
+    }
+    if let Some(d) = plots_dir {
+        std::fs::create_dir_all(d).with_context(|| format!("{}: cannot create", d.display()))?;
+        let p = d.join("cache.svg");
+        std::fs::write(&p, plots(&s, &sd, &aa, &SIZES_KB, &ASSOC_WAYS)?)
+            .with_context(|| format!("{}: cannot write", p.display()))?;
+        println!("{}: miss rate and fill bytes against cache size", p.display());
     }
     if compare {
         // The same table by separate simulations, one per size: the one-pass speed-up.

@@ -252,14 +252,16 @@ enum Cmd {
         repeats: usize,
     },
     /// Texel-cache analysis of a scene: miss rates and fill bandwidth for every fully
-    /// associative LRU size in one pass (Mattson), optional Dinero IV trace.
+    /// associative LRU size in one pass (Mattson), and for every size of every
+    /// associativity in one pass (Mattson per set count), optional Dinero IV trace.
     Cache {
         #[arg(default_value = "scenes/default.json")]
         scene: PathBuf,
         /// Write the texel address stream in Dinero IV din format.
         #[arg(long)]
         din: Option<PathBuf>,
-        /// Also run one LRU simulation per size and report the one-pass speed-up.
+        /// Also run one LRU simulation per size (and one set-associative simulation per
+        /// geometry) and report the one-pass speed-ups.
         #[arg(long)]
         compare: bool,
         /// Rasterise in screen tiles of this many pixels a side (1: raster order).
@@ -272,6 +274,9 @@ enum Cmd {
         /// Tiles and lines of 2^N x 2^N texels: 2 (64-byte lines), 3 (256), 4 (1 KB).
         #[arg(long, default_value_t = 3)]
         tile_bits: u32,
+        /// Write cache.svg (miss rate and fill bytes against size, a curve per ways) here.
+        #[arg(long)]
+        plots: Option<PathBuf>,
     },
     /// Speed (cell count) against error: divider and log2 precision, exact vs Z^2 LOD,
     /// eq. 7 vs eq. 5.
@@ -352,8 +357,8 @@ fn main() {
             cmd_sweep::merge(&shards, &cmd_sweep::Outputs { out: None, csv, json, plots })
         }
         Cmd::Bench { scene, cycles, repeats } => cmd_bench::bench(&scene, cycles, repeats),
-        Cmd::Cache { scene, din, compare, tile, layout, tile_bits } => {
-            cmd_cache::cache(&scene, din.as_deref(), compare, tile, &layout, tile_bits)
+        Cmd::Cache { scene, din, compare, tile, layout, tile_bits, plots } => {
+            cmd_cache::cache(&scene, din.as_deref(), compare, tile, &layout, tile_bits, plots.as_deref())
         }
         Cmd::VolumeCache { log2_side, tile, kb, ways, json } => cmd_volume::run(log2_side, tile, &kb, ways, json),
         Cmd::Tradeoffs { scene, no_cells, markdown } => cmd_tradeoffs::tradeoffs(&scene, !no_cells, markdown),

@@ -479,3 +479,17 @@ fn bad_object_scenes_are_rejected() {
         fails_with(&o, &n);
     }
 }
+
+#[test]
+fn cache_plots_are_deterministic_and_name_their_curves() {
+    let (a, b) = (scratch("cache_plots_a"), scratch("cache_plots_b"));
+    for d in [&a, &b] {
+        let o = tmu(&["cache", "scenes/default.json", "--plots", d.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let x = std::fs::read_to_string(a.join("cache.svg")).unwrap();
+    assert!(x == std::fs::read_to_string(b.join("cache.svg")).unwrap(), "cache.svg differs between runs");
+    for name in ["1-way", "16-way", "fully associative", "LRU miss rate, 256 B lines", "Fill bytes per fragment"] {
+        assert!(x.contains(name), "cache.svg lacks '{name}'");
+    }
+}
