@@ -109,90 +109,182 @@ pub fn heat_map_svg(
             return Err(PlotError::LengthMismatch { what: "image_rgb", got: rgb.len(), expected, width, height });
         }
     }
-    if let Some((index, &value)) = values.iter().enumerate().find(|(_, v)| !v.is_finite() || **v < 0.0) {
-        return Err(PlotError::BadValue { index, value });
+    let mut h = HeatMap::new(width, height, image_rgb.is_some())?;
+    let w = width as usize;
+    for y in 0..height as usize {
+        h.add_row(&values[y * w..(y + 1) * w], image_rgb.map(|rgb| &rgb[y * w * 3..(y + 1) * w * 3]))?;
+    }
+    h.to_svg(title)
+}
+
+/// [`heat_map_svg`] fed a row at a time, top to bottom, holding only the reduced rasters:
+/// what a renderer that streams its frame in bands uses, so that the error map of a
+/// 16384x16384 frame costs 512x512 cells, not the frame.
+#[derive(Clone, Debug)]
+pub struct HeatMap {
+    width: u32,
+    height: u32,
+    f: u32,
+    dw: u32,
+    dh: u32,
+    next_row: u32,
+    heat: Vec<f64>,
+    sums: Vec<[u64; 3]>,
+    counts: Vec<u64>,
+    with_image: bool,
+}
+
+impl HeatMap {
+    /// An empty map of a `width x height` frame; `with_image`: rows carry the image too.
+    pub fn new(width: u32, height: u32, with_image: bool) -> Result<HeatMap, PlotError> {
+        if width == 0 || height == 0 {
+            return Err(PlotError::BadSize { width, height });
+        }
+        // Reduce by a whole factor f so the longer side is at most HEAT_MAX_SIDE.
+        let f = width.max(height).div_ceil(HEAT_MAX_SIDE);
+        let (dw, dh) = (width.div_ceil(f), height.div_ceil(f));
+        let dn = dw as usize * dh as usize;
+        let m = if with_image { dn } else { 0 };
+        Ok(HeatMap {
+            width,
+            height,
+            f,
+            dw,
+            dh,
+            next_row: 0,
+            heat: vec![0f64; dn],
+            sums: vec![[0u64; 3]; m],
+            counts: vec![0u64; m],
+            with_image,
+        })
     }
 
-    // Reduce by a whole factor f so the longer side is at most HEAT_MAX_SIDE.
-    let f = width.max(height).div_ceil(HEAT_MAX_SIDE);
-    let (dw, dh) = (width.div_ceil(f), height.div_ceil(f));
-    let dn = dw as usize * dh as usize;
-    let mut heat = vec![0f64; dn];
-    let mut sums = vec![[0u64; 3]; if image_rgb.is_some() { dn } else { 0 }];
-    let mut counts = vec![0u64; sums.len()];
-    for y in 0..height as usize {
-        let row = (y / f as usize) * dw as usize;
-        for x in 0..width as usize {
-            let src = y * width as usize + x;
-            let dst = row + x / f as usize;
-            heat[dst] = heat[dst].max(values[src]);
-            if let Some(rgb) = image_rgb {
-                for k in 0..3 {
-                    sums[dst][k] += u64::from(rgb[src * 3 + k]);
-                }
-                counts[dst] += 1;
+    /// The next row: `width` values (finite, >= 0) and, when the map has an image, `width *
+    /// 3` RGB bytes.
+    pub fn add_row(&mut self, values: &[f64], rgb: Option<&[u8]>) -> Result<(), PlotError> {
+        let (width, height) = (self.width, self.height);
+        let y = self.next_row;
+        if y >= height {
+            return Err(PlotError::BadSize { width, height: y + 1 });
+        }
+        let w = width as usize;
+        if values.len() != w {
+            return Err(PlotError::LengthMismatch { what: "values", got: values.len(), expected: w, width, height });
+        }
+        match (rgb, self.with_image) {
+            (Some(rgb), true) if rgb.len() != w * 3 => {
+                return Err(PlotError::LengthMismatch {
+                    what: "image_rgb",
+                    got: rgb.len(),
+                    expected: w * 3,
+                    width,
+                    height,
+                })
+            }
+            (Some(_), true) | (None, false) => {}
+            (got, _) => {
+                return Err(PlotError::LengthMismatch {
+                    what: "image_rgb",
+                    got: got.map_or(0, |r| r.len()),
+                    expected: if self.with_image { w * 3 } else { 0 },
+                    width,
+                    height,
+                })
             }
         }
+        if let Some((x, &value)) = values.iter().enumerate().find(|(_, v)| !v.is_finite() || **v < 0.0) {
+            return Err(PlotError::BadValue { index: y as usize * w + x, value });
+        }
+        let row = (y / self.f) as usize * self.dw as usize;
+        for (x, &v) in values.iter().enumerate() {
+            let dst = row + x / self.f as usize;
+            self.heat[dst] = self.heat[dst].max(v);
+            if let Some(rgb) = rgb {
+                for k in 0..3 {
+                    self.sums[dst][k] += u64::from(rgb[x * 3 + k]);
+                }
+                self.counts[dst] += 1;
+            }
+        }
+        self.next_row += 1;
+        Ok(())
     }
-    let max = heat.iter().copied().fold(0.0, f64::max);
-    let heat_rgb: Vec<u8> = heat.iter().flat_map(|&v| viridis(if max > 0.0 { v / max } else { 0.0 })).collect();
-    let image_uri = if image_rgb.is_some() {
-        let mean: Vec<u8> = sums.iter().zip(&counts).flat_map(|(s, &c)| s.map(|v| ((v + c / 2) / c) as u8)).collect();
-        Some(png_data_uri(dw, dh, &mean)?)
-    } else {
-        None
-    };
-    let heat_uri = png_data_uri(dw, dh, &heat_rgb)?;
-    const BAR_STEPS: u32 = 256;
-    let bar_rgb: Vec<u8> =
-        (0..BAR_STEPS).rev().flat_map(|i| viridis(f64::from(i) / f64::from(BAR_STEPS - 1))).collect();
-    let bar_uri = png_data_uri(1, BAR_STEPS, &bar_rgb)?;
 
-    // Layout, all in whole pixels.
-    let scale = if dw.max(dh) < MIN_SHOWN_SIDE { MIN_SHOWN_SIDE / dw.max(dh) } else { 1 };
-    let (sw, sh) = (dw * scale, dh * scale);
-    let top = MARGIN + TITLE_H + CAPTION_H;
-    let image_x = MARGIN;
-    let heat_x = if image_uri.is_some() { image_x + sw + GAP } else { image_x };
-    let bar_x = heat_x + sw + BAR_GAP;
-    let labels = [fmt_num(max), fmt_num(max / 2.0), "0".to_string()];
-    let label_w = labels.iter().map(|l| l.len() as u32).max().unwrap_or(1) * CHAR_W;
-    let heat_caption = if f > 1 { format!("error (max of {f}x{f} blocks)") } else { "error".to_string() };
-    let image_caption = if f > 1 { format!("image (mean of {f}x{f} blocks)") } else { "image".to_string() };
-    let min_caption_w = heat_caption.len() as u32 * 7;
-    let total_w = (bar_x + BAR_W + 6 + label_w + MARGIN).max(heat_x + min_caption_w + MARGIN);
-    let total_h = top + sh + MARGIN;
+    /// The SVG, once every row is in.
+    pub fn to_svg(&self, title: &str) -> Result<String, PlotError> {
+        if self.next_row != self.height {
+            return Err(PlotError::LengthMismatch {
+                what: "rows",
+                got: self.next_row as usize,
+                expected: self.height as usize,
+                width: self.width,
+                height: self.height,
+            });
+        }
+        let (f, dw, dh) = (self.f, self.dw, self.dh);
+        let (heat, sums, counts) = (&self.heat, &self.sums, &self.counts);
+        let image_rgb = self.with_image.then_some(());
+        let max = heat.iter().copied().fold(0.0, f64::max);
+        let heat_rgb: Vec<u8> = heat.iter().flat_map(|&v| viridis(if max > 0.0 { v / max } else { 0.0 })).collect();
+        let image_uri = if image_rgb.is_some() {
+            let mean: Vec<u8> =
+                sums.iter().zip(counts.iter()).flat_map(|(s, &c)| s.map(|v| ((v + c / 2) / c) as u8)).collect();
+            Some(png_data_uri(dw, dh, &mean)?)
+        } else {
+            None
+        };
+        let heat_uri = png_data_uri(dw, dh, &heat_rgb)?;
+        const BAR_STEPS: u32 = 256;
+        let bar_rgb: Vec<u8> =
+            (0..BAR_STEPS).rev().flat_map(|i| viridis(f64::from(i) / f64::from(BAR_STEPS - 1))).collect();
+        let bar_uri = png_data_uri(1, BAR_STEPS, &bar_rgb)?;
 
-    let mut svg = String::new();
-    let _ = writeln!(
-        svg,
-        "<svg width=\"{total_w}\" height=\"{total_h}\" viewBox=\"0 0 {total_w} {total_h}\" \
-         xmlns=\"http://www.w3.org/2000/svg\">"
-    );
-    let _ = writeln!(svg, "<rect x=\"0\" y=\"0\" width=\"{total_w}\" height=\"{total_h}\" fill=\"#FFFFFF\"/>");
-    push_text(&mut svg, total_w / 2, MARGIN + 20, 18, "middle", title);
-    let caption_y = MARGIN + TITLE_H + 14;
-    if let Some(uri) = &image_uri {
-        push_text(&mut svg, image_x + sw / 2, caption_y, 13, "middle", &image_caption);
-        push_image(&mut svg, image_x, top, sw, sh, uri);
+        // Layout, all in whole pixels.
+        let scale = if dw.max(dh) < MIN_SHOWN_SIDE { MIN_SHOWN_SIDE / dw.max(dh) } else { 1 };
+        let (sw, sh) = (dw * scale, dh * scale);
+        let top = MARGIN + TITLE_H + CAPTION_H;
+        let image_x = MARGIN;
+        let heat_x = if image_uri.is_some() { image_x + sw + GAP } else { image_x };
+        let bar_x = heat_x + sw + BAR_GAP;
+        let labels = [fmt_num(max), fmt_num(max / 2.0), "0".to_string()];
+        let label_w = labels.iter().map(|l| l.len() as u32).max().unwrap_or(1) * CHAR_W;
+        let heat_caption = if f > 1 { format!("error (max of {f}x{f} blocks)") } else { "error".to_string() };
+        let image_caption = if f > 1 { format!("image (mean of {f}x{f} blocks)") } else { "image".to_string() };
+        let min_caption_w = heat_caption.len() as u32 * 7;
+        let total_w = (bar_x + BAR_W + 6 + label_w + MARGIN).max(heat_x + min_caption_w + MARGIN);
+        let total_h = top + sh + MARGIN;
+
+        let mut svg = String::new();
+        let _ = writeln!(
+            svg,
+            "<svg width=\"{total_w}\" height=\"{total_h}\" viewBox=\"0 0 {total_w} {total_h}\" \
+             xmlns=\"http://www.w3.org/2000/svg\">"
+        );
+        let _ = writeln!(svg, "<rect x=\"0\" y=\"0\" width=\"{total_w}\" height=\"{total_h}\" fill=\"#FFFFFF\"/>");
+        push_text(&mut svg, total_w / 2, MARGIN + 20, 18, "middle", title);
+        let caption_y = MARGIN + TITLE_H + 14;
+        if let Some(uri) = &image_uri {
+            push_text(&mut svg, image_x + sw / 2, caption_y, 13, "middle", &image_caption);
+            push_image(&mut svg, image_x, top, sw, sh, uri);
+        }
+        push_text(&mut svg, heat_x + sw / 2, caption_y, 13, "middle", &heat_caption);
+        push_image(&mut svg, heat_x, top, sw, sh, &heat_uri);
+        push_image(&mut svg, bar_x, top, BAR_W, sh, &bar_uri);
+        let _ = writeln!(
+            svg,
+            "<rect x=\"{bar_x}\" y=\"{top}\" width=\"{BAR_W}\" height=\"{sh}\" fill=\"none\" \
+             stroke=\"#000000\" stroke-width=\"1\"/>"
+        );
+        let label_x = bar_x + BAR_W + 6;
+        for (i, label) in labels.iter().enumerate() {
+            // Top, middle and bottom of the bar; the baseline offset centres 13 px text.
+            let y = top + sh * i as u32 / 2 + 5;
+            let y = y.min(top + sh);
+            push_text(&mut svg, label_x, y.max(top + 10), 13, "start", label);
+        }
+        svg.push_str("</svg>\n");
+        Ok(svg)
     }
-    push_text(&mut svg, heat_x + sw / 2, caption_y, 13, "middle", &heat_caption);
-    push_image(&mut svg, heat_x, top, sw, sh, &heat_uri);
-    push_image(&mut svg, bar_x, top, BAR_W, sh, &bar_uri);
-    let _ = writeln!(
-        svg,
-        "<rect x=\"{bar_x}\" y=\"{top}\" width=\"{BAR_W}\" height=\"{sh}\" fill=\"none\" \
-         stroke=\"#000000\" stroke-width=\"1\"/>"
-    );
-    let label_x = bar_x + BAR_W + 6;
-    for (i, label) in labels.iter().enumerate() {
-        // Top, middle and bottom of the bar; the baseline offset centres 13 px text.
-        let y = top + sh * i as u32 / 2 + 5;
-        let y = y.min(top + sh);
-        push_text(&mut svg, label_x, y.max(top + 10), 13, "start", label);
-    }
-    svg.push_str("</svg>\n");
-    Ok(svg)
 }
 
 #[cfg(test)]
@@ -289,6 +381,20 @@ mod tests {
             assert!(matches!(e, PlotError::BadValue { index: 4, .. }), "{e}");
         }
         assert!(heat_map_svg("t", u32::MAX, u32::MAX, &ok, None).is_err());
+    }
+
+    #[test]
+    fn streamed_rows_must_be_whole() {
+        let mut h = HeatMap::new(4, 2, true).unwrap();
+        assert!(h.to_svg("t").is_err(), "no rows yet");
+        assert!(h.add_row(&[0.0; 3], Some(&[0; 12])).is_err(), "short row");
+        assert!(h.add_row(&[0.0; 4], None).is_err(), "image missing");
+        assert!(h.add_row(&[0.0, 1.0, f64::NAN, 0.0], Some(&[0; 12])).is_err(), "NaN");
+        h.add_row(&[0.0; 4], Some(&[0; 12])).unwrap();
+        h.add_row(&[1.0; 4], Some(&[9; 12])).unwrap();
+        assert!(h.add_row(&[0.0; 4], Some(&[0; 12])).is_err(), "a row past the frame");
+        let (v, rgb) = ([[0.0; 4], [1.0; 4]].concat(), [[0u8; 12], [9u8; 12]].concat());
+        assert_eq!(h.to_svg("t").unwrap(), heat_map_svg("t", 4, 2, &v, Some(&rgb)).unwrap());
     }
 
     #[test]

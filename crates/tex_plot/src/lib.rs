@@ -25,7 +25,7 @@ use plotters::prelude::*;
 
 mod heat;
 
-pub use heat::{heat_map_svg, HEAT_MAX_SIDE};
+pub use heat::{heat_map_svg, HeatMap, HEAT_MAX_SIDE};
 
 /// Width of one chart in pixels (a panel of [`panels`] too).
 pub const CHART_WIDTH: u32 = 640;
