@@ -100,12 +100,21 @@ impl StackDistance {
     /// line's last use), `None` on a first reference.
     pub fn access(&mut self, line: u64) -> Option<usize> {
         if self.time >= self.tree.len() {
-            // Grow by rebuilding (amortised; callers usually size it with with_capacity).
-            let marks: Vec<usize> = self.last.values().copied().collect();
-            self.tree = vec![0; (self.tree.len() * 2).max(1024)];
-            for t in marks {
-                self.add(t, 1);
+            // Out of time slots. Only the lines' last uses carry marks and only their order
+            // matters, so when they fill at most a quarter of the tree they are renumbered
+            // 0, 1, ... in time order (the distances stay the same): the tree is then bounded
+            // by the distinct lines, not the references, which is what keeps a shadow cache
+            // of a long stream (a 16384x16384 frame) in flat memory. Otherwise it doubles.
+            let mut marks: Vec<(usize, u64)> = self.last.iter().map(|(&l, &t)| (t, l)).collect();
+            let len =
+                if marks.len() * 4 <= self.tree.len() { self.tree.len() } else { (self.tree.len() * 2).max(1024) };
+            self.tree = vec![0; len];
+            marks.sort_unstable();
+            for (k, &(_, line)) in marks.iter().enumerate() {
+                self.last.insert(line, k);
+                self.add(k, 1);
             }
+            self.time = marks.len();
         }
         self.refs += 1;
         let dist = match self.last.insert(line, self.time) {
@@ -180,6 +189,27 @@ mod tests {
                 s.access(l);
             }
             prop_assert_eq!(s.misses(size), lru_misses(&stream, size));
+        }
+
+        /// Past the tree's end the marks are renumbered (few lines) or the tree doubles
+        /// (many): every distance stays the naive LRU stack's, and with few distinct lines
+        /// the tree stays small however long the stream.
+        #[test]
+        fn distances_survive_renumbering(stream in proptest::collection::vec(0u64..300, 3000..6000), lines in 2u64..300) {
+            let stream: Vec<u64> = stream.iter().map(|l| l % lines).collect();
+            let mut s = StackDistance::new();
+            let mut naive: Vec<u64> = Vec::new();
+            for &l in &stream {
+                let want = naive.iter().position(|&x| x == l);
+                if let Some(d) = want {
+                    naive.remove(d);
+                }
+                naive.insert(0, l);
+                prop_assert_eq!(s.access(l), want);
+            }
+            if lines <= 256 {
+                prop_assert!(s.tree.len() <= 1024, "tree of {} for {} lines", s.tree.len(), lines);
+            }
         }
     }
 }

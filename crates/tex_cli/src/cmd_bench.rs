@@ -189,3 +189,91 @@ pub fn bench(scene: &Path, cycles: usize, repeats: usize) -> Result<()> {
     println!("  {threads} threads: {:.2} M trilinear samples/s ({:.2}x)", rn / 1e6, rn / r1);
     Ok(())
 }
+
+/// One frame size of `tmu bench-frames`: medians over the repeats.
+#[derive(Clone, Debug)]
+pub struct FrameRow {
+    pub seconds: f64,
+    pub peak_rss_bytes: u64,
+}
+
+/// Runs `tmu <command> scene --size WxH` as a child process and returns its wall time and
+/// peak resident set (the kernel's `ru_maxrss` of that child alone, from `wait4`).
+fn child_run(command: &str, scene: &Path, size: (u32, u32), out: &Path) -> Result<(f64, u64)> {
+    let exe = std::env::current_exe().map_err(|e| anyhow!("cannot find the tmu binary: {e}"))?;
+    let mut cmd = std::process::Command::new(exe);
+    cmd.arg(command).arg(scene).arg("--size").arg(format!("{}x{}", size.0, size.1));
+    match command {
+        "run" => cmd.arg("--out").arg(out),
+        _ => cmd.arg("-o").arg(out.join("reference.png")),
+    };
+    cmd.stdout(std::process::Stdio::null()).stderr(std::process::Stdio::piped());
+    let t = Instant::now();
+    let child = cmd.spawn().map_err(|e| anyhow!("cannot start tmu {command}: {e}"))?;
+    let pid = child.id() as libc::pid_t;
+    let mut status = 0;
+    // SAFETY: an all-zero rusage is a valid value; wait4 fills it for the child it reaps.
+    let mut ru: libc::rusage = unsafe { std::mem::zeroed() };
+    // SAFETY: pid is our own child, not yet waited for; status and ru outlive the call.
+    let r = unsafe { libc::wait4(pid, &mut status, 0, &mut ru) };
+    let secs = t.elapsed().as_secs_f64();
+    if r != pid {
+        anyhow::bail!("wait4 on tmu {command}: {}", std::io::Error::last_os_error());
+    }
+    if !libc::WIFEXITED(status) || libc::WEXITSTATUS(status) != 0 {
+        let mut err = String::new();
+        if let Some(mut e) = child.stderr {
+            use std::io::Read as _;
+            let _ = e.read_to_string(&mut err);
+        }
+        anyhow::bail!("tmu {command} at {}x{} failed: {}", size.0, size.1, err.trim());
+    }
+    // Linux gives ru_maxrss in KiB.
+    Ok((secs, ru.ru_maxrss as u64 * 1024))
+}
+
+/// `tmu bench-frames`: peak memory and time of a whole command at growing frame sizes, each
+/// run in its own process (the median of `repeats`). Memory must stay flat and time grow
+/// with the pixels; the table says so in its last columns.
+pub fn frames(scene: &Path, sizes: &str, command: &str, repeats: usize) -> Result<Vec<FrameRow>> {
+    if !["run", "render"].contains(&command) {
+        anyhow::bail!("--command {command}: expected run or render");
+    }
+    let sizes: Vec<(u32, u32)> =
+        sizes.split(',').map(|s| crate::cmd_scene::parse_size(s.trim())).collect::<Result<_>>()?;
+    let out = std::env::temp_dir().join(format!("tmu_bench_frames_{}", std::process::id()));
+    std::fs::create_dir_all(&out).map_err(|e| anyhow!("{}: {e}", out.display()))?;
+    println!(
+        "tmu {command} {} at each size, its own process, median of {} (the machine is shared: read ratios)",
+        scene.display(),
+        repeats.max(1)
+    );
+    println!(
+        "{:>12} {:>10} {:>9} {:>12} {:>13} {:>10}",
+        "size", "Mpixels", "seconds", "s/Mpixel", "peak RSS MiB", "B/pixel"
+    );
+    let mut rows = Vec::new();
+    for &size in &sizes {
+        let mut t = Vec::new();
+        let mut m = Vec::new();
+        for _ in 0..repeats.max(1) {
+            let (s, rss) = child_run(command, scene, size, &out)?;
+            t.push(s);
+            m.push(rss as f64);
+        }
+        let row = FrameRow { seconds: median(t), peak_rss_bytes: median(m) as u64 };
+        let mp = size.0 as f64 * size.1 as f64 / 1e6;
+        println!(
+            "{:>12} {:>10.2} {:>9.2} {:>12.3} {:>13.1} {:>10.2}",
+            format!("{}x{}", size.0, size.1),
+            mp,
+            row.seconds,
+            row.seconds / mp,
+            row.peak_rss_bytes as f64 / (1 << 20) as f64,
+            row.peak_rss_bytes as f64 / (mp * 1e6)
+        );
+        rows.push(row);
+    }
+    let _ = std::fs::remove_dir_all(&out);
+    Ok(rows)
+}

@@ -64,41 +64,154 @@ pub fn cycle_model_of(
             expected[order[k]]
         );
     }
-    let refs = st.refs_by_level[0] + st.refs_by_level[1];
-    let hits = st.hits_by_level[0] + st.hits_by_level[1];
-    let ratio = |a: u64, b: u64| if b == 0 { 0.0 } else { a as f64 / b as f64 };
     let reads: u64 = addr.iter().map(|a| tex_cache::fragment_reads(a).count() as u64).sum();
-    Ok(CycleReport {
-        config: cfg,
-        raster_tile: tile,
-        fragments_per_clock: ratio(st.fragments, st.cycles),
-        hit_rate: ratio(hits, refs),
-        hit_rate_fine: ratio(st.hits_by_level[0], st.refs_by_level[0]),
-        hit_rate_coarse: ratio(st.hits_by_level[1], st.refs_by_level[1]),
-        bytes_per_fragment: ratio(st.bytes_filled, st.fragments),
-        uncached_bytes_per_fragment: ratio(reads * tex_cache::TEXEL_BYTES, st.fragments),
-        memory_bus_utilisation: ratio(st.mem_busy_cycles, st.cycles),
-        stats: st,
-    })
+    Ok(CycleReport::of(cfg, tile, st, reads))
+}
+
+impl CycleReport {
+    /// The report of a run's counters `st`, `reads` the texel reads of its fragments (for
+    /// the uncached figure).
+    pub fn of(cfg: tex_pipe::PipeConfig, tile: u32, st: tex_pipe::PipeStats, reads: u64) -> CycleReport {
+        let refs = st.refs_by_level[0] + st.refs_by_level[1];
+        let hits = st.hits_by_level[0] + st.hits_by_level[1];
+        let ratio = |a: u64, b: u64| if b == 0 { 0.0 } else { a as f64 / b as f64 };
+        CycleReport {
+            config: cfg,
+            raster_tile: tile,
+            fragments_per_clock: ratio(st.fragments, st.cycles),
+            hit_rate: ratio(hits, refs),
+            hit_rate_fine: ratio(st.hits_by_level[0], st.refs_by_level[0]),
+            hit_rate_coarse: ratio(st.hits_by_level[1], st.refs_by_level[1]),
+            bytes_per_fragment: ratio(st.bytes_filled, st.fragments),
+            uncached_bytes_per_fragment: ratio(reads * tex_cache::TEXEL_BYTES, st.fragments),
+            memory_bus_utilisation: ratio(st.mem_busy_cycles, st.cycles),
+            stats: st,
+        }
+    }
 }
 
 /// `reference.png`, `fixed.png` and the heat map of their difference in `out_dir`.
 pub fn write_images(out_dir: &Path, w: u32, h: u32, reference: &[[f64; 4]], fixed: &[[f64; 4]]) -> Result<()> {
-    let heat = tex_func::pipeline::heat_map(reference, fixed);
-    for (name, px) in [("reference.png", reference), ("fixed.png", fixed), ("heatmap.png", &heat[..])] {
-        let p = out_dir.join(name);
-        tex_scene::write_png(&p, w, h, px).map_err(|e| anyhow!("{}: {e}", p.display()))?;
+    let mut img = Images::new(w, h)?;
+    img.add_rows(reference, fixed)?;
+    img.write(out_dir)
+}
+
+/// Frames of more pixels than this write their PNGs a band of rows at a time
+/// ([`tex_scene::PngRows`]: the same pixels, other bytes); smaller ones in one piece, as
+/// they always have been, byte for byte.
+pub const STREAM_PIXELS: u64 = 1 << 22;
+
+/// The run's images, filled band by band: reference.png, fixed.png and heatmap.png, either
+/// held as 8-bit images and written at the end, or (past [`STREAM_PIXELS`]) written as the
+/// rows come; and the error map's reduced rasters.
+pub struct Images {
+    w: u32,
+    h: u32,
+    sink: Sink,
+    heat: tex_plot::HeatMap,
+}
+
+enum Sink {
+    Whole { reference: Vec<u8>, fixed: Vec<u8> },
+    Rows { reference: Box<tex_scene::PngRows>, fixed: Box<tex_scene::PngRows>, heat: Box<tex_scene::PngRows> },
+}
+
+/// heatmap.png's pixels of two 8-bit images.
+fn heat_pixels(reference: &[u8], fixed: &[u8]) -> Vec<u8> {
+    reference
+        .chunks(4)
+        .zip(fixed.chunks(4))
+        .flat_map(|(a, b)| {
+            let e = (0..3).map(|c| a[c].abs_diff(b[c])).max().unwrap_or(0);
+            tex_func::pipeline::heat_colour(u32::from(e))
+        })
+        .collect()
+}
+
+impl Images {
+    /// Images held whole, written by [`Images::write`].
+    pub fn new(w: u32, h: u32) -> Result<Images> {
+        let n = w as usize * h as usize * 4;
+        let sink = Sink::Whole { reference: Vec::with_capacity(n), fixed: Vec::with_capacity(n) };
+        Images::with(w, h, sink)
     }
-    // The error beside the image: the worst channel's unrounded difference in LSB, so the
-    // scale shows how far below one code the errors sit, which heatmap.png's bands do not.
-    let err: Vec<f64> =
-        reference.iter().zip(fixed).map(|(a, b)| (0..3).map(|c| (a[c] - b[c]).abs()).fold(0.0, f64::max)).collect();
-    let rgb: Vec<u8> = fixed.iter().flat_map(|p| (0..3).map(move |c| tex_scene::quantize_code(p[c]))).collect();
-    let svg = tex_plot::heat_map_svg("fixed-point image and its error against f64 (LSB)", w, h, &err, Some(&rgb))
-        .map_err(|e| anyhow!("error.svg: {e}"))?;
-    let p = out_dir.join("error.svg");
-    std::fs::write(&p, svg).map_err(|e| anyhow!("{}: cannot write: {e}", p.display()))?;
-    Ok(())
+
+    /// Images written into `out_dir` as the rows come.
+    pub fn streamed(out_dir: &Path, w: u32, h: u32) -> Result<Images> {
+        let png =
+            |name: &str| tex_scene::PngRows::create(out_dir.join(name), w, h).map(Box::new).map_err(|e| anyhow!(e));
+        let sink = Sink::Rows { reference: png("reference.png")?, fixed: png("fixed.png")?, heat: png("heatmap.png")? };
+        Images::with(w, h, sink)
+    }
+
+    /// [`Images::streamed`] past [`STREAM_PIXELS`], else [`Images::new`].
+    pub fn for_frame(out_dir: &Path, w: u32, h: u32) -> Result<Images> {
+        if w as u64 * h as u64 > STREAM_PIXELS {
+            Images::streamed(out_dir, w, h)
+        } else {
+            Images::new(w, h)
+        }
+    }
+
+    fn with(w: u32, h: u32, sink: Sink) -> Result<Images> {
+        let heat = tex_plot::HeatMap::new(w.max(1), h.max(1), true).map_err(|e| anyhow!("error.svg: {e}"))?;
+        Ok(Images { w, h, sink, heat })
+    }
+
+    /// The next whole rows of both composed images (f64 codes).
+    pub fn add_rows(&mut self, reference: &[[f64; 4]], fixed: &[[f64; 4]]) -> Result<()> {
+        let w = self.w as usize;
+        let (qr, qf) = (tex_scene::quantize(reference), tex_scene::quantize(fixed));
+        match &mut self.sink {
+            Sink::Whole { reference, fixed } => {
+                reference.extend_from_slice(&qr);
+                fixed.extend_from_slice(&qf);
+            }
+            Sink::Rows { reference, fixed, heat } => {
+                reference.write_rows(&qr).map_err(|e| anyhow!(e))?;
+                fixed.write_rows(&qf).map_err(|e| anyhow!(e))?;
+                heat.write_rows(&heat_pixels(&qr, &qf)).map_err(|e| anyhow!(e))?;
+            }
+        }
+        // The error beside the image: the worst channel's unrounded difference in LSB, so
+        // the scale shows how far below one code the errors sit, which heatmap.png's bands
+        // do not.
+        for (ra, fa) in reference.chunks(w.max(1)).zip(fixed.chunks(w.max(1))) {
+            let err: Vec<f64> =
+                ra.iter().zip(fa).map(|(a, b)| (0..3).map(|c| (a[c] - b[c]).abs()).fold(0.0, f64::max)).collect();
+            let rgb: Vec<u8> = fa.iter().flat_map(|p| (0..3).map(move |c| tex_scene::quantize_code(p[c]))).collect();
+            self.heat.add_row(&err, Some(&rgb)).map_err(|e| anyhow!("error.svg: {e}"))?;
+        }
+        Ok(())
+    }
+
+    /// reference.png, fixed.png, heatmap.png (what is left of them) and error.svg.
+    pub fn write(self, out_dir: &Path) -> Result<()> {
+        match self.sink {
+            Sink::Whole { reference, fixed } => {
+                let heat = heat_pixels(&reference, &fixed);
+                for (name, px) in [("reference.png", &reference), ("fixed.png", &fixed), ("heatmap.png", &heat)] {
+                    let p = out_dir.join(name);
+                    let bytes =
+                        tex_scene::encode_png(self.w, self.h, px).map_err(|e| anyhow!("{}: {e}", p.display()))?;
+                    std::fs::write(&p, bytes).map_err(|e| anyhow!("{}: cannot write file: {e}", p.display()))?;
+                }
+            }
+            Sink::Rows { reference, fixed, heat } => {
+                for png in [reference, fixed, heat] {
+                    png.finish().map_err(|e| anyhow!(e))?;
+                }
+            }
+        }
+        let svg = self
+            .heat
+            .to_svg("fixed-point image and its error against f64 (LSB)")
+            .map_err(|e| anyhow!("error.svg: {e}"))?;
+        let p = out_dir.join("error.svg");
+        std::fs::write(&p, svg).map_err(|e| anyhow!("{}: cannot write: {e}", p.display()))?;
+        Ok(())
+    }
 }
 
 /// The colour error's lines of a report (`image`: what the PSNR line compares).
@@ -449,4 +562,47 @@ fn report_text(r: &ObjectsReport) -> String {
     cycle_lines(&mut s, &r.cycle_model);
     s.push_str(&format!("outputs      {}\n", r.outputs.join(", ")));
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The two ways of writing the images give the same pixels (the streamed one is what
+    /// frames past STREAM_PIXELS use, so it is tested here on a small frame).
+    #[test]
+    fn streamed_images_have_the_whole_ones_pixels() {
+        let (w, h) = (37u32, 21u32);
+        let px = |k: usize, salt: f64| {
+            let x = (k as f64 * 0.37 + salt).sin() * 140.0 + 120.0;
+            [x, 255.0 - x * 0.5, (x * 1.7) % 256.0, 255.0]
+        };
+        let reference: Vec<[f64; 4]> = (0..(w * h) as usize).map(|k| px(k, 0.0)).collect();
+        let fixed: Vec<[f64; 4]> = (0..(w * h) as usize).map(|k| px(k, if k % 7 == 0 { 0.05 } else { 0.0 })).collect();
+        let dir = std::env::temp_dir().join(format!("tmu_images_{}", std::process::id()));
+        let (a, b) = (dir.join("whole"), dir.join("rows"));
+        for d in [&a, &b] {
+            std::fs::create_dir_all(d).unwrap();
+        }
+        let mut whole = Images::new(w, h).unwrap();
+        let mut rows = Images::streamed(&b, w, h).unwrap();
+        // Bands of 5 rows (the last one short).
+        for band in (0..h as usize).step_by(5) {
+            let r = band * w as usize..((band + 5).min(h as usize)) * w as usize;
+            whole.add_rows(&reference[r.clone()], &fixed[r.clone()]).unwrap();
+            rows.add_rows(&reference[r.clone()], &fixed[r]).unwrap();
+        }
+        whole.write(&a).unwrap();
+        rows.write(&b).unwrap();
+        for f in ["reference.png", "fixed.png", "heatmap.png"] {
+            let x = image::open(a.join(f)).unwrap().to_rgba8();
+            let y = image::open(b.join(f)).unwrap().to_rgba8();
+            assert_eq!((x.width(), x.height()), (w, h));
+            assert!(x == y, "{f}: the streamed PNG's pixels differ");
+        }
+        let heat = image::open(a.join("heatmap.png")).unwrap().to_rgba8();
+        assert!(heat.pixels().any(|p| p.0 != [0, 0, 0, 255]), "the test images differ somewhere");
+        assert_eq!(std::fs::read(a.join("error.svg")).unwrap(), std::fs::read(b.join("error.svg")).unwrap());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -27,16 +27,63 @@ fn mkdir(d: &Path) -> Result<()> {
     std::fs::create_dir_all(d).with_context(|| format!("{}: cannot create directory", d.display()))
 }
 
+/// `--size WxH`.
+pub fn parse_size(s: &str) -> Result<(u32, u32)> {
+    let bad = || anyhow!("--size {s}: expected WxH, each 1..=16384 (e.g. 1920x1080)");
+    let (w, h) = s.split_once('x').ok_or_else(bad)?;
+    let (w, h): (u32, u32) = (w.trim().parse().map_err(|_| bad())?, h.trim().parse().map_err(|_| bad())?);
+    if !(1..=16384).contains(&w) || !(1..=16384).contains(&h) {
+        return Err(bad());
+    }
+    Ok((w, h))
+}
+
+/// Loads a scene, at `size` pixels when given (the camera's field of view kept).
+pub fn load_sized(path: &Path, size: Option<&str>) -> Result<tex_scene::LoadedScene> {
+    let Some(size) = size else { return Ok(Scene::load(path)?) };
+    let (w, h) = parse_size(size)?;
+    let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read scene file", path.display()))?;
+    let mut scene = Scene::from_json_str(&text, path)?;
+    scene.camera.width = w;
+    scene.camera.height = h;
+    Ok(tex_scene::LoadedScene::from_scene(scene, path, Default::default())?)
+}
+
 /// `tmu render`: the f64 reference image.
-pub fn render(scene: &Path, out: &Path, lod: Option<&str>, contour: &str) -> Result<()> {
+pub fn render(scene: &Path, out: &Path, lod: Option<&str>, contour: &str, size: Option<&str>) -> Result<()> {
     let o = opts(lod, contour)?;
-    let s = Scene::load(scene)?;
-    let img = tex_ref::render(&s, &o);
+    let s = load_sized(scene, size)?;
+    if s.objects.is_some() {
+        bail!("{}: tmu render draws planes; a scene with objects runs with tmu run", scene.display());
+    }
     if let Some(d) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         mkdir(d)?;
     }
-    img.save_png(out).map_err(|e| anyhow!("{}: {e}", out.display()))?;
-    println!("{}: {}x{}, {} fragments", out.display(), img.width, img.height, img.fragments.len());
+    // In bands of about 64 K pixels: the frame's fragments are never held, and past
+    // STREAM_PIXELS nor is the image (its rows go to the PNG as they come).
+    let (w, h) = (s.width(), s.height());
+    let streamed = w as u64 * h as u64 > tex_cli::cmd_objects::STREAM_PIXELS;
+    let mut rows = if streamed { Some(tex_scene::PngRows::create(out, w, h).map_err(|e| anyhow!(e))?) } else { None };
+    let mut rgba = Vec::with_capacity(if streamed { 0 } else { w as usize * h as usize * 4 });
+    let mut fragments = 0usize;
+    let chunk = (65536 / w).clamp(1, 16);
+    for y in (0..h).step_by(chunk as usize) {
+        let band = tex_ref::render_rows(&s, &o, y..(y + chunk).min(h));
+        fragments += band.fragments.len();
+        let q = tex_scene::quantize(&band.pixels);
+        match &mut rows {
+            Some(r) => r.write_rows(&q).map_err(|e| anyhow!(e))?,
+            None => rgba.extend(q),
+        }
+    }
+    match rows {
+        Some(r) => r.finish().map_err(|e| anyhow!(e))?,
+        None => {
+            let bytes = tex_scene::encode_png(w, h, &rgba).map_err(|e| anyhow!("{}: {e}", out.display()))?;
+            std::fs::write(out, bytes).map_err(|e| anyhow!("{}: cannot write file: {e}", out.display()))?;
+        }
+    }
+    println!("{}: {w}x{h}, {fragments} fragments", out.display());
     Ok(())
 }
 
@@ -99,8 +146,12 @@ pub fn run_cmd(
     config: Option<&Path>,
     layout: &str,
     vcd: Option<(std::path::PathBuf, u64, u64)>,
+    size: Option<&str>,
 ) -> Result<()> {
     let layout = crate::cmd_cache::parse_layout(layout)?;
+    if size.is_some() && vcd.is_some() {
+        bail!("--size and --vcd: the VCD is of the scene at its own size; give one or the other");
+    }
     let pipe = match config {
         None => tex_pipe::PipeConfig::default(),
         Some(p) => {
@@ -117,7 +168,7 @@ pub fn run_cmd(
     if let Some((_, _, n)) = &vcd {
         crate::cmd_units::check_cycles(*n, true)?;
     }
-    run(scene, out_dir, &RunOptions { pipe, tile, layout })?;
+    run(scene, out_dir, &RunOptions { pipe, tile, layout, size: size.map(str::to_string) })?;
     if let Some((path, from, cycles)) = vcd {
         // The same scene, configuration and order through the pipeline unit's session
         // (the plane table goes in through the configuration port, then the fragments).
@@ -141,13 +192,15 @@ pub struct RunOptions {
     pub pipe: tex_pipe::PipeConfig,
     pub tile: u32,
     pub layout: tex_addr_gen::Layout,
+    /// `--size WxH`: another frame size than the camera's.
+    pub size: Option<String>,
 }
 
 /// `tmu run`: the main job. The scene through the f64 reference and through the
 /// bit-exact fixed-point pipeline, with images, a heat map of the difference and the
 /// error report. The cycle model joins it with issue 4.
 pub fn run(scene: &Path, out_dir: &Path, opt: &RunOptions) -> Result<()> {
-    let s = Scene::load(scene)?;
+    let s = load_sized(scene, opt.size.as_deref())?;
     if s.objects.is_some() {
         if !s.scene.planes[..s.objects.as_ref().map_or(0, |o| o.first_slot)].is_empty() {
             bail!("{}: planes and objects in one scene are not composed yet: give one or the other", scene.display());
@@ -155,9 +208,6 @@ pub fn run(scene: &Path, out_dir: &Path, opt: &RunOptions) -> Result<()> {
         return tex_cli::cmd_objects::run_objects(&s, scene, out_dir, opt.pipe, opt.tile, opt.layout);
     }
     mkdir(out_dir)?;
-    let t0 = Instant::now();
-    let reference = tex_ref::render(&s, &RefOptions { contour: ContourForm::Eq5, lod_mode: None });
-    let ref_s = t0.elapsed().as_secs_f64();
     // The functional pipeline with the cycle model's widths (a --config may change them).
     let cfg = tex_func::pipeline::PipeConfig {
         addr: opt.pipe.addr,
@@ -165,21 +215,26 @@ pub fn run(scene: &Path, out_dir: &Path, opt: &RunOptions) -> Result<()> {
         contour: opt.pipe.contour(),
         layout: opt.layout,
     };
-    let t1 = Instant::now();
-    let pipe = tex_func::pipeline::render(&s, &cfg).map_err(|e| anyhow!("{}: {e}", scene.display()))?;
-    let pipe_s = t1.elapsed().as_secs_f64();
-    let units = tex_func::render_fixed_units(&s, &reference, &cfg.alu, &cfg.contour);
+    let programmed = tex_addr_gen::driver::program_scene(&cfg.addr, &s, cfg.layout)
+        .map_err(|e| anyhow!("{}: {e}", scene.display()))?;
+    let images = tex_cli::cmd_objects::Images::for_frame(out_dir, s.width(), s.height())?;
+    let mut frame = Frame::new(&s, cfg, &programmed, opt.tile, images)?;
     let t2 = Instant::now();
-    let cycle = cycle_model(&pipe, opt.pipe, opt.tile)?;
-    let cycle_s = t2.elapsed().as_secs_f64();
-    let cf = tex_ref::contour_form_error(&s, None);
-    tex_cli::cmd_objects::write_images(out_dir, s.width(), s.height(), &reference.pixels, &pipe.pixels)?;
+    let st = tex_pipe::run_stream(opt.pipe, &programmed, &mut frame, |_| {}).map_err(|e| anyhow!("{e}"))?;
+    let total_s = t2.elapsed().as_secs_f64();
+    frame.bar.finish_and_clear();
+    let (ref_s, pipe_s) = (frame.ref_s, frame.pipe_s);
+    let cycle_s = total_s - frame.band_s;
+    let cycle = tex_cli::cmd_objects::CycleReport::of(opt.pipe, opt.tile, st, frame.reads);
+    let Frame { images, .. } = frame;
+    images.write(out_dir)?;
+    let pipe = &programmed;
     let report = RunReport {
         scene: scene.display().to_string(),
         width: s.width(),
         height: s.height(),
         planes: s.scene.planes.len(),
-        fragments: reference.fragments.len(),
+        fragments: frame.fragments,
         config: cfg,
         volumes: (0..s.volumes.len())
             .map(|v| VolumeReport {
@@ -195,7 +250,6 @@ pub fn run(scene: &Path, out_dir: &Path, opt: &RunOptions) -> Result<()> {
             })
             .collect(),
         compressed: pipe
-            .programmed
             .compressed
             .iter()
             .map(|c| {
@@ -209,14 +263,14 @@ pub fn run(scene: &Path, out_dir: &Path, opt: &RunOptions) -> Result<()> {
                 }
             })
             .collect(),
-        pipeline: tex_func::error_report_of(&reference, &pipe.rgbt, &pipe.pixels),
-        coordinates: tex_func::pipeline::coord_report(&cfg, &reference, &pipe),
-        units_only: tex_func::error_report(&reference, &units),
+        pipeline: frame.pipeline.finish(),
+        coordinates: frame.coords.finish(),
+        units_only: frame.units.finish(),
         cycle_model: cycle,
         eq7_vs_eq5: Eq7VsEq5 {
-            contour_fragments: cf.fragments,
-            max_abs_codes: cf.max_abs,
-            mean_abs_codes: cf.mean_abs,
+            contour_fragments: frame.contour_form.finish().fragments,
+            max_abs_codes: frame.contour_form.finish().max_abs,
+            mean_abs_codes: frame.contour_form.finish().mean_abs,
         },
         outputs: ["reference.png", "fixed.png", "heatmap.png", "error.svg", "report.txt", "report.json"]
             .map(String::from)
@@ -233,16 +287,142 @@ pub fn run(scene: &Path, out_dir: &Path, opt: &RunOptions) -> Result<()> {
     tex_cli::cmd_objects::write_reports(out_dir, &text, &report)
 }
 
-/// The pipeline's cycle model on the same fragments; its colours must equal the
-/// functional pipeline's (they are the same arithmetic), which is checked there.
-fn cycle_model(
-    pipe: &tex_func::pipeline::PipeImage,
-    cfg: tex_pipe::PipeConfig,
+/// The frame walked in bands of whole rows, as the cycle model takes the fragments: each
+/// band goes through the f64 reference, the functional pipeline and the units-only route,
+/// its figures into the accumulators (in fragment order, so the report is the whole
+/// frame's to the last bit), its rows into the images, and its fragments, in the
+/// rasterisation order, to the cycle model, whose every colour is checked against the
+/// functional pipeline's as it leaves. Only a band and what is in flight are held, besides
+/// the output images. A band is a whole number of screen tiles high, so the tile order of
+/// the frame is the bands' tile orders one after the other.
+struct Frame<'a> {
+    scene: &'a tex_scene::LoadedScene,
+    cfg: tex_func::pipeline::PipeConfig,
+    programmed: &'a tex_addr_gen::driver::ProgrammedScene,
     tile: u32,
-) -> Result<tex_cli::cmd_objects::CycleReport> {
-    let all: Vec<usize> = (0..pipe.fragments.len()).collect();
-    let gen = tex_func::pipeline::addr_gen_fragments(&pipe.fragments, &all);
-    tex_cli::cmd_objects::cycle_model_of(&pipe.programmed, &pipe.fragments, &gen, &pipe.rgbt, &pipe.addr, cfg, tile)
+    band_rows: u32,
+    next_row: u32,
+    /// The current band's fragments in rasterisation order, with the functional colour
+    /// and the pixel.
+    queue: std::collections::VecDeque<(tex_addr_gen::unit::Fragment, [u32; 4])>,
+    /// Offered to the cycle model, colour not yet out.
+    in_flight: std::collections::VecDeque<([u32; 4], u32, u32)>,
+    pipeline: tex_func::ErrorAcc,
+    coords: tex_func::pipeline::CoordAcc,
+    units: tex_func::ErrorAcc,
+    contour_form: tex_ref::ContourFormAcc,
+    reads: u64,
+    fragments: usize,
+    images: tex_cli::cmd_objects::Images,
+    ref_s: f64,
+    pipe_s: f64,
+    band_s: f64,
+    bar: indicatif::ProgressBar,
+}
+
+impl<'a> Frame<'a> {
+    fn new(
+        scene: &'a tex_scene::LoadedScene,
+        cfg: tex_func::pipeline::PipeConfig,
+        programmed: &'a tex_addr_gen::driver::ProgrammedScene,
+        tile: u32,
+        images: tex_cli::cmd_objects::Images,
+    ) -> Result<Frame<'a>> {
+        let band_rows = if tile > 1 { tile * 16u32.div_ceil(tile) } else { 16 };
+        let bar = indicatif::ProgressBar::new(scene.height() as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("frame {bar:40} {pos}/{len} rows, {elapsed} (eta {eta})")
+                .expect("template"),
+        );
+        if (scene.width() as u64) * (scene.height() as u64) < 4 << 20 {
+            bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+        }
+        Ok(Frame {
+            scene,
+            cfg,
+            programmed,
+            tile,
+            band_rows,
+            next_row: 0,
+            queue: Default::default(),
+            in_flight: Default::default(),
+            pipeline: Default::default(),
+            coords: Default::default(),
+            units: Default::default(),
+            contour_form: Default::default(),
+            reads: 0,
+            fragments: 0,
+            images,
+            ref_s: 0.0,
+            pipe_s: 0.0,
+            band_s: 0.0,
+            bar,
+        })
+    }
+
+    /// The next band through everything but the cycle model. The f64 reference, the
+    /// functional pipeline and the units-only route go over it a few rows at a time (about
+    /// 64 K pixels), and only what the cycle model needs of the band is kept for its
+    /// rasterisation order: so memory stays flat however wide the frame.
+    fn band(&mut self) -> Result<(), String> {
+        let t = Instant::now();
+        let (s, cfg) = (self.scene, self.cfg);
+        let rows = self.next_row..(self.next_row + self.band_rows).min(s.height());
+        self.next_row = rows.end;
+        let chunk = (65536 / s.width().max(1)).clamp(1, self.band_rows);
+        let mut frags: Vec<tex_scene::Fragment> = Vec::new();
+        let mut rgbt: Vec<[u32; 4]> = Vec::new();
+        for y in rows.clone().step_by(chunk as usize) {
+            let rows = y..(y + chunk).min(rows.end);
+            let t0 = Instant::now();
+            let reference =
+                tex_ref::render_rows(s, &RefOptions { contour: ContourForm::Eq5, lod_mode: None }, rows.clone());
+            self.ref_s += t0.elapsed().as_secs_f64();
+            let t1 = Instant::now();
+            let band = tex_func::pipeline::render_band(s, &cfg, self.programmed, rows.clone());
+            self.pipe_s += t1.elapsed().as_secs_f64();
+            let units = tex_func::render_fixed_units_rows(s, &reference, rows, &cfg.alu, &cfg.contour);
+            self.pipeline.add(&reference, &band.rgbt, &band.pixels);
+            self.coords.add(&cfg, self.programmed, &reference, &band.addr, &band.probes);
+            self.units.add(&reference, &units.rgbt, &units.pixels);
+            for r in &reference.samples {
+                self.contour_form.add(r);
+            }
+            self.reads += band.addr.iter().map(|a| tex_cache::fragment_reads(a).count() as u64).sum::<u64>();
+            self.fragments += band.fragments.len();
+            self.images.add_rows(&reference.pixels, &band.pixels).map_err(|e| format!("{e:#}"))?;
+            frags.extend_from_slice(&band.fragments);
+            rgbt.extend_from_slice(&band.rgbt);
+        }
+        let order = tex_func::pipeline::tile_order(&frags, self.tile);
+        let gen = tex_func::pipeline::addr_gen_fragments(&frags, &order);
+        self.queue.extend(gen.into_iter().zip(order.iter().map(|&k| rgbt[k])));
+        self.bar.set_position(self.next_row as u64);
+        self.band_s += t.elapsed().as_secs_f64();
+        Ok(())
+    }
+}
+
+impl tex_pipe::FragmentStream for Frame<'_> {
+    fn next_fragment(&mut self) -> Result<Option<tex_addr_gen::unit::Fragment>, String> {
+        while self.queue.is_empty() && self.next_row < self.scene.height() {
+            self.band()?;
+        }
+        Ok(self.queue.pop_front().map(|(f, rgbt)| {
+            self.in_flight.push_back((rgbt, f.x, f.y));
+            f
+        }))
+    }
+
+    fn output(&mut self, _k: u64, rgbt: [u32; 4]) -> Result<(), String> {
+        let (want, x, y) = self.in_flight.pop_front().ok_or("the cycle model gave a colour for no fragment")?;
+        if rgbt != want {
+            return Err(format!(
+                "cycle model and functional pipeline disagree at pixel ({x}, {y}): {rgbt:?} vs {want:?}"
+            ));
+        }
+        Ok(())
+    }
 }
 
 fn colour_lines(s: &mut String, e: &tex_func::ErrorReport) {

@@ -695,7 +695,9 @@ impl Merged {
         let f = self.combined();
         let c0 = g.configs[0];
         let weighted = if g.workloads.len() > 1 { ", weighted" } else { "" };
-        let mut curves: Vec<((usize, u64, Policy), Vec<(f64, f64, f64)>)> = Vec::new();
+        // (ways, line bytes, policy) -> (KB, miss rate, bytes per fragment)
+        type Curve = ((usize, u64, Policy), Vec<(f64, f64, f64)>);
+        let mut curves: Vec<Curve> = Vec::new();
         for (c, f) in g.configs.iter().zip(&f) {
             if (c.latency, c.bandwidth) != (c0.latency, c0.bandwidth) {
                 continue;

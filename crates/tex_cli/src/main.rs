@@ -47,6 +47,9 @@ enum Cmd {
         /// Cycles in the VCD window.
         #[arg(long, default_value_t = 2000)]
         vcd_cycles: u64,
+        /// Render at WxH pixels instead of the scene camera's size (same field of view).
+        #[arg(long)]
+        size: Option<String>,
     },
     /// The texel cache on volume traffic: MPR slices through a cube volume under the
     /// bricked layout (bricks at each line size) and 2-D slice tiles (ARCHITECTURE.md 15.5).
@@ -77,6 +80,9 @@ enum Cmd {
         /// Contour form: eq5 (exact) or eq7 (the hardware's shift form).
         #[arg(long, default_value = "eq5")]
         contour: String,
+        /// Render at WxH pixels instead of the scene camera's size (same field of view).
+        #[arg(long)]
+        size: Option<String>,
     },
     /// Make a contour texture (T = clamped signed distance field) from a mask PNG or text.
     Contour {
@@ -251,6 +257,20 @@ enum Cmd {
         #[arg(long, default_value_t = 5)]
         repeats: usize,
     },
+    /// Peak memory (RSS) and time of `tmu run` (or render) on a scene at growing frame
+    /// sizes, each in its own process: memory flat, time linear in the pixels.
+    BenchFrames {
+        #[arg(default_value = "scenes/default.json")]
+        scene: PathBuf,
+        /// Frame sizes, WxH, comma-separated.
+        #[arg(long, default_value = "640x480,1280x960,2560x1920,4096x4096,8192x8192,16384x16384")]
+        sizes: String,
+        /// The command measured: run (the main job) or render (the f64 reference alone).
+        #[arg(long, default_value = "run")]
+        command: String,
+        #[arg(long, default_value_t = 1)]
+        repeats: usize,
+    },
     /// Texel-cache analysis of a scene: miss rates and fill bandwidth for every fully
     /// associative LRU size in one pass (Mattson), and for every size of every
     /// associativity in one pass (Mattson per set count), optional Dinero IV trace.
@@ -316,11 +336,13 @@ fn main() {
     }
     let cli = Cli::parse();
     let r = match cli.cmd {
-        Cmd::Run { scene, out, tile, config, layout, vcd, vcd_from, vcd_cycles } => {
+        Cmd::Run { scene, out, tile, config, layout, vcd, vcd_from, vcd_cycles, size } => {
             let vcd = vcd.map(|p| (p, vcd_from, vcd_cycles));
-            cmd_scene::run_cmd(&scene, &out, tile, config.as_deref(), &layout, vcd)
+            cmd_scene::run_cmd(&scene, &out, tile, config.as_deref(), &layout, vcd, size.as_deref())
         }
-        Cmd::Render { scene, out, lod, contour } => cmd_scene::render(&scene, &out, lod.as_deref(), &contour),
+        Cmd::Render { scene, out, lod, contour, size } => {
+            cmd_scene::render(&scene, &out, lod.as_deref(), &contour, size.as_deref())
+        }
         Cmd::Contour { text, mask, threshold, scale, downsample, spread, fill, out } => {
             cmd_scene::contour(text, mask.as_deref(), threshold, scale, downsample, spread, fill, &out)
         }
@@ -357,6 +379,9 @@ fn main() {
             cmd_sweep::merge(&shards, &cmd_sweep::Outputs { out: None, csv, json, plots })
         }
         Cmd::Bench { scene, cycles, repeats } => cmd_bench::bench(&scene, cycles, repeats),
+        Cmd::BenchFrames { scene, sizes, command, repeats } => {
+            cmd_bench::frames(&scene, &sizes, &command, repeats).map(|_| ())
+        }
         Cmd::Cache { scene, din, compare, tile, layout, tile_bits, plots } => {
             cmd_cache::cache(&scene, din.as_deref(), compare, tile, &layout, tile_bits, plots.as_deref())
         }

@@ -52,6 +52,17 @@ pub fn render_fixed_units(
     alu: &AluConfig,
     con: &ContourConfig,
 ) -> FixedImage {
+    render_fixed_units_rows(scene, reference, 0..scene.height(), alu, con)
+}
+
+/// [`render_fixed_units`] on the reference of the band `rows` ([`tex_ref::render_rows`]).
+pub fn render_fixed_units_rows(
+    scene: &LoadedScene,
+    reference: &RefImage,
+    rows: std::ops::Range<u32>,
+    alu: &AluConfig,
+    con: &ContourConfig,
+) -> FixedImage {
     let mut rgbt = Vec::with_capacity(reference.samples.len());
     for (frag, s) in reference.fragments.iter().zip(&reference.samples) {
         let texels: Quads = s.texels.map(|level| level.map(|texel| texel.map(u32::from)));
@@ -73,7 +84,7 @@ pub fn render_fixed_units(
         rgbt.push(out);
     }
     let samples: Vec<[f64; 4]> = rgbt.iter().map(|p| p.map(|c| c as f64)).collect();
-    let pixels = scene.compose(&reference.fragments, &samples);
+    let pixels = scene.compose_rows(rows, &reference.fragments, &samples);
     FixedImage { width: reference.width, height: reference.height, rgbt, pixels }
 }
 
@@ -113,52 +124,76 @@ pub fn error_report(reference: &RefImage, fixed: &FixedImage) -> ErrorReport {
 
 /// [`error_report`] on any fixed-point result: per-fragment colours and the composed image.
 pub fn error_report_of(reference: &RefImage, rgbt: &[[u32; 4]], pixels: &[[f64; 4]]) -> ErrorReport {
-    let mut max = [0.0f64; 4];
-    let mut sum = [0.0f64; 4];
-    let mut hist = [0u64; 9];
-    let mut cmax = 0.0f64;
-    let mut cn = 0;
-    let (mut rgb_max, mut rgb_sum) = (0.0f64, 0.0f64);
-    assert_eq!(reference.samples.len(), rgbt.len(), "one fixed-point colour per reference fragment");
-    for (s, f) in reference.samples.iter().zip(rgbt) {
-        let mut worst = 0.0f64;
-        for (c, (m, acc)) in max.iter_mut().zip(sum.iter_mut()).enumerate() {
-            let e = (f[c] as f64 - s.rgbt[c]).abs();
-            *m = m.max(e);
-            *acc += e;
-            if c < 3 {
-                worst = worst.max(e);
+    let mut acc = ErrorAcc::default();
+    acc.add(reference, rgbt, pixels);
+    acc.finish()
+}
+
+/// [`error_report_of`] accumulated band by band: a streamed frame adds each band's
+/// reference, fixed-point colours and composed rows in row order. The sums run in the
+/// fragments' order whatever the bands, so the report is the one of the whole frame to the
+/// last bit.
+#[derive(Clone, Debug, Default)]
+pub struct ErrorAcc {
+    max: [f64; 4],
+    sum: [f64; 4],
+    hist: [u64; 9],
+    cmax: f64,
+    cn: usize,
+    rgb_max: f64,
+    rgb_sum: f64,
+    fragments: usize,
+    se: f64,
+    pixels: usize,
+}
+
+impl ErrorAcc {
+    pub fn add(&mut self, reference: &RefImage, rgbt: &[[u32; 4]], pixels: &[[f64; 4]]) {
+        assert_eq!(reference.samples.len(), rgbt.len(), "one fixed-point colour per reference fragment");
+        for (s, f) in reference.samples.iter().zip(rgbt) {
+            let mut worst = 0.0f64;
+            for (c, (m, acc)) in self.max.iter_mut().zip(self.sum.iter_mut()).enumerate() {
+                let e = (f[c] as f64 - s.rgbt[c]).abs();
+                *m = m.max(e);
+                *acc += e;
+                if c < 3 {
+                    worst = worst.max(e);
+                }
+            }
+            self.rgb_max = self.rgb_max.max(worst);
+            self.rgb_sum += worst;
+            let t = (f[3] as f64 - s.rgbt[3]).abs();
+            self.hist[(worst.max(t).floor() as usize).min(8)] += 1;
+            if s.contour_active {
+                self.cn += 1;
+                self.cmax = self.cmax.max((f[3] as f64 - s.rgbt[3]).abs());
             }
         }
-        rgb_max = rgb_max.max(worst);
-        rgb_sum += worst;
-        let t = (f[3] as f64 - s.rgbt[3]).abs();
-        hist[(worst.max(t).floor() as usize).min(8)] += 1;
-        if s.contour_active {
-            cn += 1;
-            cmax = cmax.max((f[3] as f64 - s.rgbt[3]).abs());
+        self.fragments += reference.samples.len();
+        for (a, b) in reference.pixels.iter().zip(pixels) {
+            for c in 0..3 {
+                let d = tex_scene::quantize_code(a[c]) as f64 - tex_scene::quantize_code(b[c]) as f64;
+                self.se += d * d;
+            }
         }
+        self.pixels += reference.pixels.len();
     }
-    let n = reference.samples.len().max(1) as f64;
-    let mut se = 0.0;
-    for (a, b) in reference.pixels.iter().zip(pixels) {
-        for c in 0..3 {
-            let d = tex_scene::quantize_code(a[c]) as f64 - tex_scene::quantize_code(b[c]) as f64;
-            se += d * d;
+
+    pub fn finish(&self) -> ErrorReport {
+        let n = self.fragments.max(1) as f64;
+        let mse = self.se / (self.pixels.max(1) * 3) as f64;
+        let psnr = if mse == 0.0 { None } else { Some(10.0 * (255.0 * 255.0 / mse).log10()) };
+        ErrorReport {
+            fragments: self.fragments,
+            max_lsb: self.max,
+            mean_lsb: self.sum.map(|s| s / n),
+            rgb_max_lsb: self.rgb_max,
+            rgb_mean_lsb: self.rgb_sum / n,
+            histogram: self.hist,
+            image_psnr_db: psnr,
+            contour_fragments: self.cn,
+            contour_max_lsb: self.cmax,
         }
-    }
-    let mse = se / (reference.pixels.len().max(1) * 3) as f64;
-    let psnr = if mse == 0.0 { None } else { Some(10.0 * (255.0 * 255.0 / mse).log10()) };
-    ErrorReport {
-        fragments: reference.samples.len(),
-        max_lsb: max,
-        mean_lsb: sum.map(|s| s / n),
-        rgb_max_lsb: rgb_max,
-        rgb_mean_lsb: rgb_sum / n,
-        histogram: hist,
-        image_psnr_db: psnr,
-        contour_fragments: cn,
-        contour_max_lsb: cmax,
     }
 }
 

@@ -141,7 +141,39 @@ pub fn render_coord_route(scene: &LoadedScene, cfg: &PipeConfig, reference: &Ref
 /// Renders a scene through the fixed-point pipeline.
 pub fn render(scene: &LoadedScene, cfg: &PipeConfig) -> Result<PipeImage, String> {
     let programmed = program_scene(&cfg.addr, scene, cfg.layout).map_err(|e| e.to_string())?;
-    let fragments = tex_scene::fragments(scene);
+    let b = render_band(scene, cfg, &programmed, 0..scene.height());
+    Ok(PipeImage {
+        width: scene.width(),
+        height: scene.height(),
+        fragments: b.fragments,
+        addr: b.addr,
+        probes: b.probes,
+        rgbt: b.rgbt,
+        pixels: b.pixels,
+        programmed,
+    })
+}
+
+/// What the pipeline produced for a band of the frame ([`render_band`]).
+pub struct Band {
+    pub rows: std::ops::Range<u32>,
+    pub fragments: Vec<Fragment>,
+    pub addr: Vec<AddrOut>,
+    pub probes: Vec<Probe>,
+    pub rgbt: Vec<[u32; 4]>,
+    /// The band's composed rows.
+    pub pixels: Vec<[f64; 4]>,
+}
+
+/// [`render`] of the band `rows` of the frame (within it), on a scene already in texel
+/// memory (`programmed`): a streamed frame keeps one band, not the frame.
+pub fn render_band(
+    scene: &LoadedScene,
+    cfg: &PipeConfig,
+    programmed: &ProgrammedScene,
+    rows: std::ops::Range<u32>,
+) -> Band {
+    let fragments = tex_scene::fragments_rows(scene, rows.clone());
     let mut addr = Vec::with_capacity(fragments.len());
     let mut probes = Vec::with_capacity(fragments.len());
     let mut rgbt = Vec::with_capacity(fragments.len());
@@ -153,8 +185,8 @@ pub fn render(scene: &LoadedScene, cfg: &PipeConfig) -> Result<PipeImage, String
         probes.push(probe);
     }
     let samples: Vec<[f64; 4]> = rgbt.iter().map(|p| p.map(|c| c as f64)).collect();
-    let pixels = scene.compose(&fragments, &samples);
-    Ok(PipeImage { width: scene.width(), height: scene.height(), fragments, addr, probes, rgbt, pixels, programmed })
+    let pixels = scene.compose_rows(rows.clone(), &fragments, &samples);
+    Band { rows, fragments, addr, probes, rgbt, pixels }
 }
 
 /// Texture-coordinate and LOD error of the pipeline against the reference.
@@ -173,34 +205,62 @@ pub struct CoordReport {
 
 /// Compares the unwrapped fine-level coordinates and the LOD with the reference.
 pub fn coord_report(cfg: &PipeConfig, reference: &RefImage, pipe: &PipeImage) -> CoordReport {
-    let wscale = (1u64 << cfg.addr.weight_bits) as f64;
-    let lscale = (1u64 << cfg.addr.lod_frac_bits) as f64;
-    let mut r = CoordReport::default();
-    let (mut csum, mut lsum, mut n, mut nl) = (0.0, 0.0, 0usize, 0usize);
-    for ((f, s), (a, pr)) in reference.fragments.iter().zip(&reference.samples).zip(pipe.addr.iter().zip(&pipe.probes))
-    {
-        let dp = &pipe.programmed.planes[f.plane as usize];
-        // A volume has one level: u, v, r in stored voxels, no LOD to compare.
-        let l = if s.volume { 1.0 } else { 2f64.powi(a.fine as i32) };
-        let ur = (s.u - dp.u_shift) / l - 0.5;
-        let vr = (s.v - dp.v_shift) / l - 0.5;
-        let eu = (pr.val_u as f64 / wscale - ur).abs();
-        let ev = (pr.val_v as f64 / wscale - vr).abs();
-        let er = if s.volume { (pr.val_r as f64 / wscale - (s.r - dp.r_shift - 0.5)).abs() } else { 0.0 };
-        let e = eu.max(ev).max(er);
-        let el = if s.volume { 0.0 } else { (pr.lod_raw as f64 / lscale - s.lod).abs() };
-        r.coord_max_texels = r.coord_max_texels.max(e);
-        r.lod_max_levels = r.lod_max_levels.max(el);
-        r.coord_over_target += (e > 1.0 / 256.0) as usize;
-        r.lod_over_target += (el > 1.0 / 64.0) as usize;
-        csum += e;
-        lsum += el;
-        n += 1;
-        nl += !s.volume as usize;
+    let mut acc = CoordAcc::default();
+    acc.add(cfg, &pipe.programmed, reference, &pipe.addr, &pipe.probes);
+    acc.finish()
+}
+
+/// [`coord_report`] accumulated band by band, in fragment order (bit-identical to the
+/// whole frame's).
+#[derive(Clone, Debug, Default)]
+pub struct CoordAcc {
+    r: CoordReport,
+    csum: f64,
+    lsum: f64,
+    n: usize,
+    nl: usize,
+}
+
+impl CoordAcc {
+    pub fn add(
+        &mut self,
+        cfg: &PipeConfig,
+        programmed: &ProgrammedScene,
+        reference: &RefImage,
+        addr: &[AddrOut],
+        probes: &[Probe],
+    ) {
+        let wscale = (1u64 << cfg.addr.weight_bits) as f64;
+        let lscale = (1u64 << cfg.addr.lod_frac_bits) as f64;
+        let r = &mut self.r;
+        for ((f, s), (a, pr)) in reference.fragments.iter().zip(&reference.samples).zip(addr.iter().zip(probes)) {
+            let dp = &programmed.planes[f.plane as usize];
+            // A volume has one level: u, v, r in stored voxels, no LOD to compare.
+            let l = if s.volume { 1.0 } else { 2f64.powi(a.fine as i32) };
+            let ur = (s.u - dp.u_shift) / l - 0.5;
+            let vr = (s.v - dp.v_shift) / l - 0.5;
+            let eu = (pr.val_u as f64 / wscale - ur).abs();
+            let ev = (pr.val_v as f64 / wscale - vr).abs();
+            let er = if s.volume { (pr.val_r as f64 / wscale - (s.r - dp.r_shift - 0.5)).abs() } else { 0.0 };
+            let e = eu.max(ev).max(er);
+            let el = if s.volume { 0.0 } else { (pr.lod_raw as f64 / lscale - s.lod).abs() };
+            r.coord_max_texels = r.coord_max_texels.max(e);
+            r.lod_max_levels = r.lod_max_levels.max(el);
+            r.coord_over_target += (e > 1.0 / 256.0) as usize;
+            r.lod_over_target += (el > 1.0 / 64.0) as usize;
+            self.csum += e;
+            self.lsum += el;
+            self.n += 1;
+            self.nl += !s.volume as usize;
+        }
     }
-    r.coord_mean_texels = csum / n.max(1) as f64;
-    r.lod_mean_levels = lsum / nl.max(1) as f64;
-    r
+
+    pub fn finish(&self) -> CoordReport {
+        let mut r = self.r.clone();
+        r.coord_mean_texels = self.csum / self.n.max(1) as f64;
+        r.lod_mean_levels = self.lsum / self.nl.max(1) as f64;
+        r
+    }
 }
 
 /// Per-pixel error heat map of two composed images: black 0, then blue, green, yellow,
@@ -213,13 +273,18 @@ pub fn heat_map(reference: &[[f64; 4]], fixed: &[[f64; 4]]) -> Vec<[f64; 4]> {
             let e = (0..3)
                 .map(|c| (tex_scene::quantize_code(a[c]) as f64 - tex_scene::quantize_code(b[c]) as f64).abs())
                 .fold(0.0, f64::max);
-            match e as u32 {
-                0 => [0.0, 0.0, 0.0, 255.0],
-                1 => [0.0, 0.0, 255.0, 255.0],
-                2..=3 => [0.0, 200.0, 0.0, 255.0],
-                4..=7 => [255.0, 220.0, 0.0, 255.0],
-                _ => [255.0, 0.0, 0.0, 255.0],
-            }
+            heat_colour(e as u32).map(f64::from)
         })
         .collect()
+}
+
+/// [`heat_map`]'s colour for a worst-channel difference of `e` codes.
+pub fn heat_colour(e: u32) -> [u8; 4] {
+    match e {
+        0 => [0, 0, 0, 255],
+        1 => [0, 0, 255, 255],
+        2..=3 => [0, 200, 0, 255],
+        4..=7 => [255, 220, 0, 255],
+        _ => [255, 0, 0, 255],
+    }
 }

@@ -443,8 +443,49 @@ pub fn run(
     cfg: PipeConfig,
     scene: &tex_addr_gen::driver::ProgrammedScene,
     frags: &[Fragment],
-    mut progress: impl FnMut(u64),
+    progress: impl FnMut(u64),
 ) -> Result<(Vec<[u32; 4]>, PipeStats), String> {
+    struct Slice<'a> {
+        frags: &'a [Fragment],
+        next: usize,
+        out: Vec<[u32; 4]>,
+    }
+    impl FragmentStream for Slice<'_> {
+        fn next_fragment(&mut self) -> Result<Option<Fragment>, String> {
+            self.next += 1;
+            Ok(self.frags.get(self.next - 1).copied())
+        }
+        fn output(&mut self, _k: u64, rgbt: [u32; 4]) -> Result<(), String> {
+            self.out.push(rgbt);
+            Ok(())
+        }
+    }
+    let mut s = Slice { frags, next: 0, out: Vec::with_capacity(frags.len()) };
+    let st = run_stream(cfg, scene, &mut s, progress)?;
+    Ok((s.out, st))
+}
+
+/// Where [`run_stream`] takes its fragments from and gives their colours to: a renderer
+/// that streams its frame hands the pipeline a band at a time and checks each colour as it
+/// leaves, so nothing of the frame is held but the band and what is in flight.
+pub trait FragmentStream {
+    /// The next fragment in order, `None` after the last (then never asked again).
+    fn next_fragment(&mut self) -> Result<Option<Fragment>, String>;
+    /// The colour of the `k`-th fragment given (from 0, in order).
+    fn output(&mut self, k: u64, rgbt: [u32; 4]) -> Result<(), String>;
+}
+
+/// [`run`] on fragments pulled from `stream` as the pipeline takes them. The cycles and
+/// counters are those of [`run`] on the same fragments: the pipeline sees the same offers
+/// on the same cycles. A pipeline that gives no colour for `1000 + 8 (latency + jitter +
+/// 64) (FIFO depth + 16)` cycles while fragments are in flight or offered has deadlocked:
+/// an error.
+pub fn run_stream(
+    cfg: PipeConfig,
+    scene: &tex_addr_gen::driver::ProgrammedScene,
+    stream: &mut impl FragmentStream,
+    mut progress: impl FnMut(u64),
+) -> Result<PipeStats, String> {
     let planes: Vec<PlaneState> = scene.planes.iter().map(|p| p.state.clone()).collect();
     let mut p = PipeUnit::new(cfg)?;
     for (k, pl) in planes.iter().enumerate() {
@@ -454,13 +495,22 @@ pub fn run(
     let mut mem =
         Memory::new(cfg.mem, std::sync::Arc::from(scene.memory.as_slice()), std::sync::Arc::new(scene.tc1.clone()))
             .with_line_texels(cfg.addr.line_texels());
-    let mut out = vec![[0u32; 4]; frags.len()];
-    let mut got = 0usize;
-    let mut next = 0usize;
-    let limit = 1000 + frags.len() as u64 * (cfg.mem.latency + cfg.mem.jitter + 64) * 8;
+    let mut got = 0u64;
+    let mut next = 0u64;
+    let stall_limit = 1000 + 8 * (cfg.mem.latency + cfg.mem.jitter + 64) * (cfg.fifo_depth as u64 + 16);
+    let mut last_out = 0u64;
     let mask = (1u64 << cfg.addr.tag_bits) - 1;
-    while got < frags.len() {
-        let offer = frags.get(next).map(|f| Fragment { tag: (next as u64 & mask) as u32, ..*f });
+    let mut pending: Option<Fragment> = None;
+    let mut ended = false;
+    loop {
+        if pending.is_none() && !ended {
+            pending = stream.next_fragment()?;
+            ended = pending.is_none();
+        }
+        if ended && got == next {
+            break;
+        }
+        let offer = pending.map(|f| Fragment { tag: (next & mask) as u32, ..f });
         let i = PipeIn {
             in_valid: offer.is_some(),
             frag: offer.unwrap_or_default(),
@@ -471,29 +521,29 @@ pub fn run(
         let o = p.step(&i);
         if o.in_ready && offer.is_some() {
             next += 1;
+            pending = None;
         }
         mem.tick(o.mem_req_valid.then_some((o.mem_req_line, o.mem_req_id)), o.mem_rsp_ready);
         if o.out_valid {
             // Outputs come in order: the id is the fragment's index modulo 2^TAG_BITS.
-            debug_assert_eq!(o.out_id as u64, got as u64 & mask);
-            out[got] = o.out_rgbt;
+            debug_assert_eq!(o.out_id as u64, got & mask);
+            stream.output(got, o.out_rgbt)?;
             got += 1;
+            last_out = p.cycles;
             if got.is_multiple_of(65536) {
-                progress(got as u64);
+                progress(got);
             }
         }
-        if p.cycles > limit {
+        if p.cycles - last_out > stall_limit {
             return Err(format!(
-                "pipeline made no progress: {} of {} fragments after {} cycles",
-                got,
-                frags.len(),
+                "pipeline made no progress: {got} of {next} fragments out, none for {stall_limit} cycles (at cycle {})",
                 p.cycles
             ));
         }
     }
     let mut st = p.stats();
     st.mem_busy_cycles = mem.busy_cycles;
-    Ok((out, st))
+    Ok(st)
 }
 
 #[cfg(test)]

@@ -406,11 +406,17 @@ impl RefImage {
 
 /// Samples every fragment of `scene` and composes the image.
 pub fn render(scene: &LoadedScene, opts: &RefOptions) -> RefImage {
-    let fragments = tex_scene::fragments(scene);
+    render_rows(scene, opts, 0..scene.height())
+}
+
+/// [`render`] of the band `rows` of the frame (within it): an image of `rows.len()` rows
+/// whose fragments keep their frame coordinates.
+pub fn render_rows(scene: &LoadedScene, opts: &RefOptions, rows: std::ops::Range<u32>) -> RefImage {
+    let fragments = tex_scene::fragments_rows(scene, rows.clone());
     let samples: Vec<RefSample> = fragments.iter().map(|f| sample_fragment(scene, f, opts)).collect();
     let rgbt: Vec<[f64; 4]> = samples.iter().map(|s| s.rgbt).collect();
-    let pixels = scene.compose(&fragments, &rgbt);
-    RefImage { width: scene.width(), height: scene.height(), pixels, fragments, samples }
+    let pixels = scene.compose_rows(rows.clone(), &fragments, &rgbt);
+    RefImage { width: scene.width(), height: rows.end - rows.start, pixels, fragments, samples }
 }
 
 /// Eq. 7 against eq. 5 on the contour fragments of a scene.
@@ -430,27 +436,44 @@ pub struct ContourFormError {
 /// Measures eq. 7 against eq. 5 on every active contour fragment of `scene`.
 pub fn contour_form_error(scene: &LoadedScene, lod_mode: Option<LodMode>) -> ContourFormError {
     let fragments = tex_scene::fragments(scene);
-    let mut e = ContourFormError::default();
-    let mut sum = 0.0;
+    let mut acc = ContourFormAcc::default();
     for f in &fragments {
         let opts = RefOptions { contour: ContourForm::Eq5, lod_mode };
-        let s = sample_fragment(scene, f, &opts);
+        acc.add(&sample_fragment(scene, f, &opts));
+    }
+    acc.finish()
+}
+
+/// [`contour_form_error`] accumulated sample by sample, in fragment order, from samples
+/// taken with eq. 5 (a streamed frame adds each band's reference samples).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ContourFormAcc {
+    e: ContourFormError,
+    sum: f64,
+}
+
+impl ContourFormAcc {
+    pub fn add(&mut self, s: &RefSample) {
         if !s.contour_active {
-            continue;
+            return;
         }
         let t7 = contour_eq7(s.filtered[3], s.lod);
         let d = (t7 - s.rgbt[3]).abs();
-        e.fragments += 1;
-        e.max_abs = e.max_abs.max(d);
-        sum += d;
+        self.e.fragments += 1;
+        self.e.max_abs = self.e.max_abs.max(d);
+        self.sum += d;
         if d >= 0.5 {
-            e.over_half_code += 1;
+            self.e.over_half_code += 1;
         }
     }
-    if e.fragments > 0 {
-        e.mean_abs = sum / e.fragments as f64;
+
+    pub fn finish(&self) -> ContourFormError {
+        let mut e = self.e;
+        if e.fragments > 0 {
+            e.mean_abs = self.sum / e.fragments as f64;
+        }
+        e
     }
-    e
 }
 
 #[cfg(test)]

@@ -125,7 +125,9 @@ pub use format::{
     Scene, SolidSpec, TextureSpec, VolumeSource, VolumeSpec, Wrap, FORMAT_VERSION, MAX_RESOLUTION,
 };
 pub use load::{texture_from_spec, LoadedScene};
-pub use raster::{compose, encode_png, fragments, quantize, quantize_code, write_png, Fragment};
+pub use raster::{
+    compose, compose_rows, encode_png, fragments, fragments_rows, quantize, quantize_code, write_png, Fragment, PngRows,
+};
 
 #[cfg(test)]
 mod tests;

@@ -52,11 +52,19 @@ pub struct Fragment {
 
 /// All fragments of the scene, raster order, each pixel's nearest first.
 pub fn fragments(scene: &LoadedScene) -> Vec<Fragment> {
-    let (w, h) = (scene.width(), scene.height());
+    fragments_rows(scene, 0..scene.height())
+}
+
+/// The fragments of rows `rows` (a band of the frame; rows past the frame are empty), in
+/// the order of [`fragments`]: the frame's fragments are the bands' concatenated in row
+/// order, which is what lets a renderer stream the frame band by band.
+pub fn fragments_rows(scene: &LoadedScene, rows: std::ops::Range<u32>) -> Vec<Fragment> {
+    let w = scene.width();
+    let rows = rows.start.min(scene.height())..rows.end.min(scene.height());
     let mut out = Vec::new();
     let mut cand: Vec<(f64, u16)> = Vec::new();
     let live: Vec<usize> = (0..scene.setups.len()).filter(|&k| !scene.setups[k].edge_on).collect();
-    for y in 0..h {
+    for y in rows {
         for x in 0..w {
             cand.clear();
             for &k in &live {
@@ -100,7 +108,24 @@ pub fn compose(
     fragments: &[Fragment],
     samples: &[[f64; 4]],
 ) -> Vec<[f64; 4]> {
+    compose_rows(width, 0..height, background, blend, fragments, samples)
+}
+
+/// [`compose`] of the band `rows` of the frame from that band's fragments: the image of
+/// `rows.len()` rows, row `rows.start` first.
+///
+/// # Panics
+/// As [`compose`], and if a fragment lies outside the band.
+pub fn compose_rows(
+    width: u32,
+    rows: std::ops::Range<u32>,
+    background: [f64; 4],
+    blend: &[bool],
+    fragments: &[Fragment],
+    samples: &[[f64; 4]],
+) -> Vec<[f64; 4]> {
     assert_eq!(fragments.len(), samples.len(), "compose: one sample per fragment");
+    let (y0, height) = (rows.start, rows.end.saturating_sub(rows.start));
     let mut img = vec![background; width as usize * height as usize];
     let mut a = 0;
     while a < fragments.len() {
@@ -109,7 +134,8 @@ pub fn compose(
         while b < fragments.len() && fragments[b].x == x && fragments[b].y == y {
             b += 1;
         }
-        assert!(x < width && y < height, "compose: fragment outside the image");
+        assert!(x < width && y >= y0 && y - y0 < height, "compose: fragment outside the image");
+        let y = y - y0;
         let mut c = background;
         for k in (a..b).rev() {
             let s = samples[k];
@@ -132,8 +158,18 @@ pub fn compose(
 impl LoadedScene {
     /// [`compose`] with this scene's size, background and blend flags.
     pub fn compose(&self, fragments: &[Fragment], samples: &[[f64; 4]]) -> Vec<[f64; 4]> {
+        self.compose_rows(0..self.height(), fragments, samples)
+    }
+
+    /// [`compose_rows`] with this scene's size, background and blend flags.
+    pub fn compose_rows(
+        &self,
+        rows: std::ops::Range<u32>,
+        fragments: &[Fragment],
+        samples: &[[f64; 4]],
+    ) -> Vec<[f64; 4]> {
         let bg = self.scene.background.map(f64::from);
-        compose(self.width(), self.height(), bg, &self.blend_flags(), fragments, samples)
+        compose_rows(self.width(), rows, bg, &self.blend_flags(), fragments, samples)
     }
 }
 
@@ -168,6 +204,42 @@ pub fn encode_png(width: u32, height: u32, rgba: &[u8]) -> Result<Vec<u8>, Strin
         .write_image(rgba, width, height, image::ExtendedColorType::Rgba8)
         .map_err(|e| format!("cannot encode PNG: {e}"))?;
     Ok(out)
+}
+
+/// A PNG written a band of rows at a time, so that a frame of any size costs a band, not
+/// the image: the same colour type, compression and filter as [`encode_png`], so the
+/// decoded pixels are the same; the bytes differ (the compressed stream is cut into IDAT
+/// chunks as it goes).
+pub struct PngRows {
+    path: std::path::PathBuf,
+    writer: png::StreamWriter<'static, std::io::BufWriter<std::fs::File>>,
+}
+
+impl PngRows {
+    pub fn create(path: impl AsRef<Path>, width: u32, height: u32) -> Result<PngRows, String> {
+        let path = path.as_ref().to_path_buf();
+        let err = |e: &dyn std::fmt::Display| format!("{}: cannot write PNG: {e}", path.display());
+        let f = std::fs::File::create(&path).map_err(|e| err(&e))?;
+        let mut enc = png::Encoder::new(std::io::BufWriter::new(f), width, height);
+        enc.set_color(png::ColorType::Rgba);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_compression(png::Compression::Balanced);
+        enc.set_filter(png::Filter::Adaptive);
+        let writer = enc.write_header().map_err(|e| err(&e))?.into_stream_writer().map_err(|e| err(&e))?;
+        Ok(PngRows { path, writer })
+    }
+
+    /// Whole rows of RGBA bytes, top to bottom.
+    pub fn write_rows(&mut self, rgba: &[u8]) -> Result<(), String> {
+        use std::io::Write as _;
+        self.writer.write_all(rgba).map_err(|e| format!("{}: cannot write PNG: {e}", self.path.display()))
+    }
+
+    /// Ends the file; an error if fewer rows than the height were written.
+    pub fn finish(self) -> Result<(), String> {
+        let path = self.path;
+        self.writer.finish().map_err(|e| format!("{}: cannot write PNG: {e}", path.display()))
+    }
 }
 
 /// Quantises an f64 image and writes it as a PNG; errors name the path.
