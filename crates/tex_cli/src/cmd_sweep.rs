@@ -636,13 +636,39 @@ impl Merged {
         let order = if g.tile > 1 { format!("{0}x{0} screen tiles", g.tile) } else { "raster order".into() };
         let scenes: Vec<String> = g.workloads.iter().map(|w| format!("{} (weight {})", w.scene, w.weight)).collect();
         let mut s = format!("grid {}: {}; {order}, {} layout\n", grid_id(g), scenes.join(", "), g.layout);
+        let nw = g.workloads.iter().map(|w| w.scene.len()).max().unwrap_or(0).max("all, weighted".len());
         s += &format!(
-            "{:>6} {:>5} {:>6} {:>6} {:>5} {:>7} {:>9} {:>8} {:>8}  scene\n",
-            "KB", "ways", "policy", "line", "B/cyc", "latency", "frag/clk", "hit %", "B/frag"
+            "{:<nw$} {:>6} {:>5} {:>6} {:>6} {:>5} {:>7} {:>9} {:>8} {:>9} {:>9} {:>9} {:>8} {:>8}\n",
+            "scene",
+            "KB",
+            "ways",
+            "policy",
+            "line",
+            "B/cyc",
+            "latency",
+            "frag/clk",
+            "hit %",
+            "cold",
+            "capacity",
+            "conflict",
+            "B/frag",
+            "saving"
         );
-        let line = |c: &ConfigDesc, f: Figures, name: &str| {
+        // Misses by kind, weighted like the other counts.
+        let kinds = |ci: usize, one: Option<usize>| {
+            let mut k = [0.0f64; 3];
+            for r in self.rows.iter().filter(|r| r.config == ci && (one.is_none() || one == Some(r.workload))) {
+                let w = if one.is_some() { 1.0 } else { g.workloads[r.workload].weight };
+                k[0] += r.cold as f64 * w;
+                k[1] += r.capacity as f64 * w;
+                k[2] += r.conflict as f64 * w;
+            }
+            k
+        };
+        let line = |c: &ConfigDesc, f: Figures, k: [f64; 3], name: &str| {
+            let saving = if f.bytes_per_fragment > 0.0 { 32.0 / f.bytes_per_fragment } else { f64::INFINITY };
             format!(
-                "{:>6} {:>5} {:>6} {:>6} {:>5} {:>7} {:>9.4} {:>8.3} {:>8.3}  {name}\n",
+                "{name:<nw$} {:>6} {:>5} {:>6} {:>6} {:>5} {:>7} {:>9.4} {:>8.3} {:>9.0} {:>9.0} {:>9.0} {:>8.3} {:>7.1}x\n",
                 c.kb,
                 c.ways,
                 policy_name(c.policy),
@@ -651,15 +677,20 @@ impl Merged {
                 c.latency,
                 f.fragments_per_clock,
                 100.0 * f.hit_rate,
-                f.bytes_per_fragment
+                k[0],
+                k[1],
+                k[2],
+                f.bytes_per_fragment,
+                saving
             )
         };
         for (ci, (c, f)) in g.configs.iter().zip(self.combined()).enumerate() {
             let all = if g.workloads.len() > 1 { "all, weighted" } else { g.workloads[0].scene.as_str() };
-            s += &line(c, f, all);
+            s += &line(c, f, kinds(ci, None), all);
             if g.workloads.len() > 1 {
                 for r in self.rows.iter().filter(|r| r.config == ci) {
-                    s += &line(c, Figures::of(sums(r, 1.0)), &g.workloads[r.workload].scene);
+                    let k = kinds(ci, Some(r.workload));
+                    s += &line(c, Figures::of(sums(r, 1.0)), k, &g.workloads[r.workload].scene);
                 }
             }
         }
