@@ -493,3 +493,20 @@ fn cache_plots_are_deterministic_and_name_their_curves() {
         assert!(x.contains(name), "cache.svg lacks '{name}'");
     }
 }
+
+/// Issue 14's horizon plane: at 1x1 the floor lies on the horizon of the only pixel. A
+/// plane that no pixel sees gives no fragments, never an error; and --size itself is checked.
+#[test]
+fn a_one_pixel_frame_renders_and_bad_sizes_are_refused() {
+    let d = scratch("one_pixel");
+    let o = tmu(&["run", "scenes/default.json", "--size", "1x1", "--out", d.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("report.json")).unwrap()).unwrap();
+    assert_eq!((r["width"].as_u64(), r["height"].as_u64()), (Some(1), Some(1)));
+    let o = tmu(&["render", "scenes/default.json", "--size", "1x1", "-o", d.join("r.png").to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for bad in ["0x10", "16385x2", "10", "axb", "1x-5"] {
+        fails_with(&tmu(&["run", "scenes/default.json", "--size", bad, "--out", d.to_str().unwrap()]), &["--size"]);
+    }
+    fails_with(&tmu(&["run", "scenes/default.json", "--size", "8x8", "--vcd", "x.vcd"]), &["--size", "--vcd"]);
+}
