@@ -558,19 +558,18 @@ impl Merged {
         let mut s = String::from(
             "scene,weight,kb,ways,policy,line_bytes,bandwidth,latency,fragments,cycles,refs,hits,cold,capacity,conflict,bytes_filled,fragments_per_clock,hit_rate,bytes_per_fragment\n",
         );
+        // The configuration's columns, then the figures', of one CSV line.
+        let cfg = |c: &ConfigDesc| {
+            format!("{},{},{},{},{},{}", c.kb, c.ways, policy_name(c.policy), c.line_bytes, c.bandwidth, c.latency)
+        };
+        let figs = |f: Figures| format!("{:.6},{:.6},{:.6}", f.fragments_per_clock, f.hit_rate, f.bytes_per_fragment);
         for r in &self.rows {
             let (w, c) = (&self.grid.workloads[r.workload], &self.grid.configs[r.config]);
-            let f = Figures::of(sums(r, 1.0));
             s += &format!(
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.6},{:.6},{:.6}\n",
+                "{},{},{},{},{},{},{},{},{},{},{},{}\n",
                 w.scene,
                 w.weight,
-                c.kb,
-                c.ways,
-                policy_name(c.policy),
-                c.line_bytes,
-                c.bandwidth,
-                c.latency,
+                cfg(c),
                 r.fragments,
                 r.cycles,
                 r.refs,
@@ -579,24 +578,11 @@ impl Merged {
                 r.capacity,
                 r.conflict,
                 r.bytes_filled,
-                f.fragments_per_clock,
-                f.hit_rate,
-                f.bytes_per_fragment
+                figs(Figures::of(sums(r, 1.0)))
             );
         }
         for (c, f) in self.grid.configs.iter().zip(self.combined()) {
-            s += &format!(
-                "*,,{},{},{},{},{},{},,,,,,,,,{:.6},{:.6},{:.6}\n",
-                c.kb,
-                c.ways,
-                policy_name(c.policy),
-                c.line_bytes,
-                c.bandwidth,
-                c.latency,
-                f.fragments_per_clock,
-                f.hit_rate,
-                f.bytes_per_fragment
-            );
+            s += &format!("*,,{},,,,,,,,,{}\n", cfg(c), figs(f));
         }
         s
     }

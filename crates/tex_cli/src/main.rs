@@ -224,28 +224,17 @@ enum Cmd {
         /// Write the results as a shard file (JSON) for `tmu merge`.
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Write the table as CSV (whole grid only).
-        #[arg(long)]
-        csv: Option<PathBuf>,
-        /// Write the table as JSON (whole grid only).
-        #[arg(long)]
-        json: Option<PathBuf>,
-        /// Write SVG plots into this folder (whole grid only): cache.svg, throughput.svg.
-        #[arg(long)]
-        plots: Option<PathBuf>,
+        /// The table's files (whole grid only).
+        #[command(flatten)]
+        table: TableOut,
     },
     /// Combine `tmu sweep --shard` result files into one table; refuses missing,
     /// duplicated or mismatched shards, naming them.
     Merge {
         #[arg(required = true)]
         shards: Vec<PathBuf>,
-        #[arg(long)]
-        csv: Option<PathBuf>,
-        #[arg(long)]
-        json: Option<PathBuf>,
-        /// Write SVG plots into this folder: cache.svg, throughput.svg.
-        #[arg(long)]
-        plots: Option<PathBuf>,
+        #[command(flatten)]
+        table: TableOut,
     },
     /// Benchmarks: each cycle model against Verilator on the same inputs (ratio), and the
     /// functional pipeline's trilinear samples per second. Medians of --repeats runs.
@@ -368,14 +357,12 @@ fn main() {
             bandwidth,
             shard,
             out,
-            csv,
-            json,
-            plots,
+            table: TableOut { csv, json, plots },
         } => {
             let args = cmd_sweep::SweepArgs { tile, sizes, ways, policies, latency, layout, tile_bits, bandwidth };
             cmd_sweep::sweep(&scene, &args, shard.as_deref(), &cmd_sweep::Outputs { out, csv, json, plots })
         }
-        Cmd::Merge { shards, csv, json, plots } => {
+        Cmd::Merge { shards, table: TableOut { csv, json, plots } } => {
             cmd_sweep::merge(&shards, &cmd_sweep::Outputs { out: None, csv, json, plots })
         }
         Cmd::Bench { scene, cycles, repeats } => cmd_bench::bench(&scene, cycles, repeats),
@@ -395,6 +382,20 @@ fn main() {
         eprintln!("tmu: error: {msg}");
         std::process::exit(1);
     }
+}
+
+/// Where `tmu sweep` and `tmu merge` write the table.
+#[derive(clap::Args)]
+struct TableOut {
+    /// Write the table as CSV.
+    #[arg(long)]
+    csv: Option<PathBuf>,
+    /// Write the table as JSON.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Write SVG plots into this folder: cache.svg, throughput.svg.
+    #[arg(long)]
+    plots: Option<PathBuf>,
 }
 
 fn parse_rgb(s: &str) -> Result<[u8; 3], String> {
