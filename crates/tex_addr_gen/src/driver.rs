@@ -584,6 +584,7 @@ pub(crate) fn spec(
         contour,
         blend: false,
         wrap_r: None,
+        texel_map: None,
     }
 }
 

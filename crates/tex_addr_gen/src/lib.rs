@@ -35,7 +35,8 @@ pub struct AddrConfig {
     pub weight_bits: u32,
     pub lod_int_bits: u32,
     pub lod_frac_bits: u32,
-    /// Plane-table index bits (2^plane_bits planes).
+    /// Plane-table index bits (2^plane_bits planes; 1..=16, the plane index is a u16: a
+    /// mesh scene needs a wide table, `tmu run` widens it to fit the scene).
     pub plane_bits: u32,
     /// Texel address bits.
     pub addr_bits: u32,
@@ -132,8 +133,8 @@ impl AddrConfig {
         if !(3..=8).contains(&self.lod_int_bits) {
             return bad(format!("lod_int_bits = {}: must be 3..=8", self.lod_int_bits));
         }
-        if !(1..=6).contains(&self.plane_bits) || !(16..=32).contains(&self.addr_bits) {
-            return bad("plane_bits must be 1..=6 and addr_bits 16..=32".into());
+        if !(1..=16).contains(&self.plane_bits) || !(16..=32).contains(&self.addr_bits) {
+            return bad("plane_bits must be 1..=16 and addr_bits 16..=32".into());
         }
         if !(1..=32).contains(&self.tag_bits) {
             return bad(format!("tag_bits = {}: must be 1..=32", self.tag_bits));

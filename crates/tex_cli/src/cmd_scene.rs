@@ -53,6 +53,12 @@ struct RunReport {
     /// 3-D textures: size and how they are stored and classified (docs 15.7, 15.9).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     volumes: Vec<VolumeReport>,
+    /// v1 meshes: triangles made into planes, and the ones skipped (and why).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    meshes: Vec<tex_scene::mesh::MeshReport>,
+    /// Set when the scene needed a wider plane table than the configuration's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    plane_table: Option<PlaneTableReport>,
     /// The whole fixed-point pipeline (address generator, memory, ALU, contour unit).
     pipeline: tex_func::ErrorReport,
     coordinates: tex_func::pipeline::CoordReport,
@@ -62,6 +68,12 @@ struct RunReport {
     cycle_model: tex_cli::cmd_objects::CycleReport,
     eq7_vs_eq5: Eq7VsEq5,
     outputs: Vec<String>,
+}
+
+#[derive(Serialize)]
+struct PlaneTableReport {
+    configured_bits: u32,
+    used_bits: u32,
 }
 
 #[derive(Serialize)]
@@ -155,14 +167,26 @@ pub fn run(scene: &Path, out_dir: &Path, opt: &RunOptions) -> Result<()> {
         return tex_cli::cmd_objects::run_objects(&s, scene, out_dir, opt.pipe, opt.tile, opt.layout);
     }
     mkdir(out_dir)?;
+    // A scene with more planes than the configured plane table (a mesh scene: a plane per
+    // triangle) runs with the table widened to fit it, and the report says so.
+    let mut pipe_cfg = opt.pipe;
+    let mut plane_table = None;
+    let planes = s.scene.planes.len();
+    if planes > 1usize << pipe_cfg.addr.plane_bits {
+        let from = pipe_cfg.addr.plane_bits;
+        while planes > 1usize << pipe_cfg.addr.plane_bits && pipe_cfg.addr.plane_bits < 16 {
+            pipe_cfg.addr.plane_bits += 1;
+        }
+        plane_table = Some(PlaneTableReport { configured_bits: from, used_bits: pipe_cfg.addr.plane_bits });
+    }
     let t0 = Instant::now();
     let reference = tex_ref::render(&s, &RefOptions { contour: ContourForm::Eq5, lod_mode: None });
     let ref_s = t0.elapsed().as_secs_f64();
     // The functional pipeline with the cycle model's widths (a --config may change them).
     let cfg = tex_func::pipeline::PipeConfig {
-        addr: opt.pipe.addr,
-        alu: opt.pipe.alu(),
-        contour: opt.pipe.contour(),
+        addr: pipe_cfg.addr,
+        alu: pipe_cfg.alu(),
+        contour: pipe_cfg.contour(),
         layout: opt.layout,
     };
     let t1 = Instant::now();
@@ -170,7 +194,7 @@ pub fn run(scene: &Path, out_dir: &Path, opt: &RunOptions) -> Result<()> {
     let pipe_s = t1.elapsed().as_secs_f64();
     let units = tex_func::render_fixed_units(&s, &reference, &cfg.alu, &cfg.contour);
     let t2 = Instant::now();
-    let cycle = cycle_model(&pipe, opt.pipe, opt.tile)?;
+    let cycle = cycle_model(&pipe, pipe_cfg, opt.tile)?;
     let cycle_s = t2.elapsed().as_secs_f64();
     let cf = tex_ref::contour_form_error(&s, None);
     tex_cli::cmd_objects::write_images(out_dir, s.width(), s.height(), &reference.pixels, &pipe.pixels)?;
@@ -181,6 +205,8 @@ pub fn run(scene: &Path, out_dir: &Path, opt: &RunOptions) -> Result<()> {
         planes: s.scene.planes.len(),
         fragments: reference.fragments.len(),
         config: cfg,
+        meshes: s.meshes.clone(),
+        plane_table,
         volumes: (0..s.volumes.len())
             .map(|v| VolumeReport {
                 volume: s.volume_names[v].clone(),
@@ -269,6 +295,28 @@ fn report_text(r: &RunReport) -> String {
             v.stored[2],
             v.classification,
             v.planes
+        ));
+    }
+    for m in &r.meshes {
+        s.push_str(&format!(
+            "mesh         {} ({}): {} triangles, {} planes (from plane {}); skipped {}: {} degenerate, {} sliver, \
+             {} zero UV area, {} back-facing\n",
+            m.name,
+            m.file,
+            m.triangles,
+            m.planes,
+            m.first_plane,
+            m.skipped(),
+            m.degenerate,
+            m.sliver,
+            m.uv_degenerate,
+            m.back_facing
+        ));
+    }
+    if let Some(t) = &r.plane_table {
+        s.push_str(&format!(
+            "plane table  widened to 2^{} entries for this scene (the configuration's 2^{} holds fewer than its {} planes)\n",
+            t.used_bits, t.configured_bits, r.planes
         ));
     }
     for c in &r.compressed {

@@ -23,6 +23,7 @@ fn plane(u: [f64; 3], v: [f64; 3], a: [f64; 3], s: f64) -> PlaneSpec {
         contour: false,
         blend: false,
         wrap_r: None,
+        texel_map: None,
     }
 }
 

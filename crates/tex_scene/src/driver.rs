@@ -55,6 +55,25 @@
 //! `Z` seen at the screen centre has `W = f/Z` and `lod = log2(s*Z/f)`: one pixel spans
 //! `Z/f` units there, i.e. `s*Z/f` texels.
 //!
+//! # General affine maps (mesh triangles)
+//!
+//! A plane may carry a `texel_map` (`PlaneSpec::texel_map`): two arbitrary vectors
+//! `a_u`, `a_v` (times `s`) whose in-plane parts are not parallel, with
+//! `u = s * a_u.(P - A)`, `v = s * a_v.(P - A)`. The derivation above holds word for word
+//! with `s*U`, `s*V` replaced by `s*a_u`, `s*a_v` (it never used that `U`, `V` are unit or
+//! orthogonal: only that `P` lies on the plane, whose normal is still `N = U x V`):
+//! `gu = s*(a_u - (a_u.A)/(N.A) * N)`, likewise `gv`, and `gw` unchanged. A mesh triangle's
+//! UV map is such a map (skewed and anisotropic in general): [`crate::mesh`].
+//!
+//! **Decision (LOD of an anisotropic map)**: eq. 3 is for an isotropic scale `s`. A
+//! general map stretches texels differently along different directions; the driver takes
+//! for `s` the largest singular value of the map's 2x2 Jacobian in an orthonormal in-plane
+//! frame ([`lod_scale`]): the texels per unit length along the most stretched direction,
+//! so that the LOD never undersamples (the rule of hardware that takes the larger of the
+//! axis footprints; blurrier along the other axis). `L0 = log2(s_max * f / d_plane)`;
+//! everything else of eq. 3 is unchanged. For `a_u = U`, `a_v = V` it is exactly `s`.
+//! Planes without a `texel_map` use the code path above, unchanged bit for bit.
+//!
 //! # Planes through a volume: eq. 1 with a fourth column
 //!
 //! A volume (`VolumeSpec`) places stored voxel coordinates in viewer space: axis `a` has
@@ -67,7 +86,7 @@
 //! coordinates for the coverage test (and the LOD, which a volume does not use: section
 //! 15.1 of docs/ARCHITECTURE.md).
 
-use crate::format::{Camera, LodMode, PlaneSpec, VolumeSpec};
+use crate::format::{Camera, LodMode, PlaneSpec, TexelMap, VolumeSpec};
 
 /// 3-vector helpers (f64).
 pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
@@ -120,6 +139,9 @@ impl PlaneSetup {
     /// Computes the setup of one plane. The inputs must have passed validation (unit,
     /// orthogonal axes; finite values); the function itself never panics.
     pub fn new(camera: &Camera, lod_mode: LodMode, lod_bias: f64, plane: &PlaneSpec) -> PlaneSetup {
+        if let Some(map) = plane.texel_map {
+            return PlaneSetup::new_affine(camera, lod_mode, lod_bias, plane, map);
+        }
         let (u_axis, v_axis, anchor) = (plane.u_axis, plane.v_axis, plane.anchor);
         let texels_per_unit = plane.texels_per_unit;
         let polygon = &plane.polygon;
@@ -156,6 +178,49 @@ impl PlaneSetup {
             let c = [cx, cy, focal];
             let m = [[gu[0], gv[0], gw[0]], [-gu[1], -gv[1], -gw[1]], [dot(gu, c), dot(gv, c), dot(gw, c)]];
             (m, (s * focal / d_plane).log2())
+        };
+        PlaneSetup { m, d_plane, l0, focal, cx, cy, lod_mode, lod_bias, edge_on, polygon_uv, winding, vol: None }
+    }
+
+    /// The setup of a plane with a general affine texture map ([`PlaneSpec::texel_map`]:
+    /// the module docs' "General affine maps"). Used by mesh triangles.
+    fn new_affine(camera: &Camera, lod_mode: LodMode, lod_bias: f64, plane: &PlaneSpec, map: TexelMap) -> PlaneSetup {
+        let anchor = plane.anchor;
+        let s = plane.texels_per_unit;
+        let au = map.u.map(|x| s * x);
+        let av = map.v.map(|x| s * x);
+        let focal = camera.focal();
+        let cx = 0.5 - camera.width as f64 / 2.0;
+        let cy = camera.height as f64 / 2.0 - 0.5;
+        let n = cross(plane.u_axis, plane.v_axis);
+        let na = dot(n, anchor);
+        let d_plane = na.abs();
+        let edge_on = d_plane.is_nan() || d_plane <= 1e-12 * norm(anchor).max(1.0);
+        let polygon_uv: Vec<[f64; 2]> = plane
+            .polygon
+            .iter()
+            .map(|&p| {
+                let r = sub(p, anchor);
+                [dot(au, r), dot(av, r)]
+            })
+            .collect();
+        let winding = if signed_area2(&polygon_uv) < 0.0 { -1.0 } else { 1.0 };
+        let (m, l0) = if edge_on {
+            ([[0.0; 3]; 3], f64::INFINITY)
+        } else {
+            let ua = dot(au, anchor) / na;
+            let va = dot(av, anchor) / na;
+            let mut gu = [0.0; 3];
+            let mut gv = [0.0; 3];
+            let mut gw = [0.0; 3];
+            for k in 0..3 {
+                gu[k] = au[k] - ua * n[k];
+                gv[k] = av[k] - va * n[k];
+                gw[k] = n[k] / na;
+            }
+            let c = [cx, cy, focal];
+            let m = [[gu[0], gv[0], gw[0]], [-gu[1], -gv[1], -gw[1]], [dot(gu, c), dot(gv, c), dot(gw, c)]];
+            (m, (lod_scale(plane.u_axis, plane.v_axis, au, av) * focal / d_plane).log2())
         };
         PlaneSetup { m, d_plane, l0, focal, cx, cy, lod_mode, lod_bias, edge_on, polygon_uv, winding, vol: None }
     }
@@ -250,6 +315,18 @@ impl PlaneSetup {
         }
         true
     }
+}
+
+/// The LOD's texel scale of a general affine map (module docs): the largest singular
+/// value of the 2x2 Jacobian `J = [[au.U, au.V], [av.U, av.V]]` (level-0 texels per unit
+/// length along the most stretched in-plane direction; `U`, `V` orthonormal in-plane).
+/// For `au = s*U`, `av = s*V` it is `s`.
+pub fn lod_scale(u: [f64; 3], v: [f64; 3], au: [f64; 3], av: [f64; 3]) -> f64 {
+    let (a, b, c, d) = (dot(au, u), dot(au, v), dot(av, u), dot(av, v));
+    let t = a * a + b * b + c * c + d * d;
+    let det = a * d - b * c;
+    let disc = (t * t - 4.0 * det * det).max(0.0).sqrt();
+    ((t + disc) / 2.0).sqrt()
 }
 
 /// Twice the signed area of a 2-D polygon (positive when counter-clockwise).

@@ -50,6 +50,10 @@ pub struct Scene {
     /// Textured convex planar polygons, in viewer coordinates. Default (v1): none.
     #[serde(default)]
     pub planes: Vec<PlaneSpec>,
+    /// v1: textured triangle meshes; each triangle becomes a plane appended to `planes`
+    /// when the scene is loaded ([`crate::mesh`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub meshes: Vec<MeshSpec>,
     /// v1: analytic and array objects (section 17), rendered by recursive subdivision.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub objects: Vec<crate::objects::ObjectSpec>,
@@ -137,6 +141,52 @@ pub struct PlaneSpec {
     /// Wrap mode along r, for a plane on a volume only. Default `"repeat"`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wrap_r: Option<Wrap>,
+    /// The general affine texture map (mesh triangles: skewed, anisotropic): when set,
+    /// `u = s * texel_map.u . (P - anchor)`, `v = s * texel_map.v . (P - anchor)` with
+    /// `s = texels_per_unit`, in place of `u_axis`, `v_axis` (which then only span the
+    /// plane). Default: none (`u = s * u_axis . (P - anchor)`, ...).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub texel_map: Option<TexelMap>,
+}
+
+/// The texture-coordinate gradients of a plane's general affine map ([`PlaneSpec::texel_map`]):
+/// any two vectors whose in-plane parts are not parallel (a part along the normal changes
+/// nothing on the plane).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TexelMap {
+    pub u: [f64; 3],
+    pub v: [f64; 3],
+}
+
+/// v1: a textured triangle mesh whose every triangle becomes a plane (appended to
+/// `planes`). Exactly one of `obj`, `gltf`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshSpec {
+    /// Free text for reports; default `meshes[k]`.
+    #[serde(default)]
+    pub name: String,
+    /// An OBJ file (with its MTL), relative to the scene file's directory.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub obj: Option<String>,
+    /// A glTF 2.0 file (`.gltf` or `.glb`), relative to the scene file's directory.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gltf: Option<String>,
+    /// Model (right-handed, after the z flip of the docs) to viewer coordinates.
+    #[serde(default)]
+    pub transform: crate::objects::TransformSpec,
+    /// Overrides every material's sampler wrap (default: the file's; OBJ: repeat).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wrap: Option<[Wrap; 2]>,
+    /// Skip triangles whose front (counter-clockwise) side faces away from the eye.
+    /// Default true.
+    #[serde(default = "yes")]
+    pub cull_back_faces: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// Where a texture's texels come from. Exactly one key.

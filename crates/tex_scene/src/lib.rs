@@ -115,14 +115,15 @@ pub mod error;
 pub mod format;
 pub mod hostile;
 pub mod load;
+pub mod mesh;
 pub mod objects;
 pub mod raster;
 
 pub use driver::PlaneSetup;
 pub use error::{ErrorKind, SceneError};
 pub use format::{
-    Camera, CheckerboardSpec, ClassifySpec, ContourPngSpec, ContourTextSpec, LabelledGridSpec, LodMode, PlaneSpec,
-    Scene, SolidSpec, TextureSpec, VolumeSource, VolumeSpec, Wrap, FORMAT_VERSION, MAX_RESOLUTION,
+    Camera, CheckerboardSpec, ClassifySpec, ContourPngSpec, ContourTextSpec, LabelledGridSpec, LodMode, MeshSpec,
+    PlaneSpec, Scene, SolidSpec, TexelMap, TextureSpec, VolumeSource, VolumeSpec, Wrap, FORMAT_VERSION, MAX_RESOLUTION,
 };
 pub use load::{texture_from_spec, LoadedScene};
 pub use raster::{compose, encode_png, fragments, quantize, quantize_code, write_png, Fragment};

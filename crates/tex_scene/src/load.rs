@@ -57,6 +57,9 @@ pub struct LoadedScene {
     /// The v1 objects, built; `None` when the scene has none. Their texture objects' plane
     /// entries are `scene.planes[objects.first_slot..]` (edge-on: they draw nothing).
     pub objects: Option<crate::objects::ObjectScene>,
+    /// What loading each v1 mesh did (planes made, triangles skipped and why); its planes
+    /// are `scene.planes[r.first_plane..r.first_plane + r.planes]`.
+    pub meshes: Vec<crate::mesh::MeshReport>,
 }
 
 impl LoadedScene {
@@ -97,11 +100,13 @@ impl LoadedScene {
         file: &Path,
         extra: BTreeMap<String, MipPyramid>,
     ) -> Result<LoadedScene, SceneError> {
+        // The meshes first: their triangles become planes, their textures extra pyramids.
+        let (mut scene, mut extra) = (scene, extra);
+        let meshes = crate::mesh::expand(&mut scene, file, &mut extra)?;
         validate(&scene, file, &extra)?;
         let base_dir = file.parent().unwrap_or(Path::new("")).to_path_buf();
         let mut texture_names = Vec::new();
         let mut pyramids = Vec::new();
-        let mut extra = extra;
         for (name, spec) in &scene.textures {
             if extra.contains_key(name) {
                 continue;
@@ -153,6 +158,7 @@ impl LoadedScene {
                     contour: t.contour,
                     blend: false,
                     wrap_r: t.volume.map(|_| t.wraps[2]),
+                    texel_map: None,
                 });
             }
             if scene.planes.len() > MAX_PLANES {
@@ -215,6 +221,7 @@ impl LoadedScene {
             plane_volume,
             setups,
             objects,
+            meshes,
         })
     }
 }
@@ -374,6 +381,7 @@ fn validate(scene: &Scene, file: &Path, extra: &BTreeMap<String, MipPyramid>) ->
             ("objects", !scene.objects.is_empty()),
             ("texture_objects", !scene.texture_objects.is_empty()),
             ("render", scene.render.is_some()),
+            ("meshes", !scene.meshes.is_empty()),
         ] {
             if used {
                 return Err(c.err(field, "a field of scene format v1: the scene says \"version\": 0"));
@@ -473,6 +481,7 @@ fn validate(scene: &Scene, file: &Path, extra: &BTreeMap<String, MipPyramid>) ->
     for (k, pl) in scene.planes.iter().enumerate() {
         validate_plane(&c, &format!("planes[{k}]"), pl, scene, extra)?;
     }
+    crate::mesh::validate(scene, file)?;
     build_objects(scene, file, extra, &[])?;
     Ok(())
 }
@@ -611,6 +620,24 @@ fn validate_plane(
     let s = c.finite(&format!("{p}.texels_per_unit"), pl.texels_per_unit)?;
     if !(s > 0.0 && s <= MAX_COORD) {
         return Err(c.err(format!("{p}.texels_per_unit"), format!("{s} must be > 0 and <= {MAX_COORD:e}")));
+    }
+    if let Some(map) = pl.texel_map {
+        let au = c.vec3(&format!("{p}.texel_map.u"), map.u)?;
+        let av = c.vec3(&format!("{p}.texel_map.v"), map.v)?;
+        // The in-plane Jacobian must be invertible: in-plane parts not parallel.
+        let j = [dot(au, u), dot(au, v), dot(av, u), dot(av, v)];
+        let det = j[0] * j[3] - j[1] * j[2];
+        let size = j.iter().map(|x| x * x).sum::<f64>();
+        if !(det.abs() > 1e-12 * size) {
+            return Err(c.err(
+                format!("{p}.texel_map"),
+                "u and v are parallel (or zero) in the plane: the map squeezes the texture to a line",
+            ));
+        }
+        let big = crate::driver::lod_scale(u, v, au, av) * s;
+        if !(big <= MAX_COORD) {
+            return Err(c.err(format!("{p}.texel_map"), format!("{big} texels per unit, at most {MAX_COORD:e}")));
+        }
     }
     let on_volume = scene.volumes.contains_key(&pl.texture);
     if !on_volume && !scene.textures.contains_key(&pl.texture) && !extra.contains_key(&pl.texture) {

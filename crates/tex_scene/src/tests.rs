@@ -415,6 +415,7 @@ fn matrix_matches_direct_intersection() {
             contour: false,
             blend: false,
             wrap_r: None,
+            texel_map: None,
         };
         let setup = PlaneSetup::new(&cam, LodMode::Z2, 0.0, &p);
         for &(i, j) in &[(0, 0), (639, 479), (320, 240), (17, 400), (600, 300), (100, 479)] {

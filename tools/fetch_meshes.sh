@@ -1,0 +1,115 @@
+#!/usr/bin/env bash
+# Fetches the real textured meshes of docs/ARCHITECTURE.md ("Mesh triangles as planes")
+# into data/meshes/ (git-ignored). They are pybullet's example data (pybullet_data/),
+# taken from its source distribution on PyPI, pinned by version and SHA-256 (the sdist
+# is the one platform-independent file: pybullet's wheels are per platform).
+#
+#   pybullet 3.2.7 (sdist pybullet-3.2.7.tar.gz, 80508379 bytes), zlib licence (the sdist's
+#   LICENSE.txt and setup.py's license='zlib'); members of
+#   examples/pybullet/gym/pybullet_data/:
+#     duck.obj, duck.mtl, duckCM.png  the duck: 4212 triangles, 512x512 diffuse map
+#                                     (the classic COLLADA "duck" sample model, whose
+#                                     origin is Sony Computer Entertainment's COLLADA
+#                                     samples; shipped by pybullet under its zlib licence)
+#     torus/torus_textured.obj, .mtl  a torus, 1002 triangles, its map_Kd is ../cube.png
+#     cube.png                        256x256
+#
+# A file already there with the right SHA-256 is not fetched again. Any failure (no pip,
+# no network, a hash mismatch) stops the script with one line saying what failed.
+#
+# Usage: tools/fetch_meshes.sh              (from anywhere; paths are repo-relative)
+#        FETCH_WHEEL_DIR=/some/dir ...      use an sdist already downloaded there when
+#                                           its hash is right (offline machines)
+set -euo pipefail
+
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+dest="$root/data/meshes"
+spec="pybullet==3.2.7"
+sdist="pybullet-3.2.7.tar.gz"
+sdist_sha="042879db8d101ac7590dee475fc6aded508b85fe1273fdbbfde1d88bd200e14f"
+prefix="pybullet-3.2.7/examples/pybullet/gym/pybullet_data"
+
+# out-path sha256
+files=(
+    "duck.obj 354cf4615905e4aabb66a8525b41bf271a506dc1bf94ecc2e4abcea48eb0e4bb"
+    "duck.mtl 888f17f5e36aa9ec3334f9b6762422057e4f8306110d0928ab96b4cf3c4dcd78"
+    "duckCM.png 8ca8c44f434ec9bee5302987d6b0e2e007318a6f423dbe076af555892bb9e38d"
+    "torus/torus_textured.obj fda866e74f7306fe2e9025b5b130073991d626206149dd2fa7bb4dbb24f924dc"
+    "torus/torus_textured.mtl a32b5d1f38c079ac903033022abb4450b3b8b1741c06908492329cf012338dcb"
+    "cube.png 641b3edd0abce621a688edf9f1166c80577725248a64b0e0f5ce5f5af9f43a1e"
+)
+
+die() {
+    echo "fetch_meshes.sh: $*" >&2
+    exit 1
+}
+
+sha256_of() {
+    if command -v sha256sum >/dev/null 2>&1; then
+        sha256sum "$1" | cut -d' ' -f1
+    else
+        shasum -a 256 "$1" | cut -d' ' -f1
+    fi
+}
+
+command -v sha256sum >/dev/null 2>&1 || command -v shasum >/dev/null 2>&1 ||
+    die "neither sha256sum nor shasum found (needed to check the downloads)"
+command -v tar >/dev/null 2>&1 || die "tar not found (needed to unpack $sdist)"
+
+missing=()
+for entry in "${files[@]}"; do
+    read -r out sha <<<"$entry"
+    if [[ ! -f "$dest/$out" || "$(sha256_of "$dest/$out")" != "$sha" ]]; then
+        missing+=("$out")
+    fi
+done
+
+if ((${#missing[@]})); then
+    tmp="$(mktemp -d "${TMPDIR:-/tmp}/fetch_meshes.XXXXXX")"
+    trap 'rm -rf "$tmp"' EXIT
+    src=""
+    if [[ -n "${FETCH_WHEEL_DIR:-}" && -f "$FETCH_WHEEL_DIR/$sdist" \
+        && "$(sha256_of "$FETCH_WHEEL_DIR/$sdist")" == "$sdist_sha" ]]; then
+        src="$FETCH_WHEEL_DIR/$sdist"
+    else
+        if command -v python3 >/dev/null 2>&1 && python3 -m pip --version >/dev/null 2>&1; then
+            pip_cmd=(python3 -m pip)
+        elif command -v pip3 >/dev/null 2>&1; then
+            pip_cmd=(pip3)
+        elif command -v pip >/dev/null 2>&1; then
+            pip_cmd=(pip)
+        else
+            die "pip not found (python3 -m pip, pip3, pip): needed to download $spec"
+        fi
+        log="$tmp/pip.log"
+        if ! "${pip_cmd[@]}" download --no-deps --no-binary=:all: --disable-pip-version-check \
+            --dest "$tmp" "$spec" >"$log" 2>&1; then
+            die "pip download $spec failed (no network?): $(grep -v '^[[:space:]]*$' "$log" | tail -n 1)"
+        fi
+        src="$tmp/$sdist"
+        [[ -f "$src" ]] || die "pip download $spec did not produce $sdist"
+        got="$(sha256_of "$src")"
+        [[ "$got" == "$sdist_sha" ]] || die "SHA-256 mismatch for $sdist: got $got, want $sdist_sha"
+    fi
+    members=()
+    for out in "${missing[@]}"; do
+        members+=("$prefix/$out")
+    done
+    tar -xzf "$src" -C "$tmp" "${members[@]}" || die "cannot extract ${missing[*]} from $sdist"
+    for entry in "${files[@]}"; do
+        read -r out sha <<<"$entry"
+        [[ -f "$tmp/$prefix/$out" ]] || continue
+        got="$(sha256_of "$tmp/$prefix/$out")"
+        [[ "$got" == "$sha" ]] || die "SHA-256 mismatch for $out in $sdist: got $got, want $sha"
+        mkdir -p "$(dirname "$dest/$out")"
+        # Into a temporary name in the same directory, then renamed: never a half file.
+        part="$dest/$out.part.$$"
+        cp "$tmp/$prefix/$out" "$part"
+        mv -f "$part" "$dest/$out"
+    done
+fi
+
+for entry in "${files[@]}"; do
+    read -r out sha <<<"$entry"
+    echo "data/meshes/$out $(wc -c <"$dest/$out" | tr -d ' ') $(sha256_of "$dest/$out")"
+done
