@@ -282,5 +282,29 @@ pub fn load_gltf(path: &Path) -> Result<Mesh, MeshError> {
     Ok(Mesh { file: path.to_path_buf(), triangles, materials })
 }
 
+/// `data/meshes/<rel>` under the repository `root`, fetched by `tools/fetch_meshes.sh` if
+/// it is not there yet. A test of a real asset must fail, not skip, when the file cannot
+/// be had: the error says why (no pip, no network, a hash mismatch).
+pub fn fetched(root: &Path, rel: &str) -> Result<PathBuf, String> {
+    let path = root.join("data/meshes").join(rel);
+    if path.exists() {
+        return Ok(path);
+    }
+    let out = std::process::Command::new("bash")
+        .arg("tools/fetch_meshes.sh")
+        .current_dir(root)
+        .output()
+        .map_err(|e| format!("{rel} is missing and `bash tools/fetch_meshes.sh` could not start: {e}"))?;
+    if out.status.success() && path.exists() {
+        return Ok(path);
+    }
+    Err(format!(
+        "{rel} is missing and `bash tools/fetch_meshes.sh` failed ({}):\n{}{}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    ))
+}
+
 #[cfg(test)]
 mod tests;

@@ -129,4 +129,6 @@ pub use load::{texture_from_spec, LoadedScene};
 pub use raster::{compose, encode_png, fragments, quantize, quantize_code, write_png, Fragment};
 
 #[cfg(test)]
+mod mesh_tests;
+#[cfg(test)]
 mod tests;
