@@ -95,6 +95,9 @@
 //!   three scales. A plane whose `texture` names a volume samples it in (u, v, r), and an
 //!   empty `polygon` on it means the plane's section of the volume's data box.
 //!
+//! - `meshes` (optional, v1): textured triangle meshes (OBJ + MTL, glTF 2.0), each
+//!   triangle a plane with a general affine `texel_map` ([`mesh`]; scenes/README.md).
+//!
 //! Every number is checked to be finite after parsing (a literal such as `1e999` is
 //! rejected, never turned into infinity). Every error names the scene file and the JSON
 //! path of the offending value, e.g.

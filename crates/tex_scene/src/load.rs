@@ -123,7 +123,6 @@ impl LoadedScene {
             texture_names.push(name);
             pyramids.push(pyr);
         }
-        let mut scene = scene;
         let mut volume_names = Vec::new();
         let mut volumes = Vec::new();
         for (name, spec) in &scene.volumes {
@@ -628,14 +627,14 @@ fn validate_plane(
         let j = [dot(au, u), dot(au, v), dot(av, u), dot(av, v)];
         let det = j[0] * j[3] - j[1] * j[2];
         let size = j.iter().map(|x| x * x).sum::<f64>();
-        if !(det.abs() > 1e-12 * size) {
+        if det.abs() <= 1e-12 * size {
             return Err(c.err(
                 format!("{p}.texel_map"),
                 "u and v are parallel (or zero) in the plane: the map squeezes the texture to a line",
             ));
         }
         let big = crate::driver::lod_scale(u, v, au, av) * s;
-        if !(big <= MAX_COORD) {
+        if !big.is_finite() || big > MAX_COORD {
             return Err(c.err(format!("{p}.texel_map"), format!("{big} texels per unit, at most {MAX_COORD:e}")));
         }
     }

@@ -251,7 +251,7 @@ fn expand_one(
         let d3 = [t[2][0] - t[1][0], t[2][1] - t[1][1]];
         let uv_area2 = (d1[0] * d2[1] - d1[1] * d2[0]).abs();
         let uv_long = d1[0].hypot(d1[1]).max(d2[0].hypot(d2[1])).max(d3[0].hypot(d3[1]));
-        if !(uv_area2 >= SLIVER * uv_long * uv_long && uv_area2 > 0.0) {
+        if uv_area2.is_nan() || uv_area2 == 0.0 || uv_area2 < SLIVER * uv_long * uv_long {
             rep.uv_degenerate += 1;
             continue;
         }
