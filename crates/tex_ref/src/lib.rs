@@ -132,7 +132,8 @@ pub fn uv_matrix(setup: &PlaneSetup, i: f64, j: f64) -> (f64, f64, f64) {
 }
 
 /// The same by direct ray-plane intersection (no matrix): the hit point
-/// `P = t*d`, `t = (N.A)/(N.d)`, `u = s*U.(P-A)`, `v = s*V.(P-A)`, `W = f/P_z`.
+/// `P = t*d`, `t = (N.A)/(N.d)`, `u = s*U.(P-A)`, `v = s*V.(P-A)`, `W = f/P_z` (with a
+/// `texel_map`, its `u`, `v` in place of `U`, `V`).
 pub fn uv_direct(camera: &Camera, plane: &PlaneSpec, i: f64, j: f64) -> (f64, f64, f64) {
     let f = camera.focal();
     let d = [i + 0.5 - camera.width as f64 / 2.0, camera.height as f64 / 2.0 - (j + 0.5), f];
@@ -142,7 +143,9 @@ pub fn uv_direct(camera: &Camera, plane: &PlaneSpec, i: f64, j: f64) -> (f64, f6
     let t = dot(n, a) / dot(n, d);
     let r = [t * d[0] - a[0], t * d[1] - a[1], t * d[2] - a[2]];
     let s = plane.texels_per_unit;
-    (s * dot(u, r), s * dot(v, r), f / (t * d[2]))
+    // A general affine map (mesh triangles) replaces U, V in the coordinates only.
+    let (mu, mv) = plane.texel_map.map_or((u, v), |m| (m.u, m.v));
+    (s * dot(mu, r), s * dot(mv, r), f / (t * d[2]))
 }
 
 /// MIP selection: `(fine, coarse, gamma)` for `lod` on a pyramid of `levels` levels (see

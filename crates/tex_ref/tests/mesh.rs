@@ -154,6 +154,14 @@ fn agreement(seed: u64, wrap: &str, uv_range: f64) -> (f64, f64, usize) {
             (du, dv)
         };
         max_uv = max_uv.max(du.abs()).max(dv.abs());
+        // The matrix against direct intersection with the plane's texel map.
+        let (ud, vd, _) = tex_ref::uv_direct(&cam, s.plane(fr.plane as usize), fr.x as f64, fr.y as f64);
+        assert!(
+            (ud - smp.u).abs() < 1e-9 && (vd - smp.v).abs() < 1e-9,
+            "direct ({ud}, {vd}) vs ({}, {})",
+            smp.u,
+            smp.v
+        );
         assert!((fr.depth - tt * f).abs() <= 1e-9 * fr.depth, "depth {} vs {}", fr.depth, tt * f);
         // The LOD (exact form): log2(s_max * D^2 / (f * d_plane)).
         let n = cross(sub(t.p[1], t.p[0]), sub(t.p[2], t.p[0]));
