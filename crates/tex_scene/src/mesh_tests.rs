@@ -183,3 +183,50 @@ fn the_real_duck_loads_with_its_counts() {
     assert!(r.planes > 1500 && r.planes < 2500, "{r:?}");
     assert_eq!(s.texture_names.iter().filter(|n| n.starts_with("meshes[0]")).count(), 1);
 }
+
+/// A glTF quad (data-URI buffer and PNG, sampler clamp / mirror, node translation) through
+/// the scene: two planes, the sampler's wrap on them, and the `wrap` override.
+#[test]
+fn gltf_mesh_takes_its_samplers_wrap() {
+    use base64::Engine;
+    let d = tmp("gltf");
+    let b64 = base64::engine::general_purpose::STANDARD;
+    let mut buf = Vec::new();
+    for p in [[0f32, 0., 0.], [1., 0., 0.], [1., 1., 0.], [0., 1., 0.]] {
+        p.iter().for_each(|x| buf.extend_from_slice(&x.to_le_bytes()));
+    }
+    for t in [[0f32, 1.], [1., 1.], [1., 0.], [0., 0.]] {
+        t.iter().for_each(|x| buf.extend_from_slice(&x.to_le_bytes()));
+    }
+    for i in [0u16, 1, 2, 0, 2, 3] {
+        buf.extend_from_slice(&i.to_le_bytes());
+    }
+    let png = tex_texture::Texture::new(4, 4, [9, 8, 7, 255]).unwrap().to_png_bytes().unwrap();
+    let json = format!(
+        r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0]}}],
+  "nodes": [{{"mesh": 0, "translation": [-0.5, -0.5, -3]}}],
+  "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "TEXCOORD_0": 1}}, "indices": 2, "material": 0}}]}}],
+  "materials": [{{"pbrMetallicRoughness": {{"baseColorTexture": {{"index": 0}}}}}}],
+  "textures": [{{"source": 0, "sampler": 0}}], "samplers": [{{"wrapS": 33071, "wrapT": 33648}}],
+  "images": [{{"uri": "data:image/png;base64,{}"}}],
+  "buffers": [{{"byteLength": 92, "uri": "data:application/octet-stream;base64,{}"}}],
+  "bufferViews": [{{"buffer": 0, "byteOffset": 0, "byteLength": 48}}, {{"buffer": 0, "byteOffset": 48, "byteLength": 32}},
+                  {{"buffer": 0, "byteOffset": 80, "byteLength": 12}}],
+  "accessors": [{{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]}},
+                {{"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC2"}},
+                {{"bufferView": 2, "componentType": 5123, "count": 6, "type": "SCALAR"}}]}}"#,
+        b64.encode(&png),
+        b64.encode(&buf)
+    );
+    std::fs::write(d.join("q.gltf"), json).unwrap();
+    let s = Scene::load(scene(&d, r#"{"gltf": "q.gltf"}"#)).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!((s.meshes[0].triangles, s.meshes[0].planes), (2, 2), "{:?}", s.meshes[0]);
+    use crate::format::Wrap;
+    assert_eq!(s.scene.planes[0].wrap, [Wrap::Clamp, Wrap::Mirror]);
+    // The quad sits at viewer z = 3 (model z -3, mirrored), facing the eye, centred.
+    assert!(s.scene.planes[0].polygon.iter().all(|p| (p[2] - 3.0).abs() < 1e-12));
+    let frags = crate::fragments(&s);
+    assert!(frags.iter().any(|f| f.x == 32 && f.y == 24), "the centre pixel is covered");
+    let s = Scene::load(scene(&d, r#"{"gltf": "q.gltf", "wrap": ["repeat", "clamp"]}"#)).unwrap();
+    assert_eq!(s.scene.planes[1].wrap, [Wrap::Repeat, Wrap::Clamp]);
+}
