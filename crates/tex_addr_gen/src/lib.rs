@@ -104,6 +104,16 @@ pub const PLANE_WORDS: usize = 17 + LEVELS + 5;
 pub struct ConfigError(pub String);
 
 impl AddrConfig {
+    /// This configuration with the plane table widened, if needed, to hold `planes`
+    /// entries (the smallest `plane_bits` from the configured one up, at most 16): a mesh
+    /// scene has a plane per triangle (docs/ARCHITECTURE.md 18).
+    pub fn fitted_to(mut self, planes: usize) -> AddrConfig {
+        while planes > 1usize << self.plane_bits && self.plane_bits < 16 {
+            self.plane_bits += 1;
+        }
+        self
+    }
+
     pub fn validate(&self) -> Result<(), ConfigError> {
         let bad = |m: String| Err(ConfigError(m));
         if !(4..=15).contains(&self.x_bits) {

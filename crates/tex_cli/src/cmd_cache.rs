@@ -58,7 +58,9 @@ pub fn addr_config(tile_bits: u32) -> Result<tex_addr_gen::AddrConfig> {
 /// The functional pipeline on `scene` with textures in `layout` and tiles and lines of
 /// `2^tile_bits` texels a side: the addresses every stream of [`Stream::new`] reorders.
 pub fn render(scene: &LoadedScene, layout: Layout, tile_bits: u32) -> Result<PipeImage> {
-    let cfg = PipeConfig { layout, addr: addr_config(tile_bits)?, ..Default::default() };
+    // A mesh scene (a plane per triangle) gets a plane table that holds it.
+    let addr = addr_config(tile_bits)?.fitted_to(scene.scene.planes.len());
+    let cfg = PipeConfig { layout, addr, ..Default::default() };
     tex_func::pipeline::render(scene, &cfg).map_err(|e| anyhow!("{e}"))
 }
 

@@ -174,9 +174,7 @@ pub fn run(scene: &Path, out_dir: &Path, opt: &RunOptions) -> Result<()> {
     let planes = s.scene.planes.len();
     if planes > 1usize << pipe_cfg.addr.plane_bits {
         let from = pipe_cfg.addr.plane_bits;
-        while planes > 1usize << pipe_cfg.addr.plane_bits && pipe_cfg.addr.plane_bits < 16 {
-            pipe_cfg.addr.plane_bits += 1;
-        }
+        pipe_cfg.addr = pipe_cfg.addr.fitted_to(planes);
         plane_table = Some(PlaneTableReport { configured_bits: from, used_bits: pipe_cfg.addr.plane_bits });
     }
     let t0 = Instant::now();
