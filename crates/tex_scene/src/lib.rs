@@ -95,6 +95,9 @@
 //!   three scales. A plane whose `texture` names a volume samples it in (u, v, r), and an
 //!   empty `polygon` on it means the plane's section of the volume's data box.
 //!
+//! - `meshes` (optional, v1): textured triangle meshes (OBJ + MTL, glTF 2.0), each
+//!   triangle a plane with a general affine `texel_map` ([`mesh`]; scenes/README.md).
+//!
 //! Every number is checked to be finite after parsing (a literal such as `1e999` is
 //! rejected, never turned into infinity). Every error names the scene file and the JSON
 //! path of the offending value, e.g.
@@ -115,19 +118,22 @@ pub mod error;
 pub mod format;
 pub mod hostile;
 pub mod load;
+pub mod mesh;
 pub mod objects;
 pub mod raster;
 
 pub use driver::PlaneSetup;
 pub use error::{ErrorKind, SceneError};
 pub use format::{
-    Camera, CheckerboardSpec, ClassifySpec, ContourPngSpec, ContourTextSpec, LabelledGridSpec, LodMode, PlaneSpec,
-    Scene, SolidSpec, TextureSpec, VolumeSource, VolumeSpec, Wrap, FORMAT_VERSION, MAX_RESOLUTION,
+    Camera, CheckerboardSpec, ClassifySpec, ContourPngSpec, ContourTextSpec, LabelledGridSpec, LodMode, MeshSpec,
+    PlaneSpec, Scene, SolidSpec, TexelMap, TextureSpec, VolumeSource, VolumeSpec, Wrap, FORMAT_VERSION, MAX_RESOLUTION,
 };
 pub use load::{texture_from_spec, LoadedScene};
 pub use raster::{
     compose, compose_rows, encode_png, fragments, fragments_rows, quantize, quantize_code, write_png, Fragment, PngRows,
 };
 
+#[cfg(test)]
+mod mesh_tests;
 #[cfg(test)]
 mod tests;
