@@ -32,7 +32,7 @@ if [ "${#missing[@]}" -gt 0 ]; then
     exit 1
   fi
 fi
-echo "test.sh: $(verilator --version | head -1); $(iverilog -V 2>&1 | head -1); $(yosys -V); $(z3 --version); $(sbatch --version); $(parallel --version | head -1)"
+echo "test.sh: $(verilator --version | head -1); $(iverilog -V 2>&1 | head -1); $(yosys -V); $(z3 --version); $(slurmctld -V); $(parallel --version | head -1)"
 
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets --quiet -- -D warnings
