@@ -86,7 +86,7 @@
 //! coordinates for the coverage test (and the LOD, which a volume does not use: section
 //! 15.1 of docs/ARCHITECTURE.md).
 
-use crate::format::{Camera, LodMode, PlaneSpec, TexelMap, VolumeSpec};
+use crate::format::{Camera, LodMode, PlaneSpec, VolumeSpec};
 
 /// 3-vector helpers (f64).
 pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
@@ -139,60 +139,23 @@ impl PlaneSetup {
     /// Computes the setup of one plane. The inputs must have passed validation (unit,
     /// orthogonal axes; finite values); the function itself never panics.
     pub fn new(camera: &Camera, lod_mode: LodMode, lod_bias: f64, plane: &PlaneSpec) -> PlaneSetup {
-        if let Some(map) = plane.texel_map {
-            return PlaneSetup::new_affine(camera, lod_mode, lod_bias, plane, map);
-        }
         let (u_axis, v_axis, anchor) = (plane.u_axis, plane.v_axis, plane.anchor);
-        let texels_per_unit = plane.texels_per_unit;
-        let polygon = &plane.polygon;
-        let focal = camera.focal();
-        let cx = 0.5 - camera.width as f64 / 2.0;
-        let cy = camera.height as f64 / 2.0 - 0.5;
-        let s = texels_per_unit;
-        let n = cross(u_axis, v_axis);
-        let na = dot(n, anchor);
-        let d_plane = na.abs();
-        let edge_on = d_plane.is_nan() || d_plane <= 1e-12 * norm(anchor).max(1.0);
-        let polygon_uv: Vec<[f64; 2]> = polygon
-            .iter()
-            .map(|&p| {
-                let r = sub(p, anchor);
-                [s * dot(u_axis, r), s * dot(v_axis, r)]
-            })
-            .collect();
-        let area2 = signed_area2(&polygon_uv);
-        let winding = if area2 < 0.0 { -1.0 } else { 1.0 };
-        let (m, l0) = if edge_on {
-            ([[0.0; 3]; 3], f64::INFINITY)
-        } else {
-            let ua = dot(u_axis, anchor) / na;
-            let va = dot(v_axis, anchor) / na;
-            let mut gu = [0.0; 3];
-            let mut gv = [0.0; 3];
-            let mut gw = [0.0; 3];
-            for k in 0..3 {
-                gu[k] = s * (u_axis[k] - ua * n[k]);
-                gv[k] = s * (v_axis[k] - va * n[k]);
-                gw[k] = n[k] / na;
-            }
-            let c = [cx, cy, focal];
-            let m = [[gu[0], gv[0], gw[0]], [-gu[1], -gv[1], -gw[1]], [dot(gu, c), dot(gv, c), dot(gw, c)]];
-            (m, (s * focal / d_plane).log2())
-        };
-        PlaneSetup { m, d_plane, l0, focal, cx, cy, lod_mode, lod_bias, edge_on, polygon_uv, winding, vol: None }
-    }
-
-    /// The setup of a plane with a general affine texture map ([`PlaneSpec::texel_map`]:
-    /// the module docs' "General affine maps"). Used by mesh triangles.
-    fn new_affine(camera: &Camera, lod_mode: LodMode, lod_bias: f64, plane: &PlaneSpec, map: TexelMap) -> PlaneSetup {
-        let anchor = plane.anchor;
         let s = plane.texels_per_unit;
-        let au = map.u.map(|x| s * x);
-        let av = map.v.map(|x| s * x);
+        // The map's gradients `a`, `b` and a factor applied after them: `s` outside the
+        // unit axes, as the orthonormal form always had it; a general map (module docs)
+        // carries `s` inside and the factor is 1 (exact). The LOD's scale: `s`, or the
+        // general map's largest singular value.
+        let (a, b, scale, lod_s) = match plane.texel_map {
+            None => (u_axis, v_axis, s, s),
+            Some(map) => {
+                let (au, av) = (map.u.map(|x| s * x), map.v.map(|x| s * x));
+                (au, av, 1.0, lod_scale(u_axis, v_axis, au, av))
+            }
+        };
         let focal = camera.focal();
         let cx = 0.5 - camera.width as f64 / 2.0;
         let cy = camera.height as f64 / 2.0 - 0.5;
-        let n = cross(plane.u_axis, plane.v_axis);
+        let n = cross(u_axis, v_axis);
         let na = dot(n, anchor);
         let d_plane = na.abs();
         let edge_on = d_plane.is_nan() || d_plane <= 1e-12 * norm(anchor).max(1.0);
@@ -201,26 +164,27 @@ impl PlaneSetup {
             .iter()
             .map(|&p| {
                 let r = sub(p, anchor);
-                [dot(au, r), dot(av, r)]
+                [scale * dot(a, r), scale * dot(b, r)]
             })
             .collect();
-        let winding = if signed_area2(&polygon_uv) < 0.0 { -1.0 } else { 1.0 };
+        let area2 = signed_area2(&polygon_uv);
+        let winding = if area2 < 0.0 { -1.0 } else { 1.0 };
         let (m, l0) = if edge_on {
             ([[0.0; 3]; 3], f64::INFINITY)
         } else {
-            let ua = dot(au, anchor) / na;
-            let va = dot(av, anchor) / na;
+            let ua = dot(a, anchor) / na;
+            let va = dot(b, anchor) / na;
             let mut gu = [0.0; 3];
             let mut gv = [0.0; 3];
             let mut gw = [0.0; 3];
             for k in 0..3 {
-                gu[k] = au[k] - ua * n[k];
-                gv[k] = av[k] - va * n[k];
+                gu[k] = scale * (a[k] - ua * n[k]);
+                gv[k] = scale * (b[k] - va * n[k]);
                 gw[k] = n[k] / na;
             }
             let c = [cx, cy, focal];
             let m = [[gu[0], gv[0], gw[0]], [-gu[1], -gv[1], -gw[1]], [dot(gu, c), dot(gv, c), dot(gw, c)]];
-            (m, (lod_scale(plane.u_axis, plane.v_axis, au, av) * focal / d_plane).log2())
+            (m, (lod_s * focal / d_plane).log2())
         };
         PlaneSetup { m, d_plane, l0, focal, cx, cy, lod_mode, lod_bias, edge_on, polygon_uv, winding, vol: None }
     }
