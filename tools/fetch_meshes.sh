@@ -39,21 +39,10 @@ files=(
     "cube.png 641b3edd0abce621a688edf9f1166c80577725248a64b0e0f5ce5f5af9f43a1e"
 )
 
-die() {
-    echo "fetch_meshes.sh: $*" >&2
-    exit 1
-}
+FETCH_NAME=fetch_meshes.sh
+# shellcheck source=fetch_common.sh
+source "$root/tools/fetch_common.sh"
 
-sha256_of() {
-    if command -v sha256sum >/dev/null 2>&1; then
-        sha256sum "$1" | cut -d' ' -f1
-    else
-        shasum -a 256 "$1" | cut -d' ' -f1
-    fi
-}
-
-command -v sha256sum >/dev/null 2>&1 || command -v shasum >/dev/null 2>&1 ||
-    die "neither sha256sum nor shasum found (needed to check the downloads)"
 command -v tar >/dev/null 2>&1 || die "tar not found (needed to unpack $sdist)"
 
 missing=()
@@ -72,24 +61,8 @@ if ((${#missing[@]})); then
         && "$(sha256_of "$FETCH_WHEEL_DIR/$sdist")" == "$sdist_sha" ]]; then
         src="$FETCH_WHEEL_DIR/$sdist"
     else
-        if command -v python3 >/dev/null 2>&1 && python3 -m pip --version >/dev/null 2>&1; then
-            pip_cmd=(python3 -m pip)
-        elif command -v pip3 >/dev/null 2>&1; then
-            pip_cmd=(pip3)
-        elif command -v pip >/dev/null 2>&1; then
-            pip_cmd=(pip)
-        else
-            die "pip not found (python3 -m pip, pip3, pip): needed to download $spec"
-        fi
-        log="$tmp/pip.log"
-        if ! "${pip_cmd[@]}" download --no-deps --no-binary=:all: --disable-pip-version-check \
-            --dest "$tmp" "$spec" >"$log" 2>&1; then
-            die "pip download $spec failed (no network?): $(grep -v '^[[:space:]]*$' "$log" | tail -n 1)"
-        fi
+        pip_download "$spec" "$tmp" "$sdist" "$sdist_sha" --no-binary=:all: "$tmp/pip.log"
         src="$tmp/$sdist"
-        [[ -f "$src" ]] || die "pip download $spec did not produce $sdist"
-        got="$(sha256_of "$src")"
-        [[ "$got" == "$sdist_sha" ]] || die "SHA-256 mismatch for $sdist: got $got, want $sdist_sha"
     fi
     members=()
     for out in "${missing[@]}"; do
