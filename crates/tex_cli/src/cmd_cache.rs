@@ -281,12 +281,10 @@ pub fn plots(s: &Stream, sd: &StackDistance, aa: &AllAssoc, kbs: &[u64], ways: &
     let refs = aa.refs().max(1) as f64;
     let frags = s.fragments().max(1) as f64;
     let lb = s.line_bytes() as f64;
+    let table = assoc_sizes(s, aa, kbs, ways);
     let mut curves: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
     for (k, &w) in ways.iter().enumerate() {
-        let pts = assoc_sizes(s, aa, kbs, ways)
-            .iter()
-            .filter_map(|r| r.misses[k].map(|m| (r.kb as f64, m as f64)))
-            .collect::<Vec<_>>();
+        let pts = table.iter().filter_map(|r| r.misses[k].map(|m| (r.kb as f64, m as f64))).collect::<Vec<_>>();
         if !pts.is_empty() {
             curves.push((format!("{w}-way"), pts));
         }
