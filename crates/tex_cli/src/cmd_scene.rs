@@ -59,16 +59,15 @@ pub fn render(scene: &Path, out: &Path, lod: Option<&str>, contour: &str, size: 
     if let Some(d) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         mkdir(d)?;
     }
-    // In bands of about 64 K pixels: the frame's fragments are never held, and past
+    // In chunks of about 16 K pixels: the frame's fragments are never held, and past
     // STREAM_PIXELS nor is the image (its rows go to the PNG as they come).
     let (w, h) = (s.width(), s.height());
     let streamed = w as u64 * h as u64 > tex_cli::cmd_objects::STREAM_PIXELS;
     let mut rows = if streamed { Some(tex_scene::PngRows::create(out, w, h).map_err(|e| anyhow!(e))?) } else { None };
     let mut rgba = Vec::with_capacity(if streamed { 0 } else { w as usize * h as usize * 4 });
     let mut fragments = 0usize;
-    let chunk = (65536 / w).clamp(1, 16);
-    for y in (0..h).step_by(chunk as usize) {
-        let band = tex_ref::render_rows(&s, &o, y..(y + chunk).min(h));
+    for chunk in tex_func::frame::chunks(0..h, w) {
+        let band = tex_ref::render_rows(&s, &o, chunk);
         fragments += band.fragments.len();
         let q = tex_scene::quantize(&band.pixels);
         match &mut rows {
@@ -326,9 +325,8 @@ struct Frame<'a> {
     tile: u32,
     band_rows: u32,
     next_row: u32,
-    /// The current band's fragments in rasterisation order, with the functional colour
-    /// and the pixel.
-    queue: std::collections::VecDeque<(tex_addr_gen::unit::Fragment, [u32; 4])>,
+    /// The current band's fragments in rasterisation order, with the functional colour.
+    queue: std::collections::VecDeque<(tex_scene::Fragment, [u32; 4])>,
     /// Offered to the cycle model, colour not yet out.
     in_flight: std::collections::VecDeque<([u32; 4], u32, u32)>,
     pipeline: tex_func::ErrorAcc,
@@ -352,7 +350,7 @@ impl<'a> Frame<'a> {
         tile: u32,
         images: tex_cli::cmd_objects::Images,
     ) -> Result<Frame<'a>> {
-        let band_rows = if tile > 1 { tile * 16u32.div_ceil(tile) } else { 16 };
+        let band_rows = tex_func::frame::band_rows(tile);
         let bar = indicatif::ProgressBar::new(scene.height() as u64);
         bar.set_style(
             indicatif::ProgressStyle::with_template("frame {bar:40} {pos}/{len} rows, {elapsed} (eta {eta})")
@@ -385,19 +383,17 @@ impl<'a> Frame<'a> {
     }
 
     /// The next band through everything but the cycle model. The f64 reference, the
-    /// functional pipeline and the units-only route go over it a few rows at a time (about
-    /// 64 K pixels), and only what the cycle model needs of the band is kept for its
-    /// rasterisation order: so memory stays flat however wide the frame.
+    /// functional pipeline and the units-only route go over it a chunk of rows at a time
+    /// ([`tex_func::frame::chunks`]), and only what the cycle model needs of the band is
+    /// kept for its rasterisation order (40 bytes a fragment): the band's tile row is the
+    /// only state that grows with the frame's width.
     fn band(&mut self) -> Result<(), String> {
         let t = Instant::now();
         let (s, cfg) = (self.scene, self.cfg);
         let rows = self.next_row..(self.next_row + self.band_rows).min(s.height());
         self.next_row = rows.end;
-        let chunk = (65536 / s.width().max(1)).clamp(1, self.band_rows);
-        let mut frags: Vec<tex_scene::Fragment> = Vec::new();
-        let mut rgbt: Vec<[u32; 4]> = Vec::new();
-        for y in rows.clone().step_by(chunk as usize) {
-            let rows = y..(y + chunk).min(rows.end);
+        let mut frags: Vec<(tex_scene::Fragment, [u32; 4])> = Vec::new();
+        for rows in tex_func::frame::chunks(rows, s.width()) {
             let t0 = Instant::now();
             let reference =
                 tex_ref::render_rows(s, &RefOptions { contour: ContourForm::Eq5, lod_mode: None }, rows.clone());
@@ -415,12 +411,12 @@ impl<'a> Frame<'a> {
             self.reads += band.addr.iter().map(|a| tex_cache::fragment_reads(a).count() as u64).sum::<u64>();
             self.fragments += band.fragments.len();
             self.images.add_rows(&reference.pixels, &band.pixels).map_err(|e| format!("{e:#}"))?;
-            frags.extend_from_slice(&band.fragments);
-            rgbt.extend_from_slice(&band.rgbt);
+            frags.extend(band.fragments.into_iter().zip(band.rgbt));
         }
-        let order = tex_func::pipeline::tile_order(&frags, self.tile);
-        let gen = tex_func::pipeline::addr_gen_fragments(&frags, &order);
-        self.queue.extend(gen.into_iter().zip(order.iter().map(|&k| rgbt[k])));
+        // Sorted in place and handed over without a copy: a band fragment costs 40 bytes.
+        tex_func::pipeline::sort_tile_order(&mut frags, self.tile, |f| &f.0);
+        debug_assert!(self.queue.is_empty());
+        self.queue = frags.into();
         self.bar.set_position(self.next_row as u64);
         self.band_s += t.elapsed().as_secs_f64();
         Ok(())
@@ -434,7 +430,7 @@ impl tex_pipe::FragmentStream for Frame<'_> {
         }
         Ok(self.queue.pop_front().map(|(f, rgbt)| {
             self.in_flight.push_back((rgbt, f.x, f.y));
-            f
+            tex_func::pipeline::addr_gen_fragment(&f)
         }))
     }
 

@@ -91,51 +91,35 @@ pub fn run_points_with(
     threads: usize,
     done: &(dyn Fn() + Sync),
 ) -> Result<Vec<PipeStats>> {
-    // (layout, tile bits, order, the render's index, fragments in that order)
-    type Stream = (Layout, u32, u32, usize, Vec<tex_addr_gen::unit::Fragment>);
-    let mut streams: Vec<Stream> = Vec::new();
-    let mut renders: Vec<(Layout, u32, tex_func::pipeline::PipeImage)> = Vec::new();
+    // The texel memory once per layout and tile size; the fragments are rasterised again
+    // for every point, a band at a time as its cycle model takes them
+    // (tex_pipe::SceneFragments): a point holds a band of the frame, never the frame.
+    let mut programmed: Vec<(Layout, u32, tex_addr_gen::driver::ProgrammedScene)> = Vec::new();
     for p in points {
         p.cfg.validate().map_err(|e| anyhow!("sweep point {p:?}: {e}"))?;
-        let (layout, tb, tile) = (p.layout, p.cfg.addr.tile_bits, p.tile);
-        if streams.iter().any(|s| (s.0, s.1, s.2) == (layout, tb, tile)) {
-            continue;
+        let (layout, tb) = (p.layout, p.cfg.addr.tile_bits);
+        if !programmed.iter().any(|r| (r.0, r.1) == (layout, tb)) {
+            let addr = tex_addr_gen::AddrConfig { tile_bits: tb, ..PipeConfig::default().addr };
+            let prog = tex_addr_gen::driver::program_scene(&addr, scene, layout).map_err(|e| anyhow!("{e}"))?;
+            programmed.push((layout, tb, prog));
         }
-        let r = match renders.iter().position(|r| (r.0, r.1) == (layout, tb)) {
-            Some(r) => r,
-            None => {
-                let addr = tex_addr_gen::AddrConfig { tile_bits: tb, ..PipeConfig::default().addr };
-                let fcfg = tex_func::pipeline::PipeConfig { layout, addr, ..Default::default() };
-                let pipe = tex_func::pipeline::render(scene, &fcfg).map_err(|e| anyhow!("{e}"))?;
-                renders.push((layout, tb, pipe));
-                renders.len() - 1
-            }
-        };
-        let pipe = &renders[r].2;
-        let order = tex_func::pipeline::tile_order(&pipe.fragments, tile);
-        let frags = tex_func::pipeline::addr_gen_fragments(&pipe.fragments, &order);
-        streams.push((layout, tb, tile, r, frags));
     }
-    let stream = |p: &Point| {
-        let s = streams
-            .iter()
-            .find(|s| (s.0, s.1, s.2) == (p.layout, p.cfg.addr.tile_bits, p.tile))
-            .expect("a stream per point");
-        (&renders[s.3].2.programmed, &s.4)
+    let memory = |p: &Point| {
+        &programmed.iter().find(|r| (r.0, r.1) == (p.layout, p.cfg.addr.tile_bits)).expect("texel memory per point").2
     };
     let threads = threads.clamp(1, points.len().max(1));
     let results: Vec<Result<PipeStats, String>> = std::thread::scope(|sc| {
         let hs: Vec<_> = (0..threads)
             .map(|th| {
-                let stream = &stream;
+                let memory = &memory;
                 sc.spawn(move || {
                     points
                         .iter()
                         .enumerate()
                         .filter(|(i, _)| i % threads == th)
                         .map(|(i, p)| {
-                            let (programmed, frags) = stream(p);
-                            let r = tex_pipe::run(p.cfg, programmed, frags, |_| {}).map(|r| r.1);
+                            let mut frags = tex_pipe::SceneFragments::new(scene, p.tile);
+                            let r = tex_pipe::run_stream(p.cfg, memory(p), &mut frags, |_| {});
                             done();
                             (i, r)
                         })

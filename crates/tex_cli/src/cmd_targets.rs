@@ -87,13 +87,16 @@ pub fn targets_table(scenes: &[PathBuf], tile: u32) -> Result<String> {
     let mut worst: Option<(f64, f64)> = None;
     for path in &list {
         let s = tex_scene::Scene::load(path)?;
-        let pipe =
-            tex_func::pipeline::render(&s, &Default::default()).map_err(|e| anyhow!("{}: {e}", path.display()))?;
-        let order = tex_func::pipeline::tile_order(&pipe.fragments, tile);
-        let frags = tex_func::pipeline::addr_gen_fragments(&pipe.fragments, &order);
-        let run = |c| tex_pipe::run(c, &pipe.programmed, &frags, |_| {}).map_err(|e| anyhow!(e));
-        let (_, a) = run(cfg)?;
-        let (_, b) = run(fast)?;
+        let fcfg = tex_func::pipeline::PipeConfig::default();
+        let programmed = tex_addr_gen::driver::program_scene(&fcfg.addr, &s, fcfg.layout)
+            .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+        // Streamed: the rasteriser gives each run its fragments a band at a time.
+        let run = |c| {
+            tex_pipe::run_stream(c, &programmed, &mut tex_pipe::SceneFragments::new(&s, tile), |_| {})
+                .map_err(|e| anyhow!("{}: {e}", path.display()))
+        };
+        let a = run(cfg)?;
+        let b = run(fast)?;
         let fpc = |s: &tex_pipe::PipeStats| s.fragments as f64 / s.cycles as f64;
         let ratio = fpc(&a) / fpc(&b);
         let refs = a.refs_by_level[0] + a.refs_by_level[1];

@@ -11,7 +11,7 @@ use tex_scene::LoadedScene;
 
 /// Pixels a chunk of a band holds at most (whole rows, one row at least): the f64
 /// reference and the functional pipeline go over a band a chunk at a time.
-pub const CHUNK_PIXELS: u32 = 65536;
+pub const CHUNK_PIXELS: u32 = 16384;
 
 /// Rows of a band for screen tiles of `tile` x `tile` pixels (raster order for 0 and 1):
 /// the least whole number of tiles that makes 16 rows or more.
@@ -41,9 +41,14 @@ pub fn chunks(rows: Range<u32>, width: u32) -> impl Iterator<Item = Range<u32>> 
 /// (screen tiles of `tile` pixels): what the cycle model takes of the band. Only the
 /// rasteriser runs.
 pub fn band_gen_fragments(scene: &LoadedScene, rows: Range<u32>, tile: u32) -> Vec<tex_addr_gen::unit::Fragment> {
-    let frags = tex_scene::fragments_rows(scene, rows);
-    let order = crate::pipeline::tile_order(&frags, tile);
-    crate::pipeline::addr_gen_fragments(&frags, &order)
+    band_fragments(scene, rows, tile).iter().map(crate::pipeline::addr_gen_fragment).collect()
+}
+
+/// The rasteriser's fragments of the band `rows` in the frame's rasterisation order.
+pub fn band_fragments(scene: &LoadedScene, rows: Range<u32>, tile: u32) -> Vec<tex_scene::Fragment> {
+    let mut frags = tex_scene::fragments_rows(scene, rows);
+    crate::pipeline::sort_tile_order(&mut frags, tile, |f| f);
+    frags
 }
 
 /// The address generator's outputs of the band `rows` in the frame's rasterisation order

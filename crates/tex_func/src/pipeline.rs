@@ -40,22 +40,33 @@ pub struct PipeImage {
 pub fn tile_order(frags: &[Fragment], tile: u32) -> Vec<usize> {
     let mut order: Vec<usize> = (0..frags.len()).collect();
     if tile > 1 {
-        order.sort_by_key(|&k| {
-            let f = &frags[k];
-            (f.y / tile, f.x / tile, f.y, f.x, f.layer)
-        });
+        order.sort_by_key(|&k| tile_key(&frags[k], tile));
     }
     order
+}
+
+/// The sort key of [`tile_order`]: unique per fragment (a pixel's layers differ).
+fn tile_key(f: &Fragment, tile: u32) -> (u32, u32, u32, u32, u8) {
+    (f.y / tile, f.x / tile, f.y, f.x, f.layer)
+}
+
+/// Sorts `v` in place into [`tile_order`]'s order of the fragments `frag` gives: a band
+/// with what rides along each fragment (its colour, say) reordered without a second copy.
+pub fn sort_tile_order<T>(v: &mut [T], tile: u32, frag: impl Fn(&T) -> &Fragment) {
+    if tile > 1 {
+        v.sort_unstable_by_key(|t| tile_key(frag(t), tile));
+    }
+}
+
+/// The address generator's input for the fragment `f` (tag 0: a driver numbers them).
+pub fn addr_gen_fragment(f: &Fragment) -> tex_addr_gen::unit::Fragment {
+    tex_addr_gen::unit::Fragment { x: f.x, y: f.y, plane: f.plane as u32, ..Default::default() }
 }
 
 /// The address generator's input for each fragment of `order` (tag 0: a driver numbers
 /// them).
 pub fn addr_gen_fragments(frags: &[Fragment], order: &[usize]) -> Vec<tex_addr_gen::unit::Fragment> {
-    order
-        .iter()
-        .map(|&k| &frags[k])
-        .map(|f| tex_addr_gen::unit::Fragment { x: f.x, y: f.y, plane: f.plane as u32, ..Default::default() })
-        .collect()
+    order.iter().map(|&k| addr_gen_fragment(&frags[k])).collect()
 }
 
 /// One fragment through the ALU, the contour unit and the classification table (`table`:

@@ -475,6 +475,50 @@ pub trait FragmentStream {
     fn output(&mut self, k: u64, rgbt: [u32; 4]) -> Result<(), String>;
 }
 
+/// A scene's fragments straight from the rasteriser, band by band
+/// ([`tex_func::frame`]), in the rasterisation order of `tile` x `tile` screen tiles: what
+/// a sweep or a throughput study feeds the cycle model, holding one band of the frame, not
+/// the frame. The colours are counted and dropped.
+pub struct SceneFragments<'a> {
+    scene: &'a tex_scene::LoadedScene,
+    tile: u32,
+    bands: Box<dyn Iterator<Item = std::ops::Range<u32>> + 'a>,
+    queue: std::collections::VecDeque<tex_scene::Fragment>,
+    /// Fragments given to the pipeline so far.
+    pub given: u64,
+    /// Colours it gave back.
+    pub outputs: u64,
+}
+
+impl<'a> SceneFragments<'a> {
+    pub fn new(scene: &'a tex_scene::LoadedScene, tile: u32) -> SceneFragments<'a> {
+        SceneFragments {
+            scene,
+            tile,
+            bands: Box::new(tex_func::frame::bands(scene.height(), tile)),
+            queue: Default::default(),
+            given: 0,
+            outputs: 0,
+        }
+    }
+}
+
+impl FragmentStream for SceneFragments<'_> {
+    fn next_fragment(&mut self) -> Result<Option<Fragment>, String> {
+        while self.queue.is_empty() {
+            let Some(rows) = self.bands.next() else { return Ok(None) };
+            self.queue = tex_func::frame::band_fragments(self.scene, rows, self.tile).into();
+        }
+        self.given += 1;
+        Ok(self.queue.pop_front().as_ref().map(tex_func::pipeline::addr_gen_fragment))
+    }
+
+    fn output(&mut self, _k: u64, _rgbt: [u32; 4]) -> Result<(), String> {
+        self.outputs += 1;
+        Ok(())
+    }
+}
+
 /// [`run`] on fragments pulled from `stream` as the pipeline takes them. The cycles and
 /// counters are those of [`run`] on the same fragments: the pipeline sees the same offers
 /// on the same cycles. A pipeline that gives no colour for `1000 + 8 (latency + jitter +

@@ -249,9 +249,13 @@ fn scene_stimulus(sc: &PipeSession, path: &str, seed: u64) -> Result<tex_pipe::u
         let order = tex_func::pipeline::tile_order(&r.reference_image(os).fragments, sc.tile);
         (order.iter().map(|&k| r.samples[k].frag).collect::<Vec<_>>(), r.programmed)
     } else {
-        let img = tex_func::pipeline::render(&scene, &fcfg).map_err(|e| format!("{path}: {e}"))?;
-        let order = tex_func::pipeline::tile_order(&img.fragments, sc.tile);
-        (tex_func::pipeline::addr_gen_fragments(&img.fragments, &order), img.programmed)
+        // Band by band, as `tmu run` walks the frame: only the window's fragments are kept.
+        let programmed =
+            tex_addr_gen::driver::program_scene(&fcfg.addr, &scene, fcfg.layout).map_err(|e| format!("{path}: {e}"))?;
+        let frags = tex_func::frame::bands(scene.height(), sc.tile)
+            .flat_map(|rows| tex_func::frame::band_gen_fragments(&scene, rows, sc.tile).into_iter().filter(inside))
+            .collect();
+        (frags, programmed)
     };
     frags.retain(inside);
     if frags.is_empty() {
