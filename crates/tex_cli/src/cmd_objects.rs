@@ -102,6 +102,11 @@ pub fn write_images(out_dir: &Path, w: u32, h: u32, reference: &[[f64; 4]], fixe
 /// they always have been, byte for byte.
 pub const STREAM_PIXELS: u64 = 1 << 22;
 
+/// The largest objects frame `tmu run` takes (8 Mpixel, about 4.5 GB): the objects
+/// renderer holds the whole frame (docs/ARCHITECTURE.md 18.1), and a bigger one would
+/// exhaust the machine rather than fail with a message.
+pub const OBJECT_PIXELS: u64 = 1 << 23;
+
 /// The run's images, filled band by band: reference.png, fixed.png and heatmap.png, either
 /// held as 8-bit images and written at the end, or (past [`STREAM_PIXELS`]) written as the
 /// rows come; and the error map's reduced rasters.
@@ -372,6 +377,15 @@ pub fn run_objects(
     layout: tex_addr_gen::Layout,
 ) -> Result<()> {
     let os = s.objects.as_ref().ok_or_else(|| anyhow!("{}: no objects", scene.display()))?;
+    let pixels = s.width() as u64 * s.height() as u64;
+    if pixels > OBJECT_PIXELS {
+        bail!(
+            "{}: {}x{} is {pixels} pixels; an objects frame is not streamed yet (its subdivision holds the frame's hits, about 550 bytes a pixel) and runs up to {OBJECT_PIXELS} pixels",
+            scene.display(),
+            s.width(),
+            s.height()
+        );
+    }
     let cfg = tex_func::pipeline::PipeConfig { addr: pipe.addr, alu: pipe.alu(), contour: pipe.contour(), layout };
     let opt = ObjectOptions::default();
     let t0 = Instant::now();

@@ -77,9 +77,10 @@ impl Summary {
 }
 
 /// The cycle model on `scene` at every point, over up to `threads` threads; the result
-/// is in point order whatever the timing, and the same on any number of threads. One
-/// functional render (addresses, texel memory) per layout and tile size, one fragment
-/// order per rasterisation order. Every point's configuration must be valid.
+/// is in point order whatever the timing, and the same on any number of threads. The
+/// texel memory is built once per layout and tile size; each point's fragments come from
+/// the rasteriser a band at a time (docs/ARCHITECTURE.md 18.1), so a point holds a band,
+/// not the frame. Every point's configuration must be valid.
 pub fn run_points(scene: &LoadedScene, points: &[Point], threads: usize) -> Result<Vec<PipeStats>> {
     run_points_with(scene, points, threads, &|| {})
 }

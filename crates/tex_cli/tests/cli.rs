@@ -497,4 +497,8 @@ fn a_one_pixel_frame_renders_and_bad_sizes_are_refused() {
         fails_with(&tmu(&["run", "scenes/default.json", "--size", bad, "--out", d.to_str().unwrap()]), &["--size"]);
     }
     fails_with(&tmu(&["run", "scenes/default.json", "--size", "8x8", "--vcd", "x.vcd"]), &["--size", "--vcd"]);
+    // An objects frame is held whole: past 8 Mpixel it is refused before anything is
+    // allocated, not left to exhaust the machine.
+    let o = tmu(&["run", "scenes/objects.json", "--size", "4097x2048", "--out", d.to_str().unwrap()]);
+    fails_with(&o, &["scenes/objects.json", "4097x2048", "not streamed", "8388608"]);
 }
