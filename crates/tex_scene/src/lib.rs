@@ -130,10 +130,13 @@ pub use format::{
 };
 pub use load::{texture_from_spec, LoadedScene};
 pub use raster::{
-    compose, compose_rows, encode_png, fragments, fragments_rows, quantize, quantize_code, write_png, Fragment, PngRows,
+    compose, compose_rows, encode_png, fragments, fragments_rows, fragments_rows_unbinned, plane_box, quantize,
+    quantize_code, write_png, Fragment, PixelBox, PngRows,
 };
 
 #[cfg(test)]
 mod mesh_tests;
+#[cfg(test)]
+mod raster_tests;
 #[cfg(test)]
 mod tests;

@@ -58,7 +58,78 @@ pub fn fragments(scene: &LoadedScene) -> Vec<Fragment> {
 /// The fragments of rows `rows` (a band of the frame; rows past the frame are empty), in
 /// the order of [`fragments`]: the frame's fragments are the bands' concatenated in row
 /// order, which is what lets a renderer stream the frame band by band.
+///
+/// Each pixel tests only the planes whose [`plane_box`] holds it (screen-space binning), so
+/// a mesh scene of thousands of small triangles costs about the triangles' areas, not
+/// planes x pixels. The boxes are computed per call (O(planes), small next to a band's
+/// pixels) rather than cached in the scene, so a caller that edits `setups` never sees
+/// stale bins. The output is that of [`fragments_rows_unbinned`], byte for byte: a pixel's
+/// candidates are the same planes, tested in the same (increasing index) order.
 pub fn fragments_rows(scene: &LoadedScene, rows: std::ops::Range<u32>) -> Vec<Fragment> {
+    let (w, h) = (scene.width(), scene.height());
+    let rows = rows.start.min(h)..rows.end.min(h);
+    let mut out = Vec::new();
+    if rows.is_empty() || w == 0 {
+        return out;
+    }
+    let boxes: Vec<Option<PixelBox>> = (0..scene.setups.len())
+        .map(|k| scene.scene.planes.get(k).and_then(|spec| plane_box(&scene.setups[k], &spec.polygon, w, h)))
+        .collect();
+    // Planes whose rows meet the band, by first row (a row sweep: each row adds the planes
+    // starting there and drops those that ended, so a row costs its own planes only).
+    let mut by_start: Vec<(u32, u16)> = boxes
+        .iter()
+        .enumerate()
+        .filter_map(|(k, b)| {
+            b.filter(|b| b.y0 < rows.end && b.y1 >= rows.start).map(|b| (b.y0.max(rows.start), k as u16))
+        })
+        .collect();
+    by_start.sort_unstable();
+    let bx = |k: u16| boxes[k as usize].unwrap_or(PixelBox::EMPTY);
+    let (mut next, mut active, mut row, mut cur) = (0, Vec::<u16>::new(), Vec::<u16>::new(), Vec::<u16>::new());
+    let mut cand: Vec<(f64, u16)> = Vec::new();
+    for y in rows {
+        while next < by_start.len() && by_start[next].0 <= y {
+            active.push(by_start[next].1);
+            next += 1;
+        }
+        active.retain(|&k| bx(k).y1 >= y);
+        if active.is_empty() {
+            continue;
+        }
+        // The same sweep along the row: `cur` holds the planes whose columns hold x, kept
+        // in increasing index order so the candidates come as the unbinned loop makes them.
+        row.clone_from(&active);
+        row.sort_unstable_by_key(|&k| (bx(k).x0, k));
+        let (mut rn, mut x) = (0, bx(row[0]).x0);
+        cur.clear();
+        while x < w {
+            while rn < row.len() && bx(row[rn]).x0 <= x {
+                let k = row[rn];
+                let at = cur.partition_point(|&c| c < k);
+                cur.insert(at, k);
+                rn += 1;
+            }
+            cur.retain(|&k| bx(k).x1 >= x);
+            if cur.is_empty() {
+                // Nothing here: jump to the next plane's first column, or end the row.
+                match row.get(rn) {
+                    Some(&k) => x = bx(k).x0,
+                    None => break,
+                }
+                continue;
+            }
+            pixel_fragments(scene, x, y, cur.iter().map(|&k| k as usize), &mut cand, &mut out);
+            x += 1;
+        }
+    }
+    out
+}
+
+/// [`fragments_rows`] without binning: every live plane at every pixel. Kept as the test
+/// oracle of the binned rasteriser (and for anyone who doubts a box): the definition of a
+/// fragment is this loop.
+pub fn fragments_rows_unbinned(scene: &LoadedScene, rows: std::ops::Range<u32>) -> Vec<Fragment> {
     let w = scene.width();
     let rows = rows.start.min(scene.height())..rows.end.min(scene.height());
     let mut out = Vec::new();
@@ -66,31 +137,151 @@ pub fn fragments_rows(scene: &LoadedScene, rows: std::ops::Range<u32>) -> Vec<Fr
     let live: Vec<usize> = (0..scene.setups.len()).filter(|&k| !scene.setups[k].edge_on).collect();
     for y in rows {
         for x in 0..w {
-            cand.clear();
-            for &k in &live {
-                let s = &scene.setups[k];
-                let [uw, vw, ww] = s.uvw(x as f64, y as f64);
-                if ww.is_nan() || ww <= 0.0 {
-                    continue;
-                }
-                let (u, v) = (uw / ww, vw / ww);
-                if s.contains(u, v) {
-                    cand.push((s.focal / ww, k as u16));
-                }
-            }
-            if cand.is_empty() {
-                continue;
-            }
-            cand.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            for (layer, &(depth, plane)) in cand.iter().take(MAX_LAYERS).enumerate() {
-                out.push(Fragment { x, y, plane, layer: layer as u8, depth });
-                if !scene.scene.planes[plane as usize].blend {
-                    break;
-                }
-            }
+            pixel_fragments(scene, x, y, live.iter().copied(), &mut cand, &mut out);
         }
     }
     out
+}
+
+/// The fragments of pixel `(x, y)` among `planes` (increasing indices, none edge-on),
+/// appended to `out`: the one definition both rasterisers share.
+#[inline]
+fn pixel_fragments(
+    scene: &LoadedScene,
+    x: u32,
+    y: u32,
+    planes: impl Iterator<Item = usize>,
+    cand: &mut Vec<(f64, u16)>,
+    out: &mut Vec<Fragment>,
+) {
+    cand.clear();
+    for k in planes {
+        let s = &scene.setups[k];
+        let [uw, vw, ww] = s.uvw(x as f64, y as f64);
+        if ww.is_nan() || ww <= 0.0 {
+            continue;
+        }
+        let (u, v) = (uw / ww, vw / ww);
+        if s.contains(u, v) {
+            cand.push((s.focal / ww, k as u16));
+        }
+    }
+    if cand.is_empty() {
+        return;
+    }
+    cand.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    for (layer, &(depth, plane)) in cand.iter().take(MAX_LAYERS).enumerate() {
+        out.push(Fragment { x, y, plane, layer: layer as u8, depth });
+        if !scene.scene.planes[plane as usize].blend {
+            break;
+        }
+    }
+}
+
+/// Inclusive pixel ranges: columns `x0..=x1`, rows `y0..=y1`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PixelBox {
+    pub x0: u32,
+    pub x1: u32,
+    pub y0: u32,
+    pub y1: u32,
+}
+
+impl PixelBox {
+    /// No pixel (`x0 > x1`, `y0 > y1`).
+    pub const EMPTY: PixelBox = PixelBox { x0: 1, x1: 0, y0: 1, y1: 0 };
+}
+
+/// Largest accepted `|[m * m^-1] - I|` entry: beyond it the inverse map is too inexact to
+/// bound the plane and the box is the whole screen.
+const INVERSE_TOLERANCE: f64 = 1e-9;
+
+/// Smallest accepted `d_plane / (farthest vertex distance)` (the sine of the angle at
+/// which the eye sees the plane): a plane nearly through the eye has a noisy coverage test
+/// (its matrix cancels catastrophically), so its box is the whole screen.
+const GRAZING_SINE: f64 = 1e-6;
+
+/// Smallest accepted ratio of the nearest to the farthest vertex depth: a vertex near or
+/// behind the eye's plane (`W <= 0` or close) projects to infinity or wraps around, so the
+/// box is the whole screen.
+const NEAR_RATIO: f64 = 1e-6;
+
+/// A conservative box of the pixels of a `width x height` frame whose centre ray can hit
+/// plane `s` inside its polygon (`polygon` is the plane spec's, in viewer space): `None`
+/// when no pixel can (edge-on, fewer than 3 vertices, off screen).
+///
+/// Coverage is bounded by the polygon alone (wrap modes only change texels, never which
+/// pixels see a plane), so even a ground plane has a box; its projection is the hull of
+/// the projected vertices when every vertex is in front of the eye, because the pixel to
+/// (u, v) map is projective and keeps `W > 0` on the convex polygon. The vertices are
+/// taken back to the screen through the inverse of the plane's own eq. 1 matrix, so the box
+/// bounds exactly what [`PlaneSetup::contains`] tests. Pixels are padded by one on each
+/// side so rounding never cuts an edge pixel; whenever the inverse is inexact, a vertex is
+/// near or behind the eye, or the plane is seen nearly edge-on, the box is the whole frame.
+pub fn plane_box(s: &crate::driver::PlaneSetup, polygon: &[[f64; 3]], width: u32, height: u32) -> Option<PixelBox> {
+    if s.edge_on || s.polygon_uv.len() < 3 || width == 0 || height == 0 {
+        return None;
+    }
+    let full = Some(PixelBox { x0: 0, x1: width - 1, y0: 0, y1: height - 1 });
+    let far = polygon.iter().map(|&p| crate::driver::norm(p)).fold(0.0f64, f64::max);
+    if !(s.d_plane >= GRAZING_SINE * far) {
+        return full;
+    }
+    let Some(inv) = inverse3(&s.m) else { return full };
+    let mut worst = 0.0f64;
+    for (r, row) in s.m.iter().enumerate() {
+        for c in 0..3 {
+            let e = (0..3).map(|k| row[k] * inv[k][c]).sum::<f64>() - if r == c { 1.0 } else { 0.0 };
+            worst = worst.max(e.abs());
+        }
+    }
+    if !(worst <= INVERSE_TOLERANCE) {
+        return full;
+    }
+    // `[u, v, 1] * m^-1 = [i, j, 1] / W`: the third column is 1/W, positive in front.
+    let (mut rmin, mut rmax) = (f64::INFINITY, 0.0f64);
+    let (mut xmin, mut xmax, mut ymin, mut ymax) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for &[u, v] in &s.polygon_uv {
+        let h = |c: usize| u * inv[0][c] + v * inv[1][c] + inv[2][c];
+        let (p, q, r) = (h(0), h(1), h(2));
+        let (i, j) = (p / r, q / r);
+        if !(r > 0.0 && i.is_finite() && j.is_finite()) {
+            return full;
+        }
+        (rmin, rmax) = (rmin.min(r), rmax.max(r));
+        (xmin, xmax, ymin, ymax) = (xmin.min(i), xmax.max(i), ymin.min(j), ymax.max(j));
+    }
+    if !(rmin >= NEAR_RATIO * rmax) {
+        return full;
+    }
+    // Pixel index i is its centre: the box holds centres in [xmin, xmax], padded by one.
+    let (wl, hl) = ((width - 1) as f64, (height - 1) as f64);
+    let (x0, x1) = ((xmin.floor() - 1.0).max(0.0), (xmax.ceil() + 1.0).min(wl));
+    let (y0, y1) = ((ymin.floor() - 1.0).max(0.0), (ymax.ceil() + 1.0).min(hl));
+    if x0 > x1 || y0 > y1 {
+        return None;
+    }
+    Some(PixelBox { x0: x0 as u32, x1: x1 as u32, y0: y0 as u32, y1: y1 as u32 })
+}
+
+/// The inverse of a 3x3 matrix (adjugate over determinant); `None` when singular or not
+/// finite.
+fn inverse3(m: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
+    let c = |r: usize, k: usize| {
+        let (r1, r2, k1, k2) = ((r + 1) % 3, (r + 2) % 3, (k + 1) % 3, (k + 2) % 3);
+        m[r1][k1] * m[r2][k2] - m[r1][k2] * m[r2][k1]
+    };
+    let det = m[0][0] * c(0, 0) + m[0][1] * c(0, 1) + m[0][2] * c(0, 2);
+    if !(det.is_finite() && det != 0.0) {
+        return None;
+    }
+    let mut inv = [[0.0; 3]; 3];
+    for (r, row) in inv.iter_mut().enumerate() {
+        for (k, e) in row.iter_mut().enumerate() {
+            *e = c(k, r) / det;
+        }
+    }
+    inv.iter().flatten().all(|e| e.is_finite()).then_some(inv)
 }
 
 /// Composes a `width x height` image (row-major, f64 codes) from `fragments` (as produced
