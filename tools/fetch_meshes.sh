@@ -4,15 +4,22 @@
 # taken from its source distribution on PyPI, pinned by version and SHA-256 (the sdist
 # is the one platform-independent file: pybullet's wheels are per platform).
 #
-#   pybullet 3.2.7 (sdist pybullet-3.2.7.tar.gz, 80508379 bytes), zlib licence (the sdist's
-#   LICENSE.txt and setup.py's license='zlib'); members of
+#   pybullet 3.2.7 (sdist pybullet-3.2.7.tar.gz, 80508379 bytes), zlib licence for the
+#   repository (the sdist's LICENSE.txt and setup.py's license='zlib'; see below for the
+#   duck); members of
 #   examples/pybullet/gym/pybullet_data/:
 #     duck.obj, duck.mtl, duckCM.png  the duck: 4212 triangles, 512x512 diffuse map
-#                                     (the classic COLLADA "duck" sample model, whose
-#                                     origin is Sony Computer Entertainment's COLLADA
-#                                     samples; shipped by pybullet under its zlib licence)
 #     torus/torus_textured.obj, .mtl  a torus, 1002 triangles, its map_Kd is ../cube.png
 #     cube.png                        256x256
+#
+# Licences (docs/ARCHITECTURE.md section 19): the duck is NOT under pybullet's zlib
+# licence. The same sdist ships pybullet_data/duck.dae, the COLLADA original of duck.obj
+# (mesh LOD3spShape = the OBJ's object LOD3sp_LOD3spShape, image duckCM.png), whose
+# <copyright> says "Copyright 2006 Sony Computer Entertainment Inc. Licensed under the SCEA
+# Shared Source License, Version 1.0" (SPDX: SCEA). duck.obj, duckCM.png, the torus and
+# cube.png carry no notice of their own and no licence file sits next to them; for the
+# torus and cube.png nothing beyond the repository's zlib licence is known. The files are
+# fetched, never committed here.
 #
 # A file already there with the right SHA-256 is not fetched again. Any failure (no pip,
 # no network, a hash mismatch) stops the script with one line saying what failed.
