@@ -224,18 +224,22 @@ pub fn plane_box(s: &crate::driver::PlaneSetup, polygon: &[[f64; 3]], width: u32
     }
     let full = Some(PixelBox { x0: 0, x1: width - 1, y0: 0, y1: height - 1 });
     let far = polygon.iter().map(|&p| crate::driver::norm(p)).fold(0.0f64, f64::max);
-    if !(s.d_plane >= GRAZING_SINE * far) {
+    if s.d_plane.is_nan() || s.d_plane < GRAZING_SINE * far {
         return full;
     }
     let Some(inv) = inverse3(&s.m) else { return full };
     let mut worst = 0.0f64;
     for (r, row) in s.m.iter().enumerate() {
         for c in 0..3 {
-            let e = (0..3).map(|k| row[k] * inv[k][c]).sum::<f64>() - if r == c { 1.0 } else { 0.0 };
+            let e = row.iter().zip(&inv).map(|(x, i)| x * i[c]).sum::<f64>() - if r == c { 1.0 } else { 0.0 };
+            // `f64::max` would drop a NaN: test it here.
+            if e.is_nan() {
+                return full;
+            }
             worst = worst.max(e.abs());
         }
     }
-    if !(worst <= INVERSE_TOLERANCE) {
+    if worst > INVERSE_TOLERANCE {
         return full;
     }
     // `[u, v, 1] * m^-1 = [i, j, 1] / W`: the third column is 1/W, positive in front.
@@ -245,13 +249,13 @@ pub fn plane_box(s: &crate::driver::PlaneSetup, polygon: &[[f64; 3]], width: u32
         let h = |c: usize| u * inv[0][c] + v * inv[1][c] + inv[2][c];
         let (p, q, r) = (h(0), h(1), h(2));
         let (i, j) = (p / r, q / r);
-        if !(r > 0.0 && i.is_finite() && j.is_finite()) {
+        if r.is_nan() || r <= 0.0 || !i.is_finite() || !j.is_finite() {
             return full;
         }
         (rmin, rmax) = (rmin.min(r), rmax.max(r));
         (xmin, xmax, ymin, ymax) = (xmin.min(i), xmax.max(i), ymin.min(j), ymax.max(j));
     }
-    if !(rmin >= NEAR_RATIO * rmax) {
+    if rmin < NEAR_RATIO * rmax {
         return full;
     }
     // Pixel index i is its centre: the box holds centres in [xmin, xmax], padded by one.
