@@ -95,12 +95,19 @@ pub fn run_points_with(
     // The texel memory once per layout and tile size; the fragments are rasterised again
     // for every point, a band at a time as its cycle model takes them
     // (tex_pipe::SceneFragments): a point holds a band of the frame, never the frame.
+    // A mesh scene (a plane per triangle) gets a plane table that holds it, as in `tmu run`.
+    let planes = scene.scene.planes.len();
+    let points: Vec<Point> = points
+        .iter()
+        .map(|p| Point { cfg: PipeConfig { addr: p.cfg.addr.fitted_to(planes), ..p.cfg }, ..*p })
+        .collect();
+    let points = &points[..];
     let mut programmed: Vec<(Layout, u32, tex_addr_gen::driver::ProgrammedScene)> = Vec::new();
     for p in points {
         p.cfg.validate().map_err(|e| anyhow!("sweep point {p:?}: {e}"))?;
         let (layout, tb) = (p.layout, p.cfg.addr.tile_bits);
         if !programmed.iter().any(|r| (r.0, r.1) == (layout, tb)) {
-            let addr = tex_addr_gen::AddrConfig { tile_bits: tb, ..PipeConfig::default().addr };
+            let addr = tex_addr_gen::AddrConfig { tile_bits: tb, ..PipeConfig::default().addr }.fitted_to(planes);
             let prog = tex_addr_gen::driver::program_scene(&addr, scene, layout).map_err(|e| anyhow!("{e}"))?;
             programmed.push((layout, tb, prog));
         }
