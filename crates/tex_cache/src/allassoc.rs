@@ -126,9 +126,18 @@ impl AllAssoc {
         Some(self.misses(sets, cfg.ways))
     }
 
-    /// The one pass over `frags` with lines of `line_texels` texels: the references
-    /// [`crate::assoc::simulate`] makes, in its order ([`fragment_refs`]: per fragment its
-    /// distinct fine lines ascending, then its distinct coarse lines when gamma != 0).
+    /// One fragment's references with lines of `line_texels` texels, as
+    /// [`crate::assoc::simulate`] makes them and in its order ([`fragment_refs`]: its
+    /// distinct fine lines ascending, then its distinct coarse lines when gamma != 0). The
+    /// pass holds only its stacks, so a frame can be fed a band at a time.
+    pub fn add_fragment(&mut self, f: &AddrOut, line_texels: u64) {
+        for (line, level, _) in fragment_refs(f, line_texels) {
+            self.access(line, level);
+        }
+    }
+
+    /// The one pass over `frags` with lines of `line_texels` texels: [`AllAssoc::add_fragment`]
+    /// on each.
     pub fn of_fragments(
         frags: &[AddrOut],
         line_texels: u64,
@@ -138,9 +147,7 @@ impl AllAssoc {
     ) -> Self {
         let mut a = Self::with_halves(max_sets_log2, max_ways, split_by_level);
         for f in frags {
-            for (line, level, _) in fragment_refs(f, line_texels) {
-                a.access(line, level);
-            }
+            a.add_fragment(f, line_texels);
         }
         a
     }

@@ -121,6 +121,9 @@ struct Set {
     tree: Vec<bool>,
 }
 
+/// One set-associative cache fed reference by reference ([`Cache::access`]) or fragment by
+/// fragment ([`Cache::access_fragment`]): it holds the sets and the shadow LRU stack, never
+/// the stream, so a frame can be measured a band at a time ([`simulate`] is a loop over it).
 pub struct Cache {
     cfg: CacheConfig,
     sets: Vec<Set>,
@@ -141,6 +144,23 @@ impl Cache {
             })
             .collect();
         Ok(Cache { cfg, sets, shadow: StackDistance::new(), stats: CacheStats::default() })
+    }
+
+    pub fn config(&self) -> &CacheConfig {
+        &self.cfg
+    }
+
+    /// The counts so far.
+    pub fn stats(&self) -> &CacheStats {
+        &self.stats
+    }
+
+    /// One fragment's references in the tag stage's order ([`fragment_refs`]), lines of
+    /// the configuration's size.
+    pub fn access_fragment(&mut self, a: &tex_addr_gen::AddrOut) {
+        for (line, level, coarse) in fragment_refs(a, self.cfg.line_texels) {
+            self.access(line, level, coarse);
+        }
     }
 
     fn touch(&mut self, s: usize, way: usize) {
@@ -245,13 +265,11 @@ pub fn fragment_refs(a: &tex_addr_gen::AddrOut, line_texels: u64) -> Vec<(u64, u
     out
 }
 
-/// Runs a stream of fragments through one cache.
+/// Runs a stream of fragments through one cache: [`Cache::access_fragment`] on each.
 pub fn simulate(cfg: CacheConfig, frags: &[tex_addr_gen::AddrOut]) -> Result<CacheStats, String> {
     let mut c = Cache::new(cfg)?;
     for a in frags {
-        for (line, level, coarse) in fragment_refs(a, cfg.line_texels) {
-            c.access(line, level, coarse);
-        }
+        c.access_fragment(a);
     }
     Ok(c.stats)
 }
@@ -310,6 +328,27 @@ mod tests {
             prop_assert_eq!(c.stats.misses(), crate::lru_misses(&stream, lines as usize));
             prop_assert_eq!(c.stats.conflict, 0);
             prop_assert_eq!(c.stats.hits + c.stats.misses(), c.stats.refs);
+        }
+
+        /// A cache fed fragment by fragment in two pieces of the stream (a frame in bands)
+        /// counts what [`simulate`] counts on the whole stream.
+        #[test]
+        fn fragments_in_pieces_equal_simulate(
+            frags in proptest::collection::vec((proptest::array::uniform8(0u32..2048), 0u32..2, 0u32..4), 0..150),
+            cut in 0usize..150,
+            policy in prop_oneof![Just(Policy::Lru), Just(Policy::Fifo), Just(Policy::Plru)],
+            split: bool,
+        ) {
+            let frags: Vec<tex_addr_gen::AddrOut> = frags
+                .into_iter()
+                .map(|(addr, gamma, fine)| tex_addr_gen::AddrOut { addr, gamma, fine, coarse: fine + 1, ..Default::default() })
+                .collect();
+            let cfg = CacheConfig::new(8 * LINE_TEXELS * TEXEL_BYTES, 2, policy, split);
+            let cut = cut.min(frags.len());
+            let mut c = Cache::new(cfg).unwrap();
+            frags[..cut].iter().for_each(|a| c.access_fragment(a));
+            frags[cut..].iter().for_each(|a| c.access_fragment(a));
+            prop_assert_eq!(c.stats(), &simulate(cfg, &frags).unwrap());
         }
 
         #[test]

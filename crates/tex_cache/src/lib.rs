@@ -34,7 +34,8 @@ pub fn fragment_reads(a: &AddrOut) -> impl Iterator<Item = u32> + '_ {
 
 /// Writes the stream in Dinero IV "din" format: one `label address` line per texel read
 /// (label 0 = data read, byte address in hex), so any standard cache simulator can be run
-/// on the same work.
+/// on the same work. It appends and keeps no state, so a frame written a band at a time on
+/// one writer is the whole frame's trace byte for byte (`din_in_pieces_is_the_whole_trace`).
 pub fn write_din<W: Write>(out: &mut W, frags: &[AddrOut]) -> io::Result<u64> {
     let mut n = 0;
     for a in frags {
@@ -182,6 +183,21 @@ mod tests {
     }
 
     proptest! {
+        /// Written in pieces on one writer (a frame in bands), the trace is the whole one.
+        #[test]
+        fn din_in_pieces_is_the_whole_trace(
+            frags in proptest::collection::vec((proptest::array::uniform8(0u32..1 << 20), 0u32..2), 0..60),
+            cut in 0usize..60,
+        ) {
+            let frags: Vec<AddrOut> = frags.into_iter().map(|(addr, gamma)| AddrOut { addr, gamma, ..Default::default() }).collect();
+            let cut = cut.min(frags.len());
+            let mut whole = Vec::new();
+            let n = write_din(&mut whole, &frags).unwrap();
+            let mut pieces = Vec::new();
+            let m = write_din(&mut pieces, &frags[..cut]).unwrap() + write_din(&mut pieces, &frags[cut..]).unwrap();
+            prop_assert_eq!((n, whole), (m, pieces));
+        }
+
         #[test]
         fn one_pass_equals_separate_runs(stream in proptest::collection::vec(0u64..40, 0..400), size in 1usize..48) {
             let mut s = StackDistance::with_capacity(16);

@@ -2,21 +2,28 @@
 //! LRU miss rates and fill bandwidth for every cache size in one pass, and set-associative
 //! LRU misses for every size and associativity in one pass.
 //!
-//! The measurement is [`render`], [`Stream::new`], [`one_pass`], [`sizes`], [`kinds`]
-//! and [`separate_runs`], and for set-associative LRU sizing [`assoc_pass`],
-//! [`assoc_sizes`] and [`assoc_separate_runs`]; [`cache`] prints them. Section 12 of
-//! docs/ARCHITECTURE.md is rendered from the same functions by
-//! `crates/tex_cli/tests/figures.rs`.
+//! Two routes to the same figures. [`Study`] is the streamed one `tmu cache` takes
+//! ([`study`], docs/ARCHITECTURE.md 12 and 18.1): the frame is walked in bands
+//! ([`walk_bands`]) and each band feeds every accumulator at once, so only a band of
+//! addresses, the texel memory and the accumulators' state (bounded by the distinct lines)
+//! are held, whatever the frame's height. The whole-frame route holds the trace:
+//! [`render`], [`Stream::new`], [`one_pass`], [`kinds`], [`separate_runs`], [`assoc_pass`]
+//! and [`assoc_separate_runs`]; `--compare` needs it (the separate runs replay the trace),
+//! and section 12 of docs/ARCHITECTURE.md is rendered from it by
+//! `crates/tex_cli/tests/figures.rs`. Both give their tables through the same [`sizes`],
+//! [`assoc_sizes`] and [`plots`] on [`Counts`], and `crates/tex_cli/tests/cache_stream.rs`
+//! checks that the two routes agree field by field.
 
 use anyhow::{anyhow, Context, Result};
 use std::path::Path;
 use std::time::Instant;
+use tex_addr_gen::driver::ProgrammedScene;
 use tex_addr_gen::{AddrOut, Layout};
 use tex_cache::allassoc::AllAssoc;
-use tex_cache::assoc::{simulate, CacheConfig, CacheStats, Policy};
+use tex_cache::assoc::{simulate, Cache, CacheConfig, CacheStats, Policy};
 use tex_cache::{fragment_lines, fragment_reads, lru_misses, write_din, StackDistance, TEXEL_BYTES};
 use tex_func::pipeline::{PipeConfig, PipeImage};
-use tex_scene::{LoadedScene, Scene};
+use tex_scene::LoadedScene;
 
 /// `--layout`: how the driver stores the textures.
 pub fn parse_layout(s: &str) -> Result<tex_addr_gen::Layout> {
@@ -55,16 +62,98 @@ pub fn addr_config(tile_bits: u32) -> Result<tex_addr_gen::AddrConfig> {
     Ok(addr)
 }
 
-/// The functional pipeline on `scene` with textures in `layout` and tiles and lines of
-/// `2^tile_bits` texels a side: the addresses every stream of [`Stream::new`] reorders.
-pub fn render(scene: &LoadedScene, layout: Layout, tile_bits: u32) -> Result<PipeImage> {
+/// The functional pipeline's configuration for `scene` with textures in `layout` and tiles
+/// and lines of `2^tile_bits` texels a side: what [`render`] and [`walk_bands`] both
+/// address with, so the two routes see the same addresses.
+pub fn pipe_config(scene: &LoadedScene, layout: Layout, tile_bits: u32) -> Result<PipeConfig> {
     // A mesh scene (a plane per triangle) gets a plane table that holds it.
     let addr = addr_config(tile_bits)?.fitted_to(scene.scene.planes.len());
-    let cfg = PipeConfig { layout, addr, ..Default::default() };
+    Ok(PipeConfig { layout, addr, ..Default::default() })
+}
+
+/// The functional pipeline on `scene` with textures in `layout` and tiles and lines of
+/// `2^tile_bits` texels a side: the addresses every stream of [`Stream::new`] reorders.
+/// The whole frame is held: the streamed route is [`walk_bands`].
+pub fn render(scene: &LoadedScene, layout: Layout, tile_bits: u32) -> Result<PipeImage> {
+    let cfg = pipe_config(scene, layout, tile_bits)?;
     tex_func::pipeline::render(scene, &cfg).map_err(|e| anyhow!("{e}"))
 }
 
-/// A scene's texel address stream in one rasterisation order, and its line references.
+/// `scene` in texel memory as [`render`] programs it: the configuration and the driver's
+/// tables [`walk_bands`] addresses with (the texture memory, held for the whole walk).
+pub fn program(scene: &LoadedScene, layout: Layout, tile_bits: u32) -> Result<(PipeConfig, ProgrammedScene)> {
+    let cfg = pipe_config(scene, layout, tile_bits)?;
+    let programmed = tex_addr_gen::driver::program_scene(&cfg.addr, scene, layout).map_err(|e| anyhow!("{e}"))?;
+    Ok((cfg, programmed))
+}
+
+/// The texel address stream of `scene`'s frame ([`program`]med as `cfg`, `programmed`) in
+/// `tile` x `tile` screen tiles (0 or 1: raster order), a band at a time: `f` gets each
+/// band's addresses, top band first, so the bands one after the other are the whole
+/// frame's stream in its order (`tex_func::frame`). Only a band is held; `f`'s error stops
+/// the walk.
+pub fn walk_bands(
+    scene: &LoadedScene,
+    cfg: &PipeConfig,
+    programmed: &ProgrammedScene,
+    tile: u32,
+    mut f: impl FnMut(&[AddrOut]) -> Result<()>,
+) -> Result<()> {
+    for rows in tex_func::frame::bands(scene.height(), tile) {
+        f(&tex_func::frame::band_addresses(scene, cfg, programmed, rows, tile))?;
+    }
+    Ok(())
+}
+
+/// What the tables take of a stream besides the accumulators: its geometry and its
+/// counts, a few words whatever the frame ([`Stream::counts`] of a whole stream, or
+/// [`Counts::add`] fragment by fragment).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Counts {
+    pub layout: Layout,
+    /// Screen tiles of `tile` x `tile` pixels (0 or 1: raster order).
+    pub tile: u32,
+    pub tile_bits: u32,
+    pub line_texels: u64,
+    pub fragments: u64,
+    /// Texel reads: 4 per fragment, 8 when it needs its coarse quad.
+    pub reads: u64,
+    /// Line references: the distinct lines of each fragment, summed.
+    pub line_refs: u64,
+}
+
+impl Counts {
+    /// No fragments yet, lines of `2^tile_bits` texels a side.
+    pub fn new(layout: Layout, tile_bits: u32, tile: u32) -> Counts {
+        let line_texels = tex_addr_gen::AddrConfig { tile_bits, ..Default::default() }.line_texels();
+        Counts { layout, tile, tile_bits, line_texels, fragments: 0, reads: 0, line_refs: 0 }
+    }
+
+    /// Counts one fragment whose distinct lines are `lines`.
+    pub fn add(&mut self, a: &AddrOut, lines: usize) {
+        self.fragments += 1;
+        self.reads += fragment_reads(a).count() as u64;
+        self.line_refs += lines as u64;
+    }
+
+    pub fn line_bytes(&self) -> u64 {
+        self.line_texels * TEXEL_BYTES
+    }
+
+    /// Bytes a fragment reads without a cache.
+    pub fn uncached_bytes_per_fragment(&self) -> f64 {
+        (self.reads * TEXEL_BYTES) as f64 / self.fragments.max(1) as f64
+    }
+
+    /// Lines of a cache of `kb` KB.
+    pub fn cache_lines(&self, kb: u64) -> usize {
+        (kb * 1024 / self.line_bytes()) as usize
+    }
+}
+
+/// A scene's texel address stream in one rasterisation order, and its line references:
+/// the whole trace in memory (about 100 bytes a fragment), for the separate runs of
+/// `--compare` and the docs' figures; `tmu cache` itself streams ([`Study`]).
 pub struct Stream {
     pub layout: Layout,
     /// Screen tiles of `tile` x `tile` pixels (0 or 1: raster order).
@@ -88,10 +177,29 @@ impl Stream {
         } else {
             pipe.addr.clone()
         };
+        Stream::of_addresses(addr, layout, tile_bits, tile)
+    }
+
+    /// The stream of `addr`, already in `tile` x `tile` rasterisation order (the bands of
+    /// [`walk_bands`] one after the other).
+    pub fn of_addresses(addr: Vec<AddrOut>, layout: Layout, tile_bits: u32, tile: u32) -> Stream {
         let line_texels = tex_addr_gen::AddrConfig { tile_bits, ..Default::default() }.line_texels();
         let reads = addr.iter().map(|a| fragment_reads(a).count() as u64).sum();
         let lines = addr.iter().flat_map(|a| fragment_lines(a, line_texels)).collect();
         Stream { layout, tile, tile_bits, line_texels, addr, reads, lines }
+    }
+
+    /// The stream's geometry and counts, as [`Study`] accumulates them.
+    pub fn counts(&self) -> Counts {
+        Counts {
+            layout: self.layout,
+            tile: self.tile,
+            tile_bits: self.tile_bits,
+            line_texels: self.line_texels,
+            fragments: self.addr.len() as u64,
+            reads: self.reads,
+            line_refs: self.lines.len() as u64,
+        }
     }
 
     pub fn fragments(&self) -> u64 {
@@ -99,17 +207,17 @@ impl Stream {
     }
 
     pub fn line_bytes(&self) -> u64 {
-        self.line_texels * TEXEL_BYTES
+        self.counts().line_bytes()
     }
 
     /// Bytes a fragment reads without a cache.
     pub fn uncached_bytes_per_fragment(&self) -> f64 {
-        (self.reads * TEXEL_BYTES) as f64 / self.fragments().max(1) as f64
+        self.counts().uncached_bytes_per_fragment()
     }
 
     /// Lines of a cache of `kb` KB.
     pub fn cache_lines(&self, kb: u64) -> usize {
-        (kb * 1024 / self.line_bytes()) as usize
+        self.counts().cache_lines(kb)
     }
 }
 
@@ -136,18 +244,19 @@ pub struct SizeRow {
     pub vs_uncached: f64,
 }
 
-/// The fully associative LRU table at `kbs`, from the one pass `sd` over `s`.
-pub fn sizes(s: &Stream, sd: &StackDistance, kbs: &[u64]) -> Vec<SizeRow> {
+/// The fully associative LRU table at `kbs`, from the one pass `sd` over the stream of
+/// `s` ([`Stream::counts`] or [`Study::counts`]).
+pub fn sizes(s: &Counts, sd: &StackDistance, kbs: &[u64]) -> Vec<SizeRow> {
     kbs.iter()
         .map(|&kb| {
             let lines = s.cache_lines(kb);
             let misses = sd.misses(lines);
-            let bpf = (misses * s.line_bytes()) as f64 / s.fragments().max(1) as f64;
+            let bpf = (misses * s.line_bytes()) as f64 / s.fragments.max(1) as f64;
             SizeRow {
                 kb,
                 lines,
                 misses,
-                hit_rate: 1.0 - misses as f64 / s.lines.len().max(1) as f64,
+                hit_rate: 1.0 - misses as f64 / s.line_refs.max(1) as f64,
                 bytes_per_fragment: bpf,
                 vs_uncached: s.uncached_bytes_per_fragment() / bpf.max(1e-12),
             }
@@ -167,17 +276,38 @@ pub struct KindRow {
     pub bytes_per_fragment: f64,
 }
 
+/// The cache of `kb` KB for the row `(ways, policy, split)` of a table like [`KINDS`]
+/// (ways 0: fully associative) with lines of `line_texels` texels, checked.
+fn kind_cache(line_texels: u64, kb: u64, (ways, policy, split): (usize, Policy, bool)) -> Result<Cache> {
+    let line_bytes = line_texels * TEXEL_BYTES;
+    let ways = if ways == 0 { (kb * 1024 / line_bytes) as usize } else { ways };
+    let cfg = CacheConfig { line_texels, ..CacheConfig::new(kb * 1024, ways, policy, split) };
+    Cache::new(cfg).map_err(|e| anyhow!("cache geometry: {e}"))
+}
+
+/// The row of `cache` (built by [`kind_cache`] for `row`) after `fragments` fragments.
+fn kind_row(cache: &Cache, (ways, _, _): (usize, Policy, bool), fragments: u64) -> KindRow {
+    let cfg = cache.config();
+    let stats = cache.stats().clone();
+    let bytes_per_fragment = stats.bytes_filled as f64 / fragments.max(1) as f64;
+    KindRow {
+        ways: cfg.ways,
+        fully_associative: ways == 0,
+        policy: cfg.policy,
+        split_by_level: cfg.split_by_level,
+        stats,
+        bytes_per_fragment,
+    }
+}
+
 /// The set-associative cache of `kb` KB on `s` for each `(ways, policy, split)` of `rows`
 /// (ways 0: fully associative): misses by kind, hit rates, fill bytes.
 pub fn kinds(s: &Stream, kb: u64, rows: &[(usize, Policy, bool)]) -> Result<Vec<KindRow>> {
     rows.iter()
-        .map(|&(ways, policy, split)| {
-            let fully = ways == 0;
-            let ways = if fully { s.cache_lines(kb) } else { ways };
-            let cfg = CacheConfig { line_texels: s.line_texels, ..CacheConfig::new(kb * 1024, ways, policy, split) };
-            let stats = simulate(cfg, &s.addr).map_err(|e| anyhow!("cache geometry: {e}"))?;
-            let bytes_per_fragment = stats.bytes_filled as f64 / s.fragments().max(1) as f64;
-            Ok(KindRow { ways, fully_associative: fully, policy, split_by_level: split, stats, bytes_per_fragment })
+        .map(|&row| {
+            let mut c = kind_cache(s.line_texels, kb, row)?;
+            s.addr.iter().for_each(|a| c.access_fragment(a));
+            Ok(kind_row(&c, row, s.fragments()))
         })
         .collect()
 }
@@ -200,19 +330,28 @@ pub fn separate_runs(s: &Stream, sd: &StackDistance, kbs: &[u64]) -> Result<Vec<
 /// The ways of the one-pass set-associative LRU table (its sizes are [`SIZES_KB`]).
 pub const ASSOC_WAYS: [usize; 5] = [1, 2, 4, 8, 16];
 
-/// The LRU cache of `kb` KB with `ways` ways on `s`'s lines (halves by level parity when
-/// `split`), `None` unless the geometry exists (a whole, power-of-two number of sets).
-pub fn assoc_config(s: &Stream, kb: u64, ways: usize, split: bool) -> Option<CacheConfig> {
-    let cfg = CacheConfig { line_texels: s.line_texels, ..CacheConfig::new(kb * 1024, ways, Policy::Lru, split) };
+/// The LRU cache of `kb` KB with `ways` ways on lines of `line_texels` texels (halves by
+/// level parity when `split`), `None` unless the geometry exists (a whole, power-of-two
+/// number of sets).
+pub fn assoc_config(line_texels: u64, kb: u64, ways: usize, split: bool) -> Option<CacheConfig> {
+    let cfg = CacheConfig { line_texels, ..CacheConfig::new(kb * 1024, ways, Policy::Lru, split) };
     cfg.validate().ok().map(|_| cfg)
 }
 
-/// The one pass ([`AllAssoc`]) over `s`'s references as [`simulate`] makes them, deep
-/// and wide enough for every geometry of `kbs` x `ways` that exists.
-pub fn assoc_pass(s: &Stream, kbs: &[u64], ways: &[usize], split: bool) -> AllAssoc {
-    let cfgs = kbs.iter().flat_map(|&kb| ways.iter().filter_map(move |&w| assoc_config(s, kb, w, split)));
+/// An empty one pass ([`AllAssoc`]) deep and wide enough for every geometry of `kbs` x
+/// `ways` that exists with lines of `line_texels` texels: its state is fixed by the
+/// largest geometry, whatever the stream.
+pub fn assoc_new(line_texels: u64, kbs: &[u64], ways: &[usize], split: bool) -> AllAssoc {
+    let cfgs = kbs.iter().flat_map(|&kb| ways.iter().filter_map(move |&w| assoc_config(line_texels, kb, w, split)));
     let (sets_log2, max_ways) = cfgs.fold((0, 1), |(j, w), c| (j.max(c.sets().trailing_zeros()), w.max(c.ways)));
-    AllAssoc::of_fragments(&s.addr, s.line_texels, sets_log2, max_ways, split)
+    AllAssoc::with_halves(sets_log2, max_ways, split)
+}
+
+/// The one pass ([`assoc_new`]) over `s`'s references as [`simulate`] makes them.
+pub fn assoc_pass(s: &Stream, kbs: &[u64], ways: &[usize], split: bool) -> AllAssoc {
+    let mut aa = assoc_new(s.line_texels, kbs, ways, split);
+    s.addr.iter().for_each(|a| aa.add_fragment(a, s.line_texels));
+    aa
 }
 
 /// One size of the set-associative LRU table: per way count of the table, the misses
@@ -224,16 +363,16 @@ pub struct AssocRow {
     pub misses: Vec<Option<u64>>,
 }
 
-/// The set-associative LRU table at `kbs` x `ways`, from the one pass `aa` over `s`
-/// ([`assoc_pass`] with the same sizes, ways and split).
-pub fn assoc_sizes(s: &Stream, aa: &AllAssoc, kbs: &[u64], ways: &[usize]) -> Vec<AssocRow> {
+/// The set-associative LRU table at `kbs` x `ways`, from the one pass `aa` over the
+/// stream of `s` ([`assoc_pass`] or [`Study`] with the same sizes, ways and split).
+pub fn assoc_sizes(s: &Counts, aa: &AllAssoc, kbs: &[u64], ways: &[usize]) -> Vec<AssocRow> {
     kbs.iter()
         .map(|&kb| AssocRow {
             kb,
             lines: s.cache_lines(kb),
             misses: ways
                 .iter()
-                .map(|&w| assoc_config(s, kb, w, aa.split_by_level()).and_then(|c| aa.misses_of(&c)))
+                .map(|&w| assoc_config(s.line_texels, kb, w, aa.split_by_level()).and_then(|c| aa.misses_of(&c)))
                 .collect(),
         })
         .collect()
@@ -247,7 +386,7 @@ pub fn assoc_separate_runs(s: &Stream, aa: &AllAssoc, kbs: &[u64], ways: &[usize
             let misses = ways
                 .iter()
                 .map(|&w| {
-                    let Some(cfg) = assoc_config(s, kb, w, aa.split_by_level()) else { return Ok(None) };
+                    let Some(cfg) = assoc_config(s.line_texels, kb, w, aa.split_by_level()) else { return Ok(None) };
                     let m = simulate(cfg, &s.addr).map_err(|e| anyhow!("cache geometry: {e}"))?.misses();
                     match aa.misses_of(&cfg) {
                         Some(one) if one == m => Ok(Some(m)),
@@ -276,10 +415,10 @@ fn median_time<T>(repeats: usize, mut f: impl FnMut() -> Result<T>) -> Result<(f
 /// `cache.svg` of `tmu cache --plots`: miss rate and fill bytes per fragment against cache
 /// size, the fully associative curve from the stack distances `sd` and one curve per way
 /// count from the set-associative one pass `aa`.
-pub fn plots(s: &Stream, sd: &StackDistance, aa: &AllAssoc, kbs: &[u64], ways: &[usize]) -> Result<String> {
+pub fn plots(s: &Counts, sd: &StackDistance, aa: &AllAssoc, kbs: &[u64], ways: &[usize]) -> Result<String> {
     use tex_plot::{panels, LineChart, Series};
     let refs = aa.refs().max(1) as f64;
-    let frags = s.fragments().max(1) as f64;
+    let frags = s.fragments.max(1) as f64;
     let lb = s.line_bytes() as f64;
     let table = assoc_sizes(s, aa, kbs, ways);
     let mut curves: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
@@ -304,9 +443,80 @@ pub fn plots(s: &Stream, sd: &StackDistance, aa: &AllAssoc, kbs: &[u64], ways: &
     panels(&[miss, bytes], 2).map_err(|e| anyhow!("cache.svg: {e}"))
 }
 
+/// The streamed study: every accumulator of `tmu cache`'s tables fed the same fragments
+/// in the frame's order, a band at a time ([`Study::add`]). Its state is the counts, the
+/// stack distances (a map and a Fenwick tree over the distinct lines, renumbered when its
+/// slots run out), one [`Cache`] per row of [`KINDS`] (sets, and a shadow stack over the
+/// distinct lines) and one [`AllAssoc`] (fixed by its largest geometry): bounded by the
+/// texture lines the frame touches, not by its fragments.
+pub struct Study {
+    pub counts: Counts,
+    /// Mattson's one pass over the line references ([`one_pass`]'s).
+    pub sd: StackDistance,
+    /// The [`KINDS`] rows' caches of [`KINDS_KB`] KB, in order.
+    caches: Vec<Cache>,
+    /// The set-associative one pass over [`SIZES_KB`] x [`ASSOC_WAYS`], unsplit
+    /// ([`assoc_pass`]'s).
+    pub aa: AllAssoc,
+}
+
+impl Study {
+    /// Nothing seen yet; an error if a [`KINDS`] row is no cache with these lines.
+    pub fn new(layout: Layout, tile_bits: u32, tile: u32) -> Result<Study> {
+        let counts = Counts::new(layout, tile_bits, tile);
+        let caches = KINDS.iter().map(|&row| kind_cache(counts.line_texels, KINDS_KB, row)).collect::<Result<_>>()?;
+        let aa = assoc_new(counts.line_texels, &SIZES_KB, &ASSOC_WAYS, false);
+        Ok(Study { counts, sd: StackDistance::new(), caches, aa })
+    }
+
+    /// The next fragments of the stream, in its order: every accumulator sees them one
+    /// fragment at a time, as the whole-frame functions do over the whole trace.
+    pub fn add(&mut self, band: &[AddrOut]) {
+        let lt = self.counts.line_texels;
+        for a in band {
+            let lines = fragment_lines(a, lt);
+            self.counts.add(a, lines.len());
+            for &l in &lines {
+                self.sd.access(l);
+            }
+            for c in &mut self.caches {
+                c.access_fragment(a);
+            }
+            self.aa.add_fragment(a, lt);
+        }
+    }
+
+    /// The set-associative table of [`KINDS_KB`] KB over [`KINDS`] ([`kinds`]'s rows).
+    pub fn kinds(&self) -> Vec<KindRow> {
+        self.caches.iter().zip(KINDS).map(|(c, row)| kind_row(c, row, self.counts.fragments)).collect()
+    }
+}
+
+/// [`Study`] of `scene`'s frame ([`program`]med as `cfg`, `programmed`), walked in bands
+/// ([`walk_bands`]); `also` gets each band after the study (the din trace, or
+/// `--compare`'s copy of the trace).
+pub fn study(
+    scene: &LoadedScene,
+    (cfg, programmed): (&PipeConfig, &ProgrammedScene),
+    tile: u32,
+    mut also: impl FnMut(&[AddrOut]) -> Result<()>,
+) -> Result<Study> {
+    let mut st = Study::new(cfg.layout, cfg.addr.tile_bits, tile)?;
+    walk_bands(scene, cfg, programmed, tile, |band| {
+        st.add(band);
+        also(band)
+    })?;
+    Ok(st)
+}
+
+/// `tmu cache` on `scene` (loaded from `scene_path`, maybe resized): the streamed
+/// [`study`], its tables, and with `din` the trace and with `plots_dir` `cache.svg`.
+/// `compare` also keeps the whole trace (a [`Stream`], about 100 bytes a fragment) for
+/// the separate runs it times against the one passes.
 #[allow(clippy::too_many_arguments)]
 pub fn cache(
     scene_path: &Path,
+    scene: &LoadedScene,
     din: Option<&Path>,
     compare: bool,
     tile: u32,
@@ -315,29 +525,41 @@ pub fn cache(
     plots_dir: Option<&Path>,
 ) -> Result<()> {
     let layout = parse_layout(layout)?;
-    let scene = Scene::load(scene_path)?;
     addr_config(tile_bits)?;
-    let pipe = render(&scene, layout, tile_bits).map_err(|e| anyhow!("{}: {e:#}", scene_path.display()))?;
-    let s = Stream::new(&pipe, layout, tile_bits, tile);
-    drop(pipe);
-    let side = 1u32 << tile_bits;
-    if let Some(p) = din {
-        let f = std::fs::File::create(p).with_context(|| format!("{}: cannot create", p.display()))?;
-        let mut w = std::io::BufWriter::new(f);
-        let n = write_din(&mut w, &s.addr).with_context(|| format!("{}: cannot write", p.display()))?;
+    let (cfg, programmed) =
+        program(scene, layout, tile_bits).map_err(|e| anyhow!("{}: {e:#}", scene_path.display()))?;
+    let mut din_out = match din {
+        Some(p) => {
+            let f = std::fs::File::create(p).with_context(|| format!("{}: cannot create", p.display()))?;
+            Some((p, std::io::BufWriter::new(f), 0u64))
+        }
+        None => None,
+    };
+    let mut trace: Vec<AddrOut> = Vec::new();
+    let st = study(scene, (&cfg, &programmed), tile, |band| {
+        if let Some((p, w, n)) = &mut din_out {
+            *n += write_din(w, band).with_context(|| format!("{}: cannot write", p.display()))?;
+        }
+        if compare {
+            trace.extend_from_slice(band);
+        }
+        Ok(())
+    })?;
+    drop(programmed);
+    if let Some((p, mut w, n)) = din_out {
+        std::io::Write::flush(&mut w).with_context(|| format!("{}: cannot write", p.display()))?;
         println!("{}: {n} texel reads in Dinero IV din format (label 0, byte address)", p.display());
     }
-    let t0 = Instant::now();
-    let sd = one_pass(&s);
-    let one_pass_s = t0.elapsed().as_secs_f64();
+    let (s, sd, aa) = (&st.counts, &st.sd, &st.aa);
+    let side = 1u32 << tile_bits;
     let line_bytes = s.line_bytes();
     println!(
         "scene {}: {} fragments, {} texel reads ({:.1} B/fragment uncached), {} line references, {} distinct lines",
         scene_path.display(),
-        s.fragments(),
+        s.fragments,
         s.reads,
         s.uncached_bytes_per_fragment(),
-        s.lines.len(),
+        s.line_refs,
         sd.cold
     );
     let order = if tile > 1 { format!("{tile}x{tile} screen tiles") } else { "raster order".to_string() };
@@ -351,7 +573,7 @@ pub fn cache(
         "{:>8} {:>7} {:>12} {:>10} {:>14} {:>12}",
         "size", "lines", "misses", "hit_rate", "fill_B/frag", "vs_uncached"
     );
-    for r in sizes(&s, &sd, &SIZES_KB) {
+    for r in sizes(s, sd, &SIZES_KB) {
         println!(
             "{:>6}KB {:>7} {:>12} {:>9.3}% {:>14.3} {:>11.1}x",
             r.kb,
@@ -369,7 +591,7 @@ pub fn cache(
         "{:>5} {:>6} {:>6} | {:>9} {:>9} {:>9} | {:>8} {:>8} {:>8} | {:>12}",
         "ways", "policy", "halves", "cold", "capacity", "conflict", "hit", "fine", "coarse", "fill_B/frag"
     );
-    for r in kinds(&s, KINDS_KB, &KINDS)? {
+    for r in st.kinds() {
         let st = &r.stats;
         let rate = |h: u64, r: u64| if r == 0 { 0.0 } else { 100.0 * h as f64 / r as f64 };
         println!(
@@ -386,7 +608,6 @@ pub fn cache(
             r.bytes_per_fragment
         );
     }
-    let aa = assoc_pass(&s, &SIZES_KB, &ASSOC_WAYS, false);
     println!(
         "\nset-associative LRU, {line_bytes}-byte lines, one pass (Mattson per set count): misses (miss rate) by size and ways"
     );
@@ -396,7 +617,7 @@ pub fn cache(
     }
     println!();
     let refs = aa.refs().max(1) as f64;
-    for r in assoc_sizes(&s, &aa, &SIZES_KB, &ASSOC_WAYS) {
+    for r in assoc_sizes(s, aa, &SIZES_KB, &ASSOC_WAYS) {
         print!("{:>6}KB", r.kb);
         for m in &r.misses {
             match m {
@@ -409,14 +630,19 @@ pub fn cache(
     if let Some(d) = plots_dir {
         std::fs::create_dir_all(d).with_context(|| format!("{}: cannot create", d.display()))?;
         let p = d.join("cache.svg");
-        std::fs::write(&p, plots(&s, &sd, &aa, &SIZES_KB, &ASSOC_WAYS)?)
+        std::fs::write(&p, plots(s, sd, aa, &SIZES_KB, &ASSOC_WAYS)?)
             .with_context(|| format!("{}: cannot write", p.display()))?;
         println!("{}: miss rate and fill bytes against cache size", p.display());
     }
     if compare {
-        // The same table by separate simulations, one per size: the one-pass speed-up.
+        // The benchmark replays the whole trace (kept by the walk above): one pass against
+        // one simulation per size, on the same references.
+        let ts = Stream::of_addresses(trace, layout, tile_bits, tile);
+        let t0 = Instant::now();
+        let sd = one_pass(&ts);
+        let one_pass_s = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
-        separate_runs(&s, &sd, &SIZES_KB)?;
+        separate_runs(&ts, &sd, &SIZES_KB)?;
         let separate = t1.elapsed().as_secs_f64();
         println!(
             "one pass {:.3} s vs {} separate LRU runs {:.3} s: {:.1}x (same results)",
@@ -426,10 +652,10 @@ pub fn cache(
             separate / one_pass_s.max(1e-9)
         );
         // The set-associative table by one simulate per geometry, median of 3 each.
-        let table = assoc_sizes(&s, &aa, &SIZES_KB, &ASSOC_WAYS);
+        let table = assoc_sizes(s, aa, &SIZES_KB, &ASSOC_WAYS);
         let geometries = table.iter().flat_map(|r| &r.misses).filter(|m| m.is_some()).count();
-        let (one, _) = median_time(3, || Ok(assoc_pass(&s, &SIZES_KB, &ASSOC_WAYS, false)))?;
-        let (sep, _) = median_time(3, || assoc_separate_runs(&s, &aa, &SIZES_KB, &ASSOC_WAYS))?;
+        let (one, _) = median_time(3, || Ok(assoc_pass(&ts, &SIZES_KB, &ASSOC_WAYS, false)))?;
+        let (sep, _) = median_time(3, || assoc_separate_runs(&ts, aa, &SIZES_KB, &ASSOC_WAYS))?;
         println!(
             "set-associative: one pass {one:.3} s vs {geometries} separate simulate runs {sep:.3} s (medians of 3): {:.1}x (same miss counts)",
             sep / one.max(1e-9)

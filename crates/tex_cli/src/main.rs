@@ -262,7 +262,8 @@ enum Cmd {
     },
     /// Texel-cache analysis of a scene: miss rates and fill bandwidth for every fully
     /// associative LRU size in one pass (Mattson), and for every size of every
-    /// associativity in one pass (Mattson per set count), optional Dinero IV trace.
+    /// associativity in one pass (Mattson per set count), optional Dinero IV trace. The
+    /// frame is walked in bands: memory is flat in its height (ARCHITECTURE.md 12).
     Cache {
         #[arg(default_value = "scenes/default.json")]
         scene: PathBuf,
@@ -270,7 +271,9 @@ enum Cmd {
         #[arg(long)]
         din: Option<PathBuf>,
         /// Also run one LRU simulation per size (and one set-associative simulation per
-        /// geometry) and report the one-pass speed-ups.
+        /// geometry) and report the one-pass speed-ups. A benchmark: it holds the whole
+        /// address trace (about 100 bytes a fragment) for the separate runs, where the
+        /// tables themselves are measured a band of the frame at a time.
         #[arg(long)]
         compare: bool,
         /// Rasterise in screen tiles of this many pixels a side (1: raster order).
@@ -286,6 +289,9 @@ enum Cmd {
         /// Write cache.svg (miss rate and fill bytes against size, a curve per ways) here.
         #[arg(long)]
         plots: Option<PathBuf>,
+        /// Render at WxH pixels instead of the scene camera's size (same field of view).
+        #[arg(long)]
+        size: Option<String>,
     },
     /// Speed (cell count) against error: divider and log2 precision, exact vs Z^2 LOD,
     /// eq. 7 vs eq. 5.
@@ -369,8 +375,10 @@ fn main() {
         Cmd::BenchFrames { scene, sizes, command, repeats } => {
             cmd_bench::frames(&scene, &sizes, &command, repeats).map(|_| ())
         }
-        Cmd::Cache { scene, din, compare, tile, layout, tile_bits, plots } => {
-            cmd_cache::cache(&scene, din.as_deref(), compare, tile, &layout, tile_bits, plots.as_deref())
+        Cmd::Cache { scene, din, compare, tile, layout, tile_bits, plots, size } => {
+            cmd_scene::load_sized(&scene, size.as_deref()).and_then(|s| {
+                cmd_cache::cache(&scene, &s, din.as_deref(), compare, tile, &layout, tile_bits, plots.as_deref())
+            })
         }
         Cmd::VolumeCache { log2_side, tile, kb, ways, json } => cmd_volume::run(log2_side, tile, &kb, ways, json),
         Cmd::Tradeoffs { scene, no_cells, markdown } => cmd_tradeoffs::tradeoffs(&scene, !no_cells, markdown),

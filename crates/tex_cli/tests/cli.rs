@@ -498,3 +498,17 @@ fn a_one_pixel_frame_renders_and_bad_sizes_are_refused() {
     }
     fails_with(&tmu(&["run", "scenes/default.json", "--size", "8x8", "--vcd", "x.vcd"]), &["--size", "--vcd"]);
 }
+
+/// `tmu cache --size` as `tmu run --size`: the frame resized (the camera's field of view
+/// kept), bad sizes refused on one line.
+#[test]
+fn cache_takes_a_size_and_refuses_bad_ones() {
+    let o = tmu(&["cache", "scenes/default.json", "--size", "64x48"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    let first = out.lines().next().unwrap_or_default();
+    assert!(first.starts_with("scene scenes/default.json: ") && !first.contains(": 287384 fragments"), "{out}");
+    for bad in ["0x10", "16385x2", "10", "axb", "1x-5"] {
+        fails_with(&tmu(&["cache", "scenes/default.json", "--size", bad]), &["--size"]);
+    }
+}

@@ -371,7 +371,7 @@ fn cache_run(
 ) -> CacheRun {
     let stream = Stream::new(pipe, layout, 3, tile);
     let sd = cmd_cache::one_pass(&stream);
-    let sizes = cmd_cache::sizes(&stream, &sd, kbs);
+    let sizes = cmd_cache::sizes(&stream.counts(), &sd, kbs);
     let kinds = cmd_cache::kinds(&stream, cmd_cache::KINDS_KB, rows).unwrap_or_else(|e| panic!("{e:#}"));
     // One pass gives every size what one LRU simulation per size gives (the CLI's
     // `--compare`, untimed here: tests do not assert speed).
@@ -577,12 +577,12 @@ fn cache_assoc_table_is_todays() {
     let pipe = cmd_cache::render(&scene, Layout::Tiled, 3).unwrap_or_else(|e| panic!("{e:#}"));
     let s = Stream::new(&pipe, Layout::Tiled, 3, 1);
     let aa = assoc_pass(&s, &SIZES_KB, &ASSOC_WAYS, false);
-    let rows = assoc_sizes(&s, &aa, &SIZES_KB, &ASSOC_WAYS);
+    let rows = assoc_sizes(&s.counts(), &aa, &SIZES_KB, &ASSOC_WAYS);
     let separate = assoc_separate_runs(&s, &aa, &SIZES_KB, &ASSOC_WAYS).unwrap_or_else(|e| panic!("{e:#}"));
     assert_eq!(rows, separate);
     let split = assoc_pass(&s, &SIZES_KB, &ASSOC_WAYS, true);
     let split_rows = assoc_separate_runs(&s, &split, &SIZES_KB, &ASSOC_WAYS).unwrap_or_else(|e| panic!("split: {e:#}"));
-    assert_eq!(split_rows, assoc_sizes(&s, &split, &SIZES_KB, &ASSOC_WAYS));
+    assert_eq!(split_rows, assoc_sizes(&s.counts(), &split, &SIZES_KB, &ASSOC_WAYS));
     let geometries = |rows: &[cmd_cache::AssocRow]| rows.iter().flat_map(|r| &r.misses).flatten().count();
     eprintln!(
         "cache assoc: {} + {} geometries, each equal to simulate, in {:.1?}",
