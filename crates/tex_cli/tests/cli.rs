@@ -502,3 +502,17 @@ fn a_one_pixel_frame_renders_and_bad_sizes_are_refused() {
     let o = tmu(&["run", "scenes/objects.json", "--size", "4097x2048", "--out", d.to_str().unwrap()]);
     fails_with(&o, &["scenes/objects.json", "4097x2048", "not streamed", "8388608"]);
 }
+
+/// `tmu cache --size` as `tmu run --size`: the frame resized (the camera's field of view
+/// kept), bad sizes refused on one line.
+#[test]
+fn cache_takes_a_size_and_refuses_bad_ones() {
+    let o = tmu(&["cache", "scenes/default.json", "--size", "64x48"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    let first = out.lines().next().unwrap_or_default();
+    assert!(first.starts_with("scene scenes/default.json: ") && !first.contains(": 287384 fragments"), "{out}");
+    for bad in ["0x10", "16385x2", "10", "axb", "1x-5"] {
+        fails_with(&tmu(&["cache", "scenes/default.json", "--size", bad]), &["--size"]);
+    }
+}
