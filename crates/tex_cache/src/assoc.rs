@@ -265,6 +265,27 @@ pub fn fragment_refs(a: &tex_addr_gen::AddrOut, line_texels: u64) -> Vec<(u64, u
     out
 }
 
+/// Writes the references [`Cache::access_fragment`] makes ([`fragment_refs`], lines of
+/// `line_texels` texels) in Dinero IV "din" format: one `0 address` line per reference, the
+/// byte address of the line's first texel in hex. Any cache simulator with lines of
+/// `line_texels * TEXEL_BYTES` bytes fed this stream sees exactly the references
+/// [`simulate`] counts (the texel reads of [`crate::write_din`] are another stream: every
+/// read of a line, in quad order). It appends and keeps no state, like `write_din`.
+pub fn write_refs_din<W: std::io::Write>(
+    out: &mut W,
+    frags: &[tex_addr_gen::AddrOut],
+    line_texels: u64,
+) -> std::io::Result<u64> {
+    let mut n = 0;
+    for a in frags {
+        for (line, _, _) in fragment_refs(a, line_texels) {
+            writeln!(out, "0 {:x}", line * line_texels * TEXEL_BYTES)?;
+            n += 1;
+        }
+    }
+    Ok(n)
+}
+
 /// Runs a stream of fragments through one cache: [`Cache::access_fragment`] on each.
 pub fn simulate(cfg: CacheConfig, frags: &[tex_addr_gen::AddrOut]) -> Result<CacheStats, String> {
     let mut c = Cache::new(cfg)?;
@@ -349,6 +370,32 @@ mod tests {
             frags[..cut].iter().for_each(|a| c.access_fragment(a));
             frags[cut..].iter().for_each(|a| c.access_fragment(a));
             prop_assert_eq!(c.stats(), &simulate(cfg, &frags).unwrap());
+        }
+
+        /// The din of [`write_refs_din`] is the stream [`simulate`] counts: its records, as
+        /// lines, fed to a cache one by one give `simulate`'s hits and misses.
+        #[test]
+        fn refs_din_is_the_stream_simulate_counts(
+            frags in proptest::collection::vec((proptest::array::uniform8(0u32..4096), 0u32..2), 0..100),
+            line_texels in prop_oneof![Just(16u64), Just(64), Just(256)],
+        ) {
+            let frags: Vec<tex_addr_gen::AddrOut> = frags
+                .into_iter()
+                .map(|(addr, gamma)| tex_addr_gen::AddrOut { addr, gamma, ..Default::default() })
+                .collect();
+            let cfg = CacheConfig { line_texels, ..CacheConfig::new(4 * 1024, 2, Policy::Fifo, false) };
+            let mut din = Vec::new();
+            let n = write_refs_din(&mut din, &frags, line_texels).unwrap();
+            let mut c = Cache::new(cfg).unwrap();
+            for rec in String::from_utf8(din).unwrap().lines() {
+                let (label, addr) = rec.split_once(' ').unwrap();
+                prop_assert_eq!(label, "0");
+                let byte = u64::from_str_radix(addr, 16).unwrap();
+                prop_assert_eq!(byte % cfg.line_bytes(), 0);
+                c.access(byte / cfg.line_bytes(), 0, false);
+            }
+            let want = simulate(cfg, &frags).unwrap();
+            prop_assert_eq!((n, c.stats.hits, c.stats.misses()), (want.refs, want.hits, want.misses()));
         }
 
         #[test]

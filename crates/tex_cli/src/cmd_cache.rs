@@ -20,7 +20,7 @@ use std::time::Instant;
 use tex_addr_gen::driver::ProgrammedScene;
 use tex_addr_gen::{AddrOut, Layout};
 use tex_cache::allassoc::AllAssoc;
-use tex_cache::assoc::{simulate, Cache, CacheConfig, CacheStats, Policy};
+use tex_cache::assoc::{simulate, write_refs_din, Cache, CacheConfig, CacheStats, Policy};
 use tex_cache::{fragment_lines, fragment_reads, lru_misses, write_din, StackDistance, TEXEL_BYTES};
 use tex_func::pipeline::{PipeConfig, PipeImage};
 use tex_scene::LoadedScene;
@@ -509,8 +509,16 @@ pub fn study(
     Ok(st)
 }
 
+/// A trace file `p` created for writing, with its path and a count of what was written.
+fn create_trace(p: Option<&Path>) -> Result<Option<(&Path, std::io::BufWriter<std::fs::File>, u64)>> {
+    let Some(p) = p else { return Ok(None) };
+    let f = std::fs::File::create(p).with_context(|| format!("{}: cannot create", p.display()))?;
+    Ok(Some((p, std::io::BufWriter::new(f), 0)))
+}
+
 /// `tmu cache` on `scene` (loaded from `scene_path`, maybe resized): the streamed
-/// [`study`], its tables, and with `din` the trace and with `plots_dir` `cache.svg`.
+/// [`study`], its tables, and with `din` the trace, with `refs` the line references the
+/// caches count ([`write_refs_din`]) and with `plots_dir` `cache.svg`.
 /// `compare` also keeps the whole trace (a [`Stream`], about 100 bytes a fragment) for
 /// the separate runs it times against the one passes.
 #[allow(clippy::too_many_arguments)]
@@ -518,6 +526,7 @@ pub fn cache(
     scene_path: &Path,
     scene: &LoadedScene,
     din: Option<&Path>,
+    refs: Option<&Path>,
     compare: bool,
     tile: u32,
     layout: &str,
@@ -528,17 +537,16 @@ pub fn cache(
     addr_config(tile_bits)?;
     let (cfg, programmed) =
         program(scene, layout, tile_bits).map_err(|e| anyhow!("{}: {e:#}", scene_path.display()))?;
-    let mut din_out = match din {
-        Some(p) => {
-            let f = std::fs::File::create(p).with_context(|| format!("{}: cannot create", p.display()))?;
-            Some((p, std::io::BufWriter::new(f), 0u64))
-        }
-        None => None,
-    };
+    let mut din_out = create_trace(din)?;
+    let mut refs_out = create_trace(refs)?;
+    let line_texels = cfg.addr.line_texels();
     let mut trace: Vec<AddrOut> = Vec::new();
     let st = study(scene, (&cfg, &programmed), tile, |band| {
         if let Some((p, w, n)) = &mut din_out {
             *n += write_din(w, band).with_context(|| format!("{}: cannot write", p.display()))?;
+        }
+        if let Some((p, w, n)) = &mut refs_out {
+            *n += write_refs_din(w, band, line_texels).with_context(|| format!("{}: cannot write", p.display()))?;
         }
         if compare {
             trace.extend_from_slice(band);
@@ -549,6 +557,14 @@ pub fn cache(
     if let Some((p, mut w, n)) = din_out {
         std::io::Write::flush(&mut w).with_context(|| format!("{}: cannot write", p.display()))?;
         println!("{}: {n} texel reads in Dinero IV din format (label 0, byte address)", p.display());
+    }
+    if let Some((p, mut w, n)) = refs_out {
+        std::io::Write::flush(&mut w).with_context(|| format!("{}: cannot write", p.display()))?;
+        println!(
+            "{}: {n} line references in Dinero IV din format (label 0, byte address of the {}-byte line)",
+            p.display(),
+            line_texels * TEXEL_BYTES
+        );
     }
     let (s, sd, aa) = (&st.counts, &st.sd, &st.aa);
     let side = 1u32 << tile_bits;

@@ -270,6 +270,11 @@ enum Cmd {
         /// Write the texel address stream in Dinero IV din format.
         #[arg(long)]
         din: Option<PathBuf>,
+        /// Write the line references the caches count (per fragment its distinct fine
+        /// lines ascending, then its distinct coarse lines) in din format, one line address
+        /// each: the stream to give another cache simulator for the same miss counts.
+        #[arg(long)]
+        refs: Option<PathBuf>,
         /// Also run one LRU simulation per size (and one set-associative simulation per
         /// geometry) and report the one-pass speed-ups. A benchmark: it holds the whole
         /// address trace (about 100 bytes a fragment) for the separate runs, where the
@@ -375,9 +380,10 @@ fn main() {
         Cmd::BenchFrames { scene, sizes, command, repeats } => {
             cmd_bench::frames(&scene, &sizes, &command, repeats).map(|_| ())
         }
-        Cmd::Cache { scene, din, compare, tile, layout, tile_bits, plots, size } => {
+        Cmd::Cache { scene, din, refs, compare, tile, layout, tile_bits, plots, size } => {
             cmd_scene::load_sized(&scene, size.as_deref()).and_then(|s| {
-                cmd_cache::cache(&scene, &s, din.as_deref(), compare, tile, &layout, tile_bits, plots.as_deref())
+                let (din, refs, plots) = (din.as_deref(), refs.as_deref(), plots.as_deref());
+                cmd_cache::cache(&scene, &s, din, refs, compare, tile, &layout, tile_bits, plots)
             })
         }
         Cmd::VolumeCache { log2_side, tile, kb, ways, json } => cmd_volume::run(log2_side, tile, &kb, ways, json),
