@@ -34,6 +34,10 @@ if [ "${#missing[@]}" -gt 0 ]; then
 fi
 echo "test.sh: $(verilator --version | head -1); $(iverilog -V 2>&1 | head -1); $(yosys -V); $(z3 --version); $(slurmctld -V); $(parallel --version | head -1)"
 
+# pycachesim 0.3.1, the independent cache simulator crates/tex_cli/tests/pycachesim.rs checks
+# our miss counts against, in the git-ignored venv data/pycachesim (a no-op once there).
+bash tools/fetch_pycachesim.sh || { echo "test.sh: pycachesim could not be installed (see the line above)" >&2; exit 1; }
+
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets --quiet -- -D warnings
 bash tools/lint.sh
