@@ -47,13 +47,13 @@ pub fn write_din<W: Write>(out: &mut W, frags: &[AddrOut]) -> io::Result<u64> {
     Ok(n)
 }
 
-/// Line addresses touched by a fragment, duplicates within the fragment removed (a
-/// footprint inside one tile reads one line).
+/// The line references a fragment makes, as the cache's tag stage makes them
+/// ([`assoc::fragment_refs`]): its distinct fine lines, then its distinct coarse lines (a
+/// footprint inside one tile reads one line). A line both levels share (two small levels
+/// in one line) is referenced once per level, as the hardware looks it up, so the fully
+/// associative table and every set-associative one count the same stream.
 pub fn fragment_lines(a: &AddrOut, line_texels: u64) -> Vec<u64> {
-    let mut v: Vec<u64> = fragment_reads(a).map(|t| t as u64 / line_texels).collect();
-    v.sort_unstable();
-    v.dedup();
-    v
+    assoc::fragment_refs(a, line_texels).into_iter().map(|r| r.0).collect()
 }
 
 /// Mattson's stack algorithm over line addresses with a Fenwick tree of "last use" marks:
