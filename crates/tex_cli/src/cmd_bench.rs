@@ -2,13 +2,16 @@
 //!
 //! - Each unit's cycle model against the same RTL in Verilator, both replaying the same
 //!   recorded inputs (the model through its typed ports, Verilator through the C ABI):
-//!   cycles per second and the ratio.
+//!   cycles per second and the ratio; and the same RTL built by Verilator at its best
+//!   (`-O3`, fast X, `-CFLAGS -O3`, 1 and on the pipe also 2 threads) with a generated C++
+//!   main replaying the inputs from memory (tex_cosim::native), whose checksum of every
+//!   cycle's outputs must equal the model's.
 //! - The functional bit-exact pipeline on a scene: fragments (trilinear samples) per
 //!   second on one thread and on all cores.
 //!
 //! Every figure is the median of `repeats` runs: the machines are shared and noisy.
 
-use anyhow::{anyhow, Result};
+use anyhow::{anyhow, bail, Result};
 use std::path::Path;
 use std::time::Instant;
 use tex_cosim::RtlModel;
@@ -19,8 +22,24 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// Records `cycles` inputs of a unit under its stimulus, then times the model and the RTL
-/// replaying them. Returns (model cycles/s, RTL cycles/s).
+/// The units `tmu bench` measures, and the functional pipeline (`functional`).
+pub const BENCH_UNITS: [&str; 5] = ["addr_gen", "trilinear", "contour", "pipe", "functional"];
+
+/// One unit's speeds, cycles per second, medians over the repeats.
+struct Speeds {
+    model: f64,
+    harness: f64,
+    /// Verilator -O3 with a generated C++ main: (threads, cycles/s).
+    native: Vec<(u32, f64)>,
+    checksum: u64,
+}
+
+/// Records `cycles` inputs of a unit under its stimulus, then times the model, the RTL
+/// through the co-simulation harness and the RTL built stand-alone with a generated C++
+/// main on each of `threads` (tex_cosim::native), all replaying them. The stand-alone
+/// program's checksum of every cycle's outputs (under the model's care masks) must equal
+/// the model's, every repeat, or this fails.
+#[allow(clippy::too_many_arguments)]
 fn unit_speed<U: Unit, S: Stimulus<U>>(
     name: &str,
     mut unit: U,
@@ -28,12 +47,20 @@ fn unit_speed<U: Unit, S: Stimulus<U>>(
     cycles: usize,
     repeats: usize,
     config: Option<serde_json::Value>,
-) -> Result<(f64, f64)> {
+    threads: &[u32],
+    tmp: &Path,
+) -> Result<Speeds> {
+    use tex_cosim::native;
     unit.reset();
     let mut inputs = Vec::with_capacity(cycles);
+    let mut care = Vec::with_capacity(cycles);
+    let mut checksum = native::FOLD_INIT;
     for _ in 0..cycles {
         let i = stim.next();
         let o = unit.eval(&i);
+        let c = unit.output_care(&o);
+        checksum = native::fold_outputs(checksum, &unit.output_ports(&o), c.as_deref());
+        care.push(c);
         stim.observe(&o);
         unit.tick(&i);
         inputs.push(i);
@@ -59,7 +86,7 @@ fn unit_speed<U: Unit, S: Stimulus<U>>(
     let packed: Vec<Vec<tex_sim::Bits>> = inputs.iter().map(|i| unit.input_ports(i)).collect();
     let mut rtl_t = Vec::new();
     for _ in 0..repeats {
-        rtl.reset(4);
+        rtl.reset(tex_vectors::RESET_CYCLES);
         let t0 = Instant::now();
         for p in &packed {
             for (k, &i) in in_idx.iter().enumerate() {
@@ -73,76 +100,156 @@ fn unit_speed<U: Unit, S: Stimulus<U>>(
         }
         rtl_t.push(t0.elapsed().as_secs_f64());
     }
-    Ok((cycles as f64 / median(model_t), cycles as f64 / median(rtl_t)))
+    drop(rtl);
+    let replay = tmp.join(format!("{name}.replay"));
+    native::write_replay(&replay, &ports, &packed, &care, tex_vectors::RESET_CYCLES)?;
+    let root = tex_cosim::repo_root();
+    let spec = tex_cosim::BuildSpec {
+        module: dynu.module().to_string(),
+        files: dynu.rtl_files().iter().map(|f| root.join(f)).collect(),
+        params: dynu.rtl_params(),
+        ports: ports.clone(),
+        x: tex_cosim::XMode::Zero,
+    };
+    let mut nat = Vec::new();
+    for &t in threads {
+        let exe = native::build_native(&spec, &tex_cosim::cache_dir(), t)?;
+        let runs = native::run_native(&exe, &replay, repeats)?;
+        if let Some((r, bad)) = runs.iter().enumerate().find(|(_, r)| r.checksum != checksum) {
+            bail!(
+                "{name}: Verilator -O3 --threads {t} replay {} of {repeats}: output checksum {:016x}, the model's is {checksum:016x} ({cycles} cycles)",
+                r + 1,
+                bad.checksum
+            );
+        }
+        nat.push((t, median(runs.iter().map(|r| r.cycles_per_s).collect())));
+    }
+    let _ = std::fs::remove_file(&replay);
+    Ok(Speeds { model: cycles as f64 / median(model_t), harness: cycles as f64 / median(rtl_t), native: nat, checksum })
 }
 
-pub fn bench(scene: &Path, cycles: usize, repeats: usize) -> Result<()> {
+pub fn bench(scene: &Path, cycles: usize, repeats: usize, units: &str) -> Result<()> {
     crate::cmd_units::check_cycles(cycles as u64, true)?;
+    let units: Vec<&str> = units.split(',').map(str::trim).collect();
+    if let Some(u) = units.iter().find(|u| !BENCH_UNITS.contains(u)) {
+        bail!("--units: no unit {u:?} (expected a comma-separated list of {})", BENCH_UNITS.join(", "));
+    }
     let repeats = repeats.max(1);
-    println!(
-        "cycle models against {} on the same recorded inputs ({cycles} cycles, median of {repeats}):",
-        tex_cosim::verilator_version()?
-    );
-    println!("{:>10} {:>16} {:>16} {:>8}", "unit", "model_cyc/s", "verilator_cyc/s", "ratio");
-    let rows = [
-        ("addr_gen", {
-            let c = tex_addr_gen::AddrConfig::default();
-            unit_speed(
-                "addr_gen",
-                tex_addr_gen::unit::AddrGenUnit::new(c),
-                tex_addr_gen::unit::RandomStimulus::new(c, 1),
-                cycles,
-                repeats,
-                None,
-            )?
-        }),
-        ("trilinear", {
-            let c = tex_trilinear::AluConfig::default();
-            unit_speed(
-                "trilinear",
-                tex_trilinear::TrilinearUnit::new(c),
-                tex_trilinear::unit::RandomStimulus::new(c, 1),
-                cycles,
-                repeats,
-                None,
-            )?
-        }),
-        ("contour", {
-            let c = tex_contour::ContourConfig::default();
-            unit_speed(
-                "contour",
-                tex_contour::ContourUnit::new(c),
-                tex_contour::unit::RandomStimulus::new(c, 1),
-                cycles,
-                repeats,
-                None,
-            )?
-        }),
-        ("pipe", {
-            // The whole pipeline on the bench scene's fragments (16x16 screen tiles, the
-            // main job's order), default configuration, memory model on the port.
-            let sc = tex_vectors::PipeSession {
-                pipe: tex_pipe::PipeConfig::default(),
-                scene: Some(std::path::absolute(scene)?.display().to_string()),
-                window: None,
-                tile: 16,
-                ready_percent: 100,
-                layout: Default::default(),
-            };
-            let cfg = serde_json::to_value(&sc)?;
-            let stim = tex_vectors::units::pipe_stimulus(&sc).map_err(|e| anyhow!("{}: {e}", scene.display()))?;
-            unit_speed(
-                "pipe",
-                tex_pipe::PipeUnit::new(sc.pipe).map_err(|e| anyhow!(e))?,
-                stim,
-                cycles,
-                repeats,
-                Some(cfg),
-            )?
-        }),
-    ];
-    for (n, (m, r)) in rows {
-        println!("{n:>10} {m:>16.0} {r:>16.0} {:>7.1}x", m / r);
+    let tmp = std::env::temp_dir().join(format!("tmu_bench_{}", std::process::id()));
+    std::fs::create_dir_all(&tmp).map_err(|e| anyhow!("{}: {e}", tmp.display()))?;
+    let r = bench_in(scene, cycles, repeats, &units, &tmp);
+    let _ = std::fs::remove_dir_all(&tmp);
+    r
+}
+
+fn bench_in(scene: &Path, cycles: usize, repeats: usize, units: &[&str], tmp: &Path) -> Result<()> {
+    let version = tex_cosim::verilator_version()?;
+    let want = |u: &str| units.contains(&u);
+    let mut rows: Vec<(&str, Speeds)> = Vec::new();
+    if want("addr_gen") {
+        let c = tex_addr_gen::AddrConfig::default();
+        let s = unit_speed(
+            "addr_gen",
+            tex_addr_gen::unit::AddrGenUnit::new(c),
+            tex_addr_gen::unit::RandomStimulus::new(c, 1),
+            cycles,
+            repeats,
+            None,
+            &[1],
+            tmp,
+        )?;
+        rows.push(("addr_gen", s));
+    }
+    if want("trilinear") {
+        let c = tex_trilinear::AluConfig::default();
+        let s = unit_speed(
+            "trilinear",
+            tex_trilinear::TrilinearUnit::new(c),
+            tex_trilinear::unit::RandomStimulus::new(c, 1),
+            cycles,
+            repeats,
+            None,
+            &[1],
+            tmp,
+        )?;
+        rows.push(("trilinear", s));
+    }
+    if want("contour") {
+        let c = tex_contour::ContourConfig::default();
+        let s = unit_speed(
+            "contour",
+            tex_contour::ContourUnit::new(c),
+            tex_contour::unit::RandomStimulus::new(c, 1),
+            cycles,
+            repeats,
+            None,
+            &[1],
+            tmp,
+        )?;
+        rows.push(("contour", s));
+    }
+    if want("pipe") {
+        // The whole pipeline on the bench scene's fragments (16x16 screen tiles, the
+        // main job's order), default configuration, memory model on the port.
+        let sc = tex_vectors::PipeSession {
+            pipe: tex_pipe::PipeConfig::default(),
+            scene: Some(std::path::absolute(scene)?.display().to_string()),
+            window: None,
+            tile: 16,
+            ready_percent: 100,
+            layout: Default::default(),
+        };
+        let cfg = serde_json::to_value(&sc)?;
+        let stim = tex_vectors::units::pipe_stimulus(&sc).map_err(|e| anyhow!("{}: {e}", scene.display()))?;
+        let s = unit_speed(
+            "pipe",
+            tex_pipe::PipeUnit::new(sc.pipe).map_err(|e| anyhow!(e))?,
+            stim,
+            cycles,
+            repeats,
+            Some(cfg),
+            &[1, 2],
+            tmp,
+        )?;
+        rows.push(("pipe", s));
+    }
+    if !rows.is_empty() {
+        println!("cycle models against {version} on the same recorded inputs ({cycles} cycles, median of {repeats}):");
+        println!("  harness: the co-simulation library (verilator -O3, g++ -O1), an FFI call per port per cycle");
+        println!(
+            "  vl_O3_Nt: verilator {} (make {}), a generated C++ main replaying the inputs from memory",
+            tex_cosim::native::verilator_flags(0).join(" ").replace("--threads 0", "--threads N"),
+            "OPT_FAST=-O3 OPT_SLOW=-O3 OPT_GLOBAL=-O3"
+        );
+        println!(
+            "{:>10} {:>13} {:>13} {:>13} {:>13} {:>13} {:>13}",
+            "unit", "model_cyc/s", "harness_cyc/s", "vl_O3_1t", "vl_O3_2t", "model/harness", "model/best"
+        );
+        for (n, s) in &rows {
+            let nat = |t: u32| s.native.iter().find(|x| x.0 == t).map(|x| x.1);
+            let col = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.0}"));
+            let best = s.native.iter().map(|x| x.1).fold(s.harness, f64::max);
+            println!(
+                "{n:>10} {:>13.0} {:>13.0} {:>13} {:>13} {:>12.2}x {:>12.2}x",
+                s.model,
+                s.harness,
+                col(nat(1)),
+                col(nat(2)),
+                s.model / s.harness,
+                s.model / best
+            );
+        }
+        for (n, s) in &rows {
+            let t: Vec<String> = s.native.iter().map(|x| format!("{}t", x.0)).collect();
+            println!(
+                "  {n}: replay checksum {:016x} of the model's outputs = Verilator -O3 C++ main ({}), every repeat",
+                s.checksum,
+                t.join(", ")
+            );
+        }
+    }
+    if !want("functional") {
+        return Ok(());
     }
 
     let s = tex_scene::Scene::load(scene)?;

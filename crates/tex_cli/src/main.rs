@@ -245,6 +245,9 @@ enum Cmd {
         cycles: usize,
         #[arg(long, default_value_t = 5)]
         repeats: usize,
+        /// Comma-separated subset of addr_gen, trilinear, contour, pipe, functional.
+        #[arg(long, default_value = "addr_gen,trilinear,contour,pipe,functional")]
+        units: String,
     },
     /// Peak memory (RSS) and time of `tmu run` (or render) on a scene at growing frame
     /// sizes, each in its own process: memory flat, time linear in the pixels.
@@ -376,7 +379,7 @@ fn main() {
         Cmd::Merge { shards, table: TableOut { csv, json, plots } } => {
             cmd_sweep::merge(&shards, &cmd_sweep::Outputs { out: None, csv, json, plots })
         }
-        Cmd::Bench { scene, cycles, repeats } => cmd_bench::bench(&scene, cycles, repeats),
+        Cmd::Bench { scene, cycles, repeats, units } => cmd_bench::bench(&scene, cycles, repeats, &units),
         Cmd::BenchFrames { scene, sizes, command, repeats } => {
             cmd_bench::frames(&scene, &sizes, &command, repeats).map(|_| ())
         }

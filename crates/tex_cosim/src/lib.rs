@@ -13,6 +13,7 @@
 
 pub mod build;
 pub mod junit;
+pub mod native;
 pub mod rtl_vcd;
 
 pub use build::{build, synth_cells, verilator_version, BuildSpec, XMode, X_SEED_MAX};
