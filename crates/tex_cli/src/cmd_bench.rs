@@ -219,7 +219,7 @@ fn bench_in(scene: &Path, cycles: usize, repeats: usize, units: &[&str], tmp: &P
         println!(
             "  vl_O3_Nt: verilator {} (make {}), a generated C++ main replaying the inputs from memory",
             tex_cosim::native::verilator_flags(0).join(" ").replace("--threads 0", "--threads N"),
-            "OPT_FAST=-O3 OPT_SLOW=-O3 OPT_GLOBAL=-O3"
+            tex_cosim::native::MAKE_OPT.join(" ")
         );
         println!(
             "{:>10} {:>13} {:>13} {:>13} {:>13} {:>13} {:>13}",

@@ -171,6 +171,26 @@ fn missing_verilator_is_a_clear_error() {
         .output()
         .unwrap();
     fails_with(&o, &["verilator not found", "apt-get install"]);
+    // tmu bench's Verilator builds (the harness and the -O3 C++ main) need it too.
+    let o = Command::new(env!("CARGO_BIN_EXE_tmu"))
+        .args(["bench", "--units", "contour", "--cycles", "10", "--repeats", "1"])
+        .current_dir(repo())
+        .env("PATH", &empty)
+        .output()
+        .unwrap();
+    fails_with(&o, &["verilator not found", "apt-get install"]);
+}
+
+#[test]
+fn bench_replays_the_same_inputs_in_a_verilator_o3_main() {
+    // Correctness, not speed: tmu bench fails unless the stand-alone Verilator -O3 build's
+    // checksum of every cycle's outputs equals the model's (no figure is checked).
+    let o = tmu(&["bench", "--units", "contour", "--cycles", "300", "--repeats", "2"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}{out}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.contains("model/best"), "{out}");
+    assert!(out.contains("contour: replay checksum ") && out.contains("= Verilator -O3 C++ main (1t)"), "{out}");
+    fails_with(&tmu(&["bench", "--units", "contour,nosuch", "--cycles", "10"]), &["--units", "nosuch"]);
 }
 
 #[test]

@@ -207,7 +207,8 @@ pub fn verilator_flags(threads: u32) -> Vec<String> {
         .collect()
 }
 
-const MAKE_OPT: [&str; 3] = ["OPT_FAST=-O3", "OPT_SLOW=-O3", "OPT_GLOBAL=-O3"];
+/// The optimisation levels given to the generated Makefile (also in the cache key).
+pub const MAKE_OPT: [&str; 3] = ["OPT_FAST=-O3", "OPT_SLOW=-O3", "OPT_GLOBAL=-O3"];
 
 /// Builds (or finds in the cache) the stand-alone program of `spec` on `threads` threads
 /// (the spec's X mode is not used: the build is `--x-assign fast --x-initial fast`).
