@@ -238,14 +238,32 @@ pub fn build_native(spec: &BuildSpec, cache: &Path, threads: u32) -> Result<Path
     if exe.exists() {
         return Ok(exe);
     }
-    let tmp = cache.join(format!("{name}.tmp-{}", std::process::id()));
-    let _ = fs::remove_dir_all(&tmp);
+    // Unique per process and per call: two builders of one key never share a scratch directory.
+    static SEQ: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = SEQ.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let tmp = cache.join(format!("{name}.tmp-{}-{n}", std::process::id()));
+    if let Err(e) = compile(spec, threads, &flags, &main, &tmp) {
+        let _ = fs::remove_dir_all(&tmp);
+        return Err(e);
+    }
+    if fs::rename(&tmp, &dir).is_err() {
+        let _ = fs::remove_dir_all(&tmp);
+    }
+    if !exe.exists() {
+        return Err(CosimError::Tool(format!("{}: not built", exe.display())));
+    }
+    Ok(exe)
+}
+
+/// Verilates `spec` with `flags` and the generated `main` into `tmp/obj/bench`.
+fn compile(spec: &BuildSpec, threads: u32, flags: &[String], main: &str, tmp: &Path) -> Result<(), CosimError> {
+    let _ = fs::remove_dir_all(tmp);
     let obj = tmp.join("obj");
     fs::create_dir_all(&obj).map_err(|e| CosimError::Tool(format!("{}: {e}", obj.display())))?;
     let main_path = tmp.join("bench_main.cpp");
-    fs::write(&main_path, &main).map_err(|e| CosimError::Tool(format!("{}: {e}", main_path.display())))?;
+    fs::write(&main_path, main).map_err(|e| CosimError::Tool(format!("{}: {e}", main_path.display())))?;
     let mut v = Command::new("verilator");
-    v.args(&flags).arg("--top-module").arg(&spec.module).arg("--Mdir").arg(&obj).args(["-o", "bench"]);
+    v.args(flags).arg("--top-module").arg(&spec.module).arg("--Mdir").arg(&obj).args(["-o", "bench"]);
     for (k, val) in &spec.params {
         v.arg(format!("-G{k}={val}"));
     }
@@ -261,13 +279,7 @@ pub fn build_native(spec: &BuildSpec, cache: &Path, threads: u32) -> Result<Path
             .args(MAKE_OPT),
         &format!("make ({} --threads {threads})", spec.module),
     )?;
-    if fs::rename(&tmp, &dir).is_err() {
-        let _ = fs::remove_dir_all(&tmp);
-    }
-    if !exe.exists() {
-        return Err(CosimError::Tool(format!("{}: not built", exe.display())));
-    }
-    Ok(exe)
+    Ok(())
 }
 
 /// One repeat of the program: its cycles per second and the checksum of every output.
