@@ -118,7 +118,7 @@ pub struct Counts {
     pub fragments: u64,
     /// Texel reads: 4 per fragment, 8 when it needs its coarse quad.
     pub reads: u64,
-    /// Line references: the distinct lines of each fragment, summed.
+    /// Line references: each fragment's distinct lines per level (`tex_cache::fragment_lines`), summed.
     pub line_refs: u64,
 }
 
@@ -129,7 +129,7 @@ impl Counts {
         Counts { layout, tile, tile_bits, line_texels, fragments: 0, reads: 0, line_refs: 0 }
     }
 
-    /// Counts one fragment whose distinct lines are `lines`.
+    /// Counts one fragment that makes `lines` line references.
     pub fn add(&mut self, a: &AddrOut, lines: usize) {
         self.fragments += 1;
         self.reads += fragment_reads(a).count() as u64;
@@ -164,7 +164,7 @@ pub struct Stream {
     pub addr: Vec<AddrOut>,
     /// Texel reads: 4 per fragment, 8 when it needs its coarse quad.
     pub reads: u64,
-    /// The distinct lines of each fragment, fragment after fragment.
+    /// The line references of each fragment (`tex_cache::fragment_lines`), fragment after fragment.
     pub lines: Vec<u64>,
 }
 
