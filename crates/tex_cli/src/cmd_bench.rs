@@ -6,8 +6,10 @@
 //!   (`-O3`, fast X, `-CFLAGS -O3`, 1 and on the pipe also 2 threads) with a generated C++
 //!   main replaying the inputs from memory (tex_cosim::native), whose checksum of every
 //!   cycle's outputs must equal the model's.
-//! - The functional bit-exact pipeline on a scene: fragments (trilinear samples) per
-//!   second on one thread and on all cores.
+//! - The functional bit-exact pipeline on a scene, its reference path (the stage
+//!   functions) and its fast path (`tex_func::fast`) on the same fragments: trilinear
+//!   samples per second on one thread and on all cores, and their ratio; the two outputs
+//!   must be equal every repeat, or this fails.
 //!
 //! Every figure is the median of `repeats` runs: the machines are shared and noisy.
 
@@ -254,46 +256,68 @@ fn bench_in(scene: &Path, cycles: usize, repeats: usize, units: &[&str], tmp: &P
 
     let s = tex_scene::Scene::load(scene)?;
     let cfg = tex_func::pipeline::PipeConfig::default();
+    let cfg = tex_func::pipeline::PipeConfig { addr: cfg.addr.fitted_to(s.scene.planes.len()), ..cfg };
     let pipe = tex_func::pipeline::render(&s, &cfg).map_err(|e| anyhow!("{}: {e}", scene.display()))?;
-    let frags: Vec<(u32, u32, usize)> = pipe.fragments.iter().map(|f| (f.x, f.y, f.plane as usize)).collect();
-    let planes: Vec<tex_addr_gen::PlaneState> = pipe.programmed.planes.iter().map(|p| p.state.clone()).collect();
+    let frags = &pipe.fragments;
+    let planes: Vec<&tex_addr_gen::PlaneState> = pipe.programmed.planes.iter().map(|p| &p.state).collect();
     let mem = &pipe.programmed.memory;
     let table = &pipe.programmed.class_table;
-    let run = |chunk: &[(u32, u32, usize)]| -> u64 {
-        let mut acc = 0u64;
-        for &(x, y, p) in chunk {
-            let a = tex_addr_gen::addr_gen(&cfg.addr, &planes[p], x, y);
-            let c = tex_func::pipeline::shade(&cfg, mem, table, &a);
-            acc = acc.wrapping_add(c[0] as u64 + c[3] as u64);
+    // The reference path: the stage functions the cycle models and the RTL follow.
+    let reference = |chunk: &[tex_scene::Fragment], out: &mut [[u32; 4]]| {
+        for (f, o) in chunk.iter().zip(out.iter_mut()) {
+            let a = tex_addr_gen::addr_gen(&cfg.addr, planes[f.plane as usize], f.x, f.y);
+            *o = tex_func::pipeline::shade(&cfg, mem, table, &a);
         }
-        acc
     };
+    let fast = tex_func::fast::Fast::new(&cfg, &pipe.programmed);
     let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
-    let mut one = Vec::new();
-    let mut all = Vec::new();
+    let mut want = vec![[0u32; 4]; frags.len()];
+    let mut got = vec![[0u32; 4]; frags.len()];
+    // Times [reference 1 thread, reference all, fast 1 thread, fast all].
+    let mut t: [Vec<f64>; 4] = Default::default();
     for _ in 0..repeats {
         let t0 = Instant::now();
-        std::hint::black_box(run(&frags));
-        one.push(t0.elapsed().as_secs_f64());
-        let t1 = Instant::now();
-        let per = frags.len().div_ceil(threads);
+        reference(frags, &mut want);
+        t[0].push(t0.elapsed().as_secs_f64());
+        let t0 = Instant::now();
+        let per = frags.len().div_ceil(threads).max(1);
         std::thread::scope(|sc| {
-            let hs: Vec<_> = frags.chunks(per).map(|c| sc.spawn(move || run(c))).collect();
-            for h in hs {
-                std::hint::black_box(h.join().expect("worker"));
+            for (f, o) in frags.chunks(per).zip(want.chunks_mut(per)) {
+                sc.spawn(move || reference(f, o));
             }
         });
-        all.push(t1.elapsed().as_secs_f64());
+        t[1].push(t0.elapsed().as_secs_f64());
+        got.fill([0; 4]);
+        let t0 = Instant::now();
+        fast.run(frags, &mut got);
+        t[2].push(t0.elapsed().as_secs_f64());
+        if got != want {
+            bail!("{}: the fast path differs from the reference path (1 thread)", scene.display());
+        }
+        got.fill([0; 4]);
+        let t0 = Instant::now();
+        fast.run_threads(frags, &mut got, threads);
+        t[3].push(t0.elapsed().as_secs_f64());
+        if got != want {
+            bail!("{}: the fast path differs from the reference path ({threads} threads)", scene.display());
+        }
     }
+    std::hint::black_box(&got);
     let n = frags.len() as f64;
-    let (r1, rn) = (n / median(one), n / median(all));
+    let [r1, rn, f1, fnn] = t.map(|v| n / median(v) / 1e6);
     println!(
         "\nfunctional bit-exact pipeline (address generator + texel memory + trilinear ALU + contour unit), {}: {} fragments, median of {repeats}:",
         scene.display(),
         frags.len()
     );
-    println!("  1 thread : {:.2} M trilinear samples/s", r1 / 1e6);
-    println!("  {threads} threads: {:.2} M trilinear samples/s ({:.2}x)", rn / 1e6, rn / r1);
+    println!("{:>22} {:>16} {:>16} {:>8}", "path", "1 thread M/s", format!("{threads} threads M/s"), "scaling");
+    println!("{:>22} {r1:>16.2} {rn:>16.2} {:>7.2}x", "reference (stages)", rn / r1);
+    println!("{:>22} {f1:>16.2} {fnn:>16.2} {:>7.2}x", "fast (tex_func::fast)", fnn / f1);
+    println!(
+        "  fast / reference: {:.2}x on 1 thread, {:.2}x on {threads}; outputs equal bit for bit, every repeat",
+        f1 / r1,
+        fnn / rn
+    );
     Ok(())
 }
 

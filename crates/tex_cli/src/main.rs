@@ -239,7 +239,8 @@ enum Cmd {
     /// Benchmarks: each cycle model against Verilator on the same inputs, through the
     /// co-simulation harness and as a stand-alone -O3 build with a generated C++ main whose
     /// output checksum must equal the model's (ratios), and the functional pipeline's
-    /// trilinear samples per second. Medians of --repeats runs.
+    /// trilinear samples per second on its reference and fast paths, whose outputs must be
+    /// equal (ratio). Medians of --repeats runs.
     Bench {
         #[arg(default_value = "scenes/default.json")]
         scene: PathBuf,

@@ -63,12 +63,10 @@ pub fn band_addresses(
 ) -> Vec<AddrOut> {
     let mut frags = Vec::new();
     let mut addr = Vec::new();
+    let fast = crate::fast::Fast::new(cfg, programmed);
     for c in chunks(rows, scene.width()) {
         let f = tex_scene::fragments_rows(scene, c);
-        addr.extend(f.iter().map(|f| {
-            let p = &programmed.planes[f.plane as usize].state;
-            tex_addr_gen::addr_gen_probe(&cfg.addr, p, f.x, f.y).0
-        }));
+        addr.extend(f.iter().map(|f| fast.addr(f.plane as usize, f.x, f.y)));
         frags.extend(f);
     }
     if tile > 1 {

@@ -8,6 +8,7 @@
 //! to its `LOD_INT_BITS`. The error report then isolates what the ALU and contour unit
 //! lose against f64.
 
+pub mod fast;
 pub mod frame;
 pub mod objects;
 pub mod pipeline;

@@ -188,10 +188,13 @@ pub fn render_band(
     let mut addr = Vec::with_capacity(fragments.len());
     let mut probes = Vec::with_capacity(fragments.len());
     let mut rgbt = Vec::with_capacity(fragments.len());
+    // The fast path computes these stage functions' bits (crate::fast; tested equal on
+    // random plane tables and every bundled scene), and `tmu run` holds the cycle model to
+    // its colours, fragment by fragment.
+    let fast = crate::fast::Fast::new(cfg, programmed);
     for f in &fragments {
-        let p = &programmed.planes[f.plane as usize].state;
-        let (a, probe) = tex_addr_gen::addr_gen_probe(&cfg.addr, p, f.x, f.y);
-        rgbt.push(shade(cfg, &programmed.memory, &programmed.class_table, &a));
+        let (a, probe) = fast.addr_probe(f.plane as usize, f.x, f.y);
+        rgbt.push(fast.shade(&a));
         addr.push(a);
         probes.push(probe);
     }
