@@ -269,6 +269,20 @@ def texel_grid(offset, lod_bias, name):
     return scene(camera(w, h), tex, planes, lod_mode="z2", lod_bias=lod_bias)
 
 
+def default_variant(what, fov=60.0, lod_bias=0.0, size=(160, 120)):
+    """The default scene (scenes/default.json), small, with another field of view or LOD
+    bias: the extremes of issue 14 (near 0 and near 180 degrees, +-20 levels of bias).
+    At 179 degrees the scene shrinks to the middle of the frame (f = 0.5 pixel at 160x120),
+    so that one is 320x240."""
+    with open(os.path.join(HERE, "..", "default.json")) as f:
+        sc = json.load(f)
+    sc["camera"] = camera(size[0], size[1], fov)
+    sc["lod_bias"] = lod_bias
+    for p in sc["planes"]:
+        p["name"] = f"{p['name']}; {what}"
+    return sc
+
+
 def main():
     write("grazing_89.json", grazing(89.0, 4.0, 0.5))
     write("grazing_89_9.json", grazing(89.9, 1.0, 0.02))
@@ -288,6 +302,11 @@ def main():
     write("texel_centres.json", texel_grid(0.5, -0.5, "texel centres, LOD -0.5 (bias)"))
     write("texel_centres_lod0.json", texel_grid(0.5, 0.0, "texel centres, LOD exactly 0 (MIP boundary)"))
     write("texel_edges.json", texel_grid(0.0, -0.5, "texel edges, LOD -0.5 (bias)"))
+    write("fov_1.json", default_variant("default scene at a 1 degree field of view (telephoto)", fov=1.0))
+    write("fov_179.json", default_variant("default scene at a 179 degree field of view", fov=179.0,
+                                                size=(320, 240)))
+    write("lod_bias_minus20.json", default_variant("default scene with LOD bias -20 (magnified 2^20)", lod_bias=-20.0))
+    write("lod_bias_plus20.json", default_variant("default scene with LOD bias +20 (the last level)", lod_bias=20.0))
 
 
 if __name__ == "__main__":
