@@ -777,3 +777,44 @@ fn texel_edges_half_weights() {
         }
     }
 }
+
+/// Contour error at step edges as the edge's displacement (`tex_func::edges`, issue 14
+/// item 4): `(scene, edges, max px, max texels, lost, spurious)` as measured at this
+/// commit. The edge count is exact; displacement bounds 1% above the measured maxima
+/// (plus 0.001 px, 1e-5 texel); lost and spurious crossings at most as many as measured.
+const EDGES_MEASURED: &[(&str, usize, f64, f64, usize, usize)] = &[
+    // The letters of the default scene: a fraction of a pixel (weights, the LOD's slope).
+    ("../default.json", 1146, 0.12995, 0.022470, 0, 0),
+    // 1024 px per texel: one 2^-8 weight step is 4 px, the most an edge moves (3.8 px,
+    // 0.0037 texel); 8 edges move further (or leave the row) and count as lost.
+    ("contour_x1000.json", 362, 3.8055, 0.0037163, 8, 10),
+    // LOD -20 (saturated to -16 in the unit): T is 0 or 255 everywhere and on the same
+    // side as the reference's at every pixel.
+    ("lod_bias_minus20.json", 290, 0.0, 0.0, 0, 0),
+    // The screen spans less than one weight step: no fixed-point edge at all, so the
+    // reference's edge (one per row) is lost on every row.
+    ("contour_x1e6.json", 192, 0.0, 0.0, 192, 0),
+];
+
+#[test]
+fn contour_edges_hold_their_measured_displacement() {
+    let mut over = Vec::new();
+    for &(name, edges, max_px, max_tx, lost, spurious) in EDGES_MEASURED {
+        let r = run_ok(name);
+        let d = tex_func::error_report_of(&r.reference, &r.pipe.rgbt, &r.pipe.pixels).contour_edges;
+        println!("{name}: {d:?}");
+        if d.edges != edges {
+            over.push(format!("{name}: {} edges, measured {edges}", d.edges));
+        }
+        if d.max_px > max_px * 1.01 + 0.001 || d.max_texels > max_tx * 1.01 + 1e-5 {
+            over.push(format!(
+                "{name}: displacement {:.4} px / {:.4} texels, measured {max_px} / {max_tx}",
+                d.max_px, d.max_texels
+            ));
+        }
+        if d.lost > lost || d.spurious > spurious {
+            over.push(format!("{name}: lost {} spurious {}, measured {lost} {spurious}", d.lost, d.spurious));
+        }
+    }
+    assert!(over.is_empty(), "edge displacement got worse:\n{}", over.join("\n"));
+}

@@ -571,6 +571,7 @@ pub fn level_coord(cfg: &AddrConfig, pw: i128, shift: i32) -> i128 {
 }
 
 /// Wraps a texel index on an axis of `2^lw` texels.
+#[inline]
 pub fn wrap(i: i64, lw: u32, mode: WrapMode) -> u32 {
     let size = 1i64 << lw;
     match mode {

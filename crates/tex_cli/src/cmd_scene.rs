@@ -448,6 +448,13 @@ impl tex_pipe::FragmentStream for Frame<'_> {
 fn colour_lines(s: &mut String, e: &tex_func::ErrorReport) {
     tex_cli::cmd_objects::colour_lines(s, e, "composed image");
     s.push_str(&format!("  contour fragments {}: max T error {:.3}\n", e.contour_fragments, e.contour_max_lsb));
+    let d = &e.contour_edges;
+    if d.edges + d.spurious > 0 {
+        s.push_str(&format!(
+            "  contour edges {}: displacement max {:.3} px ({:.3} texels), mean {:.4} px ({:.4} texels); lost {}, spurious {}\n",
+            d.edges, d.max_px, d.max_texels, d.mean_px, d.mean_texels, d.lost, d.spurious
+        ));
+    }
 }
 
 fn report_text(r: &RunReport) -> String {

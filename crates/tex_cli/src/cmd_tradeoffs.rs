@@ -18,8 +18,9 @@ use tex_func::pipeline::{coord_report, render, PipeConfig};
 use tex_ref::{ContourForm, RefOptions};
 use tex_scene::Scene;
 
-/// Yosys `synth` cells of `tex_addr_gen` at `cfg`'s widths, its ROMs generated for them,
-/// and `PLANE_BITS = 1`.
+/// Yosys `synth` cells of `tex_addr_gen` at `cfg`'s widths (divider, log2 table, weight,
+/// LOD fraction and tag; the rest at the RTL's defaults), its ROMs generated for them, and
+/// `PLANE_BITS = 1`.
 pub fn addr_cells(cfg: &AddrConfig, scratch: &Path) -> Result<u64> {
     std::fs::create_dir_all(scratch)?;
     let root = tex_cosim::repo_root();
@@ -36,6 +37,9 @@ pub fn addr_cells(cfg: &AddrConfig, scratch: &Path) -> Result<u64> {
         ("RECIP_TABLE_BITS".to_string(), cfg.recip_table_bits as u64),
         ("NR_ITERS".to_string(), cfg.nr_iters as u64),
         ("LOG_TABLE_BITS".to_string(), cfg.log_table_bits as u64),
+        ("WEIGHT_BITS".to_string(), cfg.weight_bits as u64),
+        ("LOD_FRAC_BITS".to_string(), cfg.lod_frac_bits as u64),
+        ("TAG_BITS".to_string(), cfg.tag_bits as u64),
     ];
     Ok(tex_cosim::synth_cells("tex_addr_gen", &files, &params)?)
 }

@@ -9,3 +9,4 @@ pub mod cmd_objects;
 pub mod cmd_sweep;
 pub mod cmd_tradeoffs;
 pub mod cmd_volume;
+pub mod cmd_widths;

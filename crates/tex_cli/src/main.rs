@@ -7,7 +7,7 @@ mod cmd_targets;
 mod cmd_units;
 
 // In the library (src/lib.rs), shared with the tests that render the docs' figures.
-use tex_cli::{cmd_cache, cmd_sweep, cmd_tradeoffs, cmd_volume};
+use tex_cli::{cmd_cache, cmd_sweep, cmd_tradeoffs, cmd_volume, cmd_widths};
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -316,6 +316,26 @@ enum Cmd {
         #[arg(long)]
         markdown: bool,
     },
+    /// Colour error (RGB max, as tmu run reports it) of the functional pipeline on scenes
+    /// at every combination of weight, LOD-fraction and guard bits, and with --cells their
+    /// Yosys cells: the study behind the default widths (docs/ARCHITECTURE.md section 9).
+    Widths {
+        /// Scenes (default: every bundled scene but the scenes of objects).
+        scenes: Vec<PathBuf>,
+        /// Weight (alpha, beta) bits to try, comma-separated.
+        #[arg(long, default_value = "8,9,10")]
+        weights: String,
+        /// LOD fraction (gamma) bits to try.
+        #[arg(long, default_value = "8,10")]
+        lod_frac: String,
+        /// Guard bits to try.
+        #[arg(long, default_value = "4")]
+        guard: String,
+        /// Also synthesise tex_addr_gen, tex_trilinear and tex_contour at each combination
+        /// (Yosys; minutes a combination).
+        #[arg(long)]
+        cells: bool,
+    },
     /// Regenerate the ROMs (rtl/tex_addr_gen_*_rom.v, rtl/tex_mapping_rom.v) from the models.
     RtlTables {
         #[arg(long, default_value = "rtl")]
@@ -394,6 +414,9 @@ fn main() {
         }
         Cmd::VolumeCache { log2_side, tile, kb, ways, json } => cmd_volume::run(log2_side, tile, &kb, ways, json),
         Cmd::Tradeoffs { scene, no_cells, markdown } => cmd_tradeoffs::tradeoffs(&scene, !no_cells, markdown),
+        Cmd::Widths { scenes, weights, lod_frac, guard, cells } => {
+            cmd_widths::widths(&scenes, &weights, &lod_frac, &guard, cells)
+        }
         Cmd::RtlTables { out, check } => cmd_units::rtl_tables(&out, check),
         Cmd::Error { samples, seed } => cmd_units::error(samples, seed),
     };

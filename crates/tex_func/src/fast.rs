@@ -34,7 +34,7 @@
 
 use crate::pipeline::PipeConfig;
 use tex_addr_gen::driver::{DriverPlane, ProgrammedScene};
-use tex_addr_gen::{tables, AddrOut, Layout, PlaneState, Probe, WrapMode};
+use tex_addr_gen::{tables, wrap, AddrOut, Layout, PlaneState, Probe};
 use tex_scene::Fragment;
 use tex_trilinear::AluConfig;
 
@@ -86,19 +86,6 @@ pub struct Fast<'a> {
     table: &'a [u32],
     /// The ALU's channels fit `u32` lanes.
     lanes32: bool,
-}
-
-#[inline(always)]
-fn wrap(i: i64, lw: u32, mode: WrapMode) -> u32 {
-    let size = 1i64 << lw;
-    match mode {
-        WrapMode::Repeat => (i & (size - 1)) as u32,
-        WrapMode::Mirror => {
-            let m = i & (2 * size - 1);
-            (if m >= size { 2 * size - 1 - m } else { m }) as u32
-        }
-        WrapMode::Clamp => i.clamp(0, size - 1) as u32,
-    }
 }
 
 #[inline(always)]

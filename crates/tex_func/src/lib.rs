@@ -8,6 +8,7 @@
 //! to its `LOD_INT_BITS`. The error report then isolates what the ALU and contour unit
 //! lose against f64.
 
+pub mod edges;
 pub mod fast;
 pub mod frame;
 pub mod objects;
@@ -118,6 +119,8 @@ pub struct ErrorReport {
     /// Same, counting only contour fragments (the eq. 7 part), when there are any.
     pub contour_fragments: usize,
     pub contour_max_lsb: f64,
+    /// The contour's error at step edges as the edge's displacement ([`edges`]).
+    pub contour_edges: edges::EdgeReport,
 }
 
 pub fn error_report(reference: &RefImage, fixed: &FixedImage) -> ErrorReport {
@@ -147,12 +150,14 @@ pub struct ErrorAcc {
     fragments: usize,
     se: f64,
     pixels: usize,
+    edges: edges::EdgeAcc,
 }
 
 impl ErrorAcc {
     pub fn add(&mut self, reference: &RefImage, rgbt: &[[u32; 4]], pixels: &[[f64; 4]]) {
         assert_eq!(reference.samples.len(), rgbt.len(), "one fixed-point colour per reference fragment");
-        for (s, f) in reference.samples.iter().zip(rgbt) {
+        let placed = reference.fragments.len() == reference.samples.len();
+        for (k, (s, f)) in reference.samples.iter().zip(rgbt).enumerate() {
             let mut worst = 0.0f64;
             for (c, (m, acc)) in self.max.iter_mut().zip(self.sum.iter_mut()).enumerate() {
                 let e = (f[c] as f64 - s.rgbt[c]).abs();
@@ -169,6 +174,10 @@ impl ErrorAcc {
             if s.contour_active {
                 self.cn += 1;
                 self.cmax = self.cmax.max((f[3] as f64 - s.rgbt[3]).abs());
+                if placed {
+                    let at = &reference.fragments[k];
+                    self.edges.add(at.x, at.y, at.plane, s, f[3]);
+                }
             }
         }
         self.fragments += reference.samples.len();
@@ -195,6 +204,7 @@ impl ErrorAcc {
             image_psnr_db: psnr,
             contour_fragments: self.cn,
             contour_max_lsb: self.cmax,
+            contour_edges: self.edges.finish(),
         }
     }
 }
