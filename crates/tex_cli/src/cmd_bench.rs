@@ -19,7 +19,7 @@ use std::time::Instant;
 use tex_cosim::RtlModel;
 use tex_sim::{Dir, Stimulus, Unit};
 
-fn median(mut v: Vec<f64>) -> f64 {
+pub(crate) fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
     v[v.len() / 2]
 }
@@ -103,30 +103,7 @@ fn unit_speed<U: Unit, S: Stimulus<U>>(
         rtl_t.push(t0.elapsed().as_secs_f64());
     }
     drop(rtl);
-    let replay = tmp.join(format!("{name}.replay"));
-    native::write_replay(&replay, &ports, &packed, &care, tex_vectors::RESET_CYCLES)?;
-    let root = tex_cosim::repo_root();
-    let spec = tex_cosim::BuildSpec {
-        module: dynu.module().to_string(),
-        files: dynu.rtl_files().iter().map(|f| root.join(f)).collect(),
-        params: dynu.rtl_params(),
-        ports: ports.clone(),
-        x: tex_cosim::XMode::Zero,
-    };
-    let mut nat = Vec::new();
-    for &t in threads {
-        let exe = native::build_native(&spec, &tex_cosim::cache_dir(), t)?;
-        let runs = native::run_native(&exe, &replay, repeats)?;
-        if let Some((r, bad)) = runs.iter().enumerate().find(|(_, r)| r.checksum != checksum) {
-            bail!(
-                "{name}: Verilator -O3 --threads {t} replay {} of {repeats}: output checksum {:016x}, the model's is {checksum:016x} ({cycles} cycles)",
-                r + 1,
-                bad.checksum
-            );
-        }
-        nat.push((t, median(runs.iter().map(|r| r.cycles_per_s).collect())));
-    }
-    let _ = std::fs::remove_file(&replay);
+    let nat = native_speeds(name, &unit, &packed, &care, checksum, config.as_ref(), threads, repeats, tmp)?;
     Ok(Speeds { model: cycles as f64 / median(model_t), harness: cycles as f64 / median(rtl_t), native: nat, checksum })
 }
 
@@ -407,4 +384,52 @@ pub fn frames(scene: &Path, sizes: &str, command: &str, repeats: usize) -> Resul
     }
     let _ = std::fs::remove_dir_all(&out);
     Ok(rows)
+}
+
+/// The unit's RTL built stand-alone by Verilator -O3 with a generated C++ main
+/// (tex_cosim::native) on each of `threads`, replaying `packed` (every cycle's input
+/// ports) `repeats` times: (threads, median cycles/s). The program's checksum of every
+/// cycle's outputs under `care` must equal `checksum` (the model's), every repeat, or
+/// this fails.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn native_speeds<U: Unit>(
+    name: &str,
+    unit: &U,
+    packed: &[Vec<tex_sim::Bits>],
+    care: &[Option<Vec<tex_sim::Bits>>],
+    checksum: u64,
+    config: Option<&serde_json::Value>,
+    threads: &[u32],
+    repeats: usize,
+    tmp: &Path,
+) -> Result<Vec<(u32, f64)>> {
+    use tex_cosim::native;
+    let cycles = packed.len();
+    let dynu = tex_vectors::make_unit_with(name, 1, config)?;
+    let ports = unit.port_defs();
+    let replay = tmp.join(format!("{name}.replay"));
+    native::write_replay(&replay, &ports, packed, care, tex_vectors::RESET_CYCLES)?;
+    let root = tex_cosim::repo_root();
+    let spec = tex_cosim::BuildSpec {
+        module: dynu.module().to_string(),
+        files: dynu.rtl_files().iter().map(|f| root.join(f)).collect(),
+        params: dynu.rtl_params(),
+        ports: ports.clone(),
+        x: tex_cosim::XMode::Zero,
+    };
+    let mut nat = Vec::new();
+    for &t in threads {
+        let exe = native::build_native(&spec, &tex_cosim::cache_dir(), t)?;
+        let runs = native::run_native(&exe, &replay, repeats)?;
+        if let Some((r, bad)) = runs.iter().enumerate().find(|(_, r)| r.checksum != checksum) {
+            bail!(
+                "{name}: Verilator -O3 --threads {t} replay {} of {repeats}: output checksum {:016x}, the model's is {checksum:016x} ({cycles} cycles)",
+                r + 1,
+                bad.checksum
+            );
+        }
+        nat.push((t, median(runs.iter().map(|r| r.cycles_per_s).collect())));
+    }
+    let _ = std::fs::remove_file(&replay);
+    Ok(nat)
 }

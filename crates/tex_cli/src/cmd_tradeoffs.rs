@@ -197,8 +197,53 @@ pub fn markdown_table(rows: &[Row]) -> String {
     s
 }
 
-pub fn tradeoffs(scene_path: &Path, cells: bool, markdown: bool) -> Result<()> {
+/// The SVG of error against cells (`tmu tradeoffs --svg`): RGB max and coordinate max
+/// against the address generator's Yosys cells, a curve for the divider's variants and
+/// one for the log2 table's, each through the default row. Rows without cells are left out.
+pub fn error_svg(rows: &[Row]) -> Result<String> {
+    let d = rows.first().ok_or_else(|| anyhow!("no rows to plot"))?.addr;
+    let div: Vec<&Row> = rows.iter().filter(|r| r.addr.log_table_bits == d.log_table_bits).collect();
+    let log: Vec<&Row> = rows
+        .iter()
+        .filter(|r| {
+            (r.addr.mant_bits, r.addr.recip_table_bits, r.addr.nr_iters)
+                == (d.mant_bits, d.recip_table_bits, d.nr_iters)
+        })
+        .collect();
+    let pts = |v: &[&Row], y: fn(&Row) -> f64| -> Vec<(f64, f64)> {
+        v.iter().filter_map(|r| r.cells.map(|c| (c as f64, y(r)))).collect()
+    };
+    let chart = |title: &str, y_label: &str, y: fn(&Row) -> f64| tex_plot::LineChart {
+        series: vec![
+            tex_plot::Series::new("divider (M, RT, NR)", pts(&div, y)),
+            tex_plot::Series::new("log2 table (LT)", pts(&log, y)),
+        ],
+        ..tex_plot::LineChart::new(title, "tex_addr_gen cells (Yosys synth, PLANE_BITS = 1)", y_label)
+    };
+    let rgb = chart("Colour error against cells", "RGB max (LSB)", |r| r.rgb_max);
+    let coord = chart("Coordinate error against cells", "coordinate max (texel)", |r| r.coord_max);
+    tex_plot::panels(&[rgb, coord], 2).map_err(|e| anyhow!("{e}"))
+}
+
+/// What `tmu tradeoffs --speed` runs after the tables, given the default row.
+pub type SpeedTable<'a> = dyn Fn(&Row) -> Result<()> + 'a;
+
+/// `tmu tradeoffs`: the tables; `svg` also writes [`error_svg`], `speed` is handed the
+/// default row (`tmu tradeoffs --speed`: the fidelity levels' speeds, in the binary).
+pub fn tradeoffs(
+    scene_path: &Path,
+    cells: bool,
+    markdown: bool,
+    svg: Option<&Path>,
+    speed: Option<&SpeedTable<'_>>,
+) -> Result<()> {
+    if svg.is_some() && !cells {
+        anyhow::bail!("--svg plots error against cells: it cannot go with --no-cells");
+    }
     if Scene::load(scene_path)?.objects.is_some() {
+        if svg.is_some() || speed.is_some() {
+            anyhow::bail!("{}: --svg and --speed take a scene of planes", scene_path.display());
+        }
         // Five timed runs a row; the machine is shared, so the median.
         let rows = measure_objects(scene_path, cells, 5)?;
         if !markdown {
@@ -215,8 +260,14 @@ pub fn tradeoffs(scene_path: &Path, cells: bool, markdown: bool) -> Result<()> {
     let vars = variants();
     let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
     let (fragments, rows) = measure(scene_path, &vars, &|_| cells, threads)?;
+    if let Some(p) = svg {
+        std::fs::write(p, error_svg(&rows)?).map_err(|e| anyhow!("{}: {e}", p.display()))?;
+    }
     if markdown {
         print!("{}", markdown_table(&rows));
+        if let Some(f) = speed {
+            f(&rows[0])?;
+        }
         return Ok(());
     }
     if cells {
@@ -248,6 +299,9 @@ pub fn tradeoffs(scene_path: &Path, cells: bool, markdown: bool) -> Result<()> {
         let d5 = tex_ref::contour_eq5(t, lod) - 127.5;
         let d7 = tex_ref::contour_eq7(t, lod) - 127.5;
         println!("{lod:>8.3} {:>14.3} {:>16.4}", (s7 / s5 - 1.0) * 100.0, (d7 - d5).abs());
+    }
+    if let Some(f) = speed {
+        f(&rows[0])?;
     }
     Ok(())
 }

@@ -2,6 +2,7 @@
 //! file and the problem, and a non-zero exit.
 
 mod cmd_bench;
+mod cmd_fidelity;
 mod cmd_scene;
 mod cmd_targets;
 mod cmd_units;
@@ -315,6 +316,16 @@ enum Cmd {
         /// Print only the first table, in Markdown (as in docs/ARCHITECTURE.md section 11).
         #[arg(long)]
         markdown: bool,
+        /// Also time each fidelity level on the scene (f64 reference, functional path,
+        /// cycle model, RTL in Verilator -O3 with a C++ main), beside its error.
+        #[arg(long)]
+        speed: bool,
+        /// Timed runs of each fidelity level (the median is reported).
+        #[arg(long, default_value_t = 5)]
+        repeats: usize,
+        /// Write an SVG of error against cells (needs the cell counts).
+        #[arg(long)]
+        svg: Option<PathBuf>,
     },
     /// Colour error (RGB max, as tmu run reports it) of the functional pipeline on scenes
     /// at every combination of weight, LOD-fraction and guard bits, and with --cells their
@@ -413,7 +424,11 @@ fn main() {
             })
         }
         Cmd::VolumeCache { log2_side, tile, kb, ways, json } => cmd_volume::run(log2_side, tile, &kb, ways, json),
-        Cmd::Tradeoffs { scene, no_cells, markdown } => cmd_tradeoffs::tradeoffs(&scene, !no_cells, markdown),
+        Cmd::Tradeoffs { scene, no_cells, markdown, speed, repeats, svg } => {
+            let timed = |row: &cmd_tradeoffs::Row| cmd_fidelity::fidelity(&scene, repeats, row);
+            let speed: Option<&cmd_tradeoffs::SpeedTable<'_>> = if speed { Some(&timed) } else { None };
+            cmd_tradeoffs::tradeoffs(&scene, !no_cells, markdown, svg.as_deref(), speed)
+        }
         Cmd::Widths { scenes, weights, lod_frac, guard, cells } => {
             cmd_widths::widths(&scenes, &weights, &lod_frac, &guard, cells)
         }

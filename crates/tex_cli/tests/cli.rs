@@ -194,6 +194,27 @@ fn bench_replays_the_same_inputs_in_a_verilator_o3_main() {
 }
 
 #[test]
+fn tradeoffs_speed_times_every_fidelity_level_on_the_same_bits() {
+    // Correctness, not speed: the command fails unless the fast path's colours equal the
+    // cycle model's output for output and Verilator's checksum equals the model's.
+    let o = tmu(&["tradeoffs", "scenes/hard/texel_centres.json", "--no-cells", "--speed", "--repeats", "1"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}{out}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.contains("fidelity levels on scenes/hard/texel_centres.json: 12288 fragments"), "{out}");
+    for level in [
+        "f64 reference tex_ref::sample_fragment",
+        "functional tex_func::fast, 1 thread",
+        "cycle model tex_pipe::PipeUnit",
+        "RTL Verilator -O3 --threads 1",
+        "RTL Verilator -O3 --threads 2",
+    ] {
+        assert!(out.contains(level), "no row {level:?}:\n{out}");
+    }
+    fails_with(&tmu(&["tradeoffs", "--no-cells", "--svg", "x.svg"]), &["--svg", "--no-cells"]);
+    fails_with(&tmu(&["tradeoffs", "scenes/objects.json", "--no-cells", "--speed"]), &["objects.json", "--speed"]);
+}
+
+#[test]
 fn trace_writes_a_vcd_with_rtl_names() {
     let d = scratch("trace");
     let p = d.join("t.vcd");

@@ -111,6 +111,11 @@ fn tradeoffs_table_is_todays() {
         .unwrap_or_else(|e| panic!("tmu tradeoffs: {e:#}"));
     eprintln!("tradeoffs: {} rows, {} synthesised, in {:.1?}", rows.len(), SYNTHESISED.len(), t0.elapsed());
     check("tradeoffs", &cmd_tradeoffs::markdown_table(&rows));
+    // `tmu tradeoffs --svg`: both curves through the synthesised rows.
+    let svg = cmd_tradeoffs::error_svg(&rows).expect("error against cells");
+    for label in ["divider (M, RT, NR)", "log2 table (LT)", "Colour error against cells"] {
+        assert!(svg.contains(label), "tradeoffs.svg has no {label:?}");
+    }
 }
 
 /// `tmu tradeoffs scenes/objects.json` without its timings and Yosys runs (both would make
