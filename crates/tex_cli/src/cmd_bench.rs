@@ -67,19 +67,7 @@ fn unit_speed<U: Unit, S: Stimulus<U>>(
         unit.tick(&i);
         inputs.push(i);
     }
-    let mut model_t = Vec::new();
-    let mut sink = 0u64;
-    for _ in 0..repeats {
-        unit.reset();
-        let t0 = Instant::now();
-        for i in &inputs {
-            let o = unit.eval(i);
-            sink = sink.wrapping_add(std::hint::black_box(&o) as *const _ as u64 & 1);
-            unit.tick(i);
-        }
-        model_t.push(t0.elapsed().as_secs_f64());
-    }
-    std::hint::black_box(sink);
+    let model_s = time_model(&mut unit, &inputs, repeats);
     let dynu = tex_vectors::make_unit_with(name, 1, config.as_ref())?;
     let mut rtl = RtlModel::for_unit(dynu.as_ref(), &tex_cosim::repo_root())?;
     let ports = unit.port_defs();
@@ -104,7 +92,7 @@ fn unit_speed<U: Unit, S: Stimulus<U>>(
     }
     drop(rtl);
     let nat = native_speeds(name, &unit, &packed, &care, checksum, config.as_ref(), threads, repeats, tmp)?;
-    Ok(Speeds { model: cycles as f64 / median(model_t), harness: cycles as f64 / median(rtl_t), native: nat, checksum })
+    Ok(Speeds { model: cycles as f64 / model_s, harness: cycles as f64 / median(rtl_t), native: nat, checksum })
 }
 
 pub fn bench(scene: &Path, cycles: usize, repeats: usize, units: &str) -> Result<()> {
@@ -384,6 +372,25 @@ pub fn frames(scene: &Path, sizes: &str, command: &str, repeats: usize) -> Resul
     }
     let _ = std::fs::remove_dir_all(&out);
     Ok(rows)
+}
+
+/// Median seconds of `repeats` runs of the model from reset over the recorded `inputs`
+/// (eval and tick each cycle, nothing else).
+pub(crate) fn time_model<U: Unit>(unit: &mut U, inputs: &[U::Inputs], repeats: usize) -> f64 {
+    let mut t = Vec::new();
+    let mut sink = 0u64;
+    for _ in 0..repeats.max(1) {
+        unit.reset();
+        let t0 = Instant::now();
+        for i in inputs {
+            let o = unit.eval(i);
+            sink = sink.wrapping_add(std::hint::black_box(&o) as *const _ as u64 & 1);
+            unit.tick(i);
+        }
+        t.push(t0.elapsed().as_secs_f64());
+    }
+    std::hint::black_box(sink);
+    median(t)
 }
 
 /// The unit's RTL built stand-alone by Verilator -O3 with a generated C++ main

@@ -10,7 +10,7 @@
 //! program's checksum of every cycle's outputs equals the model's, every repeat, or the
 //! command fails. So they share one error, the default row of the tradeoffs table.
 
-use crate::cmd_bench::{median, native_speeds};
+use crate::cmd_bench::{median, native_speeds, time_model};
 use anyhow::{anyhow, bail, Result};
 use std::path::Path;
 use std::time::Instant;
@@ -145,20 +145,7 @@ pub fn fidelity(scene_path: &Path, repeats: usize, err: &Row) -> Result<()> {
         inputs.push(i);
     }
     let cycles = inputs.len() as f64;
-    let mut t = Vec::new();
-    let mut sink = 0u64;
-    for _ in 0..repeats {
-        unit.reset();
-        let t0 = Instant::now();
-        for i in &inputs {
-            let o = unit.eval(i);
-            sink = sink.wrapping_add(o.out_rgbt[0] as u64);
-            unit.tick(i);
-        }
-        t.push(t0.elapsed().as_secs_f64());
-    }
-    std::hint::black_box(sink);
-    let model = cycles / median(t);
+    let model = cycles / time_model(&mut unit, &inputs, repeats);
     levels.push(Level {
         name: "cycle model",
         what: "tex_pipe::PipeUnit eval+tick, 1 thread".into(),
