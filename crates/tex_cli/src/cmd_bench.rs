@@ -419,7 +419,7 @@ pub(crate) fn native_speeds<U: Unit>(
     let root = tex_cosim::repo_root();
     let spec = tex_cosim::BuildSpec {
         module: dynu.module().to_string(),
-        files: dynu.rtl_files().iter().map(|f| root.join(f)).collect(),
+        files: dynu.rtl_paths(&root).map_err(|e| anyhow!("{name}: generated RTL: {e}"))?,
         params: dynu.rtl_params(),
         ports: ports.clone(),
         x: tex_cosim::XMode::Zero,

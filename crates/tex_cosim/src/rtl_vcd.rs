@@ -40,7 +40,9 @@ impl TracedRtl {
     pub fn for_unit_x(unit: &dyn DynUnit, rtl_root: &Path, x: XMode) -> Result<TracedRtl, CosimError> {
         let spec = BuildSpec {
             module: unit.module().to_string(),
-            files: unit.rtl_files().iter().map(|f| rtl_root.join(f)).collect(),
+            files: unit
+                .rtl_paths(rtl_root)
+                .map_err(|e| CosimError::Tool(format!("{}: generated RTL: {e}", unit.name())))?,
             params: unit.rtl_params(),
             ports: unit.port_defs(),
             x,

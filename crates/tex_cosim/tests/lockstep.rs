@@ -75,6 +75,25 @@ fn every_unit_matches_its_rtl_for_1e5_cycles() {
     run_all(&runs, "cosim.xml");
 }
 
+/// The units whose ports the weight and LOD-fraction widths set, at the widths of
+/// docs/ARCHITECTURE.md 11's study (W = 9, L = 10, address-generator tag 15 bits; the ALU
+/// and contour tags as `tex_pipe::PipeConfig` derives them).
+#[test]
+fn the_w9_l10_widths_match_the_rtl() {
+    let mut pipe = tex_pipe::PipeConfig::default();
+    pipe.addr.weight_bits = 9;
+    pipe.addr.lod_frac_bits = 10;
+    pipe.addr.tag_bits = 15;
+    pipe.validate().unwrap();
+    let v = |c: serde_json::Value| Some(c);
+    let runs: Vec<Run> = vec![
+        ("addr_gen_w9_l10".into(), "addr_gen", v(serde_json::to_value(pipe.addr).unwrap()), false),
+        ("trilinear_w9_l10".into(), "trilinear", v(serde_json::to_value(pipe.alu()).unwrap()), false),
+        ("contour_l10".into(), "contour", v(serde_json::to_value(pipe.contour()).unwrap()), false),
+    ];
+    run_all(&runs, "cosim-widths.xml");
+}
+
 #[test]
 fn every_unit_matches_its_rtl_under_unique_x() {
     let runs: Vec<Run> = units().map(|n| (format!("{n}_x_unique"), n, None, true)).collect();

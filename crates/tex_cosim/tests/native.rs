@@ -32,7 +32,7 @@ fn verilator_o3_main_replays_the_model_outputs() {
     let u = tex_vectors::make_unit_with("contour", 1, None).expect("contour unit");
     let spec = BuildSpec {
         module: u.module().to_string(),
-        files: u.rtl_files().iter().map(|f| root.join(f)).collect(),
+        files: u.rtl_paths(&root).unwrap(),
         params: u.rtl_params(),
         ports: u.port_defs(),
         x: XMode::Zero,

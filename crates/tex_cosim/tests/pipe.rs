@@ -266,6 +266,31 @@ fn pipe_matches_its_rtl_on_scenes_at_other_line_sizes() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
+/// The widths of docs/ARCHITECTURE.md 11's study (weights W = 9, LOD fraction L = 10, the
+/// tag cut to 15 bits so the ALU's tag still fits 32) through the whole pipeline and its
+/// RTL on the default scene: the widths are parameters end to end, not only in the model.
+#[test]
+fn pipe_matches_its_rtl_at_the_w9_l10_widths() {
+    let path = "scenes/default.json";
+    let mut sc = PipeSession {
+        pipe: tex_pipe::PipeConfig::default(),
+        scene: Some(path.to_string()),
+        window: None,
+        tile: 16,
+        ready_percent: 90,
+        layout: tex_addr_gen::Layout::Tiled,
+    };
+    sc.pipe.addr.weight_bits = 9;
+    sc.pipe.addr.lod_frac_bits = 10;
+    sc.pipe.addr.tag_bits = 15;
+    sc.pipe.validate().unwrap();
+    let mut cases = Vec::new();
+    let n = scene_fragments(path);
+    let failure = run_case("default_w9_l10_tag15", &sc, 4, n * 3 / 2 + 20_000, Some(n), &mut cases);
+    write_junit(&cases, "cosim-pipe-widths.xml");
+    assert!(failure.is_none(), "{}", failure.unwrap_or_default());
+}
+
 fn scene_fragments(path: &str) -> u64 {
     let scene = tex_scene::Scene::load(tex_cosim::repo_root().join(path)).unwrap();
     tex_func::pipeline::render(&scene, &Default::default()).unwrap().fragments.len() as u64

@@ -266,6 +266,11 @@ pub struct PipeUnit {
     cycles: u64,
     fragments_in: u64,
     fragments: u64,
+    /// The wires `eval` settled and for which inputs: the `tick` that follows an `eval`
+    /// of the same inputs (the lock-step and benchmark loops) applies them instead of
+    /// settling the cycle a second time. Every `&mut` method clears it before the state
+    /// changes, so it never outlives the state it was settled from.
+    memo: std::cell::RefCell<Option<(PipeIn, Wires)>>,
 }
 
 impl PipeUnit {
@@ -282,6 +287,7 @@ impl PipeUnit {
             cycles: 0,
             fragments_in: 0,
             fragments: 0,
+            memo: Default::default(),
         })
     }
 
@@ -292,12 +298,14 @@ impl PipeUnit {
     /// Writes a plane straight into the address generator's table (what 33 writes on the
     /// configuration port do).
     pub fn load_plane(&mut self, plane: usize, p: &PlaneState) {
+        self.memo.get_mut().take();
         self.ag.load_plane(plane, p);
     }
 
     /// Writes the classification table straight (what its write port does, one entry a
     /// cycle).
     pub fn load_table(&mut self, entries: &[u32]) {
+        self.memo.get_mut().take();
         let e: Vec<u64> = entries.iter().map(|&w| w as u64).collect();
         self.cls.load_table(&e);
     }
@@ -418,9 +426,29 @@ impl PipeUnit {
 
     /// One cycle: the outputs settled for `i`, then the clock edge.
     pub fn step(&mut self, i: &PipeIn) -> PipeOut {
+        self.memo.get_mut().take();
         let w = self.wires(i);
         self.apply(i, &w);
         w.out
+    }
+
+    /// `Unit::eval`: the settled outputs, the wires kept for the `tick` that follows.
+    pub(crate) fn eval_memo(&self, i: &PipeIn) -> PipeOut {
+        let w = self.wires(i);
+        let out = w.out;
+        *self.memo.borrow_mut() = Some((*i, w));
+        out
+    }
+
+    /// `Unit::tick`: the clock edge, with the wires `eval` settled for the same inputs.
+    pub(crate) fn tick_memo(&mut self, i: &PipeIn) {
+        match self.memo.get_mut().take() {
+            Some((mi, w)) if mi == *i => self.apply(i, &w),
+            _ => {
+                let w = self.wires(i);
+                self.apply(i, &w);
+            }
+        }
     }
 
     fn apply(&mut self, i: &PipeIn, w: &Wires) {

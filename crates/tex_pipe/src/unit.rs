@@ -74,12 +74,11 @@ impl Unit for PipeUnit {
     }
 
     fn eval(&self, i: &PipeIn) -> PipeOut {
-        self.wires(i).out
+        self.eval_memo(i)
     }
 
     fn tick(&mut self, i: &PipeIn) {
-        let w = self.wires(i);
-        self.apply(i, &w);
+        self.tick_memo(i)
     }
 
     fn input_ports(&self, i: &PipeIn) -> Vec<Bits> {

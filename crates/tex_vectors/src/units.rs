@@ -28,6 +28,14 @@ pub trait DynUnit {
     fn rtl_params(&self) -> Vec<(String, u64)>;
     /// RTL source files, relative to the repository root.
     fn rtl_files(&self) -> Vec<&'static str>;
+    /// The files to build, absolute: [`DynUnit::rtl_files`] under `root`, except a ROM
+    /// that this config generates differently from the committed one (the address
+    /// generator's tables at other mantissa, table or LOD-fraction widths), which is
+    /// written to a content-addressed file under the system temp directory. So the RTL is
+    /// built at any valid config, not only at the one the committed ROMs were made for.
+    fn rtl_paths(&self, root: &std::path::Path) -> std::io::Result<Vec<std::path::PathBuf>> {
+        Ok(self.rtl_files().iter().map(|f| root.join(f)).collect())
+    }
     fn config_json(&self) -> serde_json::Value;
     fn seed(&self) -> u64;
     fn reset(&mut self);
@@ -42,6 +50,8 @@ pub struct Session<U: Unit, S: Stimulus<U>> {
     seed: u64,
     params: Vec<(String, u64)>,
     files: Vec<&'static str>,
+    /// Generated sources for this config: (the committed file they replace, its text).
+    generated: Vec<(&'static str, String)>,
     config: serde_json::Value,
 }
 
@@ -63,6 +73,34 @@ impl<U: Unit, S: Stimulus<U>> DynUnit for Session<U, S> {
     }
     fn rtl_files(&self) -> Vec<&'static str> {
         self.files.clone()
+    }
+    fn rtl_paths(&self, root: &std::path::Path) -> std::io::Result<Vec<std::path::PathBuf>> {
+        self.files
+            .iter()
+            .map(|f| {
+                let committed = root.join(f);
+                let Some((_, text)) = self.generated.iter().find(|(g, _)| g == f) else {
+                    return Ok(committed);
+                };
+                if std::fs::read_to_string(&committed).ok().as_deref() == Some(text.as_str()) {
+                    return Ok(committed);
+                }
+                // FNV-1a of the text names the directory: the same ROM, the same path.
+                let h =
+                    text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3));
+                let dir = std::env::temp_dir().join(format!("tmu-rtl-{h:016x}"));
+                let name = committed.file_name().expect("a file name");
+                let path = dir.join(name);
+                if std::fs::read_to_string(&path).ok().as_deref() != Some(text.as_str()) {
+                    std::fs::create_dir_all(&dir)?;
+                    // Written aside and renamed: two builders never see half a file.
+                    let tmp = dir.join(format!(".{}-{}", std::process::id(), name.to_string_lossy()));
+                    std::fs::write(&tmp, text)?;
+                    std::fs::rename(&tmp, &path)?;
+                }
+                Ok(path)
+            })
+            .collect()
     }
     fn config_json(&self) -> serde_json::Value {
         self.config.clone()
@@ -149,6 +187,14 @@ impl Default for PipeSession {
 pub fn pipe_stimulus(sc: &PipeSession) -> Result<tex_pipe::unit::PipeStimulus, String> {
     let path = sc.scene.as_deref().ok_or("the session has no scene")?;
     scene_stimulus(sc, path, 1)
+}
+
+/// The address generator's two ROMs at `a`'s widths, as `tmu rtl-tables` writes them.
+fn addr_gen_roms(a: &tex_addr_gen::AddrConfig) -> Vec<(&'static str, String)> {
+    vec![
+        ("rtl/tex_addr_gen_recip_rom.v", tex_addr_gen::tables::recip_rom_verilog(a)),
+        ("rtl/tex_addr_gen_log2_rom.v", tex_addr_gen::tables::log2_rom_verilog(a)),
+    ]
 }
 
 /// The tex_addr_gen RTL parameters of an address-generator config.
@@ -297,6 +343,7 @@ pub fn make_unit_with(
                     ("TAG_BITS".into(), cfg.tag_bits as u64),
                 ],
                 files: vec!["rtl/tex_trilinear.v"],
+                generated: Vec::new(),
                 config: serde_json::to_value(cfg).expect("config serialises"),
             }))
         }
@@ -316,6 +363,7 @@ pub fn make_unit_with(
                     ("TAG_BITS".into(), cfg.tag_bits as u64),
                 ],
                 files: vec!["rtl/tex_contour.v"],
+                generated: Vec::new(),
                 config: serde_json::to_value(cfg).expect("config serialises"),
             }))
         }
@@ -337,6 +385,7 @@ pub fn make_unit_with(
                     ("TAG_BITS".into(), cfg.tag_bits as u64),
                 ],
                 files: vec!["rtl/tex_mapping.v", "rtl/tex_mapping_rom.v"],
+                generated: Vec::new(),
                 config: serde_json::to_value(cfg).expect("config serialises"),
             }))
         }
@@ -350,6 +399,7 @@ pub fn make_unit_with(
                 seed,
                 params: vec![("TEXEL_BITS".into(), cfg.texel_bits as u64), ("TAG_BITS".into(), cfg.tag_bits as u64)],
                 files: vec!["rtl/tex_classify.v"],
+                generated: Vec::new(),
                 config: serde_json::to_value(cfg).expect("config serialises"),
             }))
         }
@@ -363,6 +413,7 @@ pub fn make_unit_with(
                 seed,
                 params: addr_gen_params(&cfg),
                 files: vec!["rtl/tex_addr_gen.v", "rtl/tex_addr_gen_recip_rom.v", "rtl/tex_addr_gen_log2_rom.v"],
+                generated: addr_gen_roms(&cfg),
                 config: serde_json::to_value(cfg).expect("config serialises"),
             }))
         }
@@ -376,6 +427,7 @@ pub fn make_unit_with(
                 seed,
                 params: cache_params(&sc.cache),
                 files: vec!["rtl/tex_cache.v"],
+                generated: Vec::new(),
                 config: serde_json::to_value(sc).expect("config serialises"),
             }))
         }
@@ -389,6 +441,7 @@ pub fn make_unit_with(
                 seed,
                 params: fetch_params(&cfg),
                 files: vec!["rtl/tex_fetch.v"],
+                generated: Vec::new(),
                 config: serde_json::to_value(cfg).expect("config serialises"),
             }))
         }
@@ -419,6 +472,7 @@ pub fn make_unit_with(
                     "rtl/tex_contour.v",
                     "rtl/tex_classify.v",
                 ],
+                generated: addr_gen_roms(&sc.pipe.addr),
                 config: serde_json::to_value(&sc).expect("config serialises"),
             }))
         }
