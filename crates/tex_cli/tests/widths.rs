@@ -64,3 +64,13 @@ fn bad_widths_fail_in_one_line() {
     fails_with(&tmu(&["widths", "scenes/objects.json"]), &["scenes/objects.json", "objects"]);
     fails_with(&tmu(&["widths", "no_such.json"]), &["no_such.json"]);
 }
+
+#[test]
+fn the_w9_l10_preset_is_the_studys_column() {
+    // tools/pipe_w9_l10.json (`tmu run --config`) is the configuration of the study's
+    // W 9, L 10, G 4 column, and nothing else changed.
+    let path = common::repo().join("tools/pipe_w9_l10.json");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let preset: tex_pipe::PipeConfig = serde_json::from_str(&text).unwrap();
+    assert_eq!(preset, tex_cli::cmd_widths::config(9, 10, 4).unwrap());
+}
