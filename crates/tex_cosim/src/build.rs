@@ -349,54 +349,63 @@ fn build_variant(spec: &BuildSpec, cache: &Path, trace: bool) -> Result<PathBuf,
     let n = next_seq();
     let tmp = cache.join(format!("{}-x{}{variant}-{key}.tmp-{}-{n}", spec.module, spec.x.flag(), std::process::id()));
     let _ = fs::remove_dir_all(&tmp);
-    let obj = tmp.join("obj");
-    fs::create_dir_all(&obj).map_err(|e| CosimError::Tool(format!("{}: {e}", obj.display())))?;
-    let mut v = Command::new("verilator");
-    let x = spec.x.flag();
-    v.args(["--cc", "-O3", "--x-assign", x, "--x-initial", x]);
-    if trace {
-        v.arg("--trace");
+    // A failed build leaves no scratch directory behind (a config Verilator refuses would
+    // otherwise leave one per attempt in the cache).
+    let built = (|| -> Result<(), CosimError> {
+        let obj = tmp.join("obj");
+        fs::create_dir_all(&obj).map_err(|e| CosimError::Tool(format!("{}: {e}", obj.display())))?;
+        let mut v = Command::new("verilator");
+        let x = spec.x.flag();
+        v.args(["--cc", "-O3", "--x-assign", x, "--x-initial", x]);
+        if trace {
+            v.arg("--trace");
+        }
+        v.arg("--top-module").arg(&spec.module).arg("--Mdir").arg(&obj);
+        for (k, val) in &spec.params {
+            v.arg(format!("-G{k}={val}"));
+        }
+        v.args(&spec.files);
+        run(&mut v, &format!("verilator --cc {}", spec.module))?;
+        let shim_path = tmp.join("tmu_shim.cpp");
+        fs::write(&shim_path, &shim).map_err(|e| CosimError::Tool(format!("{}: {e}", shim_path.display())))?;
+        let mut cpp: Vec<PathBuf> = fs::read_dir(&obj)
+            .map_err(|e| CosimError::Tool(format!("{}: {e}", obj.display())))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "cpp"))
+            .collect();
+        cpp.sort();
+        cpp.push(shim_path);
+        // One translation unit of all of them: g++ parses Verilator's headers once instead of
+        // once a file, which takes the compile of a unit from about 9 s to 3.5 s of CPU (the
+        // mutation test builds one library per mutant). Verilator's files are meant to be
+        // compiled together or apart (the same model either way).
+        let unity = tmp.join("tmu_unity.cpp");
+        let body: String = cpp.iter().map(|p| format!("#include \"{}\"\n", p.display())).collect();
+        fs::write(&unity, body).map_err(|e| CosimError::Tool(format!("{}: {e}", unity.display())))?;
+        let inc = root.join("include");
+        let tmp_lib = tmp.join("libmodel.so");
+        run(
+            Command::new("g++")
+                .args(["-std=c++17", "-O1", "-fPIC", "-shared", "-faligned-new"])
+                .arg("-I")
+                .arg(&obj)
+                .arg("-I")
+                .arg(&inc)
+                .arg("-I")
+                .arg(inc.join("vltstd"))
+                .arg(&unity)
+                .args(&runtime)
+                .arg("-o")
+                .arg(&tmp_lib)
+                .arg("-lpthread"),
+            &format!("g++ (link {})", spec.module),
+        )?;
+        Ok(())
+    })();
+    if let Err(e) = built {
+        let _ = fs::remove_dir_all(&tmp);
+        return Err(e);
     }
-    v.arg("--top-module").arg(&spec.module).arg("--Mdir").arg(&obj);
-    for (k, val) in &spec.params {
-        v.arg(format!("-G{k}={val}"));
-    }
-    v.args(&spec.files);
-    run(&mut v, &format!("verilator --cc {}", spec.module))?;
-    let shim_path = tmp.join("tmu_shim.cpp");
-    fs::write(&shim_path, &shim).map_err(|e| CosimError::Tool(format!("{}: {e}", shim_path.display())))?;
-    let mut cpp: Vec<PathBuf> = fs::read_dir(&obj)
-        .map_err(|e| CosimError::Tool(format!("{}: {e}", obj.display())))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "cpp"))
-        .collect();
-    cpp.sort();
-    cpp.push(shim_path);
-    // One translation unit of all of them: g++ parses Verilator's headers once instead of
-    // once a file, which takes the compile of a unit from about 9 s to 3.5 s of CPU (the
-    // mutation test builds one library per mutant). Verilator's files are meant to be
-    // compiled together or apart (the same model either way).
-    let unity = tmp.join("tmu_unity.cpp");
-    let body: String = cpp.iter().map(|p| format!("#include \"{}\"\n", p.display())).collect();
-    fs::write(&unity, body).map_err(|e| CosimError::Tool(format!("{}: {e}", unity.display())))?;
-    let inc = root.join("include");
-    let tmp_lib = tmp.join("libmodel.so");
-    run(
-        Command::new("g++")
-            .args(["-std=c++17", "-O1", "-fPIC", "-shared", "-faligned-new"])
-            .arg("-I")
-            .arg(&obj)
-            .arg("-I")
-            .arg(&inc)
-            .arg("-I")
-            .arg(inc.join("vltstd"))
-            .arg(&unity)
-            .args(&runtime)
-            .arg("-o")
-            .arg(&tmp_lib)
-            .arg("-lpthread"),
-        &format!("g++ (link {})", spec.module),
-    )?;
     publish(&tmp, &dir)?;
     Ok(lib)
 }

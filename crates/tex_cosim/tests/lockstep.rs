@@ -102,3 +102,36 @@ fn every_unit_matches_its_rtl_under_unique_x() {
     }
     run_all(&runs, "cosim-x.xml");
 }
+
+/// The committed log2 ROM is made for L = 8: the address generator built from it at L = 10
+/// is refused by Verilator (a WIDTH error on the ROM's port), which is why `rtl_paths`
+/// generates the ROMs for the config. The failed build leaves no scratch directory in the
+/// cache.
+#[test]
+fn the_committed_roms_do_not_build_at_other_widths_and_a_failed_build_cleans_up() {
+    let root = tex_cosim::repo_root();
+    let cfg = tex_addr_gen::AddrConfig { lod_frac_bits: 10, tag_bits: 15, ..Default::default() };
+    let unit = tex_vectors::make_unit_with("addr_gen", 1, Some(&serde_json::to_value(cfg).unwrap())).unwrap();
+    let spec = tex_cosim::BuildSpec {
+        module: unit.module().to_string(),
+        files: unit.rtl_files().iter().map(|f| root.join(f)).collect(),
+        params: unit.rtl_params(),
+        ports: unit.port_defs(),
+        x: XMode::Zero,
+    };
+    let cache = tex_cosim::cache_dir().join("../failed-build-test");
+    let _ = std::fs::remove_dir_all(&cache);
+    let err = tex_cosim::build(&spec, &cache).expect_err("the L = 8 ROM at L = 10 must not build");
+    let msg = err.to_string();
+    assert!(msg.contains("WIDTH") && msg.contains("val_o"), "{msg}");
+    let left: Vec<String> = std::fs::read_dir(&cache)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
+        .filter(|n| n.starts_with("tex_addr_gen"))
+        .collect();
+    assert!(left.is_empty(), "scratch left in {}: {left:?}", cache.display());
+    // The generated ROMs are what makes it build (the_w9_l10_widths_match_the_rtl runs it).
+    let paths = unit.rtl_paths(&root).unwrap();
+    assert!(paths.iter().any(|p| p.starts_with(std::env::temp_dir())), "{paths:?}");
+    let _ = std::fs::remove_dir_all(&cache);
+}
