@@ -76,15 +76,16 @@ fn every_unit_matches_its_rtl_for_1e5_cycles() {
 }
 
 /// The units whose ports the weight and LOD-fraction widths set, at the widths of
-/// docs/ARCHITECTURE.md 11's study (W = 9, L = 10, address-generator tag 15 bits; the ALU
-/// and contour tags as `tex_pipe::PipeConfig` derives them).
+/// docs/ARCHITECTURE.md 11's study (`tools/pipe_w9_l10.json`: W = 9, L = 10,
+/// address-generator tag 15 bits; the ALU and contour tags as `tex_pipe::PipeConfig`
+/// derives them).
 #[test]
 fn the_w9_l10_widths_match_the_rtl() {
-    let mut pipe = tex_pipe::PipeConfig::default();
-    pipe.addr.weight_bits = 9;
-    pipe.addr.lod_frac_bits = 10;
-    pipe.addr.tag_bits = 15;
+    // tools/pipe_w9_l10.json, the preset `tmu run --config` takes.
+    let path = tex_cosim::repo_root().join("tools/pipe_w9_l10.json");
+    let pipe: tex_pipe::PipeConfig = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     pipe.validate().unwrap();
+    assert_eq!((pipe.addr.weight_bits, pipe.addr.lod_frac_bits, pipe.addr.tag_bits), (9, 10, 15));
     let v = |c: serde_json::Value| Some(c);
     let runs: Vec<Run> = vec![
         ("addr_gen_w9_l10".into(), "addr_gen", v(serde_json::to_value(pipe.addr).unwrap()), false),

@@ -246,14 +246,7 @@ fn pipe_matches_its_rtl_on_scenes_at_other_line_sizes() {
         ("scenes/default.json", 2, tex_addr_gen::Layout::Morton, 1.5),
         ("scenes/hard/far_origin.json", 4, tex_addr_gen::Layout::Linear, 8.0),
     ] {
-        let mut sc = PipeSession {
-            pipe: tex_pipe::PipeConfig::default(),
-            scene: Some(path.to_string()),
-            window: None,
-            tile: 16,
-            ready_percent: 90,
-            layout,
-        };
+        let mut sc = scene_session(path, layout);
         sc.pipe.addr.tile_bits = tile_bits;
         sc.pipe.cache.line_texels = sc.pipe.addr.line_texels();
         let n = scene_fragments(path);
@@ -272,23 +265,36 @@ fn pipe_matches_its_rtl_on_scenes_at_other_line_sizes() {
 #[test]
 fn pipe_matches_its_rtl_at_the_w9_l10_widths() {
     let path = "scenes/default.json";
-    let mut sc = PipeSession {
-        pipe: tex_pipe::PipeConfig::default(),
-        scene: Some(path.to_string()),
-        window: None,
-        tile: 16,
-        ready_percent: 90,
-        layout: tex_addr_gen::Layout::Tiled,
-    };
-    sc.pipe.addr.weight_bits = 9;
-    sc.pipe.addr.lod_frac_bits = 10;
-    sc.pipe.addr.tag_bits = 15;
-    sc.pipe.validate().unwrap();
+    let mut sc = scene_session(path, tex_addr_gen::Layout::Tiled);
+    sc.pipe = w9_l10_preset();
     let mut cases = Vec::new();
     let n = scene_fragments(path);
     let failure = run_case("default_w9_l10_tag15", &sc, 4, n * 3 / 2 + 20_000, Some(n), &mut cases);
     write_junit(&cases, "cosim-pipe-widths.xml");
     assert!(failure.is_none(), "{}", failure.unwrap_or_default());
+}
+
+/// A whole scene in 16x16 tiles at 90% output readiness, the default configuration.
+fn scene_session(path: &str, layout: tex_addr_gen::Layout) -> PipeSession {
+    PipeSession {
+        pipe: tex_pipe::PipeConfig::default(),
+        scene: Some(path.to_string()),
+        window: None,
+        tile: 16,
+        ready_percent: 90,
+        layout,
+    }
+}
+
+/// `tools/pipe_w9_l10.json`, the preset `tmu run --config` takes (tex_cli's widths test
+/// holds it equal to the study's W 9, L 10, G 4 column).
+fn w9_l10_preset() -> tex_pipe::PipeConfig {
+    let path = tex_cosim::repo_root().join("tools/pipe_w9_l10.json");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let c: tex_pipe::PipeConfig = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    c.validate().unwrap();
+    assert_eq!((c.addr.weight_bits, c.addr.lod_frac_bits, c.addr.tag_bits), (9, 10, 15), "{}", path.display());
+    c
 }
 
 fn scene_fragments(path: &str) -> u64 {
