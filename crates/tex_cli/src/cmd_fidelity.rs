@@ -40,12 +40,7 @@ pub fn fidelity(scene_path: &Path, repeats: usize, err: &Row) -> Result<()> {
     }
     let mut pipe_cfg = tex_pipe::PipeConfig::default();
     pipe_cfg.addr = pipe_cfg.addr.fitted_to(s.scene.planes.len());
-    let cfg = tex_func::pipeline::PipeConfig {
-        addr: pipe_cfg.addr,
-        alu: pipe_cfg.alu(),
-        contour: pipe_cfg.contour(),
-        layout: Default::default(),
-    };
+    let cfg = pipe_cfg.functional(Default::default());
     let programmed = tex_addr_gen::driver::program_scene(&cfg.addr, &s, cfg.layout)
         .map_err(|e| anyhow!("{}: {e}", scene_path.display()))?;
     let tile = 16;

@@ -386,7 +386,7 @@ pub fn run_objects(
             s.height()
         );
     }
-    let cfg = tex_func::pipeline::PipeConfig { addr: pipe.addr, alu: pipe.alu(), contour: pipe.contour(), layout };
+    let cfg = pipe.functional(layout);
     let opt = ObjectOptions::default();
     let t0 = Instant::now();
     let r = render_objects(s, &cfg, &opt).map_err(|e| anyhow!("{}: {e}", scene.display()))?;

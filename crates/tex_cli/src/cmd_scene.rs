@@ -230,12 +230,7 @@ pub fn run(scene: &Path, out_dir: &Path, opt: &RunOptions) -> Result<()> {
         plane_table = Some(PlaneTableReport { configured_bits: from, used_bits: pipe_cfg.addr.plane_bits });
     }
     // The functional pipeline with the cycle model's widths (a --config may change them).
-    let cfg = tex_func::pipeline::PipeConfig {
-        addr: pipe_cfg.addr,
-        alu: pipe_cfg.alu(),
-        contour: pipe_cfg.contour(),
-        layout: opt.layout,
-    };
+    let cfg = pipe_cfg.functional(opt.layout);
     let programmed = tex_addr_gen::driver::program_scene(&cfg.addr, &s, cfg.layout)
         .map_err(|e| anyhow!("{}: {e}", scene.display()))?;
     let images = tex_cli::cmd_objects::Images::for_frame(out_dir, s.width(), s.height())?;

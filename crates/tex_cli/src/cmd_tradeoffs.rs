@@ -225,24 +225,16 @@ pub fn error_svg(rows: &[Row]) -> Result<String> {
     tex_plot::panels(&[rgb, coord], 2).map_err(|e| anyhow!("{e}"))
 }
 
-/// What `tmu tradeoffs --speed` runs after the tables, given the default row.
-pub type SpeedTable<'a> = dyn Fn(&Row) -> Result<()> + 'a;
-
-/// `tmu tradeoffs`: the tables; `svg` also writes [`error_svg`], `speed` is handed the
-/// default row (`tmu tradeoffs --speed`: the fidelity levels' speeds, in the binary).
-pub fn tradeoffs(
-    scene_path: &Path,
-    cells: bool,
-    markdown: bool,
-    svg: Option<&Path>,
-    speed: Option<&SpeedTable<'_>>,
-) -> Result<()> {
+/// `tmu tradeoffs`: prints the tables, and with `svg` writes [`error_svg`]. Returns the
+/// default row of a scene of planes (`tmu tradeoffs --speed` prints the fidelity levels'
+/// speeds beside its error), `None` for a scene of objects.
+pub fn tradeoffs(scene_path: &Path, cells: bool, markdown: bool, svg: Option<&Path>) -> Result<Option<Row>> {
     if svg.is_some() && !cells {
         anyhow::bail!("--svg plots error against cells: it cannot go with --no-cells");
     }
     if Scene::load(scene_path)?.objects.is_some() {
-        if svg.is_some() || speed.is_some() {
-            anyhow::bail!("{}: --svg and --speed take a scene of planes", scene_path.display());
+        if svg.is_some() {
+            anyhow::bail!("{}: --svg takes a scene of planes", scene_path.display());
         }
         // Five timed runs a row; the machine is shared, so the median.
         let rows = measure_objects(scene_path, cells, 5)?;
@@ -255,7 +247,7 @@ pub fn tradeoffs(
             );
         }
         print!("{}", objects_markdown(&rows));
-        return Ok(());
+        return Ok(None);
     }
     let vars = variants();
     let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
@@ -265,10 +257,7 @@ pub fn tradeoffs(
     }
     if markdown {
         print!("{}", markdown_table(&rows));
-        if let Some(f) = speed {
-            f(&rows[0])?;
-        }
-        return Ok(());
+        return Ok(rows.into_iter().next());
     }
     if cells {
         println!("cells: Yosys synth of tex_addr_gen at PLANE_BITS = 1 (a 2-plane table) with these widths");
@@ -300,10 +289,7 @@ pub fn tradeoffs(
         let d7 = tex_ref::contour_eq7(t, lod) - 127.5;
         println!("{lod:>8.3} {:>14.3} {:>16.4}", (s7 / s5 - 1.0) * 100.0, (d7 - d5).abs());
     }
-    if let Some(f) = speed {
-        f(&rows[0])?;
-    }
-    Ok(())
+    Ok(rows.into_iter().next())
 }
 
 /// One row of the objects' table (`tmu tradeoffs scenes/objects.json`, docs 17.8): a

@@ -94,12 +94,7 @@ pub fn measure(
             if planes > 1usize << c.addr.plane_bits {
                 c.addr = c.addr.fitted_to(planes);
             }
-            let cfg = tex_func::pipeline::PipeConfig {
-                addr: c.addr,
-                alu: c.alu(),
-                contour: c.contour(),
-                layout: Default::default(),
-            };
+            let cfg = c.functional(Default::default());
             let programmed = tex_addr_gen::driver::program_scene(&cfg.addr, &s, cfg.layout)
                 .map_err(|e| anyhow!("{}: {e}", path.display()))?;
             runs.push((cfg, programmed, tex_func::ErrorAcc::default()));

@@ -425,9 +425,17 @@ fn main() {
         }
         Cmd::VolumeCache { log2_side, tile, kb, ways, json } => cmd_volume::run(log2_side, tile, &kb, ways, json),
         Cmd::Tradeoffs { scene, no_cells, markdown, speed, repeats, svg } => {
-            let timed = |row: &cmd_tradeoffs::Row| cmd_fidelity::fidelity(&scene, repeats, row);
-            let speed: Option<&cmd_tradeoffs::SpeedTable<'_>> = if speed { Some(&timed) } else { None };
-            cmd_tradeoffs::tradeoffs(&scene, !no_cells, markdown, svg.as_deref(), speed)
+            if speed && tex_scene::Scene::load(&scene).is_ok_and(|s| s.objects.is_some()) {
+                Err(anyhow::anyhow!(
+                    "{}: --speed takes a scene of planes (the objects' table times its own routes)",
+                    scene.display()
+                ))
+            } else {
+                cmd_tradeoffs::tradeoffs(&scene, !no_cells, markdown, svg.as_deref()).and_then(|row| match row {
+                    Some(row) if speed => cmd_fidelity::fidelity(&scene, repeats, &row),
+                    _ => Ok(()),
+                })
+            }
         }
         Cmd::Widths { scenes, weights, lod_frac, guard, cells } => {
             cmd_widths::widths(&scenes, &weights, &lod_frac, &guard, cells)

@@ -81,6 +81,12 @@ impl PipeConfig {
         }
     }
 
+    /// The functional pipeline at this pipeline's widths, textures stored in `layout`: what
+    /// `tmu run`, the vectors and the studies check the cycle model against.
+    pub fn functional(&self, layout: tex_addr_gen::Layout) -> tex_func::pipeline::PipeConfig {
+        tex_func::pipeline::PipeConfig { addr: self.addr, alu: self.alu(), contour: self.contour(), layout }
+    }
+
     /// The classification unit's parameters (`u_classify`): its tag is the fragment id.
     pub fn classify(&self) -> ClassifyConfig {
         ClassifyConfig { texel_bits: 8, tag_bits: self.addr.tag_bits }

@@ -277,12 +277,7 @@ fn scene_stimulus(sc: &PipeSession, path: &str, seed: u64) -> Result<tex_pipe::u
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let full = if std::path::Path::new(path).is_absolute() { path.into() } else { root.join(path) };
     let scene = tex_scene::Scene::load(&full).map_err(|e| format!("{path}: {e}"))?;
-    let fcfg = tex_func::pipeline::PipeConfig {
-        addr: sc.pipe.addr,
-        alu: sc.pipe.alu(),
-        contour: sc.pipe.contour(),
-        layout: sc.layout,
-    };
+    let fcfg = sc.pipe.functional(sc.layout);
     let inside = |f: &tex_addr_gen::unit::Fragment| match sc.window {
         None => true,
         Some([x0, y0, w, h]) => f.x >= x0 && f.x < x0.saturating_add(w) && f.y >= y0 && f.y < y0.saturating_add(h),
