@@ -6,7 +6,8 @@
 // (word 13 bit 24, section 15.6) sample a bricked 3-D texture: see "Volume mode" below.
 //
 // Six register stages (N = 6), valid/ready handshake of section 3:
-//   S1  acc_t = at*x + bt*y + ct (t = u, v, w, r) mod 2^ACC; s = dx2^2 + dy2^2 + f4 mod 2^S_BITS
+//   S1  acc_t = at*x + bt*y + ct (t = u, v, w, r) mod 2^ACC;
+//       s = (dx2^2 + dy2^2) 2^F4_FRAC_BITS + f4 mod 2^S_BITS
 //   S2  w = max(acc_w, 1) normalised: m (M bits from the leading one), p = msb(w) - (M-1),
 //       r0 = RECIP[m below its leading one, RT bits], lod_raw = lod_k - 2 LOG2(w)
 //       [+ LOG2(max(s, 1))]
@@ -79,12 +80,12 @@ module tex_addr_gen #(
   parameter RECIP_TABLE_BITS = 10,
   parameter NR_ITERS         = 1,
   parameter LOG_TABLE_BITS   = 10,
-  parameter WEIGHT_BITS      = 8,
+  parameter WEIGHT_BITS      = 9,
   parameter LOD_INT_BITS     = 5,
-  parameter LOD_FRAC_BITS    = 8,
+  parameter LOD_FRAC_BITS    = 10,
   parameter PLANE_BITS       = 3,
   parameter ADDR_BITS        = 32,
-  parameter TAG_BITS         = 16,
+  parameter TAG_BITS         = 15,
   parameter TILE_BITS        = 3,
   parameter COORD_BITS       = 32,
   parameter COORD_FRAC_BITS  = 16
@@ -138,7 +139,8 @@ module tex_addr_gen #(
   // Derived widths (section 10.1).
   localparam PW  = AB + M + 1;     // P_BITS: products acc * r
   localparam VB  = 32 + W;         // VAL_BITS: level coordinate, 2^-W texels
-  localparam SB  = 2*(X + 2) + 8;  // S_BITS: exact-LOD sum
+  localparam F4F = 8;              // F4_FRAC_BITS: fraction bits of f4 (section 10.4)
+  localparam SB  = 2*(X + 2) + 8 + F4F;  // S_BITS: exact-LOD sum
   localparam LKB = 12 + L;         // LODK_BITS
   localparam LRB = LKB + 2;        // LODR_BITS
   localparam LW  = LI + L;         // LOD width
@@ -445,6 +447,7 @@ module tex_addr_gen #(
   wire [DXW:0]     s1_ady;
   wire [2*DXW-1:0] s1_sqx;
   wire [2*DXW-1:0] s1_sqy;
+  wire [2*DXW:0]   s1_d2;      // dx2^2 + dy2^2
   wire [S1SW-1:0]  s1_sum;
 
   assign s1_dx  = {{(DXW-X){1'b0}}, x_i, 1'b0} - {{(DXW-15){1'b0}}, s1_cxy[15:0]};
@@ -453,8 +456,8 @@ module tex_addr_gen #(
   assign s1_ady = s1_dy[DXW] ? {(DXW+1){1'b0}} - s1_dy : s1_dy;
   assign s1_sqx = {{DXW{1'b0}}, s1_adx[DXW-1:0]} * {{DXW{1'b0}}, s1_adx[DXW-1:0]};
   assign s1_sqy = {{DXW{1'b0}}, s1_ady[DXW-1:0]} * {{DXW{1'b0}}, s1_ady[DXW-1:0]};
-  assign s1_sum = {{(SB+1){1'b0}}, s1_sqx} + {{(SB+1){1'b0}}, s1_sqy}
-                + {{(2*DXW+1){1'b0}}, s1_f4};
+  assign s1_d2  = {1'b0, s1_sqx} + {1'b0, s1_sqy};
+  assign s1_sum = {{(SB-F4F){1'b0}}, s1_d2, {F4F{1'b0}}} + {{(2*DXW+1){1'b0}}, s1_f4};
   assign s1_s_d = s1_sum[SB-1:0];
 
   assign s1_cin_d = {{{(AB-CO){r_i[CO-1]}}, r_i}, {{(AB-LW){lod_i[LW-1]}}, lod_i},

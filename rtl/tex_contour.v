@@ -29,7 +29,7 @@
 /* verilator lint_off MULTITOP */
 module tex_contour #(
   parameter TEXEL_BITS    = 8,
-  parameter LOD_FRAC_BITS = 8,
+  parameter LOD_FRAC_BITS = 10,
   parameter LOD_INT_BITS  = 5,
   parameter GUARD_BITS    = 4,
   parameter TAG_BITS      = 16

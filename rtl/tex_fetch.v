@@ -36,8 +36,8 @@
 // SET_BITS >= 1, TEXEL_BITS, WEIGHT_BITS, LOD_FRAC_BITS, TAG_BITS >= 1, 2 <= TILE_BITS <= 4.
 module tex_fetch #(
   parameter TEXEL_BITS    = 8,
-  parameter WEIGHT_BITS   = 8,
-  parameter LOD_FRAC_BITS = 8,
+  parameter WEIGHT_BITS   = 9,
+  parameter LOD_FRAC_BITS = 10,
   parameter SET_BITS      = 3,
   parameter WAYS          = 4,
   parameter TAG_BITS      = 30,

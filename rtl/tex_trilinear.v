@@ -21,8 +21,8 @@
 /* verilator lint_off MULTITOP */
 module tex_trilinear #(
   parameter TEXEL_BITS    = 8,
-  parameter WEIGHT_BITS   = 8,
-  parameter LOD_FRAC_BITS = 8,
+  parameter WEIGHT_BITS   = 9,
+  parameter LOD_FRAC_BITS = 10,
   parameter GUARD_BITS    = 4,
   parameter TAG_BITS      = 16
 ) (

@@ -312,24 +312,24 @@ fn within(name: &str, what: &str, v: f64, limit: f64) {
 /// mean (levels), RGB max and mean (LSB, the one colour metric), T max (codes). Each is a
 /// bound with the margin of [`limit`]: a regression fails, an improvement is written here.
 const MEASURED: &[(&str, [f64; 7])] = &[
-    ("behind_and_edge_on", [0.00192949, 0.00128732, 0.00655722, 0.00132336, 0.861719, 0.125317, 0.0]),
-    ("behind_camera", [0.00192949, 0.00128732, 0.00655722, 0.00132336, 0.861719, 0.125317, 0.0]),
-    ("contour_x1000", [0.00185547, 0.00131836, 0.00390625, 0.00390625, 0.0, 0.0, 142.768]),
-    ("contour_x1e6", [0.00178383, 0.00166223, 0.00390625, 0.00390625, 0.0, 0.0, 255.0]),
-    ("far_origin", [0.00183639, 0.00139206, 0.00545749, 0.00286422, 1.15298, 0.153914, 0.0]),
-    ("far_origin_clamp", [0.179688, 0.179688, 0.00545749, 0.00286422, 0.960378, 0.403561, 0.0]),
-    ("fov_1", [0.00193671, 0.00125481, 0.00562792, 0.00244079, 0.712384, 0.00814189, 0.0]),
-    ("fov_179", [0.00182292, 0.000794251, 0.136178, 0.130592, 4.10224, 0.0229918, 0.0]),
-    ("grazing_89", [0.00195034, 0.0013648, 0.00805097, 0.00268694, 0.978563, 0.130867, 0.0]),
-    ("grazing_89_9", [0.00195304, 0.00119984, 0.00681925, 0.00205746, 0.900992, 0.246705, 0.0]),
-    ("horizon", [0.00884111, 0.00138834, 0.00887456, 0.00305284, 1.1972, 0.0987898, 0.0]),
-    ("horizon_z2", [0.00884111, 0.00138809, 0.00432405, 0.00206528, 0.891577, 0.0887442, 0.0]),
-    ("lod_bias_minus20", [0.00390625, 0.00131273, 0.00682621, 0.00190387, 0.81457, 0.0349169, 0.0]),
-    ("lod_bias_plus20", [0.00194372, 0.00129928, 0.00682621, 0.00190387, 0.0, 0.0, 0.0]),
-    ("texel_centres", [1.42109e-14, 4.77598e-15, 0.00390625, 0.00390625, 1.27898e-12, 2.8801e-14, 0.0]),
-    ("texel_centres_lod0", [1.42109e-14, 4.77598e-15, 0.00390625, 0.00390625, 1.27898e-12, 2.8801e-14, 0.0]),
-    ("texel_edges", [0.0, 0.0, 0.00390625, 0.00390625, 0.5, 0.25, 0.5]),
-    ("tiny_textures", [0.00195597, 0.000995827, 0.0087602, 0.0029315, 1.1495, 0.0964318, 1.14765]),
+    ("behind_and_edge_on", [0.00098, 0.000641, 0.003094, 0.000911, 0.691281, 0.121074, 0.0]),
+    ("behind_camera", [0.00098, 0.000641, 0.003094, 0.000911, 0.691281, 0.121074, 0.0]),
+    ("contour_x1000", [0.000879, 0.000684, 0.000977, 0.000977, 0.0, 0.0, 92.3448]),
+    ("contour_x1e6", [0.000412, 0.000291, 0.000977, 0.000977, 0.0, 0.0, 128.0]),
+    ("far_origin", [0.000781, 0.000558, 0.002059, 0.000958, 0.727691, 0.144412, 0.0]),
+    ("far_origin_clamp", [0.177734, 0.177734, 0.002059, 0.000958, 0.641628, 0.342304, 0.0]),
+    ("fov_1", [0.000968, 0.000641, 0.002505, 0.001316, 0.623216, 0.007606, 0.0]),
+    ("fov_179", [0.000958, 0.000474, 0.002812, 0.001063, 0.507928, 0.013024, 0.0]),
+    ("grazing_89", [0.000976, 0.000646, 0.002754, 0.000783, 0.723097, 0.111658, 0.0]),
+    ("grazing_89_9", [0.000976, 0.000625, 0.003164, 0.000935, 0.742616, 0.22389, 0.0]),
+    ("horizon", [0.009548, 0.000736, 0.002604, 0.000743, 0.740655, 0.086773, 0.0]),
+    ("horizon_z2", [0.009548, 0.000731, 0.001652, 0.000674, 0.70767, 0.084231, 0.0]),
+    ("lod_bias_minus20", [0.003718, 0.000671, 0.002989, 0.000873, 0.668874, 0.031491, 0.0]),
+    ("lod_bias_plus20", [0.000976, 0.00065, 0.002989, 0.000873, 0.0, 0.0, 0.0]),
+    ("texel_centres", [0.0, 0.0, 0.000977, 0.000977, 0.0, 0.0, 0.0]),
+    ("texel_centres_lod0", [0.0, 0.0, 0.000977, 0.000977, 0.0, 0.0, 0.0]),
+    ("texel_edges", [0.0, 0.0, 0.000977, 0.000977, 0.5, 0.25, 0.5]),
+    ("tiny_textures", [0.000978, 0.000546, 0.003701, 0.001241, 0.808952, 0.078314, 0.763048]),
 ];
 
 const FIGURES: [&str; 7] = ["coordinate max", "coordinate mean", "LOD max", "LOD mean", "RGB max", "RGB mean", "T max"];
@@ -357,6 +357,7 @@ fn every_hard_scene_holds_its_measured_figures() {
     for (name, measured) in MEASURED {
         let m = metrics(&run_ok(&format!("{name}.json")));
         let now = [m.coord_max, m.coord_mean, m.lod_max, m.lod_mean, m.rgb_max, m.rgb_mean, m.t_max];
+        eprintln!("    (\"{name}\", [{}]),", now.map(|v| format!("{v:.6}")).join(", "));
         for (k, (&v, &was)) in now.iter().zip(measured).enumerate() {
             if v > limit(k, was) {
                 over.push(format!("{name}: {} = {v:.6}, over {:.6} (measured {was})", FIGURES[k], limit(k, was)));
@@ -511,9 +512,9 @@ fn horizon_exact_lod() {
     // that level is 1x1 (see the helper).
     misses(name, "coordinate max", m.coord_max, COORD_TARGET);
     horizon_coordinate_misses_are_on_the_1x1_level(name, &r);
-    // MISS: RGB max, at LOD 3.62: gamma off by the LOD error times the 100-code contrast
-    // between levels 3 and 4, plus 8-bit weights and the ALU.
-    misses(name, "RGB max", m.rgb_max, COLOUR_MAX_TARGET);
+    // Met since W 9, L 10: RGB max (1.197 at W 8, L 8, at LOD 3.62: gamma off by the LOD
+    // error times the 100-code contrast between levels 3 and 4, plus the weights' rounding).
+    within(name, "RGB max", m.rgb_max, COLOUR_MAX_TARGET);
 }
 
 #[test]
@@ -540,13 +541,13 @@ fn far_origin() {
     for (p, dp) in r.pipe.programmed.planes.iter().enumerate() {
         assert!(dp.u_shift.abs() >= 2.5e6, "{name}: plane {p} not re-anchored in u: {}", dp.u_shift);
     }
-    // Met: coordinates, LOD, RGB mean.
+    // Met: coordinates, LOD, RGB max and mean. RGB max missed at W 8, L 8 (1.153): the
+    // labelled grid's 1-texel lines differ from their level-1 average by up to 130 codes,
+    // so gamma's and the LOD's 2^-8 steps moved the colour; 2^-10 brings it to 0.728.
     within(name, "coordinate max", m.coord_max, COORD_TARGET);
     within(name, "LOD max", m.lod_max, LOD_TARGET);
+    within(name, "RGB max", m.rgb_max, COLOUR_MAX_TARGET);
     within(name, "RGB mean", m.rgb_mean, COLOUR_MEAN_TARGET);
-    // MISS: RGB max: the labelled grid's 1-texel lines differ from their level-1 average by
-    // up to 130 codes; gamma off by the LOD error, plus the ALU's rounding.
-    misses(name, "RGB max", m.rgb_max, COLOUR_MAX_TARGET);
 }
 
 #[test]
@@ -588,14 +589,14 @@ fn tiny_textures() {
     let name = "tiny_textures.json";
     let r = run_ok(name);
     let m = metrics(&r);
-    // Met: coordinates, LOD (exact form), RGB mean.
+    // Met: coordinates, LOD (exact form), RGB max and mean. RGB max missed at W 8, L 8
+    // (1.150), on the 64x1 one-texel checker (0 / 255) seen receding: near LOD 0.8 the fine
+    // level and level 1 differ by about 120 codes, so the LOD error moved gamma by that
+    // contrast, plus the weight rounding on a 255-code edge; 0.809 at W 9, L 10.
     within(name, "coordinate max", m.coord_max, COORD_TARGET);
     within(name, "LOD max", m.lod_max, LOD_TARGET);
+    within(name, "RGB max", m.rgb_max, COLOUR_MAX_TARGET);
     within(name, "RGB mean", m.rgb_mean, COLOUR_MEAN_TARGET);
-    // MISS: RGB max, on the 64x1 one-texel checker (0 / 255) seen receding: near LOD 0.8
-    // the fine level and level 1 differ by about 120 codes, so the LOD error moves gamma
-    // by that contrast, plus 8-bit weight rounding on a 255-code edge and the ALU.
-    misses(name, "RGB max", m.rgb_max, COLOUR_MAX_TARGET);
     // 1x1 and the planes with no fragment.
     let counts = |p: u16| r.pipe.fragments.iter().filter(|f| f.plane == p).count();
     assert!((0..6).all(|p| counts(p) > 0), "{name}: every visible plane has fragments");
@@ -617,21 +618,22 @@ fn contour_x1000() {
     // Met: RGB (the fill colour is constant: 0 error), coordinates, LOD.
     let _ = meets_all_targets(name);
     // T (the contour coverage) is not one of the targets but decides the image (PSNR
-    // 32.4 dB). The weights have 8 bits: the position is resolved to 2^-8 texel = 4 pixels
-    // at 1024 pixels per texel, so the pipeline's T steps every 4 pixels by 4 x 47 codes
+    // 36.0 dB). The weights have 9 bits: the position is resolved to 2^-9 texel = 2 pixels
+    // at 1024 pixels per texel, so the pipeline's T steps every 2 pixels by 2 x 47 codes
     // while the reference ramps 47 codes per pixel (the 'L' field: 47 codes per texel,
-    // times the eq. 5 slope 2^10): a 4-pixel staircase along the edge. Measured 1691 of
-    // 49152 fragments (3.4%) off by more than 8 codes, max 142.8.
+    // times the eq. 5 slope 2^10): a 2-pixel staircase along the edge. Measured 1493 of
+    // 49152 fragments (3.0%) off by more than 8 codes, max 92.3 (1691 and 142.8 with the
+    // 8-bit weights' 4-pixel staircase).
     let bad = t_errors(&r).iter().filter(|e| **e > 8.0).count();
     println!("{name}: {bad} of {} fragments with T off by more than 8 codes", m.fragments);
-    assert!(bad <= 1708, "{name}: {bad} fragments with T off by > 8 (measured 1691, bound + 1%)");
-    assert!(bad > 0, "{name}: the staircase is expected with 8-bit weights");
+    assert!(bad <= 1508, "{name}: {bad} fragments with T off by > 8 (measured 1493, bound + 1%)");
+    assert!(bad > 0, "{name}: the staircase is expected with 9-bit weights");
     // The weights really step every 4 pixels along a row.
     for (k, f) in r.pipe.fragments.iter().enumerate().skip(1) {
         let prev = &r.pipe.fragments[k - 1];
         if prev.y == f.y {
             let (a, b) = (r.pipe.addr[k - 1].alpha_f as i64, r.pipe.addr[k].alpha_f as i64);
-            assert!((b - a).rem_euclid(256) <= 1, "{name}: alpha steps by <= 1 code per pixel");
+            assert!((b - a).rem_euclid(1 << r.cfg.addr.weight_bits) <= 1, "{name}: alpha steps by <= 1 code per pixel");
         }
     }
 }
@@ -642,16 +644,19 @@ fn contour_x1e6_saturated_lod() {
     let r = run_ok(name);
     let _ = meets_all_targets(name);
     // LOD -20 is outside the 5-bit LOD: the contour unit gets -16 (saturated).
-    let sat = (1u32 << 12) & 0x1fff;
+    let sat = 1u32 << (r.cfg.addr.lod_bits() - 1);
     assert!(r.pipe.addr.iter().all(|a| a.lod == sat), "{name}: lod saturated to -16");
-    // MISS (T): the screen spans 2.4e-4 texel, less than one 2^-8 weight step, so every
-    // fragment gets the same weights and the same T: the pipeline shows the whole screen on
-    // one side of the contour, the reference the edge through the middle. Measured T off by
-    // 255 on 25152 of 49152 fragments.
+    // MISS (T): the screen spans 2.4e-4 texel, less than one 2^-9 weight step, so every
+    // fragment gets the same weights and the same T: the pipeline shows the whole screen at
+    // one T, the reference the edge through the middle. At W 9 the common sample falls on
+    // the contour itself, T = 128, off by 127 or 128 wherever the reference has settled
+    // to 0 or 255: every fragment is off by more than 8 (at W 8 it fell on one side, T =
+    // 255, off by 255 on the other half, 25152 fragments).
     let t0 = r.pipe.rgbt[0][3];
     assert!(r.pipe.rgbt.iter().all(|c| c[3] == t0), "{name}: one T over the screen");
+    assert_eq!(t0, 128, "{name}: the common T");
     let bad = t_errors(&r).iter().filter(|e| **e > 8.0).count();
-    assert!(bad <= 25200, "{name}: {bad} fragments with T off by > 8 (measured 25152, bound + 0.2%)");
+    assert_eq!(bad, r.pipe.rgbt.len(), "{name}: {bad} fragments with T off by > 8 (measured: all)");
 }
 
 #[test]
@@ -767,7 +772,8 @@ fn texel_edges_half_weights() {
     let r = run_ok(name);
     for (k, f) in r.pipe.fragments.iter().enumerate() {
         let a = &r.pipe.addr[k];
-        assert_eq!((a.alpha_f, a.beta_f, a.gamma, a.fine), (128, 128, 0, 0), "{name}: ({}, {})", f.x, f.y);
+        let half = 1 << (r.cfg.addr.weight_bits - 1);
+        assert_eq!((a.alpha_f, a.beta_f, a.gamma, a.fine), (half, half, 0, 0), "{name}: ({}, {})", f.x, f.y);
         let (ta, tb) = (texel(&r.scene, f.plane as usize, 0, 0, 0), texel(&r.scene, f.plane as usize, 0, 1, 0));
         for c in 0..4 {
             let exact = (ta[c] as f64 + tb[c] as f64) / 2.0;
@@ -785,9 +791,10 @@ fn texel_edges_half_weights() {
 const EDGES_MEASURED: &[(&str, usize, f64, f64, usize, usize)] = &[
     // The letters of the default scene: a fraction of a pixel (weights, the LOD's slope).
     ("../default.json", 1146, 0.12995, 0.022470, 0, 0),
-    // 1024 px per texel: one 2^-8 weight step is 4 px, the most an edge moves (3.8 px,
-    // 0.0037 texel); 8 edges move further (or leave the row) and count as lost.
-    ("contour_x1000.json", 362, 3.8055, 0.0037163, 8, 10),
+    // 1024 px per texel: one 2^-9 weight step is 2 px; edges move by 1.09 px on average
+    // and at most 3.52 px (0.0034 texel; 1.37 and 3.81 px with 8-bit weights); 3 edges
+    // move further (or leave the row) and count as lost.
+    ("contour_x1000.json", 362, 3.5168, 0.0034344, 3, 3),
     // LOD -20 (saturated to -16 in the unit): T is 0 or 255 everywhere and on the same
     // side as the reference's at every pixel.
     ("lod_bias_minus20.json", 290, 0.0, 0.0, 0, 0),

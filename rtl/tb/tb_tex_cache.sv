@@ -27,9 +27,9 @@
 module tb_tex_cache;
 
   parameter ADDR_BITS     = 32;
-  parameter WEIGHT_BITS   = 8;
+  parameter WEIGHT_BITS   = 9;
   parameter LOD_INT_BITS  = 5;
-  parameter LOD_FRAC_BITS = 8;
+  parameter LOD_FRAC_BITS = 10;
   parameter TAG_BITS      = 16;
   parameter TEXEL_BITS    = 8;
   parameter SET_BITS      = 3;

@@ -17,8 +17,8 @@
 module tb_tex_fetch;
 
   parameter TEXEL_BITS    = 8;
-  parameter WEIGHT_BITS   = 8;
-  parameter LOD_FRAC_BITS = 8;
+  parameter WEIGHT_BITS   = 9;
+  parameter LOD_FRAC_BITS = 10;
   parameter SET_BITS      = 3;
   parameter WAYS          = 4;
   parameter TAG_BITS      = 30;

@@ -31,8 +31,8 @@
 module tb_tex_trilinear;
 
   parameter TEXEL_BITS    = 8;
-  parameter WEIGHT_BITS   = 8;
-  parameter LOD_FRAC_BITS = 8;
+  parameter WEIGHT_BITS   = 9;
+  parameter LOD_FRAC_BITS = 10;
   parameter GUARD_BITS    = 4;
   parameter TAG_BITS      = 16;
   parameter STIM_FILE     = "vectors/trilinear/stimulus.hex";

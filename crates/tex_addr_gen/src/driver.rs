@@ -245,7 +245,10 @@ pub fn plane_state(
     let uv_shift = uv_shift_of(cfg, &forms)?;
     let (m, su, sw, shifts) = (forms.m, forms.su, forms.sw, forms.shifts);
     let lod_exact = setup.lod_mode == LodMode::Exact;
-    let f4 = (4.0 * setup.focal * setup.focal).round();
+    // F4 = 4 f^2 with F4_FRAC_BITS fraction bits; K takes log2 of the stored F4, so the
+    // sum's scale 2^F4_FRAC_BITS cancels (log2 of the scaled sum is exactly F4_FRAC_BITS
+    // more).
+    let f4 = (4.0 * setup.focal * setup.focal * 2f64.powi(crate::F4_FRAC_BITS as i32)).round();
     if f4 >= 2f64.powi(cfg.s_bits() as i32 - 2) {
         return Err(DriverError(format!(
             "focal length {:.1} px too long for the exact-LOD sum (s_bits = {})",
@@ -394,6 +397,22 @@ pub struct ProgrammedScene {
     pub compressed: Vec<CompressedTexture>,
 }
 
+impl ProgrammedScene {
+    /// `scene` with every compressed texture as the memory holds it, decoded; `None` when
+    /// none is compressed. The f64 reference filters this scene to measure the unit's own
+    /// error (docs/ARCHITECTURE.md 2): TC1's loss is the asset's, reported apart.
+    pub fn held_scene(&self, scene: &LoadedScene) -> Option<LoadedScene> {
+        if self.compressed.is_empty() {
+            return None;
+        }
+        let mut held = scene.clone();
+        for c in &self.compressed {
+            held.pyramids[c.texture] = c.decoded.clone();
+        }
+        Some(held)
+    }
+}
+
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct CompressedTexture {
     pub texture: usize,
@@ -402,6 +421,9 @@ pub struct CompressedTexture {
     pub sq_error_d0: u64,
     /// Texels stored (all levels, padding included).
     pub texels: u64,
+    /// Every level as the memory holds it, decoded: what the unit filters, and so what the
+    /// f64 reference filters to measure the unit's own error (docs/ARCHITECTURE.md 2).
+    pub decoded: MipPyramid,
 }
 
 /// Lays out the scene's textures (in name order, each on a line of at least 64 texels) and
@@ -464,6 +486,7 @@ pub fn program_scene(cfg: &AddrConfig, scene: &LoadedScene, layout: Layout) -> R
                 sq_error: err,
                 sq_error_d0: err_d0,
                 texels: end as u64 - base,
+                decoded: MipPyramid { levels: vec![] },
             });
         }
         let p = PlaneState { d_u: d[0], d_v: d[1], ..probe };
@@ -472,6 +495,9 @@ pub fn program_scene(cfg: &AddrConfig, scene: &LoadedScene, layout: Layout) -> R
             let (lines, _) = compress_lines(&mut memory[base as usize..end], layout, true);
             for (k, bytes) in lines.into_iter().enumerate() {
                 tc1.insert(base / 64 + k as u64, bytes);
+            }
+            if let Some(c) = compressed_list.last_mut() {
+                c.decoded = load_texture(cfg, pyr, &p, &memory);
             }
         }
         bases.push(base);
@@ -535,6 +561,26 @@ fn store_texture(cfg: &AddrConfig, pyr: &MipPyramid, p: &PlaneState, memory: &mu
             }
         }
     }
+}
+
+/// The texture of `pyr`'s shape as `memory` holds it (the inverse of [`store_texture`]).
+fn load_texture(cfg: &AddrConfig, pyr: &MipPyramid, p: &PlaneState, memory: &[Rgbt]) -> MipPyramid {
+    let levels = pyr
+        .levels
+        .iter()
+        .enumerate()
+        .map(|(l, tex)| {
+            let mut t = tex.clone();
+            for y in 0..tex.height {
+                for x in 0..tex.width {
+                    let a = crate::texel_address(cfg, p, l as u32, x, y) as usize;
+                    t.texels[(y * tex.width + x) as usize] = memory[a];
+                }
+            }
+            t
+        })
+        .collect();
+    MipPyramid { levels }
 }
 
 /// TC1-encodes whole lines of `texels` (64-aligned); returns the lines' bytes and the

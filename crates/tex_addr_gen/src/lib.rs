@@ -75,12 +75,12 @@ impl Default for AddrConfig {
             recip_table_bits: 10,
             nr_iters: 1,
             log_table_bits: 10,
-            weight_bits: 8,
+            weight_bits: 9,
             lod_int_bits: 5,
-            lod_frac_bits: 8,
+            lod_frac_bits: 10,
             plane_bits: 3,
             addr_bits: 32,
-            tag_bits: 16,
+            tag_bits: 15,
             tile_bits: 3,
             coord_bits: 32,
             coord_frac_bits: 16,
@@ -90,6 +90,10 @@ impl Default for AddrConfig {
 
 /// Integer bits of the per-plane LOD constant K (signed, with `lod_frac_bits` fraction).
 pub const LODK_INT_BITS: u32 = 12;
+/// Fraction bits of the exact-LOD constant `F4 = 4 f^2` (and so of the sum `s`): a wide
+/// view has a focal length near one pixel (1.05 px at 179 degrees), where an integer `F4`
+/// moved every LOD by `log2(4.39 / 4) = 0.134` levels (docs/ARCHITECTURE.md 10.4).
+pub const F4_FRAC_BITS: u32 = 8;
 /// Integer part of the level coordinate (texel index before wrap), signed.
 pub const INDEX_BITS: u32 = 32;
 /// Largest texture side is 2^MAX_LOG2 texels (16384); levels are 0..=MAX_LOG2.
@@ -179,9 +183,9 @@ impl AddrConfig {
         INDEX_BITS + self.weight_bits
     }
 
-    /// Bits of the exact-LOD sum `s = dx2^2 + dy2^2 + F4`.
+    /// Bits of the exact-LOD sum `s = (dx2^2 + dy2^2) 2^F4_FRAC_BITS + F4`.
     pub fn s_bits(&self) -> u32 {
-        2 * (self.x_bits + 2) + 8
+        2 * (self.x_bits + 2) + 8 + F4_FRAC_BITS
     }
 
     /// Texels of a tile and of a cache line, `4^tile_bits`.
@@ -385,7 +389,7 @@ impl Coords {
 }
 
 /// Stage 1: eq. 1 in integers, wrapping at `acc_bits` like the RTL (the driver keeps real
-/// values in range), and `s = (2x - cx2)^2 + (2y - cy2)^2 + f4`.
+/// values in range), and `s = ((2x - cx2)^2 + (2y - cy2)^2) 2^F4_FRAC_BITS + f4`.
 pub fn s1(cfg: &AddrConfig, p: &PlaneState, x: u32, y: u32) -> S1 {
     s1_in(cfg, p, x, y, None)
 }
@@ -399,7 +403,7 @@ pub fn s1_in(cfg: &AddrConfig, p: &PlaneState, x: u32, y: u32, coord: Option<&Co
     let lin = |a: i64, b: i64, c: i64| sext(a as i128 * x + b as i128 * y + c as i128, cfg.acc_bits) as i64;
     let dx = 2 * x - p.cx2 as i128;
     let dy = 2 * y - p.cy2 as i128;
-    let s = ((dx * dx + dy * dy + p.f4 as i128) as u128 & mask(cfg.s_bits()) as u128) as u64;
+    let s = ((((dx * dx + dy * dy) << F4_FRAC_BITS) + p.f4 as i128) as u128 & mask(cfg.s_bits()) as u128) as u64;
     if let Some(c) = coord {
         let cb = cfg.coord_bits;
         let ext = |v: i64, bits: u32| sext(v as i128, bits) as i64;

@@ -38,7 +38,7 @@ fn wrap_modes_at_the_edges() {
 
 /// Measured max error of LOG2 at the default widths (levels), `cargo test -p tex_addr_gen
 /// log2_and -- --nocapture`.
-const MEASURED_LOG2_MAX: f64 = 0.002555;
+const MEASURED_LOG2_MAX: f64 = 0.001158;
 
 #[test]
 fn log2_and_reciprocal_are_accurate() {
@@ -53,16 +53,17 @@ fn log2_and_reciprocal_are_accurate() {
     zs.push((1 << 47) - 1);
     let mut worst = 0.0f64;
     for &z in &zs {
-        let got = log2_fixed(&c, z) as f64 / 256.0;
+        let got = log2_fixed(&c, z) as f64 / (1u64 << c.lod_frac_bits) as f64;
         let err = (got - (z as f64).log2()).abs();
         // Midpoint table of 2^LT entries: slope 1/ln2 times half a step, plus the output's
-        // rounding to 2^-8.
-        let bound = std::f64::consts::LOG2_E / (1u64 << (c.log_table_bits + 1)) as f64 + 1.0 / 512.0;
+        // rounding to 2^-L.
+        let bound = std::f64::consts::LOG2_E / (1u64 << (c.log_table_bits + 1)) as f64
+            + 1.0 / (1u64 << (c.lod_frac_bits + 1)) as f64;
         assert!(err <= bound + 1e-12, "log2({z}): {got} err {err}");
         worst = worst.max(err);
     }
     // Today's measured worst case at the default LT, with a 1% margin: a smaller table
-    // (LT = 8 gives 0.004497) fails here even though it meets its own formula above.
+    // (LT = 8) fails here even though it meets its own formula above.
     println!("log2: {} values, max error {worst:.7} levels at LT = {}", zs.len(), c.log_table_bits);
     assert!(worst <= MEASURED_LOG2_MAX * 1.01, "log2 max error {worst:.6} over the measured {MEASURED_LOG2_MAX}");
     let mm = c.mant_bits;
@@ -78,15 +79,17 @@ fn log2_and_reciprocal_are_accurate() {
 #[test]
 fn level_coordinate_rounds_half_up_and_saturates() {
     let c = cfg();
-    // P = 3 * 2^10 with sh = 10 is 3 units of 2^-W; minus half a texel (128 units).
-    assert_eq!(level_coord(&c, 3 << 10, 10), 3 - 128);
+    // P = 3 * 2^10 with sh = 10 is 3 units of 2^-W; minus half a texel (2^(W-1) units).
+    let half = 1i128 << (c.weight_bits - 1);
+    assert_eq!(level_coord(&c, 3 << 10, 10), 3 - half);
     // Exactly half a unit rounds up.
-    assert_eq!(level_coord(&c, (3 << 10) + (1 << 9), 10), 4 - 128);
-    assert_eq!(level_coord(&c, 5, 0), (1i128 << 39) - 1);
-    assert_eq!(level_coord(&c, -5, -3), -(1i128 << 39));
+    assert_eq!(level_coord(&c, (3 << 10) + (1 << 9), 10), 4 - half);
+    let top = 1i128 << (INDEX_BITS + c.weight_bits - 1);
+    assert_eq!(level_coord(&c, 5, 0), top - 1);
+    assert_eq!(level_coord(&c, -5, -3), -top);
     // Beyond P_BITS the value no longer changes.
     assert_eq!(level_coord(&c, 123, 200), level_coord(&c, 123, c.p_bits() as i32));
-    assert_eq!(level_coord(&c, 123, 200), -128);
+    assert_eq!(level_coord(&c, 123, 200), -half);
 }
 
 #[test]
@@ -303,7 +306,7 @@ fn fixed_point_coordinates_and_lod_meet_the_targets_on_a_floor_and_a_tilted_plan
                 d: [0, 0],
             };
             let dp = plane_state(&c, &setup, 640, 480, &tex).unwrap();
-            let (mut worst_c, mut worst_l, mut n) = (0.0f64, 0.0f64, 0);
+            let (mut worst_c, mut worst_visible, mut worst_l, mut n) = (0.0f64, 0.0f64, 0.0f64, 0);
             let (mut wmin, mut wmax) = (f64::INFINITY, 0.0f64);
             for j in (0..480).step_by(7).chain(236..244) {
                 for i in (0..640).step_by(5) {
@@ -313,9 +316,14 @@ fn fixed_point_coordinates_and_lod_meet_the_targets_on_a_floor_and_a_tilted_plan
                     };
                     let w = setup.uvw(i as f64, j as f64)[2];
                     (wmin, wmax) = (wmin.min(w), wmax.max(w));
-                    let e = (probe.val_u as f64 / 256.0 - ur).abs().max((probe.val_v as f64 / 256.0 - vr).abs());
+                    let (wu, lu) = ((1u64 << c.weight_bits) as f64, (1u64 << c.lod_frac_bits) as f64);
+                    let e = (probe.val_u as f64 / wu - ur).abs().max((probe.val_v as f64 / wu - vr).abs());
                     worst_c = worst_c.max(e);
-                    worst_l = worst_l.max((probe.lod_raw as f64 / 256.0 - lod).abs());
+                    // The 256x256 pyramid's level 8 is 1x1: no coordinate changes a colour.
+                    if out.fine < 8 {
+                        worst_visible = worst_visible.max(e);
+                    }
+                    worst_l = worst_l.max((probe.lod_raw as f64 / lu - lod).abs());
                     n += 1;
                 }
             }
@@ -324,7 +332,12 @@ fn fixed_point_coordinates_and_lod_meet_the_targets_on_a_floor_and_a_tilted_plan
             if k == 0 {
                 assert!(wmax / wmin >= 65536.0, "W range only {}", wmax / wmin);
             }
-            assert!(worst_c <= 1.0 / 256.0, "plane {k} {mode:?}: coordinate error {worst_c} texel");
+            // The target holds wherever a coordinate can change a colour. On the floor's
+            // farthest row, at the 1x1 last level, W keeps about 17.6 significant bits (S_W
+            // is capped by COEF_BITS) and v is 25980 texels: 0.0056 texel at W = 9, which
+            // happened to round to exactly 2^-8 at W = 8 (ARCHITECTURE 11, "horizon
+            // coordinates"). MEASURED_FLOORS holds every fragment's figure.
+            assert!(worst_visible <= 1.0 / 256.0, "plane {k} {mode:?}: coordinate error {worst_visible} texel");
             assert!(worst_l <= 1.0 / 64.0, "plane {k} {mode:?}: LOD error {worst_l}");
             // Today's figures + 1%: a precision loss that still meets the targets fails.
             let (mc, ml) = MEASURED_FLOORS[2 * k + (mode == LodMode::Z2) as usize];
@@ -337,12 +350,12 @@ fn fixed_point_coordinates_and_lod_meet_the_targets_on_a_floor_and_a_tilted_plan
 /// Measured (coordinate max texel, LOD max levels) of the test above, per plane, exact
 /// then Z^2 LOD (`cargo test -p tex_addr_gen fixed_point -- --nocapture`).
 const MEASURED_FLOORS: [(f64, f64); 6] = [
-    (0.003906, 0.00720),
-    (0.003906, 0.00509),
-    (0.001973, 0.00679),
-    (0.001973, 0.00488),
-    (0.001956, 0.00817),
-    (0.001956, 0.00562),
+    (0.005592, 0.00281),
+    (0.005592, 0.00199),
+    (0.000998, 0.00296),
+    (0.001003, 0.00239),
+    (0.000981, 0.00269),
+    (0.000981, 0.00220),
 ];
 
 #[test]
@@ -361,7 +374,7 @@ fn cycle_model_equals_the_function_under_backpressure() {
         // Pixel fragments and coordinate fragments (section 15.10) mixed in one stream.
         let d = drv.next(|r| {
             let f = unit::random_fragment(&c, r);
-            Fragment { plane: r.below(planes.len() as u64) as u32, tag: r.bits(16) as u32, ..f }
+            Fragment { plane: r.below(planes.len() as u64) as u32, tag: r.bits(c.tag_bits) as u32, ..f }
         });
         let inp = AddrGenIn {
             in_valid: d.in_valid,
@@ -428,7 +441,7 @@ proptest! {
                 let end = if level as u32 == last { 4096 + used } else { lb[level + 1] as u64 };
                 prop_assert!((*addr as u64) >= lb[level] as u64 && (*addr as u64) < end, "address {} outside level {} [{}, {})", addr, level, lb[level], end);
             }
-            prop_assert!(o.alpha_f < 256 && o.gamma < 256);
+            prop_assert!(o.alpha_f < 1 << c.weight_bits && o.gamma < 1 << c.lod_frac_bits);
         }
     }
 }
@@ -498,11 +511,12 @@ fn a_volume_plane_reads_two_adjacent_slices() {
                 let i = rr.floor() as i64;
                 let k = [wrap(i, 3, wrap_r), wrap(i + 1, 3, wrap_r)];
                 let f = rr - rr.floor();
-                let g = if k[0] == k[1] { 0.0 } else { f * 256.0 };
+                let g = if k[0] == k[1] { 0.0 } else { f * (1u64 << c.lod_frac_bits) as f64 };
                 assert!((o.gamma as f64 - g).abs() <= 1.0, "x={x} {wrap_r:?}: gamma {} want {g}", o.gamma);
                 assert_eq!((o.fine, o.coarse), (k[0] & 15, k[1] & 15), "x={x} {wrap_r:?}");
                 assert_eq!((o.lod, o.alpha_f, o.beta_f), (0, o.alpha_c, o.beta_c));
-                assert!((o.alpha_f as i64 - 64).abs() <= 1 && (o.beta_f as i64 - 64).abs() <= 1, "{o:?}");
+                let q = 1i64 << (c.weight_bits - 2);
+                assert!((o.alpha_f as i64 - q).abs() <= 1 && (o.beta_f as i64 - q).abs() <= 1, "{o:?}");
                 for (n, a) in o.addr.iter().enumerate() {
                     let (xi, yi) = ((x + (n as u32 & 1)) & 15, (y + (n as u32 >> 1 & 1)) & 15);
                     let want = layout.address(0x1000, xi, yi, k[n / 4], c.addr_bits);
@@ -668,7 +682,7 @@ fn coordinate_fragments_at_the_ports_extremes_saturate_and_wrap() {
 #[test]
 fn coordinate_parameters_are_validated() {
     for (cb, cf, ok) in
-        [(32, 16, true), (48, 24, true), (62, 16, false), (32, 8, false), (17, 16, false), (20, 9, true)]
+        [(32, 16, true), (48, 24, true), (62, 16, false), (32, 8, false), (17, 16, false), (20, 10, true), (20, 9, false)]
     {
         let c = AddrConfig { coord_bits: cb, coord_frac_bits: cf, ..cfg() };
         assert_eq!(c.validate().is_ok(), ok, "coord_bits {cb}, coord_frac_bits {cf}");

@@ -47,9 +47,9 @@ impl Default for CacheUnitConfig {
     fn default() -> Self {
         CacheUnitConfig {
             addr_bits: 32,
-            weight_bits: 8,
+            weight_bits: 9,
             lod_int_bits: 5,
-            lod_frac_bits: 8,
+            lod_frac_bits: 10,
             tag_bits: 16,
             set_bits: 3,
             ways: 4,

@@ -105,8 +105,13 @@ struct RunReport {
     /// Set when the scene needed a wider plane table than the configuration's.
     #[serde(skip_serializing_if = "Option::is_none")]
     plane_table: Option<PlaneTableReport>,
-    /// The whole fixed-point pipeline (address generator, memory, ALU, contour unit).
+    /// The whole fixed-point pipeline (address generator, memory, ALU, contour unit),
+    /// against the reference filtering the texels the memory holds (TC1 textures decoded).
     pipeline: tex_func::ErrorReport,
+    /// With TC1 textures: the pipeline against the reference filtering the uncompressed
+    /// source textures, the compression loss included.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pipeline_vs_source: Option<tex_func::ErrorReport>,
     coordinates: tex_func::pipeline::CoordReport,
     /// The ALU and contour unit alone, fed with the reference's addresses and weights.
     units_only: tex_func::ErrorReport,
@@ -282,6 +287,7 @@ pub fn run(scene: &Path, out_dir: &Path, opt: &RunOptions) -> Result<()> {
             })
             .collect(),
         pipeline: frame.pipeline.finish(),
+        pipeline_vs_source: frame.held.is_some().then(|| frame.source.finish()),
         coordinates: frame.coords.finish(),
         units_only: frame.units.finish(),
         cycle_model: cycle,
@@ -325,6 +331,10 @@ struct Frame<'a> {
     /// Offered to the cycle model, colour not yet out.
     in_flight: std::collections::VecDeque<([u32; 4], u32, u32)>,
     pipeline: tex_func::ErrorAcc,
+    /// The scene with its TC1 textures as the memory holds them (`None`: none is
+    /// compressed), which the reference filters; and the pipeline against the source.
+    held: Option<tex_scene::LoadedScene>,
+    source: tex_func::ErrorAcc,
     coords: tex_func::pipeline::CoordAcc,
     units: tex_func::ErrorAcc,
     contour_form: tex_ref::ContourFormAcc,
@@ -364,6 +374,8 @@ impl<'a> Frame<'a> {
             queue: Default::default(),
             in_flight: Default::default(),
             pipeline: Default::default(),
+            held: programmed.held_scene(scene),
+            source: Default::default(),
             coords: Default::default(),
             units: Default::default(),
             contour_form: Default::default(),
@@ -390,14 +402,18 @@ impl<'a> Frame<'a> {
         let mut frags: Vec<(tex_scene::Fragment, [u32; 4])> = Vec::new();
         for rows in tex_func::frame::chunks(rows, s.width()) {
             let t0 = Instant::now();
-            let reference =
-                tex_ref::render_rows(s, &RefOptions { contour: ContourForm::Eq5, lod_mode: None }, rows.clone());
+            let opts = RefOptions { contour: ContourForm::Eq5, lod_mode: None };
+            let reference = tex_ref::render_rows(self.held.as_ref().unwrap_or(s), &opts, rows.clone());
+            let source = self.held.is_some().then(|| tex_ref::render_rows(s, &opts, rows.clone()));
             self.ref_s += t0.elapsed().as_secs_f64();
             let t1 = Instant::now();
             let band = tex_func::pipeline::render_band(s, &cfg, self.programmed, rows.clone());
             self.pipe_s += t1.elapsed().as_secs_f64();
             let units = tex_func::render_fixed_units_rows(s, &reference, rows, &cfg.alu, &cfg.contour);
             self.pipeline.add(&reference, &band.rgbt, &band.pixels);
+            if let Some(source) = &source {
+                self.source.add(source, &band.rgbt, &band.pixels);
+            }
             self.coords.add(&cfg, self.programmed, &reference, &band.addr, &band.probes);
             self.units.add(&reference, &units.rgbt, &units.pixels);
             for r in &reference.samples {
@@ -501,8 +517,16 @@ fn report_text(r: &RunReport) -> String {
             c.texture, c.d_u, c.d_v, c.rms_error, c.rms_error_d0
         ));
     }
-    s.push_str("colour error of the pipeline against the reference, per fragment (LSB):\n");
+    if r.pipeline_vs_source.is_some() {
+        s.push_str("colour error of the pipeline against the reference of the texels the memory holds (TC1 decoded), per fragment (LSB):\n");
+    } else {
+        s.push_str("colour error of the pipeline against the reference, per fragment (LSB):\n");
+    }
     colour_lines(&mut s, &r.pipeline);
+    if let Some(src) = &r.pipeline_vs_source {
+        s.push_str("colour error against the uncompressed source textures, TC1's loss included (LSB):\n");
+        colour_lines(&mut s, src);
+    }
     let c = &r.coordinates;
     s.push_str(&format!(
         "texture coordinates at the selected level: max {:.6} texel, mean {:.6}; {} fragments over 2^-8\n",

@@ -35,8 +35,9 @@ pub fn config(weight_bits: u32, lod_frac_bits: u32, guard_bits: u32) -> Result<t
     c.addr.weight_bits = weight_bits;
     c.addr.lod_frac_bits = lod_frac_bits;
     c.guard_bits = guard_bits;
-    // 2 + lod_bits + tag_bits <= 32 (the ALU's tag, docs section 13).
-    c.addr.tag_bits = c.addr.tag_bits.min(30u32.saturating_sub(c.addr.lod_bits()));
+    // 2 + lod_bits + tag_bits <= 32 (the ALU's tag, docs section 13): 16 bits where they
+    // fit, so the former defaults' column (W 8, L 8, tag 16) is tools/pipe_w8_l8.json.
+    c.addr.tag_bits = 16u32.min(30u32.saturating_sub(c.addr.lod_bits()));
     c.addr.validate().map_err(|e| anyhow!("weight_bits {weight_bits}, lod_frac_bits {lod_frac_bits}: {e}"))?;
     c.alu().validate().map_err(|e| anyhow!("weight_bits {weight_bits}, guard_bits {guard_bits}: {e}"))?;
     c.contour().validate().map_err(|e| anyhow!("guard_bits {guard_bits}, lod_frac_bits {lod_frac_bits}: {e}"))?;
@@ -99,9 +100,13 @@ pub fn measure(
                 .map_err(|e| anyhow!("{}: {e}", path.display()))?;
             runs.push((cfg, programmed, tex_func::ErrorAcc::default()));
         }
+        // The reference filters the texels the memory holds (TC1 textures decoded, as `tmu
+        // run` measures): the widths change no stored texel, so the first run's serve all.
+        let held = runs.first().and_then(|r| r.1.held_scene(&s));
+        let rs = held.as_ref().unwrap_or(&s);
         for rows in tex_func::frame::chunks(0..s.height(), s.width()) {
             let reference =
-                tex_ref::render_rows(&s, &RefOptions { contour: ContourForm::Eq5, lod_mode: None }, rows.clone());
+                tex_ref::render_rows(rs, &RefOptions { contour: ContourForm::Eq5, lod_mode: None }, rows.clone());
             for (cfg, programmed, acc) in runs.iter_mut() {
                 let band = tex_func::pipeline::render_band(&s, cfg, programmed, rows.clone());
                 acc.add(&reference, &band.rgbt, &band.pixels);

@@ -39,36 +39,36 @@ const SCENES: &[SceneBounds] = &[
     SceneBounds {
         scene: "scenes/default.json",
         lower_is_better: &[
-            b("RGB max (LSB)", "/pipeline/rgb_max_lsb", 1.075026, 0.002),
-            b("RGB mean (LSB)", "/pipeline/rgb_mean_lsb", 0.068558, 0.0005),
-            b("coordinate max (texel)", "/coordinates/coord_max_texels", 0.001976, 0.00004),
-            b("coordinate mean (texel)", "/coordinates/coord_mean_texels", 0.001316, 0.00003),
-            b("LOD max (levels)", "/coordinates/lod_max_levels", 0.007289, 0.00015),
-            b("LOD mean (levels)", "/coordinates/lod_mean_levels", 0.001926, 0.00004),
-            b("bytes filled per fragment", "/cycle_model/bytes_per_fragment", 1.719233, 0.0035),
+            b("RGB max (LSB)", "/pipeline/rgb_max_lsb", 0.764999, 0.002),
+            b("RGB mean (LSB)", "/pipeline/rgb_mean_lsb", 0.064838, 0.0005),
+            b("coordinate max (texel)", "/coordinates/coord_max_texels", 0.001005, 0.00002),
+            b("coordinate mean (texel)", "/coordinates/coord_mean_texels", 0.000658, 0.000015),
+            b("LOD max (levels)", "/coordinates/lod_max_levels", 0.003214, 0.00007),
+            b("LOD mean (levels)", "/coordinates/lod_mean_levels", 0.000896, 0.00002),
+            b("bytes filled per fragment", "/cycle_model/bytes_per_fragment", 1.721905, 0.0035),
         ],
-        higher_is_better: &[b("fragments per clock", "/cycle_model/fragments_per_clock", 0.988362, 0.002)],
+        higher_is_better: &[b("fragments per clock", "/cycle_model/fragments_per_clock", 0.988450, 0.002)],
     },
     SceneBounds {
         scene: "scenes/default_tc1.json",
         lower_is_better: &[
             b("RGB max (LSB)", "/pipeline/rgb_max_lsb", 15.699342, 0.002),
-            b("RGB mean (LSB)", "/pipeline/rgb_mean_lsb", 2.540537, 0.0005),
-            b("coordinate max (texel)", "/coordinates/coord_max_texels", 0.001976, 0.00004),
-            b("LOD max (levels)", "/coordinates/lod_max_levels", 0.007289, 0.00015),
-            b("bytes filled per fragment", "/cycle_model/bytes_per_fragment", 0.280377, 0.0006),
+            b("RGB mean (LSB)", "/pipeline/rgb_mean_lsb", 2.537950, 0.0005),
+            b("coordinate max (texel)", "/coordinates/coord_max_texels", 0.001005, 0.00002),
+            b("LOD max (levels)", "/coordinates/lod_max_levels", 0.003214, 0.00007),
+            b("bytes filled per fragment", "/cycle_model/bytes_per_fragment", 0.280712, 0.0006),
         ],
-        higher_is_better: &[b("fragments per clock", "/cycle_model/fragments_per_clock", 0.983505, 0.002)],
+        higher_is_better: &[b("fragments per clock", "/cycle_model/fragments_per_clock", 0.983575, 0.002)],
     },
     SceneBounds {
         scene: "scenes/offset_tc1.json",
         lower_is_better: &[
             b("RGB max (LSB)", "/pipeline/rgb_max_lsb", 56.326285, 0.002),
-            b("RGB mean (LSB)", "/pipeline/rgb_mean_lsb", 2.738676, 0.0005),
+            b("RGB mean (LSB)", "/pipeline/rgb_mean_lsb", 2.737001, 0.0005),
             b("TC1 RMS error of the stored texels (LSB)", "/compressed/0/rms_error", 18.150622, 0.002),
             b("bytes filled per fragment", "/cycle_model/bytes_per_fragment", 0.220288, 0.0005),
         ],
-        higher_is_better: &[b("fragments per clock", "/cycle_model/fragments_per_clock", 0.987956, 0.002)],
+        higher_is_better: &[b("fragments per clock", "/cycle_model/fragments_per_clock", 0.988172, 0.002)],
     },
 ];
 
@@ -295,8 +295,8 @@ fn targets_tables_equal_the_golden_files() {
     }
     // The check is not vacuous: one changed figure fails it, naming the file and the line.
     let golden = std::fs::read_to_string(repo().join("tests/golden/targets.txt")).unwrap();
-    let changed = golden.replacen("0.9884", "0.9885", 1);
-    assert_ne!(changed, golden, "the golden file holds the default scene's 0.9884 fragments/clock");
+    let changed = golden.replacen("0.9885", "0.9886", 1);
+    assert_ne!(changed, golden, "the golden file holds the default scene's 0.9885 fragments/clock");
     let bad = scratch("targets_golden").join("targets.txt");
     std::fs::write(&bad, changed).unwrap();
     let o = tmu(&["targets", "--check", bad.to_str().unwrap()]);

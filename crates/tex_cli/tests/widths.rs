@@ -39,16 +39,16 @@ fn every_cell_is_what_tmu_run_reports_at_those_widths() {
     let row = row_of(&out, "hard/tiny_textures");
     assert_eq!(row.len(), 4, "{out}");
     let d = scratch("widths_run");
-    // Columns W8 L8, W8 L10, W9 L8, W9 L10 (G 4): the defaults first.
-    assert_eq!(row[0], format!("{:.3}", run_rgb_max(scene, None, &d)), "{out}");
-    for (col, (w, l)) in [(1, (8, 10)), (3, (9, 10))] {
+    // Columns W8 L8, W8 L10, W9 L8, W9 L10 (G 4): the defaults last.
+    assert_eq!(row[3], format!("{:.3}", run_rgb_max(scene, None, &d)), "{out}");
+    for (col, (w, l)) in [(0, (8, 8)), (1, (8, 10))] {
         let cfg = tex_cli::cmd_widths::config(w, l, 4).unwrap();
         assert_eq!(row[col], format!("{:.3}", run_rgb_max(scene, Some(cfg), &d)), "W{w} L{l}: {out}");
     }
-    // The widths matter: more bits lower this scene's error (1.150 at the defaults).
+    // The widths matter: more bits lower this scene's error (1.150 at W 8, L 8).
     let v: Vec<f64> = row.iter().map(|x| x.parse().unwrap()).collect();
     assert!(v[3] < v[0] - 0.2, "{out}");
-    // The summary names the scene over 1 LSB at the defaults only.
+    // The summary names the scene over 1 LSB at W 8, L 8 only.
     assert!(out.contains("| 8 | 8 | 4 | 16 | 1.150 (hard/tiny_textures) | 1: hard/tiny_textures | - |"), "{out}");
     assert!(out.contains("| 9 | 10 | 4 | 15 |") && out.contains("| none | - |"), "{out}");
 }
@@ -66,11 +66,14 @@ fn bad_widths_fail_in_one_line() {
 }
 
 #[test]
-fn the_w9_l10_preset_is_the_studys_column() {
-    // tools/pipe_w9_l10.json (`tmu run --config`) is the configuration of the study's
-    // W 9, L 10, G 4 column, and nothing else changed.
-    let path = common::repo().join("tools/pipe_w9_l10.json");
+fn the_presets_are_the_studys_columns() {
+    // The defaults are the study's W 9, L 10, G 4 column, and tools/pipe_w8_l8.json
+    // (`tmu run --config`, the former defaults) its W 8, L 8, G 4 column, nothing else
+    // changed.
+    assert_eq!(tex_pipe::PipeConfig::default(), tex_cli::cmd_widths::config(9, 10, 4).unwrap());
+    let path = common::repo().join("tools/pipe_w8_l8.json");
     let text = std::fs::read_to_string(&path).unwrap();
     let preset: tex_pipe::PipeConfig = serde_json::from_str(&text).unwrap();
-    assert_eq!(preset, tex_cli::cmd_widths::config(9, 10, 4).unwrap());
+    assert_eq!(preset, tex_cli::cmd_widths::config(8, 8, 4).unwrap());
+    assert_eq!((preset.addr.weight_bits, preset.addr.lod_frac_bits, preset.addr.tag_bits), (8, 8, 16));
 }

@@ -21,7 +21,7 @@ pub struct ContourConfig {
 
 impl Default for ContourConfig {
     fn default() -> Self {
-        ContourConfig { texel_bits: 8, guard_bits: 4, lod_int_bits: 5, lod_frac_bits: 8, tag_bits: 16 }
+        ContourConfig { texel_bits: 8, guard_bits: 4, lod_int_bits: 5, lod_frac_bits: 10, tag_bits: 16 }
     }
 }
 

@@ -7,9 +7,11 @@ fn cfg() -> ContourConfig {
     ContourConfig::default()
 }
 
-/// Raw lod_i code of a LOD given in 1/256 levels.
+/// Raw lod_i code of a LOD given in 1/256 levels (exact for `lod_frac_bits >= 8`).
 fn lod_code(c: &ContourConfig, lod_256: i64) -> u32 {
-    (lod_256 as u64 & ((1u64 << c.lod_bits()) - 1)) as u32
+    let l = c.lod_frac_bits as i64;
+    let code = if l >= 8 { lod_256 << (l - 8) } else { lod_256 >> (8 - l) };
+    (code as u64 & ((1u64 << c.lod_bits()) - 1)) as u32
 }
 
 #[test]

@@ -75,22 +75,22 @@ fn every_unit_matches_its_rtl_for_1e5_cycles() {
     run_all(&runs, "cosim.xml");
 }
 
-/// The units whose ports the weight and LOD-fraction widths set, at the widths of
-/// docs/ARCHITECTURE.md 11's study (`tools/pipe_w9_l10.json`: W = 9, L = 10,
-/// address-generator tag 15 bits; the ALU and contour tags as `tex_pipe::PipeConfig`
-/// derives them).
+/// The units whose ports the weight and LOD-fraction widths set, at the widths other
+/// than the defaults of docs/ARCHITECTURE.md 11's study (`tools/pipe_w8_l8.json`, the
+/// former defaults: W = 8, L = 8, address-generator tag 16 bits; the ALU and contour tags
+/// as `tex_pipe::PipeConfig` derives them).
 #[test]
-fn the_w9_l10_widths_match_the_rtl() {
-    // tools/pipe_w9_l10.json, the preset `tmu run --config` takes.
-    let path = tex_cosim::repo_root().join("tools/pipe_w9_l10.json");
+fn the_w8_l8_widths_match_the_rtl() {
+    // tools/pipe_w8_l8.json, the preset `tmu run --config` takes.
+    let path = tex_cosim::repo_root().join("tools/pipe_w8_l8.json");
     let pipe: tex_pipe::PipeConfig = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     pipe.validate().unwrap();
-    assert_eq!((pipe.addr.weight_bits, pipe.addr.lod_frac_bits, pipe.addr.tag_bits), (9, 10, 15));
+    assert_eq!((pipe.addr.weight_bits, pipe.addr.lod_frac_bits, pipe.addr.tag_bits), (8, 8, 16));
     let v = |c: serde_json::Value| Some(c);
     let runs: Vec<Run> = vec![
-        ("addr_gen_w9_l10".into(), "addr_gen", v(serde_json::to_value(pipe.addr).unwrap()), false),
-        ("trilinear_w9_l10".into(), "trilinear", v(serde_json::to_value(pipe.alu()).unwrap()), false),
-        ("contour_l10".into(), "contour", v(serde_json::to_value(pipe.contour()).unwrap()), false),
+        ("addr_gen_w8_l8".into(), "addr_gen", v(serde_json::to_value(pipe.addr).unwrap()), false),
+        ("trilinear_w8_l8".into(), "trilinear", v(serde_json::to_value(pipe.alu()).unwrap()), false),
+        ("contour_l8".into(), "contour", v(serde_json::to_value(pipe.contour()).unwrap()), false),
     ];
     run_all(&runs, "cosim-widths.xml");
 }
@@ -104,14 +104,14 @@ fn every_unit_matches_its_rtl_under_unique_x() {
     run_all(&runs, "cosim-x.xml");
 }
 
-/// The committed log2 ROM is made for L = 8: the address generator built from it at L = 10
+/// The committed log2 ROM is made for L = 10: the address generator built from it at L = 8
 /// is refused by Verilator (a WIDTH error on the ROM's port), which is why `rtl_paths`
 /// generates the ROMs for the config. The failed build leaves no scratch directory in the
 /// cache.
 #[test]
 fn the_committed_roms_do_not_build_at_other_widths_and_a_failed_build_cleans_up() {
     let root = tex_cosim::repo_root();
-    let cfg = tex_addr_gen::AddrConfig { lod_frac_bits: 10, tag_bits: 15, ..Default::default() };
+    let cfg = tex_addr_gen::AddrConfig { lod_frac_bits: 8, tag_bits: 16, ..Default::default() };
     let unit = tex_vectors::make_unit_with("addr_gen", 1, Some(&serde_json::to_value(cfg).unwrap())).unwrap();
     let spec = tex_cosim::BuildSpec {
         module: unit.module().to_string(),
@@ -122,7 +122,7 @@ fn the_committed_roms_do_not_build_at_other_widths_and_a_failed_build_cleans_up(
     };
     let cache = tex_cosim::cache_dir().join("../failed-build-test");
     let _ = std::fs::remove_dir_all(&cache);
-    let err = tex_cosim::build(&spec, &cache).expect_err("the L = 8 ROM at L = 10 must not build");
+    let err = tex_cosim::build(&spec, &cache).expect_err("the L = 10 ROM at L = 8 must not build");
     let msg = err.to_string();
     assert!(msg.contains("WIDTH") && msg.contains("val_o"), "{msg}");
     let left: Vec<String> = std::fs::read_dir(&cache)
@@ -131,7 +131,7 @@ fn the_committed_roms_do_not_build_at_other_widths_and_a_failed_build_cleans_up(
         .filter(|n| n.starts_with("tex_addr_gen"))
         .collect();
     assert!(left.is_empty(), "scratch left in {}: {left:?}", cache.display());
-    // The generated ROMs are what makes it build (the_w9_l10_widths_match_the_rtl runs it).
+    // The generated ROMs are what makes it build (the_w8_l8_widths_match_the_rtl runs it).
     let paths = unit.rtl_paths(&root).unwrap();
     assert!(paths.iter().any(|p| p.starts_with(std::env::temp_dir())), "{paths:?}");
     let _ = std::fs::remove_dir_all(&cache);

@@ -259,17 +259,17 @@ fn pipe_matches_its_rtl_on_scenes_at_other_line_sizes() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
-/// The widths of docs/ARCHITECTURE.md 11's study (weights W = 9, LOD fraction L = 10, the
-/// tag cut to 15 bits so the ALU's tag still fits 32) through the whole pipeline and its
-/// RTL on the default scene: the widths are parameters end to end, not only in the model.
+/// The former default widths of docs/ARCHITECTURE.md 11's study (weights W = 8, LOD
+/// fraction L = 8, tag 16 bits) through the whole pipeline and its RTL on the default
+/// scene: the widths are parameters end to end, not only at the defaults.
 #[test]
-fn pipe_matches_its_rtl_at_the_w9_l10_widths() {
+fn pipe_matches_its_rtl_at_the_w8_l8_widths() {
     let path = "scenes/default.json";
     let mut sc = scene_session(path, tex_addr_gen::Layout::Tiled);
-    sc.pipe = w9_l10_preset();
+    sc.pipe = w8_l8_preset();
     let mut cases = Vec::new();
     let n = scene_fragments(path);
-    let failure = run_case("default_w9_l10_tag15", &sc, 4, n * 3 / 2 + 20_000, Some(n), &mut cases);
+    let failure = run_case("default_w8_l8_tag16", &sc, 4, n * 3 / 2 + 20_000, Some(n), &mut cases);
     write_junit(&cases, "cosim-pipe-widths.xml");
     assert!(failure.is_none(), "{}", failure.unwrap_or_default());
 }
@@ -286,14 +286,14 @@ fn scene_session(path: &str, layout: tex_addr_gen::Layout) -> PipeSession {
     }
 }
 
-/// `tools/pipe_w9_l10.json`, the preset `tmu run --config` takes (tex_cli's widths test
-/// holds it equal to the study's W 9, L 10, G 4 column).
-fn w9_l10_preset() -> tex_pipe::PipeConfig {
-    let path = tex_cosim::repo_root().join("tools/pipe_w9_l10.json");
+/// `tools/pipe_w8_l8.json`, the preset `tmu run --config` takes (tex_cli's widths test
+/// holds it equal to the study's W 8, L 8, G 4 column).
+fn w8_l8_preset() -> tex_pipe::PipeConfig {
+    let path = tex_cosim::repo_root().join("tools/pipe_w8_l8.json");
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let c: tex_pipe::PipeConfig = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     c.validate().unwrap();
-    assert_eq!((c.addr.weight_bits, c.addr.lod_frac_bits, c.addr.tag_bits), (9, 10, 15), "{}", path.display());
+    assert_eq!((c.addr.weight_bits, c.addr.lod_frac_bits, c.addr.tag_bits), (8, 8, 16), "{}", path.display());
     c
 }
 

@@ -34,7 +34,7 @@ pub struct FetchConfig {
 impl Default for FetchConfig {
     /// The RTL's default parameters.
     fn default() -> Self {
-        FetchConfig { weight_bits: 8, lod_frac_bits: 8, set_bits: 3, ways: 4, tag_bits: 30, tile_bits: 3 }
+        FetchConfig { weight_bits: 9, lod_frac_bits: 10, set_bits: 3, ways: 4, tag_bits: 30, tile_bits: 3 }
     }
 }
 

@@ -257,7 +257,8 @@ impl<'a> Fast<'a> {
         if p.lod_exact {
             let dx = 2 * x - p.cx2 as i64;
             let dy = 2 * y - p.cy2 as i64;
-            let s = (dx.wrapping_mul(dx) as u64).wrapping_add(dy.wrapping_mul(dy) as u64).wrapping_add(p.f4)
+            let s = ((dx.wrapping_mul(dx) as u64).wrapping_add(dy.wrapping_mul(dy) as u64) << tex_addr_gen::F4_FRAC_BITS)
+                .wrapping_add(p.f4)
                 & mask64(a.s_bits());
             lod += self.log2_fixed(s);
         }

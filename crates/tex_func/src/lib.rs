@@ -218,11 +218,15 @@ mod tests {
         assert_eq!(quantise_frac(0.0, 8), 0);
         assert_eq!(quantise_frac(0.999_999, 8), 255);
         assert_eq!(quantise_frac(0.5, 8), 128);
+        // LOD codes of LI.L bits: -2.5 levels is -2.5 * 2^L, the range +-2^(LI-1) levels.
         let c = ContourConfig::default();
-        assert_eq!(c.lod_value(quantise_lod(-2.5, &c)), -640);
-        assert_eq!(c.lod_value(quantise_lod(-0.001, &c)), -1);
-        assert_eq!(c.lod_value(quantise_lod(-1e9, &c)), -4096);
-        assert_eq!(c.lod_value(quantise_lod(1e9, &c)), 4095);
+        let one = 1i64 << c.lod_frac_bits;
+        let top = one << (c.lod_int_bits - 1);
+        assert_eq!(c.lod_value(quantise_lod(-2.5, &c)) as i64, -5 * one / 2);
+        // Half a code below zero floors to -1.
+        assert_eq!(c.lod_value(quantise_lod(-0.5 / one as f64, &c)), -1);
+        assert_eq!(c.lod_value(quantise_lod(-1e9, &c)) as i64, -top);
+        assert_eq!(c.lod_value(quantise_lod(1e9, &c)) as i64, top - 1);
         assert_eq!(c.lod_value(quantise_lod(f64::NAN, &c)), 0);
     }
 

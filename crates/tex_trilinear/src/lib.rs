@@ -21,7 +21,7 @@ pub struct AluConfig {
 
 impl Default for AluConfig {
     fn default() -> Self {
-        AluConfig { texel_bits: 8, weight_bits: 8, lod_frac_bits: 8, guard_bits: 4, tag_bits: 16 }
+        AluConfig { texel_bits: 8, weight_bits: 9, lod_frac_bits: 10, guard_bits: 4, tag_bits: 16 }
     }
 }
 
