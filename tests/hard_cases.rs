@@ -405,7 +405,8 @@ fn per_plane_breakdown() {
     for path in scene_files() {
         let name = file_name(&path);
         let Ok(r) = run(&path) else { continue };
-        let wscale = 256.0;
+        let wscale = (1u64 << r.cfg.addr.weight_bits) as f64;
+        let lscale = (1u64 << r.cfg.addr.lod_frac_bits) as f64;
         println!("== {name}");
         for p in 0..r.scene.scene.planes.len() {
             let (mut n, mut cmax, mut lmax, mut emax, mut esum, mut worst) = (0, 0.0f64, 0.0f64, 0.0f64, 0.0, None);
@@ -418,7 +419,7 @@ fn per_plane_breakdown() {
                 let l = 2f64.powi(a.fine as i32);
                 let eu = (pr.val_u as f64 / wscale - ((s.u - dp.u_shift) / l - 0.5)).abs();
                 let ev = (pr.val_v as f64 / wscale - ((s.v - dp.v_shift) / l - 0.5)).abs();
-                let el = (pr.lod_raw as f64 / 256.0 - s.lod).abs();
+                let el = (pr.lod_raw as f64 / lscale - s.lod).abs();
                 let e = (0..3).map(|c| (r.pipe.rgbt[k][c] as f64 - s.rgbt[c]).abs()).fold(0.0, f64::max);
                 n += 1;
                 cmax = cmax.max(eu.max(ev));

@@ -72,7 +72,7 @@ fn run(name: &str, s: &LoadedScene) -> Figures {
         rgb_mean: e.rgb_mean_lsb,
     };
     println!(
-        "{name}: {} fragments, coordinates max {:.6} voxel, RGB max {:.4} mean {:.5} LSB",
+        "{name}: {} fragments, coordinates max {:.6} voxel, RGB max {:.6} mean {:.5} LSB",
         f.fragments, f.coord_max, f.rgb_max, f.rgb_mean
     );
     f
@@ -95,7 +95,8 @@ fn r_on_slice_centres_and_boundaries() {
     for (z, what) in [(10.5, "centre"), (10.0, "boundary")] {
         let s = scene([32, 32, 16], [-16.0, 16.0, 2.0], json!([fronto(z, ["clamp", "clamp", "clamp"])]));
         let f = run(&format!("slice {what}"), &s);
-        let (m, a) = if what == "centre" { (0.558594, 0.06346) } else { (0.6875, 0.11170) };
+        // At W 9, L 10 (W 8, L 8: 0.6875, 0.11170 at the boundary).
+        let (m, a) = if what == "centre" { (0.558594, 0.06346) } else { (0.807292, 0.10689) };
         holds(&format!("slice {what}"), &f, 1000, m, a);
     }
 }
@@ -112,7 +113,7 @@ fn a_one_slice_volume_under_every_wrap_along_r() {
         let s = scene([32, 32, 1], [-16.0, 16.0, 11.5], json!([p]));
         let f = run(&format!("one slice, {wr}"), &s);
         // The same figures under all three: slice 0 whatever r is.
-        holds(&format!("one slice, {wr}"), &f, 2678, 0.966474, 0.08210);
+        holds(&format!("one slice, {wr}"), &f, 2678, 0.695652, 0.07668);
     }
 }
 
@@ -127,9 +128,9 @@ fn wrap_along_r_far_past_the_volume() {
         let s = scene([32, 32, 8], [-16.0, 16.0, 10.0], json!([p]));
         let f = run(&format!("wrap r {wr}"), &s);
         let (m, a) = match wr {
-            "clamp" => (0.831409, 0.09553),
-            "mirror" => (0.963, 0.11621),
-            _ => (0.963, 0.11919),
+            "clamp" => (0.708806, 0.09118),
+            "mirror" => (0.620019, 0.10901),
+            _ => (0.620019, 0.11211),
         };
         holds(&format!("wrap r {wr}"), &f, 1760, m, a);
     }
@@ -168,13 +169,14 @@ fn r_far_from_the_origin() {
         let f = run(&format!("far r, {wr}"), &s);
         if wr == "clamp" {
             // Clamp cannot re-anchor: r near 1e5 voxels (17 integer bits) keeps 2^-7 of a
-            // voxel, short of the 2^-8 target (measured 0.010938; bound 2% above), as the
-            // 2-D far_origin_clamp case. Every r there clamps to the last slice, so the
-            // colour is exact.
-            assert!(f.coord_max <= 0.01116, "far r, clamp: coordinate error {}", f.coord_max);
+            // voxel, short of the 2^-8 target (measured 0.012891 at W 9, 0.010938 at W 8,
+            // the division's relative error rounded to the weight step; bound 2% above),
+            // as the 2-D far_origin_clamp case. Every r there clamps to the last slice, so
+            // the colour is exact.
+            assert!(f.coord_max <= 0.01315, "far r, clamp: coordinate error {}", f.coord_max);
             assert_eq!((f.fragments, f.rgb_max), (3072, 0.0));
         } else {
-            holds(&format!("far r, {wr}"), &f, 3072, 0.823530, 0.06789);
+            holds(&format!("far r, {wr}"), &f, 3072, 0.696875, 0.06767);
         }
     }
 }

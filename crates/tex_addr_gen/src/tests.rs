@@ -681,9 +681,15 @@ fn coordinate_fragments_at_the_ports_extremes_saturate_and_wrap() {
 
 #[test]
 fn coordinate_parameters_are_validated() {
-    for (cb, cf, ok) in
-        [(32, 16, true), (48, 24, true), (62, 16, false), (32, 8, false), (17, 16, false), (20, 10, true), (20, 9, false)]
-    {
+    for (cb, cf, ok) in [
+        (32, 16, true),
+        (48, 24, true),
+        (62, 16, false),
+        (32, 8, false),
+        (17, 16, false),
+        (20, 10, true),
+        (20, 9, false),
+    ] {
         let c = AddrConfig { coord_bits: cb, coord_frac_bits: cf, ..cfg() };
         assert_eq!(c.validate().is_ok(), ok, "coord_bits {cb}, coord_frac_bits {cf}");
     }

@@ -112,6 +112,9 @@ struct RunReport {
     /// source textures, the compression loss included.
     #[serde(skip_serializing_if = "Option::is_none")]
     pipeline_vs_source: Option<tex_func::ErrorReport>,
+    /// Post-classified fragments: the filtered scalar's error before the table (15.9).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    classified: Option<tex_func::pipeline::ClassifyReport>,
     coordinates: tex_func::pipeline::CoordReport,
     /// The ALU and contour unit alone, fed with the reference's addresses and weights.
     units_only: tex_func::ErrorReport,
@@ -288,6 +291,7 @@ pub fn run(scene: &Path, out_dir: &Path, opt: &RunOptions) -> Result<()> {
             .collect(),
         pipeline: frame.pipeline.finish(),
         pipeline_vs_source: frame.held.is_some().then(|| frame.source.finish()),
+        classified: frame.classify.finish(),
         coordinates: frame.coords.finish(),
         units_only: frame.units.finish(),
         cycle_model: cycle,
@@ -335,6 +339,7 @@ struct Frame<'a> {
     /// compressed), which the reference filters; and the pipeline against the source.
     held: Option<tex_scene::LoadedScene>,
     source: tex_func::ErrorAcc,
+    classify: tex_func::pipeline::ClassifyAcc,
     coords: tex_func::pipeline::CoordAcc,
     units: tex_func::ErrorAcc,
     contour_form: tex_ref::ContourFormAcc,
@@ -376,6 +381,7 @@ impl<'a> Frame<'a> {
             pipeline: Default::default(),
             held: programmed.held_scene(scene),
             source: Default::default(),
+            classify: Default::default(),
             coords: Default::default(),
             units: Default::default(),
             contour_form: Default::default(),
@@ -414,6 +420,7 @@ impl<'a> Frame<'a> {
             if let Some(source) = &source {
                 self.source.add(source, &band.rgbt, &band.pixels);
             }
+            self.classify.add(&reference, &band);
             self.coords.add(&cfg, self.programmed, &reference, &band.addr, &band.probes);
             self.units.add(&reference, &units.rgbt, &units.pixels);
             for r in &reference.samples {
@@ -526,6 +533,12 @@ fn report_text(r: &RunReport) -> String {
     if let Some(src) = &r.pipeline_vs_source {
         s.push_str("colour error against the uncompressed source textures, TC1's loss included (LSB):\n");
         colour_lines(&mut s, src);
+    }
+    if let Some(c) = &r.classified {
+        s.push_str(&format!(
+            "classified   {} fragments: filtered scalar before the table max {:.3} LSB, mean {:.4}; table index off the reference's on {} (by at most {} entry)\n",
+            c.fragments, c.scalar_max_lsb, c.scalar_mean_lsb, c.index_off, c.index_off_max
+        ));
     }
     let c = &r.coordinates;
     s.push_str(&format!(

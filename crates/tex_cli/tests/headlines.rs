@@ -27,8 +27,9 @@ const fn b(what: &'static str, at: &'static str, measured: f64, margin: f64) -> 
 /// The figures of one scene that must not get worse, with their margins: colour max by
 /// 0.002 LSB, colour mean by 0.0005 LSB, coordinates and LOD by 2%, throughput and fill
 /// bytes by 0.2%. Everything is deterministic: the margins absorb only the rounding of the
-/// measured value written here, so any real loss shows. The TC1 scene's colour error
-/// includes its compression loss, so the same margins are tighter there.
+/// measured value written here, so any real loss shows. A TC1 scene's colour error is
+/// against the texels the memory holds (decoded); against the uncompressed source it
+/// includes the compression loss, and the same margins are tighter there.
 struct SceneBounds {
     scene: &'static str,
     lower_is_better: &'static [Bound],
@@ -52,8 +53,10 @@ const SCENES: &[SceneBounds] = &[
     SceneBounds {
         scene: "scenes/default_tc1.json",
         lower_is_better: &[
-            b("RGB max (LSB)", "/pipeline/rgb_max_lsb", 15.699342, 0.002),
-            b("RGB mean (LSB)", "/pipeline/rgb_mean_lsb", 2.537950, 0.0005),
+            b("RGB max (LSB)", "/pipeline/rgb_max_lsb", 0.864130, 0.002),
+            b("RGB mean (LSB)", "/pipeline/rgb_mean_lsb", 0.069001, 0.0005),
+            b("RGB max against the source (LSB)", "/pipeline_vs_source/rgb_max_lsb", 15.699342, 0.002),
+            b("RGB mean against the source (LSB)", "/pipeline_vs_source/rgb_mean_lsb", 2.537950, 0.0005),
             b("coordinate max (texel)", "/coordinates/coord_max_texels", 0.001005, 0.00002),
             b("LOD max (levels)", "/coordinates/lod_max_levels", 0.003214, 0.00007),
             b("bytes filled per fragment", "/cycle_model/bytes_per_fragment", 0.280712, 0.0006),
@@ -63,8 +66,10 @@ const SCENES: &[SceneBounds] = &[
     SceneBounds {
         scene: "scenes/offset_tc1.json",
         lower_is_better: &[
-            b("RGB max (LSB)", "/pipeline/rgb_max_lsb", 56.326285, 0.002),
-            b("RGB mean (LSB)", "/pipeline/rgb_mean_lsb", 2.737001, 0.0005),
+            b("RGB max (LSB)", "/pipeline/rgb_max_lsb", 0.811200, 0.002),
+            b("RGB mean (LSB)", "/pipeline/rgb_mean_lsb", 0.188312, 0.0005),
+            b("RGB max against the source (LSB)", "/pipeline_vs_source/rgb_max_lsb", 56.326285, 0.002),
+            b("RGB mean against the source (LSB)", "/pipeline_vs_source/rgb_mean_lsb", 2.737001, 0.0005),
             b("TC1 RMS error of the stored texels (LSB)", "/compressed/0/rms_error", 18.150622, 0.002),
             b("bytes filled per fragment", "/cycle_model/bytes_per_fragment", 0.220288, 0.0005),
         ],
@@ -225,13 +230,13 @@ fn orders_table(tiles: &Value, raster: &Value) -> String {
 /// model's throughput and fill.
 fn tc1_block(tc1: &Value, offset: &Value) -> String {
     let mut t = String::from(
-        "| scene | texture | d_u, d_v | RMS error of stored texels (LSB), with d = 0 | RGB max / mean (LSB) | R, G, B mean | PSNR dB | fragments/clock | B/fragment (saving) |\n|---|---|---|---|---|---|---|---|---|\n",
+        "| scene | texture | d_u, d_v | RMS error of stored texels (LSB), with d = 0 | RGB max / mean (LSB) | against the source | R, G, B mean | PSNR dB | fragments/clock | B/fragment (saving) |\n|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for (scene, r) in [("default_tc1", tc1), ("offset_tc1", offset)] {
         let n = |at: &str| num(r, at, scene);
         for c in r["compressed"].as_array().expect("compressed textures listed") {
             t.push_str(&format!(
-                "| {scene} | {} | {}, {} | {:.2}, {:.2} | {:.3} / {:.3} | {:.2}, {:.2}, {:.2} | {:.2} | {:.4} | {:.3} ({:.0}x) |\n",
+                "| {scene} | {} | {}, {} | {:.2}, {:.2} | {:.3} / {:.3} | {:.3} / {:.3} | {:.2}, {:.2}, {:.2} | {:.2} | {:.4} | {:.3} ({:.0}x) |\n",
                 c["texture"].as_str().unwrap_or("?"),
                 c["d_u"],
                 c["d_v"],
@@ -239,6 +244,8 @@ fn tc1_block(tc1: &Value, offset: &Value) -> String {
                 c["rms_error_d0"].as_f64().unwrap_or(f64::NAN),
                 n("/pipeline/rgb_max_lsb"),
                 n("/pipeline/rgb_mean_lsb"),
+                n("/pipeline_vs_source/rgb_max_lsb"),
+                n("/pipeline_vs_source/rgb_mean_lsb"),
                 n("/pipeline/mean_lsb/0"),
                 n("/pipeline/mean_lsb/1"),
                 n("/pipeline/mean_lsb/2"),
@@ -263,7 +270,8 @@ fn readme_headline(d: &Value, tc1: &Value) -> String {
          model at {:.3} fragments per clock with a 16 KB 4-way cache and 100-cycle memory, hit\n\
          rate {:.2}%, {:.2} bytes filled per fragment ({:.1}x below uncached trilinear) in 16x16\n\
          screen tiles; {:.2} bytes ({:.0}x) with its colour textures in TC1\n\
-         (`scenes/default_tc1.json`, RGB max {:.1} LSB with the compression loss).\n",
+         (`scenes/default_tc1.json`, RGB max {:.3} LSB against the decoded texels, {:.1} with\n\
+         the compression loss).\n",
         d["fragments"],
         n(d, "/coordinates/coord_max_texels"),
         n(d, "/coordinates/lod_max_levels"),
@@ -276,6 +284,7 @@ fn readme_headline(d: &Value, tc1: &Value) -> String {
         n(tc1, "/cycle_model/bytes_per_fragment"),
         saving(tc1),
         n(tc1, "/pipeline/rgb_max_lsb"),
+        n(tc1, "/pipeline_vs_source/rgb_max_lsb"),
     )
 }
 
@@ -317,33 +326,40 @@ fn volume_scenes_hold_their_figures() {
             scene: "scenes/volume_mpr.json",
             lower_is_better: &[
                 b("RGB max (LSB)", "/pipeline/rgb_max_lsb", 1.0, 0.002),
-                b("RGB mean (LSB)", "/pipeline/rgb_mean_lsb", 0.009826, 0.0005),
-                b("coordinate max (voxel)", "/coordinates/coord_max_texels", 0.001963, 0.00004),
-                b("coordinate mean (voxel)", "/coordinates/coord_mean_texels", 0.001351, 0.00003),
-                b("bytes filled per fragment", "/cycle_model/bytes_per_fragment", 76.499441, 0.15),
+                b("RGB mean (LSB)", "/pipeline/rgb_mean_lsb", 0.005289, 0.0005),
+                b("coordinate max (voxel)", "/coordinates/coord_max_texels", 0.000990, 0.00002),
+                b("coordinate mean (voxel)", "/coordinates/coord_mean_texels", 0.000683, 0.000015),
+                b("bytes filled per fragment", "/cycle_model/bytes_per_fragment", 76.569475, 0.15),
             ],
-            higher_is_better: &[b("fragments per clock", "/cycle_model/fragments_per_clock", 0.204515, 0.0004)],
+            higher_is_better: &[b("fragments per clock", "/cycle_model/fragments_per_clock", 0.204332, 0.0004)],
         },
         SceneBounds {
             scene: "scenes/volume_slices.json",
             lower_is_better: &[
-                b("RGB max (LSB)", "/pipeline/rgb_max_lsb", 1.049708, 0.002),
-                b("RGB mean (LSB)", "/pipeline/rgb_mean_lsb", 0.117531, 0.0005),
-                b("coordinate max (voxel)", "/coordinates/coord_max_texels", 0.001964, 0.00004),
-                b("coordinate mean (voxel)", "/coordinates/coord_mean_texels", 0.001465, 0.00003),
+                b("RGB max (LSB)", "/pipeline/rgb_max_lsb", 0.737150, 0.002),
+                b("RGB mean (LSB)", "/pipeline/rgb_mean_lsb", 0.114797, 0.0005),
+                b("coordinate max (voxel)", "/coordinates/coord_max_texels", 0.000991, 0.00002),
+                b("coordinate mean (voxel)", "/coordinates/coord_mean_texels", 0.000732, 0.000015),
                 b("bytes filled per fragment", "/cycle_model/bytes_per_fragment", 17.778854, 0.035),
             ],
-            higher_is_better: &[b("fragments per clock", "/cycle_model/fragments_per_clock", 0.621105, 0.0012)],
+            higher_is_better: &[b("fragments per clock", "/cycle_model/fragments_per_clock", 0.621327, 0.0012)],
         },
         SceneBounds {
             scene: "scenes/volume_slices_post.json",
             lower_is_better: &[
                 b("RGB max (LSB)", "/pipeline/rgb_max_lsb", 3.0, 0.002),
-                b("RGB mean (LSB)", "/pipeline/rgb_mean_lsb", 0.017884, 0.0005),
-                b("coordinate max (voxel)", "/coordinates/coord_max_texels", 0.001964, 0.00004),
+                b("RGB mean (LSB)", "/pipeline/rgb_mean_lsb", 0.013972, 0.0005),
+                b("coordinate max (voxel)", "/coordinates/coord_max_texels", 0.000991, 0.00002),
                 b("bytes filled per fragment", "/cycle_model/bytes_per_fragment", 17.778854, 0.035),
+                // The unit's own figure on a post-classified plane: the filtered scalar
+                // before the table (its colour is off by a table step wherever the two
+                // scalars round to neighbouring entries, ARCHITECTURE 2).
+                b("filtered scalar max (LSB)", "/classified/scalar_max_lsb", 0.627602, 0.002),
+                b("filtered scalar mean (LSB)", "/classified/scalar_mean_lsb", 0.101163, 0.0005),
+                b("fragments on a neighbouring table entry", "/classified/index_off", 1075.0, 11.0),
+                b("table entries off, at most", "/classified/index_off_max", 1.0, 0.0),
             ],
-            higher_is_better: &[b("fragments per clock", "/cycle_model/fragments_per_clock", 0.621105, 0.0012)],
+            higher_is_better: &[b("fragments per clock", "/cycle_model/fragments_per_clock", 0.621327, 0.0012)],
         },
     ];
     let mut table = String::from(

@@ -257,7 +257,8 @@ impl<'a> Fast<'a> {
         if p.lod_exact {
             let dx = 2 * x - p.cx2 as i64;
             let dy = 2 * y - p.cy2 as i64;
-            let s = ((dx.wrapping_mul(dx) as u64).wrapping_add(dy.wrapping_mul(dy) as u64) << tex_addr_gen::F4_FRAC_BITS)
+            let s = ((dx.wrapping_mul(dx) as u64).wrapping_add(dy.wrapping_mul(dy) as u64)
+                << tex_addr_gen::F4_FRAC_BITS)
                 .wrapping_add(p.f4)
                 & mask64(a.s_bits());
             lod += self.log2_fixed(s);
@@ -307,6 +308,17 @@ impl<'a> Fast<'a> {
     /// [`crate::pipeline::shade`], the same bits.
     #[inline(always)]
     pub fn shade(&self, a: &AddrOut) -> [u32; 4] {
+        let out = self.shade_unclassified(a);
+        match self.table.get(out[0] as usize).filter(|_| a.classify) {
+            Some(&e) => e.to_le_bytes().map(u32::from),
+            None => out,
+        }
+    }
+
+    /// The ALU's and contour unit's output, before the classification table: a
+    /// post-classified fragment's filtered scalar is its R.
+    #[inline(always)]
+    pub fn shade_unclassified(&self, a: &AddrOut) -> [u32; 4] {
         let cfg = &self.cfg;
         let texel = |k: usize| self.memory.get(a.addr[k] as usize).copied().unwrap_or([0; 4]).map(u32::from);
         let (rgbt, t_ext) = if self.lanes32 {
@@ -324,10 +336,10 @@ impl<'a> Fast<'a> {
             tex_trilinear::trilinear(&cfg.alu, &t, &w)
         };
         // The contour unit passes a non-contour plane's colour through untouched.
-        let out = if a.contour { tex_contour::contour(&cfg.contour, rgbt, t_ext, a.lod, true) } else { rgbt };
-        match self.table.get(out[0] as usize).filter(|_| a.classify) {
-            Some(&e) => e.to_le_bytes().map(u32::from),
-            None => out,
+        if a.contour {
+            tex_contour::contour(&cfg.contour, rgbt, t_ext, a.lod, true)
+        } else {
+            rgbt
         }
     }
 

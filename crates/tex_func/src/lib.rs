@@ -222,11 +222,11 @@ mod tests {
         let c = ContourConfig::default();
         let one = 1i64 << c.lod_frac_bits;
         let top = one << (c.lod_int_bits - 1);
-        assert_eq!(c.lod_value(quantise_lod(-2.5, &c)) as i64, -5 * one / 2);
+        assert_eq!(c.lod_value(quantise_lod(-2.5, &c)), -5 * one / 2);
         // Half a code below zero floors to -1.
         assert_eq!(c.lod_value(quantise_lod(-0.5 / one as f64, &c)), -1);
-        assert_eq!(c.lod_value(quantise_lod(-1e9, &c)) as i64, -top);
-        assert_eq!(c.lod_value(quantise_lod(1e9, &c)) as i64, top - 1);
+        assert_eq!(c.lod_value(quantise_lod(-1e9, &c)), -top);
+        assert_eq!(c.lod_value(quantise_lod(1e9, &c)), top - 1);
         assert_eq!(c.lod_value(quantise_lod(f64::NAN, &c)), 0);
     }
 

@@ -172,6 +172,9 @@ pub struct Band {
     pub addr: Vec<AddrOut>,
     pub probes: Vec<Probe>,
     pub rgbt: Vec<[u32; 4]>,
+    /// The post-classified fragments (15.9): index in the band and the filtered scalar
+    /// the table was indexed with.
+    pub scalars: Vec<(u32, u32)>,
     /// The band's composed rows.
     pub pixels: Vec<[f64; 4]>,
 }
@@ -192,15 +195,65 @@ pub fn render_band(
     // random plane tables and every bundled scene), and `tmu run` holds the cycle model to
     // its colours, fragment by fragment.
     let fast = crate::fast::Fast::new(cfg, programmed);
-    for f in &fragments {
+    let mut scalars = Vec::new();
+    for (k, f) in fragments.iter().enumerate() {
         let (a, probe) = fast.addr_probe(f.plane as usize, f.x, f.y);
+        if a.classify && !programmed.class_table.is_empty() {
+            scalars.push((k as u32, fast.shade_unclassified(&a)[0]));
+        }
         rgbt.push(fast.shade(&a));
         addr.push(a);
         probes.push(probe);
     }
     let samples: Vec<[f64; 4]> = rgbt.iter().map(|p| p.map(|c| c as f64)).collect();
     let pixels = scene.compose_rows(rows.clone(), &fragments, &samples);
-    Band { rows, fragments, addr, probes, rgbt, pixels }
+    Band { rows, fragments, addr, probes, rgbt, scalars, pixels }
+}
+
+/// A post-classified fragment's colour is a table entry of its filtered scalar (15.9), a
+/// step function: wherever the reference's scalar lies within the unit's error of a
+/// rounding boundary the two take neighbouring entries, and the colour is off by the
+/// table's step there, at any width. What the unit computes is the scalar: its error,
+/// and how far the table index moved, are measured here.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct ClassifyReport {
+    /// Post-classified fragments.
+    pub fragments: usize,
+    /// |scalar - reference's unrounded scalar| (LSB of the 8-bit scalar), max and mean.
+    pub scalar_max_lsb: f64,
+    pub scalar_mean_lsb: f64,
+    /// Fragments whose table index differs from the reference's (round half up), and the
+    /// largest difference in entries.
+    pub index_off: usize,
+    pub index_off_max: u32,
+}
+
+/// [`ClassifyReport`] accumulated band by band.
+#[derive(Clone, Debug, Default)]
+pub struct ClassifyAcc {
+    r: ClassifyReport,
+    sum: f64,
+}
+
+impl ClassifyAcc {
+    pub fn add(&mut self, reference: &RefImage, band: &Band) {
+        for &(k, sc) in &band.scalars {
+            let f = reference.samples[k as usize].filtered[0];
+            let e = (sc as f64 - f).abs();
+            self.r.fragments += 1;
+            self.r.scalar_max_lsb = self.r.scalar_max_lsb.max(e);
+            self.sum += e;
+            let d = (tex_volume::reference::class_index(f) as u32).abs_diff(sc);
+            self.r.index_off += (d > 0) as usize;
+            self.r.index_off_max = self.r.index_off_max.max(d);
+        }
+    }
+
+    /// `None` when no fragment was post-classified.
+    pub fn finish(&self) -> Option<ClassifyReport> {
+        (self.r.fragments > 0)
+            .then(|| ClassifyReport { scalar_mean_lsb: self.sum / self.r.fragments as f64, ..self.r.clone() })
+    }
 }
 
 /// Texture-coordinate and LOD error of the pipeline against the reference.

@@ -7,8 +7,11 @@ fn cfg() -> AluConfig {
     AluConfig::default()
 }
 
+/// Random texels and weights of `cfg()`'s widths (W-bit alpha, beta; L-bit gamma).
 fn arb_input() -> impl Strategy<Value = (Quads, Weights)> {
-    (any::<[[[u8; 4]; 4]; 2]>(), any::<[u8; 5]>()).prop_map(|(t, w)| {
+    let c = cfg();
+    let (wm, lm) = ((1u32 << c.weight_bits) - 1, (1u32 << c.lod_frac_bits) - 1);
+    (any::<[[[u8; 4]; 4]; 2]>(), any::<[u16; 5]>()).prop_map(move |(t, w)| {
         let mut texels = [[[0u32; 4]; 4]; 2];
         for l in 0..2 {
             for q in 0..4 {
@@ -18,11 +21,11 @@ fn arb_input() -> impl Strategy<Value = (Quads, Weights)> {
             }
         }
         let w = Weights {
-            alpha_f: w[0] as u32,
-            beta_f: w[1] as u32,
-            alpha_c: w[2] as u32,
-            beta_c: w[3] as u32,
-            gamma: w[4] as u32,
+            alpha_f: w[0] as u32 & wm,
+            beta_f: w[1] as u32 & wm,
+            alpha_c: w[2] as u32 & wm,
+            beta_c: w[3] as u32 & wm,
+            gamma: w[4] as u32 & lm,
         };
         (texels, w)
     })
@@ -30,11 +33,11 @@ fn arb_input() -> impl Strategy<Value = (Quads, Weights)> {
 
 #[test]
 fn hand_computed_half_blend() {
-    // t00 = 0, t10 = 255, alpha = 128: row = 128*255 = 32640 (8 fraction bits) -> 2040 at
-    // G = 4; beta = gamma = 0 keep it; 127.5 rounds half up to 128, t_ext = 2040.
+    // t00 = 0, t10 = 255, alpha = 1/2 (2^(W-1)): row = 2^(W-1) * 255 (W fraction bits) ->
+    // 2040 at G = 4; beta = gamma = 0 keep it; 127.5 rounds half up to 128, t_ext = 2040.
     let mut t = [[[0u32; 4]; 4]; 2];
     t[0][1] = [255; 4];
-    let w = Weights { alpha_f: 128, ..Default::default() };
+    let w = Weights { alpha_f: 1 << (cfg().weight_bits - 1), ..Default::default() };
     let (rgbt, ext) = trilinear(&cfg(), &t, &w);
     assert_eq!(rgbt, [128; 4]);
     assert_eq!(ext, 2040);
@@ -62,26 +65,28 @@ fn error_against_f64_meets_target() {
     assert!(mean <= 0.27, "mean error {mean} LSB");
     // The analytic bound of docs/ARCHITECTURE.md section 4: 0.5 + 2 * 2^-(G+1).
     assert!(max <= error_bound_lsb(&cfg()) + 1e-12);
-    // Pinned just above what the datapath measures today (max 0.560186, mean 0.250260 on
-    // these inputs), with a margin of 0.001 LSB on the max and 0.0002 on the mean: a
-    // rounding change that costs more than that fails here, even inside the target.
-    assert!(max <= 0.560186 + 0.001, "max error {max} LSB: above today's 0.560186 + 0.001");
-    assert!(mean <= 0.250260 + 0.0002, "mean error {mean} LSB: above today's 0.250260 + 0.0002");
+    // Pinned just above what the datapath measures today at the default W 9, L 10 (max
+    // 0.557928, mean 0.250336 on these inputs; 0.560186, 0.250260 at W 8, L 8), with a
+    // margin of 0.001 LSB on the max and 0.0002 on the mean: a rounding change that costs
+    // more than that fails here, even inside the target.
+    assert!(max <= 0.557928 + 0.001, "max error {max} LSB: above today's 0.557928 + 0.001");
+    assert!(mean <= 0.250336 + 0.0002, "mean error {mean} LSB: above today's 0.250336 + 0.0002");
 }
 
 #[test]
 fn guard_bits_equal_to_weight_bits_make_stage1_exact() {
     // With G = W, S1 does not round, so only S2's 2^-(G+1) and the final 0.5 remain.
-    let c = AluConfig { guard_bits: 8, ..cfg() };
+    let c = AluConfig { guard_bits: cfg().weight_bits, ..cfg() };
     let (max, _) = measure_error(&c, 100_000, 1);
-    assert!(max <= 0.5 + 0.5f64.powi(9) + 1e-12, "max {max}");
+    assert!(max <= 0.5 + 0.5f64.powi(c.guard_bits as i32 + 1) + 1e-12, "max {max}");
     assert!(max > 0.5, "S2 rounding should be visible: max {max}");
 }
 
 #[test]
 fn config_validation() {
     assert!(cfg().validate().is_ok());
-    assert!(AluConfig { guard_bits: 9, ..cfg() }.validate().is_err());
+    assert!(AluConfig { guard_bits: cfg().weight_bits, ..cfg() }.validate().is_ok());
+    assert!(AluConfig { guard_bits: cfg().weight_bits + 1, ..cfg() }.validate().is_err());
     assert!(AluConfig { texel_bits: 0, ..cfg() }.validate().is_err());
 }
 
@@ -101,10 +106,9 @@ proptest! {
     }
 
     #[test]
-    fn constant_texture_filters_to_itself(v in any::<[u8; 4]>(), w in any::<[u8; 5]>()) {
+    fn constant_texture_filters_to_itself(v in any::<[u8; 4]>(), (_, w) in arb_input()) {
         let texel = [v[0] as u32, v[1] as u32, v[2] as u32, v[3] as u32];
         let t = [[texel; 4]; 2];
-        let w = Weights { alpha_f: w[0] as u32, beta_f: w[1] as u32, alpha_c: w[2] as u32, beta_c: w[3] as u32, gamma: w[4] as u32 };
         let (rgbt, ext) = trilinear(&cfg(), &t, &w);
         prop_assert_eq!(rgbt, texel);
         prop_assert_eq!(ext, texel[3] << 4);
@@ -135,25 +139,27 @@ proptest! {
         // Swap u: t00 <-> t10, t01 <-> t11 on both levels, alpha -> 2^W - alpha.
         let mut su = t;
         for l in 0..2 { su[l] = [t[l][1], t[l][0], t[l][3], t[l][2]]; }
-        let wu = Weights { alpha_f: 256 - w.alpha_f, alpha_c: 256 - w.alpha_c, ..w };
+        let (one_w, one_l) = (1u32 << c.weight_bits, 1u32 << c.lod_frac_bits);
+        let wu = Weights { alpha_f: one_w - w.alpha_f, alpha_c: one_w - w.alpha_c, ..w };
         prop_assert_eq!(trilinear(&c, &su, &wu), base);
         // Swap v: rows, beta -> 2^W - beta.
         let mut sv = t;
         for l in 0..2 { sv[l] = [t[l][2], t[l][3], t[l][0], t[l][1]]; }
-        let wv = Weights { beta_f: 256 - w.beta_f, beta_c: 256 - w.beta_c, ..w };
+        let wv = Weights { beta_f: one_w - w.beta_f, beta_c: one_w - w.beta_c, ..w };
         prop_assert_eq!(trilinear(&c, &sv, &wv), base);
         // Swap levels: gamma -> 2^L - gamma.
         let sl = [t[1], t[0]];
-        let wl = Weights { alpha_f: w.alpha_c, beta_f: w.beta_c, alpha_c: w.alpha_f, beta_c: w.beta_f, gamma: 256 - w.gamma };
+        let wl = Weights { alpha_f: w.alpha_c, beta_f: w.beta_c, alpha_c: w.alpha_f, beta_c: w.beta_f, gamma: one_l - w.gamma };
         prop_assert_eq!(trilinear(&c, &sl, &wl), base);
     }
 
     #[test]
-    fn monotone_in_gamma((t, w) in arb_input(), g2 in any::<u8>()) {
+    fn monotone_in_gamma((t, w) in arb_input(), (_, w2) in arb_input()) {
         // Raising gamma moves every channel toward the coarse level's value and never
         // past it: the blend is monotone in the LOD fraction.
         let c = cfg();
-        let (g_lo, g_hi) = if w.gamma <= g2 as u32 { (w.gamma, g2 as u32) } else { (g2 as u32, w.gamma) };
+        let g2 = w2.gamma;
+        let (g_lo, g_hi) = if w.gamma <= g2 { (w.gamma, g2) } else { (g2, w.gamma) };
         let lo = trilinear(&c, &t, &Weights { gamma: g_lo, ..w }).0;
         let hi = trilinear(&c, &t, &Weights { gamma: g_hi, ..w }).0;
         for ch in 0..4 {

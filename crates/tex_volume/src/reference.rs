@@ -68,7 +68,7 @@ fn trilinear(t: [f64; 8], f: [f64; 3]) -> f64 {
 
 /// The classification index of a filtered scalar: round half up, clamped so an f64
 /// excursion past 255 (or below 0) still indexes the table.
-fn class_index(s: f64) -> u8 {
+pub fn class_index(s: f64) -> u8 {
     (s + 0.5).floor().clamp(0.0, 255.0) as u8
 }
 
