@@ -139,7 +139,7 @@ module tex_addr_gen #(
   // Derived widths (section 10.1).
   localparam PW  = AB + M + 1;     // P_BITS: products acc * r
   localparam VB  = 32 + W;         // VAL_BITS: level coordinate, 2^-W texels
-  localparam F4F = 8;              // F4_FRAC_BITS: fraction bits of f4 (section 10.4)
+  localparam F4F = 8;              // F4_FRAC_BITS: fraction bits of f4 (section 10.3)
   localparam SB  = 2*(X + 2) + 8 + F4F;  // S_BITS: exact-LOD sum
   localparam LKB = 12 + L;         // LODK_BITS
   localparam LRB = LKB + 2;        // LODR_BITS

@@ -92,7 +92,7 @@ impl Default for AddrConfig {
 pub const LODK_INT_BITS: u32 = 12;
 /// Fraction bits of the exact-LOD constant `F4 = 4 f^2` (and so of the sum `s`): a wide
 /// view has a focal length near one pixel (1.05 px at 179 degrees), where an integer `F4`
-/// moved every LOD by `log2(4.39 / 4) = 0.134` levels (docs/ARCHITECTURE.md 10.4).
+/// moved every LOD by `log2(4.39 / 4) = 0.134` levels (docs/ARCHITECTURE.md 10.3).
 pub const F4_FRAC_BITS: u32 = 8;
 /// Integer part of the level coordinate (texel index before wrap), signed.
 pub const INDEX_BITS: u32 = 32;

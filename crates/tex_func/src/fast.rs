@@ -308,7 +308,13 @@ impl<'a> Fast<'a> {
     /// [`crate::pipeline::shade`], the same bits.
     #[inline(always)]
     pub fn shade(&self, a: &AddrOut) -> [u32; 4] {
-        let out = self.shade_unclassified(a);
+        self.classified(a, self.shade_unclassified(a))
+    }
+
+    /// `out` (the ALU's and contour unit's, [`Self::shade_unclassified`]) through the
+    /// classification table where the fragment's plane classifies (15.9).
+    #[inline(always)]
+    pub fn classified(&self, a: &AddrOut, out: [u32; 4]) -> [u32; 4] {
         match self.table.get(out[0] as usize).filter(|_| a.classify) {
             Some(&e) => e.to_le_bytes().map(u32::from),
             None => out,

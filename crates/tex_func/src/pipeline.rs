@@ -198,10 +198,12 @@ pub fn render_band(
     let mut scalars = Vec::new();
     for (k, f) in fragments.iter().enumerate() {
         let (a, probe) = fast.addr_probe(f.plane as usize, f.x, f.y);
+        // The ALU runs once; the table's index is kept for the classification report.
+        let out = fast.shade_unclassified(&a);
         if a.classify && !programmed.class_table.is_empty() {
-            scalars.push((k as u32, fast.shade_unclassified(&a)[0]));
+            scalars.push((k as u32, out[0]));
         }
-        rgbt.push(fast.shade(&a));
+        rgbt.push(fast.classified(&a, out));
         addr.push(a);
         probes.push(probe);
     }
