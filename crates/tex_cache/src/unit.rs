@@ -286,6 +286,7 @@ pub struct CacheOut {
 }
 
 /// A cycle of the cache settled: its decisions and its outputs ([`CacheUnit::settle`]).
+#[derive(Default)]
 pub struct CacheSettled {
     c: TagComb,
     pub out: CacheOut,
@@ -532,8 +533,15 @@ impl CacheUnit {
     /// of its inputs, on `mem_req_ready_i` only (section 13.3), so a composing unit settles
     /// the cache once a cycle and clocks it with [`CacheUnit::tick_settled`].
     pub fn settle(&self, mem_req_ready: bool) -> CacheSettled {
-        let c = self.tag_comb(mem_req_ready);
-        CacheSettled { out: self.outputs(&c), c }
+        let mut s = CacheSettled::default();
+        self.settle_into(mem_req_ready, &mut s);
+        s
+    }
+
+    /// [`CacheUnit::settle`] into a composing unit's wires, in place.
+    pub fn settle_into(&self, mem_req_ready: bool, s: &mut CacheSettled) {
+        s.c = self.tag_comb(mem_req_ready);
+        s.out = self.outputs(&s.c);
     }
 
     /// The rising edge with `i` applied.

@@ -135,12 +135,14 @@ struct Regs {
 }
 
 /// A cycle of the fetch settled: its round and its outputs ([`FetchUnit::settle`]).
+#[derive(Default)]
 pub struct FetchSettled {
     rd: Round,
     pub out: FetchOut,
 }
 
 /// What a cycle decides from the registers and the inputs.
+#[derive(Default)]
 struct Round {
     free: bool,
     go: bool,
@@ -216,28 +218,36 @@ impl FetchUnit {
     /// The cycle's round and outputs for `i`, for [`FetchUnit::tick_settled`]: a composing
     /// unit settles the fetch once a cycle.
     pub fn settle(&self, i: &FetchIn) -> FetchSettled {
-        let rd = self.round(i);
+        let mut s = FetchSettled::default();
+        self.settle_into(i, &mut s);
+        s
+    }
+
+    /// [`FetchUnit::settle`] into a composing unit's wires, in place.
+    pub fn settle_into(&self, i: &FetchIn, s: &mut FetchSettled) {
+        s.rd = self.round(i);
+        let rd = &s.rd;
         let r = &self.r;
-        let mut texels = [[0u8; 4]; 8];
+        let o = &mut s.out;
         for k in 0..8 {
-            if r.active & (1 << k) != 0 {
-                texels[k] = if r.fresh & (1 << k) != 0 { self.slot_bank(i, k) } else { r.hold[k] };
-            }
+            o.texels[k] = if r.active & (1 << k) == 0 {
+                [0; 4]
+            } else if r.fresh & (1 << k) != 0 {
+                self.slot_bank(i, k)
+            } else {
+                r.hold[k]
+            };
         }
-        let out = FetchOut {
-            pop: rd.go && rd.done,
-            rd_en: rd.go,
-            rd_addr: rd.rd_addr,
-            out_valid: r.fetch_valid,
-            texels,
-            alpha_f: r.alpha_f,
-            beta_f: r.beta_f,
-            alpha_c: r.alpha_c,
-            beta_c: r.beta_c,
-            gamma: r.gamma,
-            tag: r.tag,
-        };
-        FetchSettled { rd, out }
+        o.pop = rd.go && rd.done;
+        o.rd_en = rd.go;
+        o.rd_addr = rd.rd_addr;
+        o.out_valid = r.fetch_valid;
+        o.alpha_f = r.alpha_f;
+        o.beta_f = r.beta_f;
+        o.alpha_c = r.alpha_c;
+        o.beta_c = r.beta_c;
+        o.gamma = r.gamma;
+        o.tag = r.tag;
     }
 
     pub fn tick_fetch(&mut self, i: &FetchIn) {

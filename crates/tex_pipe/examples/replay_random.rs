@@ -30,10 +30,25 @@ fn main() {
         unit.reset();
         for i in &inputs {
             let o = unit.eval(i);
-            sink = sink.wrapping_add(o.out_rgbt[0] as u64);
+            // Every output port folded in: a change of any output on any cycle shows.
+            for v in [
+                o.in_ready as u64,
+                o.out_valid as u64,
+                o.out_rgbt[0] as u64
+                    | (o.out_rgbt[1] as u64) << 8
+                    | (o.out_rgbt[2] as u64) << 16
+                    | (o.out_rgbt[3] as u64) << 24,
+                o.out_id as u64,
+                o.mem_req_valid as u64,
+                o.mem_req_line,
+                o.mem_req_id as u64,
+                o.mem_rsp_ready as u64,
+            ] {
+                sink = (sink ^ v).wrapping_mul(0x100_0000_01b3);
+            }
             unit.tick(i);
         }
     }
     let s = t0.elapsed().as_secs_f64();
-    println!("{:.3} M cycles/s, output sum {sink}", (n * reps) as f64 / s / 1e6);
+    println!("{:.3} M cycles/s, output hash {sink:016x}", (n * reps) as f64 / s / 1e6);
 }

@@ -31,7 +31,7 @@ use tex_classify::unit::{ClassifyConfig, ClassifyIn, ClassifyUnit};
 use tex_contour::{ContourConfig, ContourIn, ContourTxn, ContourUnit};
 use tex_fetch::{FetchConfig, FetchIn, FetchSettled, FetchUnit};
 use tex_sim::Unit;
-use tex_trilinear::{AluConfig, TrilinearIn, TrilinearTxn, TrilinearUnit, Weights};
+use tex_trilinear::{AluConfig, TrilinearIn, TrilinearUnit, Weights};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -248,6 +248,7 @@ pub struct PipeOut {
 }
 
 /// The inputs of every unit in a cycle: `rtl/tex_pipe.v`'s wires.
+#[derive(Default)]
 struct Wires {
     out: PipeOut,
     ag: AddrGenIn,
@@ -260,23 +261,36 @@ struct Wires {
     cls: ClassifyIn,
 }
 
-/// The whole pipeline: the five units, wired as `rtl/tex_pipe.v` wires them.
-pub struct PipeUnit {
-    cfg: PipeConfig,
+/// The five units (and the classification table), apart from the wires they settle: the
+/// clock edge borrows the units mutably and the settled wires at the same time.
+struct Units {
     ag: AddrGenUnit,
     cache: CacheUnit,
     fetch: FetchUnit,
     tri: TrilinearUnit,
     con: ContourUnit,
     cls: ClassifyUnit,
+}
+
+/// The wires of the last settle, and the inputs they were settled for (`None`: stale).
+struct Memo {
+    key: Option<PipeIn>,
+    w: Wires,
+}
+
+/// The whole pipeline: the five units, wired as `rtl/tex_pipe.v` wires them.
+pub struct PipeUnit {
+    cfg: PipeConfig,
+    u: Units,
     cycles: u64,
     fragments_in: u64,
     fragments: u64,
-    /// The wires `eval` settled and for which inputs: the `tick` that follows an `eval`
-    /// of the same inputs (the lock-step and benchmark loops) applies them instead of
-    /// settling the cycle a second time. Every `&mut` method clears it before the state
-    /// changes, so it never outlives the state it was settled from.
-    memo: std::cell::RefCell<Option<(PipeIn, Wires)>>,
+    /// The wires, settled in place (no per-cycle copy of the kilobyte of wires): `eval`
+    /// settles them and keys them with its inputs, and the `tick` that follows with the
+    /// same inputs (the lock-step and benchmark loops) applies them instead of settling the
+    /// cycle a second time. Every `&mut` method clears the key before the state changes,
+    /// so the wires never outlive the state they were settled from.
+    memo: std::cell::RefCell<Memo>,
 }
 
 impl PipeUnit {
@@ -284,16 +298,18 @@ impl PipeUnit {
         cfg.validate()?;
         Ok(PipeUnit {
             cfg,
-            ag: AddrGenUnit::new(cfg.addr),
-            cache: CacheUnit::new(cfg.cache_unit())?,
-            fetch: FetchUnit::new(cfg.fetch())?,
-            tri: TrilinearUnit::new(cfg.alu()),
-            con: ContourUnit::new(cfg.contour()),
-            cls: ClassifyUnit::new(cfg.classify()),
+            u: Units {
+                ag: AddrGenUnit::new(cfg.addr),
+                cache: CacheUnit::new(cfg.cache_unit())?,
+                fetch: FetchUnit::new(cfg.fetch())?,
+                tri: TrilinearUnit::new(cfg.alu()),
+                con: ContourUnit::new(cfg.contour()),
+                cls: ClassifyUnit::new(cfg.classify()),
+            },
             cycles: 0,
             fragments_in: 0,
             fragments: 0,
-            memo: Default::default(),
+            memo: std::cell::RefCell::new(Memo { key: None, w: Wires::default() }),
         })
     }
 
@@ -304,22 +320,22 @@ impl PipeUnit {
     /// Writes a plane straight into the address generator's table (what 33 writes on the
     /// configuration port do).
     pub fn load_plane(&mut self, plane: usize, p: &PlaneState) {
-        self.memo.get_mut().take();
-        self.ag.load_plane(plane, p);
+        self.memo.get_mut().key = None;
+        self.u.ag.load_plane(plane, p);
     }
 
     /// Writes the classification table straight (what its write port does, one entry a
     /// cycle).
     pub fn load_table(&mut self, entries: &[u32]) {
-        self.memo.get_mut().take();
+        self.memo.get_mut().key = None;
         let e: Vec<u64> = entries.iter().map(|&w| w as u64).collect();
-        self.cls.load_table(&e);
+        self.u.cls.load_table(&e);
     }
 
     /// The counters so far: the pipeline's own and its units'.
     pub fn stats(&self) -> PipeStats {
-        let c = &self.cache.stats;
-        let f = &self.fetch.stats;
+        let c = &self.u.cache.stats;
+        let f = &self.u.fetch.stats;
         PipeStats {
             cycles: self.cycles,
             fragments_in: self.fragments_in,
@@ -341,133 +357,128 @@ impl PipeUnit {
         }
     }
 
-    /// Settles every wire of the cycle, back to front: the contour unit's and the ALU's
-    /// ready, the cache's registered outputs (head, banks, memory port), the fetch, then
-    /// the address generator, whose out_ready is the cache's in_ready.
-    fn wires(&self, i: &PipeIn) -> Wires {
-        // The ALU tag {contour, lod, classify, id}: the contour unit's tag is {classify, id}.
-        let tb = self.cfg.addr.tag_bits + 1;
-        let lb = self.cfg.addr.lod_bits();
-        let c_probe = self.con.eval(&ContourIn { out_ready: i.out_ready, ..Default::default() });
-        let t_probe = self.tri.eval(&TrilinearIn { out_ready: c_probe.in_ready, ..Default::default() });
-        let con = ContourIn {
-            in_valid: t_probe.out_valid,
-            txn: ContourTxn {
-                rgbt: t_probe.rgbt,
-                t_ext: t_probe.t_ext,
-                lod: (t_probe.tag >> tb) & ((1 << lb) - 1),
-                contour: (t_probe.tag >> (tb + lb)) & 1 == 1,
-                tag: t_probe.tag & ((1 << tb) - 1),
-            },
-            out_ready: i.out_ready,
-        };
-        // The cache's outputs depend on its registers and mem_req_ready_i only.
-        let mut cache = CacheIn { mem: i.mem, ..Default::default() };
-        let cs = self.cache.settle(i.mem.req_ready);
-        let co = cs.out;
-        let fetch =
-            FetchIn { head_ready: co.head_ready, head: co.head, bank_data: co.bank_data, out_ready: t_probe.in_ready };
-        let fs = self.fetch.settle(&fetch);
-        let fo = fs.out;
-        let mut texels = [[[0u32; 4]; 4]; 2];
-        for k in 0..8 {
-            texels[k / 4][k % 4] = fo.texels[k].map(u32::from);
-        }
-        let tri = TrilinearIn {
-            in_valid: fo.out_valid,
-            txn: TrilinearTxn {
-                texels,
-                weights: Weights {
-                    alpha_f: fo.alpha_f,
-                    beta_f: fo.beta_f,
-                    alpha_c: fo.alpha_c,
-                    beta_c: fo.beta_c,
-                    gamma: fo.gamma,
-                },
-                tag: fo.tag,
-            },
-            out_ready: c_probe.in_ready,
-        };
-        let ag = AddrGenIn {
-            cfg_valid: i.cfg_valid,
-            cfg_addr: i.cfg_addr,
-            cfg_data: i.cfg_data,
-            in_valid: i.in_valid,
-            frag: i.frag,
-            out_ready: co.in_ready,
-        };
-        let ao = self.ag.eval(&ag);
-        cache.in_valid = ao.out_valid;
-        cache.frag = ao.out;
-        cache.id = ao.tag | (ao.out.classify as u32) << self.cfg.addr.tag_bits;
-        cache.pop = fo.pop;
-        cache.rd_en = fo.rd_en;
-        cache.rd_addr = fo.rd_addr;
-        let c_out = self.con.eval(&con);
-        // The contour unit's tag is {classify, id}: u_classify takes both (15.9).
-        let id_bits = self.cfg.addr.tag_bits;
-        let cls = ClassifyIn {
-            cls_valid: i.cls_valid,
-            cls_index: i.cls_index,
-            cls_data: i.cls_data as u64,
-            in_valid: c_out.out_valid,
-            rgbt: c_out.rgbt,
-            classify: (c_out.tag >> id_bits) & 1 == 1,
-            tag: c_out.tag & ((1 << id_bits) - 1),
-            out_ready: i.out_ready,
-        };
-        let k_out = self.cls.eval(&cls);
-        let out = PipeOut {
-            in_ready: ao.in_ready,
-            out_valid: k_out.out_valid,
-            out_rgbt: k_out.rgbt,
-            out_id: k_out.tag,
-            mem_req_valid: co.mem_req_valid,
-            mem_req_line: co.mem_req_line,
-            mem_req_id: co.mem_req_id,
-            mem_rsp_ready: co.mem_rsp_ready,
-        };
-        Wires { out, ag, cache, cs, fetch, fs, tri, con, cls }
-    }
-
     /// One cycle: the outputs settled for `i`, then the clock edge.
     pub fn step(&mut self, i: &PipeIn) -> PipeOut {
-        self.memo.get_mut().take();
-        let w = self.wires(i);
-        self.apply(i, &w);
-        w.out
+        let m = self.memo.get_mut();
+        m.key = None;
+        settle(&self.cfg, &self.u, i, &mut m.w);
+        self.apply(i);
+        self.memo.get_mut().w.out
     }
 
     /// `Unit::eval`: the settled outputs, the wires kept for the `tick` that follows.
     pub(crate) fn eval_memo(&self, i: &PipeIn) -> PipeOut {
-        let w = self.wires(i);
-        let out = w.out;
-        *self.memo.borrow_mut() = Some((*i, w));
-        out
+        let mut m = self.memo.borrow_mut();
+        settle(&self.cfg, &self.u, i, &mut m.w);
+        m.key = Some(*i);
+        m.w.out
     }
 
     /// `Unit::tick`: the clock edge, with the wires `eval` settled for the same inputs.
     pub(crate) fn tick_memo(&mut self, i: &PipeIn) {
-        match self.memo.get_mut().take() {
-            Some((mi, w)) if mi == *i => self.apply(i, &w),
-            _ => {
-                let w = self.wires(i);
-                self.apply(i, &w);
-            }
+        let m = self.memo.get_mut();
+        if m.key.take().is_none_or(|k| k != *i) {
+            settle(&self.cfg, &self.u, i, &mut m.w);
         }
+        self.apply(i);
     }
 
-    fn apply(&mut self, i: &PipeIn, w: &Wires) {
+    /// The clock edge of every unit, with the wires settled in the memo for `i`.
+    fn apply(&mut self, i: &PipeIn) {
+        let w = &self.memo.get_mut().w;
+        let u = &mut self.u;
         self.cycles += 1;
         self.fragments += (w.out.out_valid && i.out_ready) as u64;
         self.fragments_in += (i.in_valid && w.out.in_ready) as u64;
-        self.con.tick(&w.con);
-        self.tri.tick(&w.tri);
-        self.fetch.tick_settled(&w.fetch, &w.fs);
-        self.cache.tick_settled(&w.cache, &w.cs);
-        self.ag.tick(&w.ag);
-        self.cls.tick(&w.cls);
+        u.con.tick(&w.con);
+        u.tri.tick(&w.tri);
+        u.fetch.tick_settled(&w.fetch, &w.fs);
+        u.cache.tick_settled(&w.cache, &w.cs);
+        u.ag.tick(&w.ag);
+        u.cls.tick(&w.cls);
     }
+}
+
+/// Settles every wire of the cycle into `w`, back to front: the contour unit's and the
+/// ALU's ready, the cache's registered outputs (head, banks, memory port), the fetch,
+/// then the address generator, whose out_ready is the cache's in_ready. In place: the
+/// wires are a kilobyte, and returning them by value copied them twice a cycle.
+fn settle(cfg: &PipeConfig, u: &Units, i: &PipeIn, w: &mut Wires) {
+    // The ALU tag {contour, lod, classify, id}: the contour unit's tag is {classify, id}.
+    let tb = cfg.addr.tag_bits + 1;
+    let lb = cfg.addr.lod_bits();
+    let c_probe = u.con.eval(&ContourIn { out_ready: i.out_ready, ..Default::default() });
+    let t_probe = u.tri.eval(&TrilinearIn { out_ready: c_probe.in_ready, ..Default::default() });
+    w.con = ContourIn {
+        in_valid: t_probe.out_valid,
+        txn: ContourTxn {
+            rgbt: t_probe.rgbt,
+            t_ext: t_probe.t_ext,
+            lod: (t_probe.tag >> tb) & ((1 << lb) - 1),
+            contour: (t_probe.tag >> (tb + lb)) & 1 == 1,
+            tag: t_probe.tag & ((1 << tb) - 1),
+        },
+        out_ready: i.out_ready,
+    };
+    // The cache's outputs depend on its registers and mem_req_ready_i only.
+    u.cache.settle_into(i.mem.req_ready, &mut w.cs);
+    let co = &w.cs.out;
+    w.fetch.head_ready = co.head_ready;
+    w.fetch.head = co.head;
+    w.fetch.bank_data = co.bank_data;
+    w.fetch.out_ready = t_probe.in_ready;
+    u.fetch.settle_into(&w.fetch, &mut w.fs);
+    let fo = &w.fs.out;
+    let tri = &mut w.tri;
+    tri.in_valid = fo.out_valid;
+    for k in 0..8 {
+        tri.txn.texels[k / 4][k % 4] = fo.texels[k].map(u32::from);
+    }
+    tri.txn.weights =
+        Weights { alpha_f: fo.alpha_f, beta_f: fo.beta_f, alpha_c: fo.alpha_c, beta_c: fo.beta_c, gamma: fo.gamma };
+    tri.txn.tag = fo.tag;
+    tri.out_ready = c_probe.in_ready;
+    w.ag = AddrGenIn {
+        cfg_valid: i.cfg_valid,
+        cfg_addr: i.cfg_addr,
+        cfg_data: i.cfg_data,
+        in_valid: i.in_valid,
+        frag: i.frag,
+        out_ready: co.in_ready,
+    };
+    let ao = u.ag.eval(&w.ag);
+    let cache = &mut w.cache;
+    cache.in_valid = ao.out_valid;
+    cache.frag = ao.out;
+    cache.id = ao.tag | (ao.out.classify as u32) << cfg.addr.tag_bits;
+    cache.mem = i.mem;
+    cache.pop = fo.pop;
+    cache.rd_en = fo.rd_en;
+    cache.rd_addr = fo.rd_addr;
+    let c_out = u.con.eval(&w.con);
+    // The contour unit's tag is {classify, id}: u_classify takes both (15.9).
+    let id_bits = cfg.addr.tag_bits;
+    w.cls = ClassifyIn {
+        cls_valid: i.cls_valid,
+        cls_index: i.cls_index,
+        cls_data: i.cls_data as u64,
+        in_valid: c_out.out_valid,
+        rgbt: c_out.rgbt,
+        classify: (c_out.tag >> id_bits) & 1 == 1,
+        tag: c_out.tag & ((1 << id_bits) - 1),
+        out_ready: i.out_ready,
+    };
+    let k_out = u.cls.eval(&w.cls);
+    w.out = PipeOut {
+        in_ready: ao.in_ready,
+        out_valid: k_out.out_valid,
+        out_rgbt: k_out.rgbt,
+        out_id: k_out.tag,
+        mem_req_valid: co.mem_req_valid,
+        mem_req_line: co.mem_req_line,
+        mem_req_id: co.mem_req_id,
+        mem_rsp_ready: co.mem_rsp_ready,
+    };
 }
 
 /// Runs a whole fragment stream with every plane preloaded, the memory model on the

@@ -42,7 +42,7 @@ impl Unit for PipeUnit {
         let a = &c.addr;
         // The plane-table and fragment ports are the address generator's own (up to
         // tag_i); tag_i is the fragment id here.
-        let mut v: Vec<PortDef> = self.ag.port_defs().into_iter().take_while(|p| p.name != "out_valid_o").collect();
+        let mut v: Vec<PortDef> = self.u.ag.port_defs().into_iter().take_while(|p| p.name != "out_valid_o").collect();
         debug_assert_eq!(v.last().map(|p| p.name.as_str()), Some("tag_i"));
         if let Some(t) = v.last_mut() {
             t.meaning = "fragment id".into();
@@ -93,7 +93,7 @@ impl Unit for PipeUnit {
             frag: i.frag,
             out_ready: i.out_ready,
         };
-        let mut v = self.ag.input_ports(&ag);
+        let mut v = self.u.ag.input_ports(&ag);
         v.extend([
             Bits::from_bool(i.mem.req_ready),
             Bits::from_bool(i.mem.rsp_valid),
@@ -127,11 +127,11 @@ impl Unit for PipeUnit {
         let scoped = |inst: &str, regs: Vec<(String, Bits)>| {
             regs.into_iter().map(move |(n, b)| (format!("{inst}.{n}"), b)).collect::<Vec<_>>()
         };
-        let mut v = scoped("u_addr_gen", self.ag.registers());
-        v.extend(scoped("u_cache", self.cache.registers()));
-        v.extend(scoped("u_fetch", self.fetch.registers()));
-        v.extend(scoped("u_trilinear", self.tri.registers()));
-        v.extend(scoped("u_contour", self.con.registers()));
+        let mut v = scoped("u_addr_gen", self.u.ag.registers());
+        v.extend(scoped("u_cache", self.u.cache.registers()));
+        v.extend(scoped("u_fetch", self.u.fetch.registers()));
+        v.extend(scoped("u_trilinear", self.u.tri.registers()));
+        v.extend(scoped("u_contour", self.u.con.registers()));
         v
     }
 }
