@@ -229,3 +229,162 @@ mod tests {
         }
     }
 }
+
+/// A fast hash of line addresses (a folded 128-bit multiply): the shadow cache hashes a
+/// line on every reference, and std's SipHash spent more than the lookup itself.
+#[derive(Clone, Copy, Default)]
+pub struct LineHasher(u64);
+
+impl std::hash::Hasher for LineHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(b as u64);
+        }
+    }
+    fn write_u64(&mut self, x: u64) {
+        let p = ((self.0 ^ x) as u128).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        self.0 = (p as u64) ^ ((p >> 64) as u64);
+    }
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+type LineMap<V> = std::collections::HashMap<u64, V, std::hash::BuildHasherDefault<LineHasher>>;
+
+/// The three Cs of one reference (Hill and Smith): what [`LruShadow::access`] says.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Reuse {
+    /// The line's first reference.
+    Cold,
+    /// A fully-associative LRU cache of the same size would have missed too.
+    Capacity,
+    /// A fully-associative LRU cache of the same size would have hit.
+    Conflict,
+}
+
+/// A fully-associative LRU cache of exactly `n` lines, kept beside a real cache to split
+/// its misses into cold, capacity and conflict. It answers what [`StackDistance`] answers
+/// for one size (`Capacity` exactly when the reuse distance is at least `n`: the line is
+/// not among the `n` most recently used distinct lines), in O(1) a reference: a hash
+/// look-up and a relink of a doubly linked list, where the one-pass stack walks a Fenwick
+/// tree twice. Memory: `n` list nodes and the set of distinct lines seen.
+pub struct LruShadow {
+    /// Line -> its node, for the lines resident in the shadow; `u32::MAX`: seen, evicted.
+    map: LineMap<u32>,
+    line: Vec<u64>,
+    prev: Vec<u32>,
+    next: Vec<u32>,
+    /// Most and least recently used nodes (`NIL` when empty).
+    head: u32,
+    tail: u32,
+    n: usize,
+}
+
+const NIL: u32 = u32::MAX;
+
+impl LruShadow {
+    pub fn new(n: usize) -> LruShadow {
+        assert!(n >= 1 && n < NIL as usize, "an LRU shadow of {n} lines");
+        LruShadow {
+            map: LineMap::default(),
+            line: Vec::with_capacity(n),
+            prev: Vec::with_capacity(n),
+            next: Vec::with_capacity(n),
+            head: NIL,
+            tail: NIL,
+            n,
+        }
+    }
+
+    fn unlink(&mut self, k: u32) {
+        let (p, x) = (self.prev[k as usize], self.next[k as usize]);
+        if p == NIL {
+            self.head = x
+        } else {
+            self.next[p as usize] = x
+        }
+        if x == NIL {
+            self.tail = p
+        } else {
+            self.prev[x as usize] = p
+        }
+    }
+
+    fn push_front(&mut self, k: u32) {
+        self.prev[k as usize] = NIL;
+        self.next[k as usize] = self.head;
+        if self.head != NIL {
+            self.prev[self.head as usize] = k;
+        } else {
+            self.tail = k;
+        }
+        self.head = k;
+    }
+
+    /// Records a reference to `line` and says what it would have been.
+    pub fn access(&mut self, line: u64) -> Reuse {
+        let slot = self.map.entry(line).or_insert(NIL - 1);
+        let k = *slot;
+        if k < NIL - 1 {
+            // Resident: a fully-associative cache of n lines hits.
+            if self.head != k {
+                self.unlink(k);
+                self.push_front(k);
+            }
+            return Reuse::Conflict;
+        }
+        let reuse = if k == NIL { Reuse::Capacity } else { Reuse::Cold };
+        let node = if self.line.len() < self.n {
+            self.line.push(line);
+            self.prev.push(NIL);
+            self.next.push(NIL);
+            (self.line.len() - 1) as u32
+        } else {
+            let t = self.tail;
+            self.unlink(t);
+            let old = self.line[t as usize];
+            self.map.insert(old, NIL);
+            self.line[t as usize] = line;
+            t
+        };
+        self.map.insert(line, node);
+        self.push_front(node);
+        reuse
+    }
+}
+
+#[cfg(test)]
+mod lru_shadow_tests {
+    use super::*;
+
+    /// The shadow says what the one-pass stack algorithm says, reference by reference, for
+    /// every size from 1 to beyond the distinct lines, on a stream with locality.
+    #[test]
+    fn the_shadow_classifies_as_the_stack_distance_does() {
+        let mut x = 12345u64;
+        let stream: Vec<u64> = (0..4000)
+            .map(|k| {
+                x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                let r = x >> 33;
+                // Mostly near a slowly moving centre, sometimes far: reuse at every distance.
+                if r % 7 == 0 {
+                    r % 997
+                } else {
+                    (k / 16) as u64 + r % 12
+                }
+            })
+            .collect();
+        for n in [1, 2, 3, 8, 31, 64, 300, 2000] {
+            let (mut sd, mut sh) = (StackDistance::new(), LruShadow::new(n));
+            for (k, &l) in stream.iter().enumerate() {
+                let want = match sd.access(l) {
+                    None => Reuse::Cold,
+                    Some(d) if d >= n => Reuse::Capacity,
+                    Some(_) => Reuse::Conflict,
+                };
+                assert_eq!(sh.access(l), want, "size {n}, reference {k} (line {l})");
+            }
+        }
+    }
+}

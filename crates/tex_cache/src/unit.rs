@@ -15,7 +15,7 @@
 
 use crate::assoc::Policy;
 use crate::mem::{self, MemConfig, MemIn, Memory};
-use crate::StackDistance;
+use crate::{LruShadow, Reuse};
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 use std::sync::Arc;
@@ -334,7 +334,8 @@ pub struct CacheUnit {
     banks: Vec<Vec<Option<Rgbt>>>,
     /// Bank output registers (`None`: X, read from an entry never written).
     bank_q: [Option<Rgbt>; 8],
-    shadow: StackDistance,
+    /// The fully-associative LRU shadow of the cache's size that splits misses into 3 Cs.
+    shadow: LruShadow,
     pub stats: CacheStats,
 }
 
@@ -361,7 +362,7 @@ impl CacheUnit {
             dec_id: 0,
             banks: vec![vec![None; depth]; 8],
             bank_q: [Some([0; 4]); 8],
-            shadow: StackDistance::new(),
+            shadow: LruShadow::new(cfg.entries()),
             stats: CacheStats::default(),
         })
     }
@@ -614,9 +615,9 @@ impl CacheUnit {
                         e.filled = false;
                         e.morton = t.a.layout == Layout::Morton;
                         match self.shadow.access(s.line) {
-                            None => self.stats.cold += 1,
-                            Some(d) if d >= self.cfg.entries() => self.stats.capacity += 1,
-                            Some(_) => self.stats.conflict += 1,
+                            Reuse::Cold => self.stats.cold += 1,
+                            Reuse::Capacity => self.stats.capacity += 1,
+                            Reuse::Conflict => self.stats.conflict += 1,
                         }
                         w
                     }
