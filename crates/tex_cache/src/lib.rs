@@ -368,7 +368,7 @@ mod lru_shadow_tests {
                 x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
                 let r = x >> 33;
                 // Mostly near a slowly moving centre, sometimes far: reuse at every distance.
-                if r % 7 == 0 {
+                if r.is_multiple_of(7) {
                     r % 997
                 } else {
                     (k / 16) as u64 + r % 12
