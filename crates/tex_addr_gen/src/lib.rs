@@ -398,9 +398,14 @@ pub fn s1(cfg: &AddrConfig, p: &PlaneState, x: u32, y: u32) -> S1 {
 /// LOD into the accumulators in place of the linear forms (`s` is formed from x, y as
 /// always, and unused).
 pub fn s1_in(cfg: &AddrConfig, p: &PlaneState, x: u32, y: u32, coord: Option<&Coords>) -> S1 {
-    let x = (x as u64 & mask(cfg.x_bits)) as i128;
-    let y = (y as u64 & mask(cfg.x_bits)) as i128;
-    let lin = |a: i64, b: i64, c: i64| sext(a as i128 * x + b as i128 * y + c as i128, cfg.acc_bits) as i64;
+    let (x64, y64) = ((x as u64 & mask(cfg.x_bits)) as i64, (y as u64 & mask(cfg.x_bits)) as i64);
+    let (x, y) = (x64 as i128, y64 as i128);
+    // The accumulator keeps the low ACC_BITS (at most 62, `validate`) of the form, sign
+    // extended: those are the low bits of the wrapping 64-bit sum, so i64 arithmetic gives
+    // the same value as the exact form at a fraction of i128's cost.
+    let sh = 64 - cfg.acc_bits;
+    let lin =
+        |a: i64, b: i64, c: i64| (a.wrapping_mul(x64).wrapping_add(b.wrapping_mul(y64)).wrapping_add(c) << sh) >> sh;
     let dx = 2 * x - p.cx2 as i128;
     let dy = 2 * y - p.cy2 as i128;
     let s = ((((dx * dx + dy * dy) << F4_FRAC_BITS) + p.f4 as i128) as u128 & mask(cfg.s_bits()) as u128) as u64;
