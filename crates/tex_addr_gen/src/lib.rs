@@ -442,6 +442,17 @@ pub fn log2_fixed(cfg: &AddrConfig, z: u128) -> i64 {
     ((e as i64) << cfg.lod_frac_bits) + tables::log2_entry(cfg, idx as u32) as i64
 }
 
+/// [`log2_fixed`] of a 64-bit `z` with the table in hand: stage 2 looks its three table
+/// entries up under one borrow of the cached tables (a look-up of the cache per entry cost
+/// more than the arithmetic).
+fn log2_fixed64(cfg: &AddrConfig, log2: &[u32], z: u64) -> i64 {
+    let z = z.max(1);
+    let e = 63 - z.leading_zeros();
+    let t = cfg.log_table_bits;
+    let idx = if e >= t { (z >> (e - t)) & mask(t) } else { (z << (t - e)) & mask(t) };
+    ((e as i64) << cfg.lod_frac_bits) + log2[idx as usize] as i64
+}
+
 /// Stage 2 output.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct S2 {
@@ -462,15 +473,20 @@ pub struct S2 {
 /// Stage 2: normalise W (W <= 0 is taken as 1: such a fragment is not on the plane and
 /// gets a defined, saturated result), seed the reciprocal, and the LOD sum.
 pub fn s2(cfg: &AddrConfig, p: &PlaneState, a: &S1) -> S2 {
-    let w = a.acc_w.max(1) as u128;
-    let e = msb(w);
+    tables::with_tables(cfg, |t| s2_with(cfg, t, p, a))
+}
+
+fn s2_with(cfg: &AddrConfig, t: &tables::Tables, p: &PlaneState, a: &S1) -> S2 {
+    // W >= 1 fits 64 bits (an i64 accumulator), as does s (S_BITS <= 64).
+    let w = a.acc_w.max(1) as u64;
+    let e = 63 - w.leading_zeros();
     let mm = cfg.mant_bits;
     let m = if e >= mm - 1 { (w >> (e - (mm - 1))) as u32 } else { (w << (mm - 1 - e)) as u32 };
     let idx = (m >> (mm - 1 - cfg.recip_table_bits)) & mask(cfg.recip_table_bits) as u32;
-    let r0 = tables::recip_entry(cfg, idx);
-    let mut lod = p.lod_k - 2 * log2_fixed(cfg, w);
+    let r0 = t.recip[idx as usize];
+    let mut lod = p.lod_k - 2 * log2_fixed64(cfg, &t.log2, w);
     if p.lod_exact {
-        lod += log2_fixed(cfg, a.s as u128);
+        lod += log2_fixed64(cfg, &t.log2, a.s);
     }
     // A coordinate fragment's LOD is its own (sign-extended in acc_w; the normaliser's
     // m, r0, p are formed from it as from any w and go unused).
@@ -567,16 +583,22 @@ pub fn s4(cfg: &AddrConfig, c: &S3) -> S4 {
 /// The level coordinate in units of `2^-W` texels, `u_l = u/2^l - 1/2` rounded half up
 /// (section 10.5): `(P + 2^(s-1) - 2^(s+W-1)) >> s`, `s = l + uv_shift + p - W`,
 /// saturated; `s < 1` saturates by the sign of `P`, `s > p_bits` is exact as `p_bits`.
+#[inline]
 pub fn level_coord(cfg: &AddrConfig, pw: i128, shift: i32) -> i128 {
     let vb = cfg.val_bits();
+    let hi = (1i64 << (vb - 1)) - 1;
     if shift < 1 {
-        let hi = (1i128 << (vb - 1)) - 1;
-        return if pw >= 0 { hi } else { -hi - 1 };
+        return if pw >= 0 { hi as i128 } else { -hi as i128 - 1 };
     }
+    // `(P + 2^(s-1) - 2^(s+W-1)) >> s` is `((P >> (s-1)) + 1) >> 1` less `2^(W-1)` (nested
+    // floors; `2^(s+W-1)` is a multiple of `2^s`). `P >> (s-1)` is clamped into 64 bits
+    // first: beyond +-2^61 the result saturates either way (`val_bits` <= 44, weights at
+    // most 12 bits), and the rest is i64 arithmetic, where the cycle model, the reference
+    // and the fast path spend their time.
     let s = (shift as u32).min(cfg.p_bits());
-    let w = cfg.weight_bits;
-    let v = (pw + (1i128 << (s - 1)) - (1i128 << (s + w - 1))) >> s;
-    sat(v, vb)
+    let q = (pw >> (s - 1)).clamp(-(1i128 << 61), 1i128 << 61) as i64;
+    let v = ((q + 1) >> 1) - (1i64 << (cfg.weight_bits - 1));
+    v.clamp(-hi - 1, hi) as i128
 }
 
 /// Wraps a texel index on an axis of `2^lw` texels.

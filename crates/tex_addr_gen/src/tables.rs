@@ -23,10 +23,10 @@ pub fn log2_value(cfg: &AddrConfig, k: u32) -> u32 {
 }
 
 /// Both tables of one configuration, computed once.
-struct Tables {
+pub(crate) struct Tables {
     key: (u32, u32, u32, u32),
-    recip: Vec<u32>,
-    log2: Vec<u32>,
+    pub(crate) recip: Vec<u32>,
+    pub(crate) log2: Vec<u32>,
 }
 
 thread_local! {
@@ -35,7 +35,7 @@ thread_local! {
     static TABLES: std::cell::RefCell<Option<Tables>> = const { std::cell::RefCell::new(None) };
 }
 
-fn with_tables<R>(cfg: &AddrConfig, f: impl FnOnce(&Tables) -> R) -> R {
+pub(crate) fn with_tables<R>(cfg: &AddrConfig, f: impl FnOnce(&Tables) -> R) -> R {
     let key = (cfg.mant_bits, cfg.recip_table_bits, cfg.log_table_bits, cfg.lod_frac_bits);
     TABLES.with(|t| {
         let mut t = t.borrow_mut();

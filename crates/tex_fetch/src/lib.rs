@@ -181,27 +181,30 @@ impl FetchUnit {
         let off_mask = (1u32 << c.off_bits()) - 1;
         let mut half = 0u8;
         let mut bank = [0u8; 8];
-        let mut baddr = [0u32; 8];
+        let mut rd_addr = [0u32; 8];
+        let mut taken = 0u8;
+        let mut served = 0u8;
+        // One pass in slot order: the first pending slot of a bank claims it with its
+        // address, and a pending slot is served when its bank's claimed address is its own
+        // (the claim of a bank is made by its first slot, so it is final when a later slot
+        // of the same bank looks at it).
         for k in 0..8 {
             let id = h.id[k] & id_mask;
             let o = h.off[k] & off_mask;
-            half |= ((id >> sw_bits) as u8 & 1) << k;
-            bank[k] = bank_of(o, h.morton, c.tile_bits) as u8;
-            baddr[k] = (id & ((1 << sw_bits) - 1)) << (c.off_bits() - 2) | o >> 2;
-        }
-        let hb = |k: usize| ((half >> k & 1) as usize) * 4 + bank[k] as usize;
-        let mut rd_addr = [0u32; 8];
-        let mut taken = 0u8;
-        for k in 0..8 {
-            if pending & (1 << k) != 0 && taken & (1 << hb(k)) == 0 {
-                taken |= 1 << hb(k);
-                rd_addr[hb(k)] = baddr[k];
-            }
-        }
-        let mut served = 0u8;
-        for k in 0..8 {
-            if pending & (1 << k) != 0 && rd_addr[hb(k)] == baddr[k] {
-                served |= 1 << k;
+            let hk = (id >> sw_bits) & 1;
+            let b = bank_of(o, h.morton, c.tile_bits);
+            half |= (hk as u8) << k;
+            bank[k] = b as u8;
+            if pending & (1 << k) != 0 {
+                let baddr = (id & ((1 << sw_bits) - 1)) << (c.off_bits() - 2) | o >> 2;
+                let hb = (hk * 4 + b) as usize;
+                if taken & (1 << hb) == 0 {
+                    taken |= 1 << hb;
+                    rd_addr[hb] = baddr;
+                    served |= 1 << k;
+                } else if rd_addr[hb] == baddr {
+                    served |= 1 << k;
+                }
             }
         }
         Round { free, go, done: pending & !served == 0, served, half, bank, rd_addr }

@@ -153,23 +153,11 @@ impl<'a> Fast<'a> {
         ((e as i64) << a.lod_frac_bits) + self.log2[idx as usize] as i64
     }
 
-    /// Section 10.5's level coordinate, `(P + 2^(s-1) - 2^(s+W-1)) >> s` saturated.
+    /// Section 10.5's level coordinate, `(P + 2^(s-1) - 2^(s+W-1)) >> s` saturated: the
+    /// address generator's own (it computes in 64 bits).
     #[inline(always)]
     fn level_coord(&self, pw: i128, shift: i32) -> i128 {
-        let a = &self.cfg.addr;
-        let vb = a.val_bits();
-        let hi = (1i128 << (vb - 1)) - 1;
-        if shift < 1 {
-            return if pw >= 0 { hi } else { -hi - 1 };
-        }
-        // `(P + 2^(s-1) - 2^(s+W-1)) >> s` is `((P >> (s-1)) + 1) >> 1` less `2^(W-1)`
-        // (nested floors; `2^(s+W-1)` is a multiple of `2^s`). `P >> (s-1)` is clamped
-        // into 64 bits first: beyond +-2^61 the result saturates either way (it has
-        // `val_bits <= 44`).
-        let s = (shift as u32).min(a.p_bits());
-        let q = (pw >> (s - 1)).clamp(-(1i128 << 61), 1i128 << 61) as i64;
-        let v = ((q + 1) >> 1) - (1i64 << (a.weight_bits - 1));
-        v.clamp(-hi as i64 - 1, hi as i64) as i128
+        tex_addr_gen::level_coord(&self.cfg.addr, pw, shift)
     }
 
     /// The u part of a texel address on `lv` (the v part is [`Self::off_v`]); their sum
