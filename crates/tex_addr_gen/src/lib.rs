@@ -689,6 +689,75 @@ pub fn interleave(u: u32, v: u32) -> u64 {
     spread(u) | spread(v) << 1
 }
 
+/// One level's addressing constants, and the address split into a u part and a v part
+/// ([`LevelGeom::off_u`], [`LevelGeom::off_v`]) whose sum plus the level base is
+/// [`texel_address`] in every layout: a quad's four addresses then cost two u parts and
+/// two v parts, where four whole addresses recomputed the level's constants four times.
+/// Stage 6 and the fast path use it; `texel_address` is the plain statement of eq. 8, and a
+/// test holds the two equal.
+#[derive(Clone, Copy, Debug)]
+pub struct LevelGeom {
+    pub lw: u32,
+    pub lh: u32,
+    /// `d_u >> level`, `d_v >> level`.
+    pub du: u32,
+    pub dv: u32,
+    pub base: u64,
+    /// Morton: `min(lw, lh)`.
+    pub n: u32,
+}
+
+#[inline(always)]
+fn spread16(x: u32) -> u64 {
+    let mut x = x as u64 & 0xffff;
+    x = (x | x << 8) & 0x00ff_00ff;
+    x = (x | x << 4) & 0x0f0f_0f0f;
+    x = (x | x << 2) & 0x3333_3333;
+    (x | x << 1) & 0x5555_5555
+}
+
+impl LevelGeom {
+    #[inline(always)]
+    pub fn of(p: &PlaneState, level: u32) -> LevelGeom {
+        let lw = p.log2_w.saturating_sub(level);
+        let lh = p.log2_h.saturating_sub(level);
+        LevelGeom {
+            lw,
+            lh,
+            du: p.d_u.checked_shr(level).unwrap_or(0),
+            dv: p.d_v.checked_shr(level).unwrap_or(0),
+            base: p.level_base[level as usize] as u64,
+            n: lw.min(lh),
+        }
+    }
+
+    /// The u part of a texel address with `t`-bit tiles.
+    #[inline(always)]
+    pub fn off_u(&self, t: u32, layout: Layout, iu: u32) -> u64 {
+        let su = iu.wrapping_sub(self.du) & mask(self.lw) as u32;
+        match layout {
+            Layout::Tiled => (((su >> t) as u64) << (2 * t)) + (su & ((1 << t) - 1)) as u64,
+            Layout::Linear => su as u64,
+            // Below min(lw, lh) the bits interleave; above it only the longer axis has bits,
+            // so the high part `(su | sv) >> n` is the sum of the two axes' high parts.
+            Layout::Morton => spread16(su & mask(self.n) as u32) + (((su >> self.n) as u64) << (2 * self.n)),
+        }
+    }
+
+    /// The v part of a texel address with `t`-bit tiles.
+    #[inline(always)]
+    pub fn off_v(&self, t: u32, layout: Layout, iv: u32) -> u64 {
+        let sv = iv.wrapping_sub(self.dv) & mask(self.lh) as u32;
+        match layout {
+            Layout::Tiled => {
+                (((sv >> t) as u64) << (self.lw.saturating_sub(t) + 2 * t)) + (((sv & ((1 << t) - 1)) as u64) << t)
+            }
+            Layout::Linear => (sv as u64) << self.lw,
+            Layout::Morton => (spread16(sv & mask(self.n) as u32) << 1) + (((sv >> self.n) as u64) << (2 * self.n)),
+        }
+    }
+}
+
 /// Texel address of texel `(iu, iv)` of `level` (eq. 8, section 10.3 S6): the indices are
 /// moved to their storage positions by the grid offsets, then laid out.
 pub fn texel_address(cfg: &AddrConfig, p: &PlaneState, level: u32, iu: u32, iv: u32) -> u32 {
@@ -763,14 +832,23 @@ pub struct AddrOut {
 /// Stage 6: the eight addresses.
 pub fn s6(cfg: &AddrConfig, p: &PlaneState, e: &S5) -> AddrOut {
     let mut addr = [0u32; 8];
+    let (t, m) = (cfg.tile_bits, mask(cfg.addr_bits));
     for (lvl, (level, q)) in [(e.fine, &e.q[0]), (e.coarse, &e.q[1])].into_iter().enumerate() {
+        if p.volume {
+            for dv in 0..2 {
+                for du in 0..2 {
+                    addr[lvl * 4 + dv * 2 + du] = voxel_address(cfg, p, q.iu[du], q.iv[dv], e.ir[lvl]);
+                }
+            }
+            continue;
+        }
+        // texel_address of each corner, the level's constants and each axis's part once.
+        let g = LevelGeom::of(p, level);
+        let u = [g.off_u(t, p.layout, q.iu[0]), g.off_u(t, p.layout, q.iu[1])];
+        let v = [g.off_v(t, p.layout, q.iv[0]), g.off_v(t, p.layout, q.iv[1])];
         for dv in 0..2 {
             for du in 0..2 {
-                addr[lvl * 4 + dv * 2 + du] = if p.volume {
-                    voxel_address(cfg, p, q.iu[du], q.iv[dv], e.ir[lvl])
-                } else {
-                    texel_address(cfg, p, level, q.iu[du], q.iv[dv])
-                };
+                addr[lvl * 4 + dv * 2 + du] = ((g.base + u[du] + v[dv]) & m) as u32;
             }
         }
     }

@@ -694,3 +694,25 @@ fn coordinate_parameters_are_validated() {
         assert_eq!(c.validate().is_ok(), ok, "coord_bits {cb}, coord_frac_bits {cf}");
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    /// Stage 6's split address (level constants once, a u part plus a v part) is eq. 8's
+    /// `texel_address` for every layout, tile size, level, grid offset and index, the
+    /// indices beyond the level included.
+    #[test]
+    fn the_split_address_is_texel_address(
+        lw in 0u32..=13, lh in 0u32..=13, lay in 0u32..3, t in 2u32..=4, level in 0u32..=15,
+        d_u in any::<u32>(), d_v in any::<u32>(), base in any::<u32>(), iu in any::<u32>(), iv in any::<u32>(),
+    ) {
+        let layout = [Layout::Tiled, Layout::Linear, Layout::Morton][lay as usize];
+        let cfg = AddrConfig { tile_bits: t, ..Default::default() };
+        let mut level_base = [0u32; LEVELS];
+        level_base[level as usize] = base;
+        let p = PlaneState { log2_w: lw, log2_h: lh, layout, d_u, d_v, level_base, ..Default::default() };
+        let g = LevelGeom::of(&p, level);
+        let split = ((g.base + g.off_u(t, layout, iu) + g.off_v(t, layout, iv)) & mask(cfg.addr_bits)) as u32;
+        prop_assert_eq!(split, texel_address(&cfg, &p, level, iu, iv));
+    }
+}

@@ -34,7 +34,7 @@
 
 use crate::pipeline::PipeConfig;
 use tex_addr_gen::driver::{DriverPlane, ProgrammedScene};
-use tex_addr_gen::{tables, wrap, AddrOut, Layout, PlaneState, Probe};
+use tex_addr_gen::{tables, wrap, AddrOut, LevelGeom, PlaneState, Probe};
 use tex_scene::Fragment;
 use tex_trilinear::AluConfig;
 
@@ -53,28 +53,6 @@ fn sext64(v: i64, bits: u32) -> i64 {
     (v << sh) >> sh
 }
 
-/// One level of a 2-D plane: sizes, grid offsets at this level, base.
-#[derive(Clone, Copy, Debug, Default)]
-struct Level {
-    lw: u32,
-    lh: u32,
-    /// `d_u >> level`, `d_v >> level`.
-    du: u32,
-    dv: u32,
-    base: u64,
-    /// Morton: `min(lw, lh)`.
-    n: u32,
-}
-
-impl Level {
-    #[inline(always)]
-    fn of(p: &PlaneState, l: u32) -> Level {
-        let lw = p.log2_w.saturating_sub(l);
-        let lh = p.log2_h.saturating_sub(l);
-        Level { lw, lh, du: p.d_u >> l, dv: p.d_v >> l, base: p.level_base[l as usize] as u64, n: lw.min(lh) }
-    }
-}
-
 /// A programmed scene, hoisted for the fast path. Borrowing the scene's texel memory and
 /// plane table, it holds only per-plane constants and the two small tables.
 pub struct Fast<'a> {
@@ -86,15 +64,6 @@ pub struct Fast<'a> {
     table: &'a [u32],
     /// The ALU's channels fit `u32` lanes.
     lanes32: bool,
-}
-
-#[inline(always)]
-fn spread(x: u32) -> u64 {
-    let mut x = x as u64 & 0xffff;
-    x = (x | x << 8) & 0x00ff_00ff;
-    x = (x | x << 4) & 0x0f0f_0f0f;
-    x = (x | x << 2) & 0x3333_3333;
-    (x | x << 1) & 0x5555_5555
 }
 
 /// `round_s(x)` on a `u32` lane (the caller guarantees `x + 2^(s-1)` fits).
@@ -160,49 +129,22 @@ impl<'a> Fast<'a> {
         tex_addr_gen::level_coord(&self.cfg.addr, pw, shift)
     }
 
-    /// The u part of a texel address on `lv` (the v part is [`Self::off_v`]); their sum
-    /// plus the level base is section 10.3's address, for every layout.
-    #[inline(always)]
-    fn off_u(&self, layout: Layout, lv: &Level, iu: u32) -> u64 {
-        let su = iu.wrapping_sub(lv.du) & mask64(lv.lw) as u32;
-        let t = self.cfg.addr.tile_bits;
-        match layout {
-            Layout::Tiled => (((su >> t) as u64) << (2 * t)) + (su & ((1 << t) - 1)) as u64,
-            Layout::Linear => su as u64,
-            // Below min(lw, lh) the bits interleave; above it only the longer axis has bits,
-            // so the high part `(su | sv) >> n` is the sum of the two axes' high parts.
-            Layout::Morton => spread(su & mask64(lv.n) as u32) + (((su >> lv.n) as u64) << (2 * lv.n)),
-        }
-    }
-
-    #[inline(always)]
-    fn off_v(&self, layout: Layout, lv: &Level, iv: u32) -> u64 {
-        let sv = iv.wrapping_sub(lv.dv) & mask64(lv.lh) as u32;
-        let t = self.cfg.addr.tile_bits;
-        match layout {
-            Layout::Tiled => {
-                (((sv >> t) as u64) << (lv.lw.saturating_sub(t) + 2 * t)) + (((sv & ((1 << t) - 1)) as u64) << t)
-            }
-            Layout::Linear => (sv as u64) << lv.lw,
-            Layout::Morton => (spread(sv & mask64(lv.n) as u32) << 1) + (((sv >> lv.n) as u64) << (2 * lv.n)),
-        }
-    }
-
     /// The four addresses and the weights of one level (`shift` its section 10.5 shift),
     /// and its unwrapped coordinates.
     #[inline(always)]
     fn level(&self, p: &PlaneState, level: u32, pu: i128, pv: i128, shift: i32, addr: &mut [u32]) -> [i128; 4] {
         let w = self.cfg.addr.weight_bits;
-        let lv = &Level::of(p, level);
+        let lv = &LevelGeom::of(p, level);
+        let t = self.cfg.addr.tile_bits;
         let vu = self.level_coord(pu, shift);
         let vv = self.level_coord(pv, shift);
         let (iu, iv) = ((vu >> w) as i64, (vv >> w) as i64);
         let alpha = (vu as u64 & mask64(w)) as u32;
         let beta = (vv as u64 & mask64(w)) as u32;
-        let u0 = self.off_u(p.layout, lv, wrap(iu, lv.lw, p.wrap_u));
-        let u1 = self.off_u(p.layout, lv, wrap(iu + 1, lv.lw, p.wrap_u));
-        let v0 = self.off_v(p.layout, lv, wrap(iv, lv.lh, p.wrap_v));
-        let v1 = self.off_v(p.layout, lv, wrap(iv + 1, lv.lh, p.wrap_v));
+        let u0 = lv.off_u(t, p.layout, wrap(iu, lv.lw, p.wrap_u));
+        let u1 = lv.off_u(t, p.layout, wrap(iu + 1, lv.lw, p.wrap_u));
+        let v0 = lv.off_v(t, p.layout, wrap(iv, lv.lh, p.wrap_v));
+        let v1 = lv.off_v(t, p.layout, wrap(iv + 1, lv.lh, p.wrap_v));
         let m = mask64(self.cfg.addr.addr_bits);
         let b = lv.base;
         addr[0] = ((b + u0 + v0) & m) as u32;
