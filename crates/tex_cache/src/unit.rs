@@ -295,9 +295,11 @@ pub struct CacheSettled {
 /// What the tag stage decides combinationally in a cycle.
 #[derive(Clone, Copy, Debug, Default)]
 struct TagComb {
-    hit: [Option<usize>; 8],
-    miss: Option<usize>,
-    victim: Option<usize>,
+    /// Per slot, the hit way; the first missing slot; the victim way. Bytes, not `usize`:
+    /// the decisions are kept from cycle to cycle while a fragment waits.
+    hit: [Option<u8>; 8],
+    miss: Option<u8>,
+    victim: Option<u8>,
     alloc: bool,
     done: bool,
     push: bool,
@@ -328,6 +330,9 @@ pub struct CacheUnit {
     dec_cnt: u32,
     dec_pb: u32,
     dec_buf: [u8; 16],
+    /// The palettes of `dec_buf`'s two blocks, formed once when the beat arrives (the
+    /// decoder writes 16 texels of each over eight cycles). Not a register of the RTL.
+    dec_pal: [[Rgbt; 4]; 2],
     dec_id: usize,
     /// The eight banks, bank `h * 4 + b`, each `2^bank_addr_bits` entries; `None` = never
     /// written since reset (X in the RTL).
@@ -336,6 +341,12 @@ pub struct CacheUnit {
     bank_q: [Option<Rgbt>; 8],
     /// The fully-associative LRU shadow of the cache's size that splits misses into 3 Cs.
     shadow: LruShadow,
+    /// The tag stage's decisions of the last settle and the `mem_req_ready_i` they were
+    /// made for, while nothing they depend on has changed: a fragment waiting for a victim
+    /// or for the memory queue (most cycles of memory-bound traffic) decides the same
+    /// thing every cycle. The clock edge clears it whenever it changes the tag stage, the
+    /// tags, the reference counts, the replacement state or the FIFO's length.
+    comb_memo: std::cell::Cell<Option<(bool, TagComb)>>,
     pub stats: CacheStats,
 }
 
@@ -359,10 +370,12 @@ impl CacheUnit {
             dec_cnt: 0,
             dec_pb: 0,
             dec_buf: [0; 16],
+            dec_pal: [[[0; 4]; 4]; 2],
             dec_id: 0,
             banks: vec![vec![None; depth]; 8],
             bank_q: [Some([0; 4]); 8],
             shadow: LruShadow::new(cfg.entries()),
+            comb_memo: Default::default(),
             stats: CacheStats::default(),
         })
     }
@@ -482,47 +495,45 @@ impl CacheUnit {
                 continue;
             }
             let e = &self.entries[s.hs * ways..(s.hs + 1) * ways];
-            c.hit[k] = e.iter().position(|x| x.valid && x.tag == s.tag);
+            c.hit[k] = e.iter().position(|x| x.valid && x.tag == s.tag).map(|w| w as u8);
             if c.hit[k].is_none() && c.miss.is_none() {
-                c.miss = Some(k);
+                c.miss = Some(k as u8);
             }
         }
-        if let Some(m) = c.miss {
+        if let Some(m) = c.miss.map(usize::from) {
             let hs = t.slots[m].hs;
             let hit_ways =
                 (0..8).filter(|&k| t.slots[k].hs == hs).filter_map(|k| c.hit[k]).fold(0u32, |acc, w| acc | 1 << w);
-            c.victim = self.victim(hs, hit_ways);
+            c.victim = self.victim(hs, hit_ways).map(|w| w as u8);
         }
         c.alloc = c.victim.is_some() && mem_req_ready;
         c.done = (0..8).all(|k| {
             let s = &t.slots[k];
-            !s.active || s.leader != k || t.res[k] || c.hit[k].is_some() || (c.alloc && c.miss == Some(k))
+            !s.active || s.leader != k || t.res[k] || c.hit[k].is_some() || (c.alloc && c.miss == Some(k as u8))
         });
         c.push = c.done && self.fifo.len() < self.cfg.fifo_depth;
         c
     }
 
-    fn outputs(&self, c: &TagComb) -> CacheOut {
+    /// The outputs for the decisions `c`, written in place (a composing unit's wires).
+    fn outputs_into(&self, c: &TagComb, o: &mut CacheOut) {
         let ways = self.cfg.ways;
-        let (mem_req_line, mem_req_id) = match (&self.tag_stage, c.miss, c.victim) {
-            (Some(t), Some(m), Some(w)) => (t.slots[m].line, (t.slots[m].hs * ways + w) as u32),
+        (o.mem_req_line, o.mem_req_id) = match (&self.tag_stage, c.miss, c.victim) {
+            (Some(t), Some(m), Some(w)) => {
+                let s = &t.slots[m as usize];
+                (s.line, (s.hs * ways + w as usize) as u32)
+            }
             _ => (0, 0),
         };
-        let mut bank_data = [[0; 4]; 8];
-        for (d, q) in bank_data.iter_mut().zip(&self.bank_q) {
+        for (d, q) in o.bank_data.iter_mut().zip(&self.bank_q) {
             *d = q.unwrap_or_default();
         }
-        CacheOut {
-            in_ready: self.tag_stage.is_none() || c.push,
-            mem_req_valid: c.victim.is_some(),
-            mem_req_line,
-            mem_req_id,
-            mem_rsp_ready: self.dec_cnt == 0,
-            head_valid: !self.fifo.is_empty(),
-            head_ready: self.head_ready(),
-            head: self.fifo.front().map(|e| e.head).unwrap_or_default(),
-            bank_data,
-        }
+        o.in_ready = self.tag_stage.is_none() || c.push;
+        o.mem_req_valid = c.victim.is_some();
+        o.mem_rsp_ready = self.dec_cnt == 0;
+        o.head_valid = !self.fifo.is_empty();
+        o.head_ready = self.head_ready();
+        o.head = self.fifo.front().map(|e| e.head).unwrap_or_default();
     }
 
     /// The settled outputs for `i`.
@@ -541,8 +552,15 @@ impl CacheUnit {
 
     /// [`CacheUnit::settle`] into a composing unit's wires, in place.
     pub fn settle_into(&self, mem_req_ready: bool, s: &mut CacheSettled) {
-        s.c = self.tag_comb(mem_req_ready);
-        s.out = self.outputs(&s.c);
+        s.c = match self.comb_memo.get() {
+            Some((ready, c)) if ready == mem_req_ready => c,
+            _ => {
+                let c = self.tag_comb(mem_req_ready);
+                self.comb_memo.set(Some((mem_req_ready, c)));
+                c
+            }
+        };
+        self.outputs_into(&s.c, &mut s.out);
     }
 
     /// The rising edge with `i` applied.
@@ -555,6 +573,19 @@ impl CacheUnit {
     pub fn tick_settled(&mut self, i: &CacheIn, s: &CacheSettled) {
         debug_assert_eq!(s.c.alloc, s.c.victim.is_some() && i.mem.req_ready, "settled for another mem_req_ready");
         let c = s.c;
+        // Whether this edge leaves every input of the tag stage's decisions as it was: an
+        // empty stage that loads nothing, or a waiting fragment that resolves no slot, while
+        // no fragment leaves or enters the FIFO.
+        // The tag stage's fragment resolves no slot and stays (it waits for a victim, the
+        // memory queue or FIFO room): the stage is left as it is.
+        let waits = !c.push && !c.alloc && c.hit.iter().all(Option::is_none);
+        let comb_holds = match &self.tag_stage {
+            None => !i.in_valid,
+            Some(_) => !i.pop && waits,
+        };
+        if !comb_holds {
+            self.comb_memo.set(None);
+        }
         let ways = self.cfg.ways;
         let waiting = s.out.head_valid && !s.out.head_ready;
         let st = &mut self.stats;
@@ -593,19 +624,20 @@ impl CacheUnit {
             self.rd_ptr = (self.rd_ptr + 1) % self.cfg.fifo_depth as u32;
         }
 
-        // Tag stage: hits and the allocation, replacement in slot order.
+        // Tag stage: hits and the allocation, replacement in slot order (a waiting
+        // fragment is left untouched).
         let mut free = self.tag_stage.is_none();
-        if let Some(mut t) = self.tag_stage.take() {
+        if let Some(mut t) = if waits { None } else { self.tag_stage.take() } {
             for k in 0..8 {
                 let s = t.slots[k];
-                let way = match (c.hit[k], c.alloc && c.miss == Some(k)) {
+                let way = match (c.hit[k].map(usize::from), c.alloc && c.miss == Some(k as u8)) {
                     (Some(w), _) => {
                         self.stats.hits_by_level[(k >= 4) as usize] += 1;
                         self.shadow.access(s.line);
                         w
                     }
                     (None, true) => {
-                        let w = c.victim.expect("victim");
+                        let w = c.victim.expect("victim") as usize;
                         let e = &mut self.entries[s.hs * ways + w];
                         if e.valid && self.cfg.policy == Policy::Fifo {
                             self.sets[s.hs].ptr = (w + 1) % ways;
@@ -685,7 +717,8 @@ impl CacheUnit {
                 let sq = tex_texture::tc1::line_position(o, morton);
                 let (tx, ty) = (sq % 8, sq / 8);
                 let bx = tx >> 2;
-                *t = tex_texture::tc1::decode_texel(&self.dec_buf[8 * bx..8 * bx + 8], tx & 3, ty & 3);
+                *t =
+                    tex_texture::tc1::block_texel(&self.dec_pal[bx], &self.dec_buf[8 * bx..8 * bx + 8], tx & 3, ty & 3);
             }
             self.write_beat(id, pb as u64, &texels);
             if pb == 15 {
@@ -701,6 +734,9 @@ impl CacheUnit {
             if m.rsp_tc1 && self.cfg.tc1() {
                 for (k, t) in m.rsp_data.iter().enumerate() {
                     self.dec_buf[4 * k..4 * k + 4].copy_from_slice(t);
+                }
+                for bx in 0..2 {
+                    self.dec_pal[bx] = tex_texture::tc1::block_palette(&self.dec_buf[8 * bx..8 * bx + 8]);
                 }
                 self.dec_cnt = 8;
                 self.dec_pb = 8 * (self.beat as u32 & 1);
@@ -1228,8 +1264,8 @@ mod tests {
                 stim.observe(&s.out);
                 if s.c.alloc {
                     let t = u.tag_stage.as_ref().expect("an allocation has a fragment");
-                    let m = s.c.miss.expect("an allocation has a miss");
-                    let e = &u.entries[t.slots[m].hs * u.cfg.ways + s.c.victim.unwrap()];
+                    let m = s.c.miss.expect("an allocation has a miss") as usize;
+                    let e = &u.entries[t.slots[m].hs * u.cfg.ways + s.c.victim.unwrap() as usize];
                     assert!(!e.valid || e.refs == 0, "{policy:?} cycle {cycle}: a referenced line is replaced");
                     allocs += 1;
                 }

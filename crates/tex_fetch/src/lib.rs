@@ -169,12 +169,18 @@ impl FetchUnit {
         &self.cfg
     }
 
-    fn round(&self, i: &FetchIn) -> Round {
+    /// The cycle's round. With `all_wires` false and no round going, only `free` and `go`
+    /// are formed: everything else of the round is used only when it goes, but for
+    /// `rd_addr_o`, which the fetch's own ports show every cycle.
+    fn round(&self, i: &FetchIn, all_wires: bool) -> Round {
         let c = &self.cfg;
         let r = &self.r;
         let h = &i.head;
         let free = !r.fetch_valid || i.out_ready;
         let go = i.head_ready && free;
+        if !go && !all_wires {
+            return Round { free, go, ..Default::default() };
+        }
         let pending = h.active & !if r.busy { r.srv } else { 0 };
         let sw_bits = c.set_bits + c.way_bits();
         let id_mask = (1u32 << c.id_bits()) - 1;
@@ -228,18 +234,35 @@ impl FetchUnit {
 
     /// [`FetchUnit::settle`] into a composing unit's wires, in place.
     pub fn settle_into(&self, i: &FetchIn, s: &mut FetchSettled) {
-        s.rd = self.round(i);
+        self.settle_wires(i, s, true);
+    }
+
+    /// [`FetchUnit::settle_into`] for a composing unit that reads `rd_addr` only while
+    /// `rd_en` (the cache's banks): on a cycle with no round the bank addresses are left
+    /// zero instead of formed. A stalled pipeline (its FIFO head waiting for a fill, the
+    /// common case of memory-bound traffic) then skips the round's slot decoding.
+    pub fn settle_into_read_on_rd_en(&self, i: &FetchIn, s: &mut FetchSettled) {
+        self.settle_wires(i, s, false);
+    }
+
+    fn settle_wires(&self, i: &FetchIn, s: &mut FetchSettled, all_wires: bool) {
+        s.rd = self.round(i, all_wires);
         let rd = &s.rd;
         let r = &self.r;
         let o = &mut s.out;
-        for k in 0..8 {
-            o.texels[k] = if r.active & (1 << k) == 0 {
-                [0; 4]
-            } else if r.fresh & (1 << k) != 0 {
-                self.slot_bank(i, k)
-            } else {
-                r.hold[k]
-            };
+        if r.active == 0 {
+            // No fragment in the fetch register (most cycles of memory-bound traffic).
+            o.texels = [[0; 4]; 8];
+        } else {
+            for k in 0..8 {
+                o.texels[k] = if r.active & (1 << k) == 0 {
+                    [0; 4]
+                } else if r.fresh & (1 << k) != 0 {
+                    self.slot_bank(i, k)
+                } else {
+                    r.hold[k]
+                };
+            }
         }
         o.pop = rd.go && rd.done;
         o.rd_en = rd.go;

@@ -427,12 +427,18 @@ fn settle(cfg: &PipeConfig, u: &Units, i: &PipeIn, w: &mut Wires) {
     w.fetch.head = co.head;
     w.fetch.bank_data = co.bank_data;
     w.fetch.out_ready = t_probe.in_ready;
-    u.fetch.settle_into(&w.fetch, &mut w.fs);
+    // The cache reads rd_addr only while rd_en.
+    u.fetch.settle_into_read_on_rd_en(&w.fetch, &mut w.fs);
     let fo = &w.fs.out;
     let tri = &mut w.tri;
     tri.in_valid = fo.out_valid;
-    for k in 0..8 {
-        tri.txn.texels[k / 4][k % 4] = fo.texels[k].map(u32::from);
+    if fo.texels == [[0; 4]; 8] {
+        // An empty fetch register (most cycles of memory-bound traffic): 32 zero bytes.
+        tri.txn.texels = Default::default();
+    } else {
+        for k in 0..8 {
+            tri.txn.texels[k / 4][k % 4] = fo.texels[k].map(u32::from);
+        }
     }
     tri.txn.weights =
         Weights { alpha_f: fo.alpha_f, beta_f: fo.beta_f, alpha_c: fo.alpha_c, beta_c: fo.beta_c, gamma: fo.gamma };

@@ -37,10 +37,19 @@ pub fn palette(c0: u16, c1: u16) -> [Rgbt; 4] {
 
 /// Texel `(x, y)` (0..4) of an 8-byte block.
 pub fn decode_texel(block: &[u8], x: usize, y: usize) -> Rgbt {
-    let c0 = u16::from_le_bytes([block[0], block[1]]);
-    let c1 = u16::from_le_bytes([block[2], block[3]]);
+    block_texel(&block_palette(block), block, x, y)
+}
+
+/// The palette of an 8-byte block: a decoder that writes many texels of one block forms
+/// it once ([`block_texel`]).
+pub fn block_palette(block: &[u8]) -> [Rgbt; 4] {
+    palette(u16::from_le_bytes([block[0], block[1]]), u16::from_le_bytes([block[2], block[3]]))
+}
+
+/// Texel `(x, y)` of `block`, whose palette is `pal`.
+pub fn block_texel(pal: &[Rgbt; 4], block: &[u8], x: usize, y: usize) -> Rgbt {
     let idx = u32::from_le_bytes([block[4], block[5], block[6], block[7]]);
-    palette(c0, c1)[((idx >> (2 * (4 * y + x))) & 3) as usize]
+    pal[((idx >> (2 * (4 * y + x))) & 3) as usize]
 }
 
 fn to565(t: [u32; 3]) -> u16 {

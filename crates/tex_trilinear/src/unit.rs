@@ -62,6 +62,12 @@ pub struct TrilinearUnit {
     s1: S1,
     s2: S2,
     s3: S3,
+    /// What each stage holds after an all-zero transaction (a bubble from the fetch: its
+    /// registers clear when no fragment is loaded), and whether each stage holds exactly
+    /// that now: a bubble then passes through without its 28 lerps being evaluated again,
+    /// which on memory-bound traffic is most cycles. Not registers of the RTL.
+    zero: (S1, S2, S3),
+    holds_zero: [bool; 3],
 }
 
 /// Latency in cycles from acceptance to output (the number of stages).
@@ -69,7 +75,26 @@ pub const LATENCY: u64 = 3;
 
 impl TrilinearUnit {
     pub fn new(cfg: AluConfig) -> Self {
-        TrilinearUnit { cfg, s1: S1::default(), s2: S2::default(), s3: S3::default() }
+        let mut u = TrilinearUnit {
+            cfg,
+            s1: S1::default(),
+            s2: S2::default(),
+            s3: S3::default(),
+            zero: Default::default(),
+            holds_zero: [false; 3],
+        };
+        u.s1 = u.next_s1(&TrilinearTxn::default(), false);
+        u.s2 = u.next_s2();
+        u.s3 = u.next_s3();
+        u.zero = (u.s1, u.s2, u.s3);
+        u.reset();
+        u
+    }
+
+    /// Whether the reset registers are the zero transaction's results (they are: every
+    /// lerp of zeros rounds to zero), derived rather than assumed.
+    fn zero_at_reset(&self) -> [bool; 3] {
+        [self.s1 == self.zero.0, self.s2 == self.zero.1, self.s3 == self.zero.2]
     }
 
     pub fn config(&self) -> &AluConfig {
@@ -175,6 +200,7 @@ impl Unit for TrilinearUnit {
         self.s1 = S1::default();
         self.s2 = S2::default();
         self.s3 = S3::default();
+        self.holds_zero = self.zero_at_reset();
     }
 
     fn eval(&self, inputs: &TrilinearIn) -> TrilinearOut {
@@ -191,14 +217,26 @@ impl Unit for TrilinearUnit {
     fn tick(&mut self, inputs: &TrilinearIn) {
         let en = self.enables(inputs.out_ready);
         // Back to front, so each stage reads its predecessor's old value.
+        // A stage whose input is the zero transaction's (or its result) takes the zero
+        // result with the valid bit it is handed.
         if en[2] {
-            self.s3 = self.next_s3();
+            self.s3 = if self.holds_zero[1] { S3 { valid: self.s2.valid, ..self.zero.2 } } else { self.next_s3() };
+            self.holds_zero[2] = self.holds_zero[1];
         }
         if en[1] {
-            self.s2 = self.next_s2();
+            self.s2 = if self.holds_zero[0] { S2 { valid: self.s1.valid, ..self.zero.1 } } else { self.next_s2() };
+            self.holds_zero[1] = self.holds_zero[0];
         }
         if en[0] {
-            self.s1 = self.next_s1(&inputs.txn, inputs.in_valid);
+            // Only a bubble is looked at: a valid fragment is rarely all zeros, and the
+            // comparison would cost every streaming cycle.
+            let zero = !inputs.in_valid && inputs.txn == TrilinearTxn::default();
+            self.s1 = if zero {
+                S1 { valid: inputs.in_valid, ..self.zero.0 }
+            } else {
+                self.next_s1(&inputs.txn, inputs.in_valid)
+            };
+            self.holds_zero[0] = zero;
         }
     }
 

@@ -74,8 +74,11 @@ fn run() -> Result<(), String> {
         }
     }
     let s = t0.elapsed().as_secs_f64();
-    println!("{:.3} M cycles/s, output hash {hash:016x}", (n * reps) as f64 / s / 1e6);
     // The counters too (the last replay's): the miss split, stalls and fills must not move.
-    println!("{:?}", unit.stats());
+    // A closed stdout (`| head -1`) ends the report, not the program with a panic.
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let _ = writeln!(out, "{:.3} M cycles/s, output hash {hash:016x}", (n * reps) as f64 / s / 1e6)
+        .and_then(|_| writeln!(out, "{:?}", unit.stats()));
     Ok(())
 }
