@@ -101,6 +101,7 @@ impl TrilinearUnit {
         &self.cfg
     }
 
+    #[inline(always)]
     fn next_s1(&self, t: &TrilinearTxn, valid: bool) -> S1 {
         let mut row = [0u64; 16];
         for lvl in 0..2 {
@@ -114,6 +115,7 @@ impl TrilinearUnit {
         S1 { valid, row, beta_f: t.weights.beta_f, beta_c: t.weights.beta_c, gamma: t.weights.gamma, tag: t.tag }
     }
 
+    #[inline(always)]
     fn next_s2(&self) -> S2 {
         let s1 = &self.s1;
         let mut lev = [0u64; 8];
@@ -127,6 +129,7 @@ impl TrilinearUnit {
         S2 { valid: s1.valid, lev, gamma: s1.gamma, tag: s1.tag }
     }
 
+    #[inline(always)]
     fn next_s3(&self) -> S3 {
         let s2 = &self.s2;
         let mut rgbt = [0u32; 4];
