@@ -337,11 +337,6 @@ pub fn sat(v: i128, bits: u32) -> i128 {
     v.clamp(-hi - 1, hi)
 }
 
-/// Index of the leading one of `z > 0`.
-pub fn msb(z: u128) -> u32 {
-    127 - z.leading_zeros()
-}
-
 /// Stage 1 output: the three linear forms and the exact-LOD sum.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct S1 {
@@ -433,22 +428,19 @@ pub fn s1_in(cfg: &AddrConfig, p: &PlaneState, x: u32, y: u32, coord: Option<&Co
 
 /// `LOG2(z)` for `z >= 1`: leading-one position and a table of the fraction, with
 /// `lod_frac_bits` fraction bits (section 10.4).
-pub fn log2_fixed(cfg: &AddrConfig, z: u128) -> i64 {
-    let z = z.max(1);
-    let e = msb(z);
-    let t = cfg.log_table_bits;
-    // The t bits below the leading one (zeros shifted in when e < t).
-    let idx = if e >= t { (z >> (e - t)) as u64 & mask(t) } else { ((z << (t - e)) as u64) & mask(t) };
-    ((e as i64) << cfg.lod_frac_bits) + tables::log2_entry(cfg, idx as u32) as i64
+pub fn log2_fixed(cfg: &AddrConfig, z: u64) -> i64 {
+    tables::with_tables(cfg, |t| log2_fixed_with(cfg, &t.log2, z))
 }
 
-/// [`log2_fixed`] of a 64-bit `z` with the table in hand: stage 2 looks its three table
-/// entries up under one borrow of the cached tables (a look-up of the cache per entry cost
-/// more than the arithmetic).
-fn log2_fixed64(cfg: &AddrConfig, log2: &[u32], z: u64) -> i64 {
+/// [`log2_fixed`] with the log2 table in hand (`log2`: [`tables::log2_value`] of every
+/// index): stage 2 looks its three ROM entries up under one borrow of the cached tables,
+/// and the fast path holds its own copy.
+#[inline(always)]
+pub fn log2_fixed_with(cfg: &AddrConfig, log2: &[u32], z: u64) -> i64 {
     let z = z.max(1);
     let e = 63 - z.leading_zeros();
     let t = cfg.log_table_bits;
+    // The t bits below the leading one (zeros shifted in when e < t).
     let idx = if e >= t { (z >> (e - t)) & mask(t) } else { (z << (t - e)) & mask(t) };
     ((e as i64) << cfg.lod_frac_bits) + log2[idx as usize] as i64
 }
@@ -463,7 +455,7 @@ pub struct S2 {
     pub m: u32,
     /// Reciprocal seed.
     pub r0: u32,
-    /// Exponent of W: `msb(w) - (M - 1)`.
+    /// Exponent of W: the index of its leading one, less `M - 1`.
     pub p: i32,
     /// LOD before clamping, `lodr_bits` signed.
     pub lod_raw: i64,
@@ -484,9 +476,9 @@ fn s2_with(cfg: &AddrConfig, t: &tables::Tables, p: &PlaneState, a: &S1) -> S2 {
     let m = if e >= mm - 1 { (w >> (e - (mm - 1))) as u32 } else { (w << (mm - 1 - e)) as u32 };
     let idx = (m >> (mm - 1 - cfg.recip_table_bits)) & mask(cfg.recip_table_bits) as u32;
     let r0 = t.recip[idx as usize];
-    let mut lod = p.lod_k - 2 * log2_fixed64(cfg, &t.log2, w);
+    let mut lod = p.lod_k - 2 * log2_fixed_with(cfg, &t.log2, w);
     if p.lod_exact {
-        lod += log2_fixed64(cfg, &t.log2, a.s);
+        lod += log2_fixed_with(cfg, &t.log2, a.s);
     }
     // A coordinate fragment's LOD is its own (sign-extended in acc_w; the normaliser's
     // m, r0, p are formed from it as from any w and go unused).
@@ -679,14 +671,7 @@ pub fn s5(cfg: &AddrConfig, p: &PlaneState, d: &S4) -> S5 {
 
 /// Bit interleave of the low 16 bits of `u` (even bits) and `v` (odd bits).
 pub fn interleave(u: u32, v: u32) -> u64 {
-    let spread = |x: u32| {
-        let mut x = x as u64 & 0xffff;
-        x = (x | x << 8) & 0x00ff_00ff;
-        x = (x | x << 4) & 0x0f0f_0f0f;
-        x = (x | x << 2) & 0x3333_3333;
-        (x | x << 1) & 0x5555_5555
-    };
-    spread(u) | spread(v) << 1
+    spread16(u) | spread16(v) << 1
 }
 
 /// One level's addressing constants, and the address split into a u part and a v part
@@ -707,6 +692,7 @@ pub struct LevelGeom {
     pub n: u32,
 }
 
+/// The low 16 bits of `x` on the even bits of the result (Morton order's one axis).
 #[inline(always)]
 fn spread16(x: u32) -> u64 {
     let mut x = x as u64 & 0xffff;

@@ -44,10 +44,10 @@ const MEASURED_LOG2_MAX: f64 = 0.001158;
 fn log2_and_reciprocal_are_accurate() {
     let c = cfg();
     // Every z below 2^16, and 2^16 spread values above (a multiplicative walk to 2^47).
-    let mut zs: Vec<u128> = (1..1u128 << 16).collect();
-    let mut z = (1u128 << 16) as f64;
-    while z < (1u128 << 47) as f64 {
-        zs.push(z as u128);
+    let mut zs: Vec<u64> = (1..1u64 << 16).collect();
+    let mut z = (1u64 << 16) as f64;
+    while z < (1u64 << 47) as f64 {
+        zs.push(z as u64);
         z *= 1.000_478_1;
     }
     zs.push((1 << 47) - 1);

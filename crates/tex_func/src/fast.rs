@@ -111,15 +111,10 @@ impl<'a> Fast<'a> {
         }
     }
 
-    /// `LOG2(z)` of section 10.4 with the hoisted table (`z >= 1` after the max).
+    /// `LOG2(z)` of section 10.4 with the hoisted table: the address generator's own.
     #[inline(always)]
     fn log2_fixed(&self, z: u64) -> i64 {
-        let a = &self.cfg.addr;
-        let z = z.max(1);
-        let e = 63 - z.leading_zeros();
-        let t = a.log_table_bits;
-        let idx = if e >= t { (z >> (e - t)) & mask64(t) } else { (z << (t - e)) & mask64(t) };
-        ((e as i64) << a.lod_frac_bits) + self.log2[idx as usize] as i64
+        tex_addr_gen::log2_fixed_with(&self.cfg.addr, &self.log2, z)
     }
 
     /// Section 10.5's level coordinate, `(P + 2^(s-1) - 2^(s+W-1)) >> s` saturated: the

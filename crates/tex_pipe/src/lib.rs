@@ -402,7 +402,8 @@ impl PipeUnit {
 /// Settles every wire of the cycle into `w`, back to front: the contour unit's and the
 /// ALU's ready, the cache's registered outputs (head, banks, memory port), the fetch,
 /// then the address generator, whose out_ready is the cache's in_ready. In place: the
-/// wires are a kilobyte, and returning them by value copied them twice a cycle.
+/// wires are a kilobyte, and returning and keeping them by value copied them three times
+/// a cycle.
 fn settle(cfg: &PipeConfig, u: &Units, i: &PipeIn, w: &mut Wires) {
     // The ALU tag {contour, lod, classify, id}: the contour unit's tag is {classify, id}.
     let tb = cfg.addr.tag_bits + 1;
