@@ -312,6 +312,7 @@ pub struct PlaneState {
 
 impl PlaneState {
     /// `max(log2_w, log2_h)`: the last level.
+    #[inline]
     pub fn last_level(&self) -> u32 {
         self.log2_w.max(self.log2_h)
     }
@@ -577,20 +578,45 @@ pub fn s4(cfg: &AddrConfig, c: &S3) -> S4 {
 /// saturated; `s < 1` saturates by the sign of `P`, `s > p_bits` is exact as `p_bits`.
 #[inline]
 pub fn level_coord(cfg: &AddrConfig, pw: i128, shift: i32) -> i128 {
-    let vb = cfg.val_bits();
-    let hi = (1i64 << (vb - 1)) - 1;
-    if shift < 1 {
-        return if pw >= 0 { hi as i128 } else { -hi as i128 - 1 };
+    CoordK::of(cfg).level_coord(pw, shift) as i128
+}
+
+/// The constants of [`level_coord`] for one configuration, hoisted out of a loop over
+/// fragments (the fast path forms four level coordinates a fragment).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CoordK {
+    p_bits: u32,
+    /// `2^(val_bits - 1) - 1`: the saturation bound.
+    hi: i64,
+    /// `2^(W-1)`.
+    half: i64,
+}
+
+impl CoordK {
+    pub fn of(cfg: &AddrConfig) -> CoordK {
+        CoordK { p_bits: cfg.p_bits(), hi: (1i64 << (cfg.val_bits() - 1)) - 1, half: 1i64 << (cfg.weight_bits - 1) }
     }
-    // `(P + 2^(s-1) - 2^(s+W-1)) >> s` is `((P >> (s-1)) + 1) >> 1` less `2^(W-1)` (nested
-    // floors; `2^(s+W-1)` is a multiple of `2^s`). `P >> (s-1)` is clamped into 64 bits
-    // first: beyond +-2^61 the result saturates either way (`val_bits` <= 44, weights at
-    // most 12 bits), and the rest is i64 arithmetic, where the cycle model, the reference
-    // and the fast path spend their time.
-    let s = (shift as u32).min(cfg.p_bits());
-    let q = (pw >> (s - 1)).clamp(-(1i128 << 61), 1i128 << 61) as i64;
-    let v = ((q + 1) >> 1) - (1i64 << (cfg.weight_bits - 1));
-    v.clamp(-hi - 1, hi) as i128
+
+    /// [`level_coord`] of `pw` at `shift`.
+    #[inline(always)]
+    pub fn level_coord(&self, pw: i128, shift: i32) -> i64 {
+        if shift < 1 {
+            return if pw >= 0 { self.hi } else { -self.hi - 1 };
+        }
+        // `(P + 2^(s-1) - 2^(s+W-1)) >> s` is `((P >> (s-1)) + 1) >> 1` less `2^(W-1)` (nested
+        // floors; `2^(s+W-1)` is a multiple of `2^s`). When `P >> (s-1)` fits 64 bits (nearly
+        // always) the rest is i64 arithmetic, where the cycle model, the reference and the
+        // fast path spend their time; `(q >> 1) + (q & 1)` is `(q + 1) >> 1` without its
+        // overflow at `i64::MAX`. Beyond 64 bits the result saturates (`val_bits` <= 44).
+        let s = (shift as u32).min(self.p_bits);
+        let x = pw >> (s - 1);
+        let q = x as i64;
+        if q as i128 != x {
+            return if x < 0 { -self.hi - 1 } else { self.hi };
+        }
+        let v = (q >> 1) + (q & 1) - self.half;
+        v.max(-self.hi - 1).min(self.hi)
+    }
 }
 
 /// Wraps a texel index on an axis of `2^lw` texels.
@@ -603,7 +629,7 @@ pub fn wrap(i: i64, lw: u32, mode: WrapMode) -> u32 {
             let m = i & (2 * size - 1);
             (if m >= size { 2 * size - 1 - m } else { m }) as u32
         }
-        WrapMode::Clamp => i.clamp(0, size - 1) as u32,
+        WrapMode::Clamp => i.max(0).min(size - 1) as u32,
     }
 }
 

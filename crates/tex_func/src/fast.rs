@@ -32,9 +32,12 @@
 //! (`crates/tex_func/tests/fast_exact.rs`) holds the two paths equal, every output bit, on
 //! random scenes and configurations.
 
+// Lane loops index several arrays in step, `for l in 0..N`: the form the vectoriser reads.
+#![allow(clippy::needless_range_loop)]
+
 use crate::pipeline::PipeConfig;
 use tex_addr_gen::driver::{DriverPlane, ProgrammedScene};
-use tex_addr_gen::{tables, wrap, AddrOut, LevelGeom, PlaneState, Probe};
+use tex_addr_gen::{tables, wrap, AddrOut, CoordK, Layout, LevelGeom, PlaneState, Probe, WrapMode, LEVELS};
 use tex_scene::Fragment;
 use tex_trilinear::AluConfig;
 
@@ -44,13 +47,6 @@ fn mask64(bits: u32) -> u64 {
     } else {
         (1u64 << bits) - 1
     }
-}
-
-/// Sign-extends the low `bits` (1..=64) of `v`.
-#[inline(always)]
-fn sext64(v: i64, bits: u32) -> i64 {
-    let sh = 64 - bits;
-    (v << sh) >> sh
 }
 
 /// A programmed scene, hoisted for the fast path. Borrowing the scene's texel memory and
@@ -64,6 +60,120 @@ pub struct Fast<'a> {
     table: &'a [u32],
     /// The ALU's channels fit `u32` lanes.
     lanes32: bool,
+    /// Blocks of [`BLOCK`] fragments of one plane run stages 5 and 6, the texel reads and the
+    /// ALU lane by lane ([`Fast::block`]): the ALU fits `u32` lanes and every shift of a
+    /// texel address part is below 32, so `u32` arithmetic gives the address's low 32 bits.
+    blocks: bool,
+    /// Each plane's levels as the blocks read them.
+    geom: Vec<[Geom32; LEVELS]>,
+    k: Consts,
+}
+
+/// The configuration's masks, shifts and bounds, formed once: the front reads them from
+/// one small struct instead of re-deriving them from the widths each fragment.
+#[derive(Clone, Copy, Debug)]
+struct Consts {
+    xm: u64,
+    /// `64 - acc_bits`: the accumulators' sign extension.
+    acc_sh: u32,
+    mant_bits: u32,
+    recip_sh: u32,
+    recip_mask: u32,
+    s_mask: u64,
+    lodr_lo: i64,
+    lodr_hi: i64,
+    lod_lo: i64,
+    lod_hi: i64,
+    lod_mask: u64,
+    lod_frac: u32,
+    lod_frac_mask: u64,
+    nr: bool,
+    weight_bits: u32,
+    coord: CoordK,
+}
+
+/// Fragments of one block: eight `u32` lanes fill an AVX2 register.
+const BLOCK: usize = 8;
+/// Fragments that [`Fast::run`] sorts into blocks by plane at a time (a bit each in a `u64`).
+const WINDOW: usize = 64;
+/// Planes a window looks for blocks of; fragments of further planes go one by one.
+const MAX_PASSES: u32 = 8;
+
+/// A level's addressing constants ([`LevelGeom`]) in `u32`, for the block path.
+#[derive(Clone, Copy, Debug, Default)]
+struct Geom32 {
+    lw: u32,
+    lh: u32,
+    du: u32,
+    dv: u32,
+    base: u32,
+    n: u32,
+}
+
+/// A planar fragment after stages 1 to 4 ([`Fast::front`]).
+#[derive(Clone, Copy, Debug)]
+struct Front {
+    fine: u32,
+    coarse: u32,
+    gamma: u32,
+    lod_o: u32,
+    lod_raw: i64,
+    pu: i128,
+    pv: i128,
+    /// Section 10.5's shift of level 0.
+    sh: i32,
+}
+
+/// The texel at `addr` as one little-endian word (R in the low byte); beyond the
+/// memory, 0.
+#[inline(always)]
+fn texel_word(memory: &[tex_texture::Rgbt], addr: u32) -> u32 {
+    match memory.get(addr as usize) {
+        Some(t) => u32::from_le_bytes(*t),
+        None => 0,
+    }
+}
+
+/// [`texel_word`] of eight addresses with one AVX2 gather: the lanes beyond the memory are
+/// masked off and read 0.
+///
+/// # Safety
+/// The CPU must have AVX2, and `memory.len() <= i32::MAX` (the gather's indices are signed;
+/// a masked-off lane is never read).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn gather8(memory: &[tex_texture::Rgbt], addr: &[u32; BLOCK]) -> [u32; BLOCK] {
+    use std::arch::x86_64::*;
+    if memory.is_empty() {
+        return [0; BLOCK];
+    }
+    let a = _mm256_loadu_si256(addr.as_ptr() as *const __m256i);
+    let last = _mm256_set1_epi32((memory.len() - 1) as i32);
+    // addr <= len - 1, unsigned: max(addr, len - 1) is len - 1.
+    let inside = _mm256_cmpeq_epi32(_mm256_max_epu32(a, last), last);
+    let v = _mm256_mask_i32gather_epi32::<4>(_mm256_setzero_si256(), memory.as_ptr() as *const i32, a, inside);
+    let mut o = [0u32; BLOCK];
+    _mm256_storeu_si256(o.as_mut_ptr() as *mut __m256i, v);
+    o
+}
+
+/// Eq. 1's accumulator `a x + b y + c`, its low `64 - sh` bits sign-extended.
+#[inline(always)]
+fn lin(a: i64, b: i64, c: i64, x: i64, y: i64, sh: u32) -> i64 {
+    let v = a.wrapping_mul(x).wrapping_add(b.wrapping_mul(y)).wrapping_add(c);
+    (v << sh) >> sh
+}
+
+/// The texel at `addr` as four `u32` channels; beyond the memory, 0. (Loops and plain
+/// functions, not closures, on the hot path: a closure does not take `run_avx2`'s target
+/// features, and `array::map` was left as a call.)
+#[inline(always)]
+fn texel_u32(memory: &[tex_texture::Rgbt], addr: u32) -> [u32; 4] {
+    match memory.get(addr as usize) {
+        Some(t) => [t[0] as u32, t[1] as u32, t[2] as u32, t[3] as u32],
+        None => [0; 4],
+    }
 }
 
 /// `round_s(x)` on a `u32` lane (the caller guarantees `x + 2^(s-1)` fits).
@@ -89,7 +199,11 @@ fn lerp4(a: [u32; 4], b: [u32; 4], w: u32, wb: u32) -> [u32; 4] {
 
 #[inline(always)]
 fn round4(x: [u32; 4], s: u32) -> [u32; 4] {
-    x.map(|v| rs32(v, s))
+    let mut o = x;
+    for v in &mut o {
+        *v = rs32(*v, s);
+    }
+    o
 }
 
 impl<'a> Fast<'a> {
@@ -100,14 +214,53 @@ impl<'a> Fast<'a> {
         let recip = (0..1u32 << a.recip_table_bits).map(|k| tables::recip_entry(a, k)).collect();
         let log2 = (0..1u32 << a.log_table_bits).map(|k| tables::log2_entry(a, k)).collect();
         let alu = &cfg.alu;
+        let lanes32 = 8 + alu.guard_bits + alu.weight_bits.max(alu.lod_frac_bits) <= 32;
+        let t = a.tile_bits;
+        let geom: Vec<[Geom32; LEVELS]> = programmed
+            .planes
+            .iter()
+            .map(|d| {
+                std::array::from_fn(|k| {
+                    let g = LevelGeom::of(&d.state, k as u32);
+                    Geom32 { lw: g.lw, lh: g.lh, du: g.du, dv: g.dv, base: g.base as u32, n: g.n }
+                })
+            })
+            .collect();
+        // The largest shift of an address part is `lw + t` (tiled v), `2 min(lw, lh)` (Morton).
+        let blocks = lanes32
+            && a.addr_bits <= 32
+            && programmed.planes.iter().all(|d| d.state.volume || d.state.last_level() + 2 * t < 32);
+        let lodr = a.lodr_bits();
+        let lb = a.lod_bits();
+        let k = Consts {
+            xm: mask64(a.x_bits),
+            acc_sh: 64 - a.acc_bits,
+            mant_bits: a.mant_bits,
+            recip_sh: a.mant_bits - 1 - a.recip_table_bits,
+            recip_mask: mask64(a.recip_table_bits) as u32,
+            s_mask: mask64(a.s_bits()),
+            lodr_lo: -(1i64 << (lodr - 1)),
+            lodr_hi: (1i64 << (lodr - 1)) - 1,
+            lod_lo: -(1i64 << (lb - 1)),
+            lod_hi: (1i64 << (lb - 1)) - 1,
+            lod_mask: mask64(lb),
+            lod_frac: a.lod_frac_bits,
+            lod_frac_mask: mask64(a.lod_frac_bits),
+            nr: a.nr_iters == 1,
+            weight_bits: a.weight_bits,
+            coord: CoordK::of(a),
+        };
         Fast {
+            k,
             cfg: *cfg,
             recip,
             log2,
             planes: &programmed.planes,
             memory: &programmed.memory,
             table: &programmed.class_table,
-            lanes32: 8 + alu.guard_bits + alu.weight_bits.max(alu.lod_frac_bits) <= 32,
+            lanes32,
+            blocks,
+            geom,
         }
     }
 
@@ -121,7 +274,7 @@ impl<'a> Fast<'a> {
     /// address generator's own (it computes in 64 bits).
     #[inline(always)]
     fn level_coord(&self, pw: i128, shift: i32) -> i128 {
-        tex_addr_gen::level_coord(&self.cfg.addr, pw, shift)
+        self.k.coord.level_coord(pw, shift) as i128
     }
 
     /// The four addresses and the weights of one level (`shift` its section 10.5 shift),
@@ -162,22 +315,41 @@ impl<'a> Fast<'a> {
         if p.volume {
             return tex_addr_gen::addr_gen_probe(&self.cfg.addr, p, x, y);
         }
-        let a = &self.cfg.addr;
-        let xm = mask64(a.x_bits);
-        let (x, y) = ((x as u64 & xm) as i64, (y as u64 & xm) as i64);
-        let lin = |k: i64, l: i64, m: i64| {
-            sext64(k.wrapping_mul(x).wrapping_add(l.wrapping_mul(y)).wrapping_add(m), a.acc_bits)
+        let f = self.front(p, x, y);
+        let mut addr = [0u32; 8];
+        let [alpha_f, beta_f, val_u, val_v] = self.level(p, f.fine, f.pu, f.pv, f.sh + f.fine as i32, &mut addr[..4]);
+        let [alpha_c, beta_c, _, _] = self.level(p, f.coarse, f.pu, f.pv, f.sh + f.coarse as i32, &mut addr[4..]);
+        let out = AddrOut {
+            addr,
+            alpha_f: alpha_f as u32,
+            beta_f: beta_f as u32,
+            alpha_c: alpha_c as u32,
+            beta_c: beta_c as u32,
+            gamma: f.gamma,
+            lod: f.lod_o,
+            fine: f.fine,
+            coarse: f.coarse,
+            contour: p.contour,
+            classify: p.classify,
+            layout: p.layout,
         };
-        let acc_u = lin(p.au, p.bu, p.cu);
-        let acc_v = lin(p.av, p.bv, p.cv);
-        let acc_w = lin(p.aw, p.bw, p.cw);
+        (out, Probe { val_u, val_v, val_r: 0, lod_raw: f.lod_raw })
+    }
+
+    /// Stages 1 to 4 of a planar fragment: everything before the level coordinates.
+    #[inline(always)]
+    fn front(&self, p: &PlaneState, x: u32, y: u32) -> Front {
+        let k = &self.k;
+        let (x, y) = ((x as u64 & k.xm) as i64, (y as u64 & k.xm) as i64);
+        let acc_u = lin(p.au, p.bu, p.cu, x, y, k.acc_sh);
+        let acc_v = lin(p.av, p.bv, p.cv, x, y, k.acc_sh);
+        let acc_w = lin(p.aw, p.bw, p.cw, x, y, k.acc_sh);
         // S2: normalise W, seed the reciprocal, the LOD sum.
         let wv = acc_w.max(1) as u64;
         let e = 63 - wv.leading_zeros();
-        let mm = a.mant_bits;
+        let mm = k.mant_bits;
         let m = if e >= mm - 1 { (wv >> (e - (mm - 1))) as u32 } else { (wv << (mm - 1 - e)) as u32 };
-        let idx = (m >> (mm - 1 - a.recip_table_bits)) & mask64(a.recip_table_bits) as u32;
-        let r0 = self.recip[idx as usize];
+        let r0 = self.recip[((m >> k.recip_sh) & k.recip_mask) as usize];
         let mut lod = p.lod_k - 2 * self.log2_fixed(wv);
         if p.lod_exact {
             let dx = 2 * x - p.cx2 as i64;
@@ -185,49 +357,36 @@ impl<'a> Fast<'a> {
             let s = ((dx.wrapping_mul(dx) as u64).wrapping_add(dy.wrapping_mul(dy) as u64)
                 << tex_addr_gen::F4_FRAC_BITS)
                 .wrapping_add(p.f4)
-                & mask64(a.s_bits());
+                & k.s_mask;
             lod += self.log2_fixed(s);
         }
-        let lodr = a.lodr_bits();
-        let lod_raw = lod.clamp(-(1i64 << (lodr - 1)), (1i64 << (lodr - 1)) - 1);
+        let lod_raw = lod.max(k.lodr_lo).min(k.lodr_hi);
         let pexp = e as i32 - (mm as i32 - 1);
         // S3: Newton-Raphson, level selection.
-        let r = if a.nr_iters == 1 {
+        let r = if k.nr {
             let t = m as u128 * r0 as u128;
             ((r0 as u128 * ((1u128 << (2 * mm)) - t)) >> (2 * mm - 1)) as u32
         } else {
             r0
         };
-        let l = a.lod_frac_bits;
+        let l = k.lod_frac;
         let last = p.last_level();
         let mag = lod_raw < 0;
         let fine = if mag { 0 } else { ((lod_raw >> l) as u64).min(last as u64) as u32 };
         let coarse = (fine + 1).min(last);
-        let gamma = if mag || fine >= last { 0 } else { (lod_raw as u64 & mask64(l)) as u32 };
-        let lb = a.lod_bits();
-        let lod_o = (lod_raw.clamp(-(1i64 << (lb - 1)), (1i64 << (lb - 1)) - 1) as u64 & mask64(lb)) as u32;
-        // S4, S5, S6.
-        let pu = acc_u as i128 * r as i128;
-        let pv = acc_v as i128 * r as i128;
-        let sh = p.uv_shift + pexp - a.weight_bits as i32;
-        let mut addr = [0u32; 8];
-        let [alpha_f, beta_f, val_u, val_v] = self.level(p, fine, pu, pv, sh + fine as i32, &mut addr[..4]);
-        let [alpha_c, beta_c, _, _] = self.level(p, coarse, pu, pv, sh + coarse as i32, &mut addr[4..]);
-        let out = AddrOut {
-            addr,
-            alpha_f: alpha_f as u32,
-            beta_f: beta_f as u32,
-            alpha_c: alpha_c as u32,
-            beta_c: beta_c as u32,
-            gamma,
-            lod: lod_o,
+        let gamma = if mag || fine >= last { 0 } else { (lod_raw as u64 & k.lod_frac_mask) as u32 };
+        let lod_o = (lod_raw.max(k.lod_lo).min(k.lod_hi) as u64 & k.lod_mask) as u32;
+        // S4: the products; S5 and S6 take them per level.
+        Front {
             fine,
             coarse,
-            contour: p.contour,
-            classify: p.classify,
-            layout: p.layout,
-        };
-        (out, Probe { val_u, val_v, val_r: 0, lod_raw })
+            gamma,
+            lod_o,
+            lod_raw,
+            pu: acc_u as i128 * r as i128,
+            pv: acc_v as i128 * r as i128,
+            sh: p.uv_shift + pexp - k.weight_bits as i32,
+        }
     }
 
     /// [`crate::pipeline::shade`], the same bits.
@@ -240,8 +399,8 @@ impl<'a> Fast<'a> {
     /// classification table where the fragment's plane classifies (15.9).
     #[inline(always)]
     pub fn classified(&self, a: &AddrOut, out: [u32; 4]) -> [u32; 4] {
-        match self.table.get(out[0] as usize).filter(|_| a.classify) {
-            Some(&e) => e.to_le_bytes().map(u32::from),
+        match if a.classify { self.table.get(out[0] as usize) } else { None } {
+            Some(&e) => [e & 0xff, (e >> 8) & 0xff, (e >> 16) & 0xff, e >> 24],
             None => out,
         }
     }
@@ -251,12 +410,15 @@ impl<'a> Fast<'a> {
     #[inline(always)]
     pub fn shade_unclassified(&self, a: &AddrOut) -> [u32; 4] {
         let cfg = &self.cfg;
-        let texel = |k: usize| self.memory.get(a.addr[k] as usize).copied().unwrap_or([0; 4]).map(u32::from);
+        let m = self.memory;
+        let mut t = [[0u32; 4]; 8];
+        for k in 0..8 {
+            t[k] = texel_u32(m, a.addr[k]);
+        }
         let (rgbt, t_ext) = if self.lanes32 {
-            tri32(&cfg.alu, [texel(0), texel(1), texel(2), texel(3), texel(4), texel(5), texel(6), texel(7)], a)
+            tri32(&cfg.alu, t, a)
         } else {
-            let t: tex_trilinear::Quads =
-                [[texel(0), texel(1), texel(2), texel(3)], [texel(4), texel(5), texel(6), texel(7)]];
+            let t: tex_trilinear::Quads = [[t[0], t[1], t[2], t[3]], [t[4], t[5], t[6], t[7]]];
             let w = tex_trilinear::Weights {
                 alpha_f: a.alpha_f,
                 beta_f: a.beta_f,
@@ -281,9 +443,183 @@ impl<'a> Fast<'a> {
     }
 
     #[inline(always)]
-    fn run_body(&self, frags: &[Fragment], out: &mut [[u32; 4]]) {
-        for (f, o) in frags.iter().zip(out.iter_mut()) {
-            *o = self.sample(f);
+    fn run_body<const AVX2: bool>(&self, frags: &[Fragment], out: &mut [[u32; 4]]) {
+        if !self.blocks {
+            for (f, o) in frags.iter().zip(out.iter_mut()) {
+                *o = self.sample(f);
+            }
+            return;
+        }
+        for (fw, ow) in frags.chunks(WINDOW).zip(out.chunks_mut(WINDOW)) {
+            self.window::<AVX2>(fw, ow);
+        }
+    }
+
+    /// Up to [`WINDOW`] fragments: those of each planar plane in blocks of [`BLOCK`] (a
+    /// rasteriser interleaves the layers of a pixel, so a run of one plane is often shorter
+    /// than a block), what is left one by one.
+    #[inline(always)]
+    fn window<const AVX2: bool>(&self, fw: &[Fragment], ow: &mut [[u32; 4]]) {
+        let n = fw.len();
+        // Bit j: fragment j still to do.
+        let mut todo: u64 = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
+        let mut passes = 0;
+        while todo != 0 && passes < MAX_PASSES {
+            passes += 1;
+            let plane = fw[todo.trailing_zeros() as usize].plane;
+            if self.planes[plane as usize].state.volume {
+                break;
+            }
+            let mut idx = [0u8; WINDOW];
+            let mut m = 0;
+            let mut rest = todo;
+            while rest != 0 {
+                let j = rest.trailing_zeros() as usize;
+                rest &= rest - 1;
+                if fw[j].plane == plane {
+                    idx[m] = j as u8;
+                    m += 1;
+                }
+            }
+            // Whole blocks; a short tail stays for the fragment-by-fragment pass.
+            for b in idx[..m - m % BLOCK].chunks_exact(BLOCK) {
+                let mut xy = [[0u32; BLOCK]; 2];
+                for l in 0..BLOCK {
+                    let f = &fw[b[l] as usize];
+                    xy[0][l] = f.x;
+                    xy[1][l] = f.y;
+                    todo &= !(1u64 << b[l]);
+                }
+                let mut o = [[0u32; 4]; BLOCK];
+                self.block::<AVX2>(plane as usize, &xy, &mut o);
+                for l in 0..BLOCK {
+                    ow[b[l] as usize] = o[l];
+                }
+            }
+            if m % BLOCK != 0 {
+                // The tail: one by one now, so the next pass finds the next plane.
+                for &j in &idx[m - m % BLOCK..m] {
+                    ow[j as usize] = self.sample(&fw[j as usize]);
+                    todo &= !(1u64 << j);
+                }
+            }
+        }
+        while todo != 0 {
+            let j = todo.trailing_zeros() as usize;
+            todo &= todo - 1;
+            ow[j] = self.sample(&fw[j]);
+        }
+    }
+
+    /// [`BLOCK`] fragments of one planar `plane` into `out`: stages 1 to 4 fragment by
+    /// fragment, then the levels' wraps and addresses, the texel reads and the ALU lane by
+    /// lane (`u32` lanes, which the compiler vectorises), then the contour unit and the
+    /// classification table fragment by fragment. The same bits as [`Self::sample`].
+    #[inline(always)]
+    fn block<const AVX2: bool>(&self, plane: usize, xy: &[[u32; BLOCK]; 2], out: &mut [[u32; 4]; BLOCK]) {
+        const N: usize = BLOCK;
+        let p = &self.planes[plane].state;
+        let geo = &self.geom[plane];
+        let a = &self.cfg.addr;
+        let w = a.weight_bits;
+        let wm = mask64(w) as u32;
+        // Per level (0 fine, 1 coarse): level, unwrapped indices, weights.
+        let mut lvl = [[0u32; N]; 2];
+        let mut iu = [[0i32; N]; 2];
+        let mut iv = [[0i32; N]; 2];
+        let mut alpha = [[0u32; N]; 2];
+        let mut beta = [[0u32; N]; 2];
+        let mut gamma = [0u32; N];
+        let mut lod = [0u32; N];
+        for l in 0..N {
+            let f = self.front(p, xy[0][l], xy[1][l]);
+            for (k, level) in [f.fine, f.coarse].into_iter().enumerate() {
+                // `val_bits = 32 + W`: an index `v >> W` is exactly an i32.
+                let vu = self.level_coord(f.pu, f.sh + level as i32) as i64;
+                let vv = self.level_coord(f.pv, f.sh + level as i32) as i64;
+                lvl[k][l] = level;
+                iu[k][l] = (vu >> w) as i32;
+                iv[k][l] = (vv >> w) as i32;
+                alpha[k][l] = vu as u32 & wm;
+                beta[k][l] = vv as u32 & wm;
+            }
+            gamma[l] = f.gamma;
+            lod[l] = f.lod_o;
+        }
+        // S5's wraps and S6's addresses, lane by lane.
+        let t = a.tile_bits;
+        let am = mask64(a.addr_bits) as u32;
+        let mut addr = [[0u32; N]; 8];
+        for k in 0..2 {
+            let g = Lanes::of(geo, &lvl[k]);
+            let (u0, u1) = wrap_lanes(&iu[k], &g.lw, p.wrap_u);
+            let (v0, v1) = wrap_lanes(&iv[k], &g.lh, p.wrap_v);
+            let (u0, u1) = (off_u_lanes(&g, t, p.layout, &u0), off_u_lanes(&g, t, p.layout, &u1));
+            let (v0, v1) = (off_v_lanes(&g, t, p.layout, &v0), off_v_lanes(&g, t, p.layout, &v1));
+            for l in 0..N {
+                let b = g.base[l];
+                addr[4 * k][l] = b.wrapping_add(u0[l]).wrapping_add(v0[l]) & am;
+                addr[4 * k + 1][l] = b.wrapping_add(u1[l]).wrapping_add(v0[l]) & am;
+                addr[4 * k + 2][l] = b.wrapping_add(u0[l]).wrapping_add(v1[l]) & am;
+                addr[4 * k + 3][l] = b.wrapping_add(u1[l]).wrapping_add(v1[l]) & am;
+            }
+        }
+        // The texel reads: an address beyond the memory reads 0.
+        let mem = self.memory;
+        let mut tx = [[0u32; N]; 8];
+        #[cfg(target_arch = "x86_64")]
+        if AVX2 && mem.len() <= i32::MAX as usize {
+            for k in 0..8 {
+                // SAFETY: AVX2 is set only by run_avx2, which runs after its features were
+                // detected; the memory's length fits the gather's signed indices.
+                tx[k] = unsafe { gather8(mem, &addr[k]) };
+            }
+        } else {
+            for k in 0..8 {
+                for l in 0..N {
+                    tx[k][l] = texel_word(mem, addr[k][l]);
+                }
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        for k in 0..8 {
+            for l in 0..N {
+                tx[k][l] = texel_word(mem, addr[k][l]);
+            }
+        }
+        // The ALU: tri32's steps, a lane a fragment, channel by channel.
+        let alu = &self.cfg.alu;
+        let wb = alu.weight_bits;
+        let s1 = wb - alu.guard_bits;
+        let lf = alu.lod_frac_bits;
+        let mut rgbt = [[0u32; N]; 4];
+        let mut t_ext = [0u32; N];
+        for c in 0..4 {
+            let mut ch = [[0u32; N]; 8];
+            for k in 0..8 {
+                for l in 0..N {
+                    ch[k][l] = (tx[k][l] >> (8 * c)) & 0xff;
+                }
+            }
+            let f = level_lanes(&ch[..4], &alpha[0], &beta[0], wb, s1);
+            let co = level_lanes(&ch[4..], &alpha[1], &beta[1], wb, s1);
+            let x3 = lerp_lanes(&f, &co, &gamma, lf);
+            if c == 3 {
+                t_ext = round_lanes(x3, lf);
+            }
+            rgbt[c] = round_lanes(x3, alu.guard_bits + lf);
+        }
+        for l in 0..N {
+            let mut o = [rgbt[0][l], rgbt[1][l], rgbt[2][l], rgbt[3][l]];
+            if p.contour {
+                o = tex_contour::contour(&self.cfg.contour, o, t_ext[l], lod[l], true);
+            }
+            if p.classify {
+                if let Some(&e) = self.table.get(o[0] as usize) {
+                    o = [e & 0xff, (e >> 8) & 0xff, (e >> 16) & 0xff, e >> 24];
+                }
+            }
+            out[l] = o;
         }
     }
 
@@ -292,7 +628,7 @@ impl<'a> Fast<'a> {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,bmi1,bmi2,lzcnt")]
     unsafe fn run_avx2(&self, frags: &[Fragment], out: &mut [[u32; 4]]) {
-        self.run_body(frags, out)
+        self.run_body::<true>(frags, out)
     }
 
     /// The RGBT of every fragment of `frags` into `out` (the same length), on this thread.
@@ -307,7 +643,14 @@ impl<'a> Fast<'a> {
             // SAFETY: the features run_avx2 is compiled for were just detected.
             return unsafe { self.run_avx2(frags, out) };
         }
-        self.run_body(frags, out)
+        self.run_body::<false>(frags, out)
+    }
+
+    /// [`Fast::run`] without the AVX2 code, as a machine without it runs (tests compare
+    /// both with the reference).
+    pub fn run_baseline(&self, frags: &[Fragment], out: &mut [[u32; 4]]) {
+        assert_eq!(frags.len(), out.len(), "one output per fragment");
+        self.run_body::<false>(frags, out)
     }
 
     /// [`Fast::run`] on `threads` threads, each on its own contiguous share.
@@ -326,6 +669,14 @@ impl<'a> Fast<'a> {
     }
 }
 
+/// One level's bilinear blend of the four texels `q` on `u32` lanes.
+#[inline(always)]
+fn level4(q: &[[u32; 4]], alpha: u32, beta: u32, wb: u32, s1: u32) -> [u32; 4] {
+    let r0 = round4(lerp4(q[0], q[1], alpha, wb), s1);
+    let r1 = round4(lerp4(q[2], q[3], alpha, wb), s1);
+    round4(lerp4(r0, r1, beta, wb), wb)
+}
+
 /// The ALU on `u32` lanes, one lane a channel ([`tex_trilinear::trilinear`]'s bits on
 /// 8-bit texels when `8 + guard + max(weight, lod_frac) <= 32`: the largest stage value,
 /// `255 * 2^24` plus a rounding half, is below `2^32`; the lerps' wrapping terms cancel).
@@ -333,13 +684,188 @@ impl<'a> Fast<'a> {
 fn tri32(alu: &AluConfig, t: [[u32; 4]; 8], a: &AddrOut) -> ([u32; 4], u32) {
     let wb = alu.weight_bits;
     let s1 = wb - alu.guard_bits;
-    let level = |q: &[[u32; 4]], alpha: u32, beta: u32| {
-        let r0 = round4(lerp4(q[0], q[1], alpha, wb), s1);
-        let r1 = round4(lerp4(q[2], q[3], alpha, wb), s1);
-        round4(lerp4(r0, r1, beta, wb), wb)
-    };
-    let f = level(&t[..4], a.alpha_f, a.beta_f);
-    let c = level(&t[4..], a.alpha_c, a.beta_c);
+    let f = level4(&t[..4], a.alpha_f, a.beta_f, wb, s1);
+    let c = level4(&t[4..], a.alpha_c, a.beta_c, wb, s1);
     let x3 = lerp4(f, c, a.gamma, alu.lod_frac_bits);
     (round4(x3, alu.guard_bits + alu.lod_frac_bits), rs32(x3[3], alu.lod_frac_bits))
+}
+
+/// [`wrap`] of indices `i` and `i + 1` on axes of `2^lw` texels, lane by lane. Repeat and
+/// mirror read only the low `lw + 1` bits, so `u32` arithmetic is exact; clamp takes
+/// `clamp(i + 1, 0, s - 1)` as `clamp(i, -1, s - 2) + 1`, which cannot overflow.
+#[inline(always)]
+fn wrap_lanes<const N: usize>(i: &[i32; N], lw: &[u32; N], mode: WrapMode) -> ([u32; N], [u32; N]) {
+    let mut a = [0u32; N];
+    let mut b = [0u32; N];
+    match mode {
+        WrapMode::Repeat => {
+            for l in 0..N {
+                let m = (1u32 << lw[l]) - 1;
+                a[l] = i[l] as u32 & m;
+                b[l] = (i[l] as u32).wrapping_add(1) & m;
+            }
+        }
+        WrapMode::Mirror => {
+            for l in 0..N {
+                let s = 1u32 << lw[l];
+                let m2 = 2 * s - 1;
+                let x = i[l] as u32 & m2;
+                let y = (i[l] as u32).wrapping_add(1) & m2;
+                a[l] = if x >= s { m2 - x } else { x };
+                b[l] = if y >= s { m2 - y } else { y };
+            }
+        }
+        WrapMode::Clamp => {
+            for l in 0..N {
+                let s = 1i32 << lw[l];
+                a[l] = i[l].max(0).min(s - 1) as u32;
+                b[l] = (i[l].max(-1).min(s - 2) + 1) as u32;
+            }
+        }
+    }
+    (a, b)
+}
+
+/// A block's level constants, a lane each ([`Geom32`] field by field).
+struct Lanes {
+    lw: [u32; BLOCK],
+    lh: [u32; BLOCK],
+    du: [u32; BLOCK],
+    dv: [u32; BLOCK],
+    base: [u32; BLOCK],
+    n: [u32; BLOCK],
+}
+
+impl Lanes {
+    /// The constants of level `lvl[l]` in lane `l`: one read when the block is on one
+    /// level (nearly always), a read a lane otherwise.
+    #[inline(always)]
+    fn of(geo: &[Geom32; LEVELS], lvl: &[u32; BLOCK]) -> Lanes {
+        let mut one = true;
+        for l in 1..BLOCK {
+            one &= lvl[l] == lvl[0];
+        }
+        if one {
+            let g = geo[lvl[0] as usize];
+            return Lanes {
+                lw: [g.lw; BLOCK],
+                lh: [g.lh; BLOCK],
+                du: [g.du; BLOCK],
+                dv: [g.dv; BLOCK],
+                base: [g.base; BLOCK],
+                n: [g.n; BLOCK],
+            };
+        }
+        let mut o =
+            Lanes { lw: [0; BLOCK], lh: [0; BLOCK], du: [0; BLOCK], dv: [0; BLOCK], base: [0; BLOCK], n: [0; BLOCK] };
+        for l in 0..BLOCK {
+            let g = geo[lvl[l] as usize];
+            o.lw[l] = g.lw;
+            o.lh[l] = g.lh;
+            o.du[l] = g.du;
+            o.dv[l] = g.dv;
+            o.base[l] = g.base;
+            o.n[l] = g.n;
+        }
+        o
+    }
+}
+
+/// [`LevelGeom::off_u`] lane by lane, modulo 2^32.
+#[inline(always)]
+fn off_u_lanes(g: &Lanes, t: u32, layout: Layout, iu: &[u32; BLOCK]) -> [u32; BLOCK] {
+    let mut o = [0u32; BLOCK];
+    let mut su = [0u32; BLOCK];
+    for l in 0..BLOCK {
+        su[l] = iu[l].wrapping_sub(g.du[l]) & ((1u32 << g.lw[l]) - 1);
+    }
+    let tm = (1u32 << t) - 1;
+    match layout {
+        Layout::Tiled => {
+            for l in 0..BLOCK {
+                o[l] = ((su[l] >> t) << (2 * t)) + (su[l] & tm);
+            }
+        }
+        Layout::Linear => o = su,
+        Layout::Morton => {
+            for l in 0..BLOCK {
+                let n = g.n[l];
+                o[l] = spread16_32(su[l] & ((1u32 << n) - 1)) + ((su[l] >> n) << (2 * n));
+            }
+        }
+    }
+    o
+}
+
+/// [`LevelGeom::off_v`] lane by lane, modulo 2^32.
+#[inline(always)]
+fn off_v_lanes(g: &Lanes, t: u32, layout: Layout, iv: &[u32; BLOCK]) -> [u32; BLOCK] {
+    let mut o = [0u32; BLOCK];
+    let mut sv = [0u32; BLOCK];
+    for l in 0..BLOCK {
+        sv[l] = iv[l].wrapping_sub(g.dv[l]) & ((1u32 << g.lh[l]) - 1);
+    }
+    let tm = (1u32 << t) - 1;
+    match layout {
+        Layout::Tiled => {
+            for l in 0..BLOCK {
+                o[l] = ((sv[l] >> t) << (g.lw[l].saturating_sub(t) + 2 * t)) + ((sv[l] & tm) << t);
+            }
+        }
+        Layout::Linear => {
+            for l in 0..BLOCK {
+                o[l] = sv[l] << g.lw[l];
+            }
+        }
+        Layout::Morton => {
+            for l in 0..BLOCK {
+                let n = g.n[l];
+                o[l] = (spread16_32(sv[l] & ((1u32 << n) - 1)) << 1) + ((sv[l] >> n) << (2 * n));
+            }
+        }
+    }
+    o
+}
+
+/// The low 16 bits of `x` on the even bits (Morton order's one axis), in `u32`.
+#[inline(always)]
+fn spread16_32(x: u32) -> u32 {
+    let mut x = x & 0xffff;
+    x = (x | x << 8) & 0x00ff_00ff;
+    x = (x | x << 4) & 0x0f0f_0f0f;
+    x = (x | x << 2) & 0x3333_3333;
+    (x | x << 1) & 0x5555_5555
+}
+
+/// [`lerp4`] lane by lane (each lane its own weight).
+#[inline(always)]
+fn lerp_lanes<const N: usize>(a: &[u32; N], b: &[u32; N], w: &[u32; N], wb: u32) -> [u32; N] {
+    let mut o = [0u32; N];
+    for l in 0..N {
+        o[l] = (a[l] << wb).wrapping_add(w[l].wrapping_mul(b[l])).wrapping_sub(w[l].wrapping_mul(a[l]));
+    }
+    o
+}
+
+/// One level's bilinear blend of `q` (its four corners), lane by lane: [`tri32`]'s steps.
+/// (A function, not a closure: a closure does not take `run_avx2`'s target features.)
+#[inline(always)]
+fn level_lanes<const N: usize>(q: &[[u32; N]], alpha: &[u32; N], beta: &[u32; N], wb: u32, s1: u32) -> [u32; N] {
+    let r0 = round_lanes(lerp_lanes(&q[0], &q[1], alpha, wb), s1);
+    let r1 = round_lanes(lerp_lanes(&q[2], &q[3], alpha, wb), s1);
+    round_lanes(lerp_lanes(&r0, &r1, beta, wb), wb)
+}
+
+/// [`rs32`] lane by lane.
+#[inline(always)]
+fn round_lanes<const N: usize>(x: [u32; N], s: u32) -> [u32; N] {
+    if s == 0 {
+        x
+    } else {
+        let mut o = x;
+        for v in &mut o {
+            *v = (*v + (1 << (s - 1))) >> s;
+        }
+        o
+    }
 }

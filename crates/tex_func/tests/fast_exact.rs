@@ -142,15 +142,16 @@ fn arb_case() -> impl Strategy<Value = (PipeConfig, ProgrammedScene, Vec<Fragmen
             (0usize..(1 << 16), any::<u64>()),
             (any::<bool>(), any::<u64>()),
             prop::collection::vec((any::<u16>(), any::<u16>(), any::<u8>()), 1..96),
+            any::<bool>(),
         )
-            .prop_map(move |(planes, (mem_len, mseed), (table, tseed), px)| {
+            .prop_map(move |(planes, (mem_len, mseed), (table, tseed), px, spans)| {
                 let mut rng = tex_sim::SplitMix64::new(mseed);
                 let memory: Vec<[u8; 4]> = (0..mem_len).map(|_| (rng.next_u64() as u32).to_le_bytes()).collect();
                 let mut rng = tex_sim::SplitMix64::new(tseed);
                 let class_table: Vec<u32> =
                     if table { (0..256).map(|_| rng.next_u64() as u32).collect() } else { Vec::new() };
                 let n = planes.len();
-                let frags = px
+                let mut frags: Vec<Fragment> = px
                     .into_iter()
                     .map(|(x, y, p)| Fragment {
                         // Mostly inside the pixel range, sometimes beyond it (the ports cut x, y).
@@ -161,6 +162,10 @@ fn arb_case() -> impl Strategy<Value = (PipeConfig, ProgrammedScene, Vec<Fragmen
                         depth: 1.0,
                     })
                     .collect();
+                // Runs of one plane, as a rasteriser emits them: the fast path's blocks.
+                if spans {
+                    frags.sort_by_key(|f| f.plane);
+                }
                 (cfg, programmed(planes, memory, class_table), frags)
             })
     })
@@ -191,6 +196,9 @@ proptest! {
         let mut got2 = vec![[0u32; 4]; frags.len()];
         fast.run_threads(&frags, &mut got2, 3);
         prop_assert_eq!(&got2, &want);
+        let mut got3 = vec![[0u32; 4]; frags.len()];
+        fast.run_baseline(&frags, &mut got3);
+        prop_assert_eq!(&got3, &want);
     }
 }
 
@@ -236,6 +244,9 @@ fn fast_path_is_the_reference_on_every_bundled_scene() {
             let mut got = vec![[0u32; 4]; pipe.fragments.len()];
             fast.run_threads(&pipe.fragments, &mut got, 2);
             assert_eq!(pipe.rgbt, got, "{}: pipeline::render is the fast path", path.display());
+            let mut base = vec![[0u32; 4]; pipe.fragments.len()];
+            fast.run_baseline(&pipe.fragments, &mut base);
+            assert_eq!(base, got, "{}: the baseline build is the AVX2 one", path.display());
             let bad = got.iter().zip(&want).position(|(a, b)| a != b);
             assert!(
                 bad.is_none(),
