@@ -609,11 +609,39 @@ impl CoordK {
         // fast path spend their time; `(q >> 1) + (q & 1)` is `(q + 1) >> 1` without its
         // overflow at `i64::MAX`. Beyond 64 bits the result saturates (`val_bits` <= 44).
         let s = (shift as u32).min(self.p_bits);
-        let x = pw >> (s - 1);
+        self.of_floor(pw >> (s - 1))
+    }
+
+    /// [`Self::level_coord`] at `shift` and at `shift + 1` (the coarse level above a fine
+    /// one): within `1..p_bits` the second floor is the first one halved,
+    /// `floor(floor(P / 2^(s-1)) / 2) = floor(P / 2^s)`, so one wide shift serves both.
+    #[inline(always)]
+    pub fn level_coord_pair(&self, pw: i128, shift: i32) -> (i64, i64) {
+        if shift < 1 || shift as u32 >= self.p_bits {
+            return (self.level_coord(pw, shift), self.level_coord(pw, shift + 1));
+        }
+        let x = pw >> (shift - 1);
+        let q = x as i64;
+        if q as i128 == x {
+            (self.of_q(q), self.of_q(q >> 1))
+        } else {
+            (self.of_floor(x), self.of_floor(x >> 1))
+        }
+    }
+
+    /// The coordinate of `x = P >> (s-1)`.
+    #[inline(always)]
+    fn of_floor(&self, x: i128) -> i64 {
         let q = x as i64;
         if q as i128 != x {
             return if x < 0 { -self.hi - 1 } else { self.hi };
         }
+        self.of_q(q)
+    }
+
+    /// The coordinate of `q = P >> (s-1)` when it fits 64 bits.
+    #[inline(always)]
+    fn of_q(&self, q: i64) -> i64 {
         let v = (q >> 1) + (q & 1) - self.half;
         v.max(-self.hi - 1).min(self.hi)
     }
@@ -661,25 +689,46 @@ pub fn level_shift(cfg: &AddrConfig, p: &PlaneState, d: &S4, level: u32) -> i32 
     level as i32 + e - cfg.weight_bits as i32
 }
 
-fn level_quad(cfg: &AddrConfig, p: &PlaneState, d: &S4, level: u32) -> LevelQuad {
+/// One level's quad from its two coordinates (`vu`, `vv`, units of `2^-W` texels).
+#[inline(always)]
+fn level_quad(cfg: &AddrConfig, p: &PlaneState, level: u32, vu: i64, vv: i64) -> LevelQuad {
     let w = cfg.weight_bits;
-    let shift = level_shift(cfg, p, d, level);
-    let axis = |pw: i128, log2: u32, mode: WrapMode| {
-        let val = level_coord(cfg, pw, shift);
-        let i = (val >> w) as i64;
+    let axis = |val: i64, log2: u32, mode: WrapMode| {
+        let i = val >> w;
         let frac = (val as u64 & mask(w)) as u32;
         let lw = log2.saturating_sub(level);
         ([wrap(i, lw, mode), wrap(i + 1, lw, mode)], frac)
     };
-    let (iu, alpha) = axis(d.pu, p.log2_w, p.wrap_u);
-    let (iv, beta) = axis(d.pv, p.log2_h, p.wrap_v);
+    let (iu, alpha) = axis(vu, p.log2_w, p.wrap_u);
+    let (iv, beta) = axis(vv, p.log2_h, p.wrap_v);
     LevelQuad { iu, iv, alpha, beta }
+}
+
+/// The fine and the coarse level's quads. The coarse level is the fine one or the next
+/// (or, on a volume, whatever S3 chose), so one wide shift usually serves both
+/// ([`CoordK::level_coord_pair`]).
+fn level_quads(cfg: &AddrConfig, p: &PlaneState, d: &S4) -> [LevelQuad; 2] {
+    let k = CoordK::of(cfg);
+    let sf = level_shift(cfg, p, d, d.fine);
+    let coords = |pw: i128| {
+        if d.coarse == d.fine {
+            let v = k.level_coord(pw, sf);
+            (v, v)
+        } else if d.coarse == d.fine + 1 {
+            k.level_coord_pair(pw, sf)
+        } else {
+            (k.level_coord(pw, sf), k.level_coord(pw, level_shift(cfg, p, d, d.coarse)))
+        }
+    };
+    let (uf, uc) = coords(d.pu);
+    let (vf, vc) = coords(d.pv);
+    [level_quad(cfg, p, d.fine, uf, vf), level_quad(cfg, p, d.coarse, uc, vc)]
 }
 
 /// Stage 5: the paper's four numbers per coordinate (fine and coarse integer and
 /// fraction), wrapped.
 pub fn s5(cfg: &AddrConfig, p: &PlaneState, d: &S4) -> S5 {
-    let q = [level_quad(cfg, p, d, d.fine), level_quad(cfg, p, d, d.coarse)];
+    let q = level_quads(cfg, p, d);
     if !p.volume {
         return S5 { fine: d.fine, coarse: d.coarse, gamma: d.gamma, lod: d.lod, q, ir: [0, 0] };
     }

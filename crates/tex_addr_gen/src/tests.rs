@@ -92,6 +92,33 @@ fn level_coordinate_rounds_half_up_and_saturates() {
     assert_eq!(level_coord(&c, 123, 200), -half);
 }
 
+/// Section 10.5's level coordinate as the spec states it, in i128 throughout.
+fn level_coord_plain(c: &AddrConfig, pw: i128, shift: i32) -> i128 {
+    let hi = (1i128 << (c.val_bits() - 1)) - 1;
+    if shift < 1 {
+        return if pw >= 0 { hi } else { -hi - 1 };
+    }
+    let s = (shift as u32).min(c.p_bits());
+    ((pw + (1i128 << (s - 1)) - (1i128 << (s + c.weight_bits - 1))) >> s).clamp(-hi - 1, hi)
+}
+
+proptest! {
+    /// The i64 form of the level coordinate (and of a fine and coarse pair from one shift)
+    /// is the spec's i128 statement, for products anywhere in their 93 bits and every shift.
+    #[test]
+    fn the_level_coordinate_is_the_plain_statement(
+        pw in -(1i128 << 92)..(1i128 << 92), small in -(1i64 << 40)..(1i64 << 40), pick in any::<bool>(),
+        shift in -3i32..100, wb in 1u32..=12,
+    ) {
+        let c = AddrConfig { weight_bits: wb, ..cfg() };
+        let pw = if pick { pw } else { small as i128 };
+        let k = CoordK::of(&c);
+        prop_assert_eq!(level_coord(&c, pw, shift), level_coord_plain(&c, pw, shift));
+        let (a, b) = k.level_coord_pair(pw, shift);
+        prop_assert_eq!((a as i128, b as i128), (level_coord_plain(&c, pw, shift), level_coord_plain(&c, pw, shift + 1)));
+    }
+}
+
 #[test]
 fn plane_words_round_trip() {
     for p in sample_planes(&cfg()) {

@@ -533,10 +533,18 @@ impl<'a> Fast<'a> {
         let mut lod = [0u32; N];
         for l in 0..N {
             let f = self.front(p, xy[0][l], xy[1][l]);
-            for (k, level) in [f.fine, f.coarse].into_iter().enumerate() {
+            // The coarse level is the fine one or the next: one wide shift per axis.
+            let sf = f.sh + f.fine as i32;
+            let c = &self.k.coord;
+            let (uf, uc, vf, vc) = if f.coarse == f.fine {
+                let (u, v) = (c.level_coord(f.pu, sf), c.level_coord(f.pv, sf));
+                (u, u, v, v)
+            } else {
+                let ((uf, uc), (vf, vc)) = (c.level_coord_pair(f.pu, sf), c.level_coord_pair(f.pv, sf));
+                (uf, uc, vf, vc)
+            };
+            for (k, level, vu, vv) in [(0, f.fine, uf, vf), (1, f.coarse, uc, vc)] {
                 // `val_bits = 32 + W`: an index `v >> W` is exactly an i32.
-                let vu = self.level_coord(f.pu, f.sh + level as i32) as i64;
-                let vv = self.level_coord(f.pv, f.sh + level as i32) as i64;
                 lvl[k][l] = level;
                 iu[k][l] = (vu >> w) as i32;
                 iv[k][l] = (vv >> w) as i32;
