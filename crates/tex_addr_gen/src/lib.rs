@@ -639,9 +639,14 @@ impl CoordK {
         self.of_q(q)
     }
 
+    /// `P_BITS`: shifts from here on give the same coordinate.
+    pub fn p_bits(&self) -> u32 {
+        self.p_bits
+    }
+
     /// The coordinate of `q = P >> (s-1)` when it fits 64 bits.
     #[inline(always)]
-    fn of_q(&self, q: i64) -> i64 {
+    pub fn of_q(&self, q: i64) -> i64 {
         let v = (q >> 1) + (q & 1) - self.half;
         v.max(-self.hi - 1).min(self.hi)
     }

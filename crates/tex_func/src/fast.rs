@@ -64,6 +64,10 @@ pub struct Fast<'a> {
     /// ALU lane by lane ([`Fast::block`]): the ALU fits `u32` lanes and every shift of a
     /// texel address part is below 32, so `u32` arithmetic gives the address's low 32 bits.
     blocks: bool,
+    /// The blocks run stages 1 to 5 step by step across the lanes ([`Fast::front8`]): the
+    /// accumulators and the LOD sum are below 2^51, the mantissas at most 24 bits, and the
+    /// reciprocal table's entries below 2^M.
+    front8: bool,
     /// Each plane's levels as the blocks read them.
     geom: Vec<[Geom32; LEVELS]>,
     k: Consts,
@@ -93,7 +97,7 @@ struct Consts {
 }
 
 /// Fragments of one block: eight `u32` lanes fill an AVX2 register.
-const BLOCK: usize = 8;
+pub const BLOCK: usize = 8;
 /// Fragments that [`Fast::run`] sorts into blocks by plane at a time (a bit each in a `u64`).
 const WINDOW: usize = 64;
 /// Planes a window looks for blocks of; fragments of further planes go one by one.
@@ -108,6 +112,19 @@ struct Geom32 {
     dv: u32,
     base: u32,
     n: u32,
+}
+
+/// A block's fragments after stage 5's coordinates: per level (0 fine, 1 coarse) the
+/// level, the unwrapped indices and the weights; gamma and the LOD output.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct Front8 {
+    lvl: [[u32; BLOCK]; 2],
+    iu: [[i32; BLOCK]; 2],
+    iv: [[i32; BLOCK]; 2],
+    alpha: [[u32; BLOCK]; 2],
+    beta: [[u32; BLOCK]; 2],
+    gamma: [u32; BLOCK],
+    lod: [u32; BLOCK],
 }
 
 /// A planar fragment after stages 1 to 4 ([`Fast::front`]).
@@ -211,7 +228,7 @@ impl<'a> Fast<'a> {
     /// with `cfg.addr` and `cfg.layout`) for the fast path.
     pub fn new(cfg: &PipeConfig, programmed: &'a ProgrammedScene) -> Fast<'a> {
         let a = &cfg.addr;
-        let recip = (0..1u32 << a.recip_table_bits).map(|k| tables::recip_entry(a, k)).collect();
+        let recip: Vec<u32> = (0..1u32 << a.recip_table_bits).map(|k| tables::recip_entry(a, k)).collect();
         let log2 = (0..1u32 << a.log_table_bits).map(|k| tables::log2_entry(a, k)).collect();
         let alu = &cfg.alu;
         let lanes32 = 8 + alu.guard_bits + alu.weight_bits.max(alu.lod_frac_bits) <= 32;
@@ -250,7 +267,13 @@ impl<'a> Fast<'a> {
             weight_bits: a.weight_bits,
             coord: CoordK::of(a),
         };
+        let front8 = blocks
+            && a.acc_bits <= 51
+            && a.s_bits() <= 51
+            && a.mant_bits <= 24
+            && recip.iter().all(|&r| (r as u64) < 1u64 << a.mant_bits);
         Fast {
+            front8,
             k,
             cfg: *cfg,
             recip,
@@ -511,6 +534,157 @@ impl<'a> Fast<'a> {
         }
     }
 
+    /// Stages 1 to 5's coordinates of one fragment into lane `l` of `fr`, in scalar code.
+    #[inline(always)]
+    fn front_lane(&self, p: &PlaneState, x: u32, y: u32, l: usize, fr: &mut Front8) {
+        let w = self.k.weight_bits;
+        let wm = mask64(w) as u32;
+        let f = self.front(p, x, y);
+        // The coarse level is the fine one or the next: one wide shift per axis.
+        let sf = f.sh + f.fine as i32;
+        let c = &self.k.coord;
+        let (uf, uc, vf, vc) = if f.coarse == f.fine {
+            let (u, v) = (c.level_coord(f.pu, sf), c.level_coord(f.pv, sf));
+            (u, u, v, v)
+        } else {
+            let ((uf, uc), (vf, vc)) = (c.level_coord_pair(f.pu, sf), c.level_coord_pair(f.pv, sf));
+            (uf, uc, vf, vc)
+        };
+        for (k, level, vu, vv) in [(0, f.fine, uf, vf), (1, f.coarse, uc, vc)] {
+            // `val_bits = 32 + W`: an index `v >> W` is exactly an i32.
+            fr.lvl[k][l] = level;
+            fr.iu[k][l] = (vu >> w) as i32;
+            fr.iv[k][l] = (vv >> w) as i32;
+            fr.alpha[k][l] = vu as u32 & wm;
+            fr.beta[k][l] = vv as u32 & wm;
+        }
+        fr.gamma[l] = f.gamma;
+        fr.lod[l] = f.lod_o;
+    }
+
+    /// [`Self::front_lane`] of a block's eight fragments, step by step across the lanes so
+    /// that the compiler can vectorise each step. Exact where the widths allow
+    /// ([`Fast::front8`] is set): an accumulator or LOD sum below 2^52 is an f64 exactly, so
+    /// its exponent and mantissa give the leading one and the bits below it (the
+    /// normalisation and both log2 indices); Newton-Raphson's 72-bit product and the
+    /// products `acc * r` split into 32 x 32-bit ones; the shift `P >> (s-1)` is taken on
+    /// `floor(P / 2^24)`, so a lane whose `s - 1` is below 24 (or whose shift saturates)
+    /// is recomputed by `front_lane`.
+    #[inline(always)]
+    fn front8(&self, p: &PlaneState, xy: &[[u32; BLOCK]; 2], fr: &mut Front8) {
+        const N: usize = BLOCK;
+        const EXP: u64 = 0x4330_0000_0000_0000; // 2^52 as an f64
+        const M52: u64 = (1 << 52) - 1;
+        const BIAS: i64 = 1 << 53;
+        let k = &self.k;
+        let mm = k.mant_bits;
+        let t = self.cfg.addr.log_table_bits;
+        let lf = k.lod_frac;
+        let mut xx = [0i64; N];
+        let mut yy = [0i64; N];
+        for l in 0..N {
+            xx[l] = (xy[0][l] as u64 & k.xm) as i64;
+            yy[l] = (xy[1][l] as u64 & k.xm) as i64;
+        }
+        let mut acc_u = [0i64; N];
+        let mut acc_v = [0i64; N];
+        let mut acc_w = [0i64; N];
+        for l in 0..N {
+            acc_u[l] = lin(p.au, p.bu, p.cu, xx[l], yy[l], k.acc_sh);
+            acc_v[l] = lin(p.av, p.bv, p.cv, xx[l], yy[l], k.acc_sh);
+            acc_w[l] = lin(p.aw, p.bw, p.cw, xx[l], yy[l], k.acc_sh);
+        }
+        // S2: W's leading one from its f64 form (`wv` < 2^51).
+        let mut e = [0i64; N];
+        let mut mant = [0u64; N];
+        for l in 0..N {
+            let wv = acc_w[l].max(1) as u64;
+            let b = (f64::from_bits(wv | EXP) - f64::from_bits(EXP)).to_bits();
+            e[l] = (b >> 52) as i64 - 1023;
+            mant[l] = b & M52;
+        }
+        let mut m = [0u32; N];
+        let mut lod = [0i64; N];
+        for l in 0..N {
+            // The top M bits, the leading one at bit M-1: `wv >> (e - (M-1))` or `wv << ...`.
+            m[l] = (((1u64 << 52) | mant[l]) >> (53 - mm)) as u32;
+            let idx = (mant[l] >> (52 - t)) as usize & ((1 << t) - 1);
+            lod[l] = p.lod_k - 2 * ((e[l] << lf) + self.log2[idx] as i64);
+        }
+        let mut r0 = [0u32; N];
+        for l in 0..N {
+            r0[l] = self.recip[((m[l] >> k.recip_sh) & k.recip_mask) as usize];
+        }
+        if p.lod_exact {
+            let mut sb = [0u64; N];
+            for l in 0..N {
+                let dx = 2 * xx[l] - p.cx2 as i64;
+                let dy = 2 * yy[l] - p.cy2 as i64;
+                let s = ((dx.wrapping_mul(dx) as u64).wrapping_add(dy.wrapping_mul(dy) as u64)
+                    << tex_addr_gen::F4_FRAC_BITS)
+                    .wrapping_add(p.f4)
+                    & k.s_mask;
+                sb[l] = (f64::from_bits(s.max(1) | EXP) - f64::from_bits(EXP)).to_bits();
+            }
+            for l in 0..N {
+                let idx = ((sb[l] & M52) >> (52 - t)) as usize & ((1 << t) - 1);
+                lod[l] += (((sb[l] >> 52) as i64 - 1023) << lf) + self.log2[idx] as i64;
+            }
+        }
+        // S3: Newton-Raphson in 32 x 32-bit products (`m`, `r0` < 2^M, M <= 24), the level.
+        let mut r = r0;
+        if k.nr {
+            for l in 0..N {
+                let d = (1u64 << (2 * mm)) - m[l] as u64 * r0[l] as u64;
+                let (dh, dl) = (d >> mm, d & ((1 << mm) - 1));
+                let a = r0[l] as u64 * dh + ((r0[l] as u64 * dl) >> mm);
+                r[l] = (a >> (mm - 1)) as u32;
+            }
+        }
+        let last = p.last_level();
+        let mut sh = [0i32; N];
+        for l in 0..N {
+            let lod_raw = lod[l].max(k.lodr_lo).min(k.lodr_hi);
+            let mag = lod_raw < 0;
+            let fine = if mag { 0 } else { ((lod_raw >> lf) as u64).min(last as u64) as u32 };
+            fr.lvl[0][l] = fine;
+            fr.lvl[1][l] = (fine + 1).min(last);
+            fr.gamma[l] = if mag || fine >= last { 0 } else { (lod_raw as u64 & k.lod_frac_mask) as u32 };
+            fr.lod[l] = (lod_raw.max(k.lod_lo).min(k.lod_hi) as u64 & k.lod_mask) as u32;
+            sh[l] = p.uv_shift + (e[l] as i32 - (mm as i32 - 1)) - k.weight_bits as i32 + fine as i32;
+        }
+        // S4, S5: `floor(acc * r / 2^24)` from 32 x 32-bit products, then `>> (s - 1 - 24)`.
+        let c = &k.coord;
+        let w = k.weight_bits;
+        let wm = mask64(w) as u32;
+        let mut special = false;
+        for (acc, ix, wt) in [(&acc_u, &mut fr.iu, &mut fr.alpha), (&acc_v, &mut fr.iv, &mut fr.beta)] {
+            for l in 0..N {
+                let ah = acc[l] >> 24;
+                let al = acc[l] as u64 & ((1 << 24) - 1);
+                let v = ah * r[l] as i64 + ((al * r[l] as u64) >> 24) as i64;
+                let n = (sh[l] - 25).clamp(0, 53) as u32;
+                let q = (((v + BIAS) as u64) >> n) as i64 - (BIAS >> n);
+                let vf = c.of_q(q);
+                let vc = if fr.lvl[1][l] == fr.lvl[0][l] { vf } else { c.of_q(q >> 1) };
+                ix[0][l] = (vf >> w) as i32;
+                ix[1][l] = (vc >> w) as i32;
+                wt[0][l] = vf as u32 & wm;
+                wt[1][l] = vc as u32 & wm;
+            }
+        }
+        for l in 0..N {
+            special |= sh[l] < 25 || sh[l] as u32 >= c.p_bits();
+        }
+        if special {
+            for l in 0..N {
+                if sh[l] < 25 || sh[l] as u32 >= c.p_bits() {
+                    self.front_lane(p, xy[0][l], xy[1][l], l, fr);
+                }
+            }
+        }
+    }
+
     /// [`BLOCK`] fragments of one planar `plane` into `out`: stages 1 to 4 fragment by
     /// fragment, then the levels' wraps and addresses, the texel reads and the ALU lane by
     /// lane (`u32` lanes, which the compiler vectorises), then the contour unit and the
@@ -521,39 +695,15 @@ impl<'a> Fast<'a> {
         let p = &self.planes[plane].state;
         let geo = &self.geom[plane];
         let a = &self.cfg.addr;
-        let w = a.weight_bits;
-        let wm = mask64(w) as u32;
-        // Per level (0 fine, 1 coarse): level, unwrapped indices, weights.
-        let mut lvl = [[0u32; N]; 2];
-        let mut iu = [[0i32; N]; 2];
-        let mut iv = [[0i32; N]; 2];
-        let mut alpha = [[0u32; N]; 2];
-        let mut beta = [[0u32; N]; 2];
-        let mut gamma = [0u32; N];
-        let mut lod = [0u32; N];
-        for l in 0..N {
-            let f = self.front(p, xy[0][l], xy[1][l]);
-            // The coarse level is the fine one or the next: one wide shift per axis.
-            let sf = f.sh + f.fine as i32;
-            let c = &self.k.coord;
-            let (uf, uc, vf, vc) = if f.coarse == f.fine {
-                let (u, v) = (c.level_coord(f.pu, sf), c.level_coord(f.pv, sf));
-                (u, u, v, v)
-            } else {
-                let ((uf, uc), (vf, vc)) = (c.level_coord_pair(f.pu, sf), c.level_coord_pair(f.pv, sf));
-                (uf, uc, vf, vc)
-            };
-            for (k, level, vu, vv) in [(0, f.fine, uf, vf), (1, f.coarse, uc, vc)] {
-                // `val_bits = 32 + W`: an index `v >> W` is exactly an i32.
-                lvl[k][l] = level;
-                iu[k][l] = (vu >> w) as i32;
-                iv[k][l] = (vv >> w) as i32;
-                alpha[k][l] = vu as u32 & wm;
-                beta[k][l] = vv as u32 & wm;
+        let mut fr = Front8::default();
+        if self.front8 {
+            self.front8(p, xy, &mut fr);
+        } else {
+            for l in 0..N {
+                self.front_lane(p, xy[0][l], xy[1][l], l, &mut fr);
             }
-            gamma[l] = f.gamma;
-            lod[l] = f.lod_o;
         }
+        let Front8 { lvl, iu, iv, alpha, beta, gamma, lod } = fr;
         // S5's wraps and S6's addresses, lane by lane.
         let t = a.tile_bits;
         let am = mask64(a.addr_bits) as u32;
@@ -652,6 +802,38 @@ impl<'a> Fast<'a> {
             return unsafe { self.run_avx2(frags, out) };
         }
         self.run_body::<false>(frags, out)
+    }
+
+    /// Whether [`Fast::front8`] (the blocks' stages 1 to 5 across the lanes) equals
+    /// [`Fast::front_lane`] on pixels `xy` of `plane` with its `uv_shift` moved by every
+    /// offset in -64..=64, which takes each lane's shift across the vector form's bounds
+    /// (a test hook: `Err` names the first difference; a plane or configuration the
+    /// vector form does not take agrees trivially).
+    #[doc(hidden)]
+    pub fn front8_agrees(&self, plane: usize, xy: &[[u32; BLOCK]; 2]) -> Result<(), String> {
+        let base = &self.planes[plane].state;
+        if !self.front8 || base.volume {
+            return Ok(());
+        }
+        for du in -64..=64 {
+            let p = PlaneState { uv_shift: base.uv_shift.wrapping_add(du), ..base.clone() };
+            let mut a = Front8::default();
+            self.front8(&p, xy, &mut a);
+            let mut b = Front8::default();
+            for l in 0..BLOCK {
+                self.front_lane(&p, xy[0][l], xy[1][l], l, &mut b);
+            }
+            if a != b {
+                return Err(format!("uv_shift {}: front8 {a:?}, lane by lane {b:?}", p.uv_shift));
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether the blocks take [`Fast::front8`] (the widths allow it).
+    #[doc(hidden)]
+    pub fn has_front8(&self) -> bool {
+        self.front8
     }
 
     /// [`Fast::run`] without the AVX2 code, as a machine without it runs (tests compare

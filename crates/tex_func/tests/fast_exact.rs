@@ -7,7 +7,7 @@ use proptest::prelude::*;
 use tex_addr_gen::driver::{DriverPlane, ProgrammedScene};
 use tex_addr_gen::{AddrConfig, Layout, PlaneState, WrapMode};
 use tex_contour::ContourConfig;
-use tex_func::fast::Fast;
+use tex_func::fast::{Fast, BLOCK};
 use tex_func::pipeline::{shade, PipeConfig};
 use tex_scene::Fragment;
 use tex_trilinear::AluConfig;
@@ -199,6 +199,14 @@ proptest! {
         let mut got3 = vec![[0u32; 4]; frags.len()];
         fast.run_baseline(&frags, &mut got3);
         prop_assert_eq!(&got3, &want);
+        // The blocks' stages 1 to 5 across the lanes against the same lane by lane, with the
+        // shifts swept across the vector form's bounds.
+        for b in frags.chunks_exact(BLOCK) {
+            let xy = [std::array::from_fn(|l| b[l].x), std::array::from_fn(|l| b[l].y)];
+            if let Err(e) = fast.front8_agrees(b[0].plane as usize, &xy) {
+                prop_assert!(false, "{}", e);
+            }
+        }
     }
 }
 
