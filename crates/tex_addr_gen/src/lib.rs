@@ -639,6 +639,16 @@ impl CoordK {
         self.of_q(q)
     }
 
+    /// The saturation bound `2^(val_bits - 1) - 1`.
+    pub fn hi(&self) -> i64 {
+        self.hi
+    }
+
+    /// `2^(W-1)`, half a texel.
+    pub fn half(&self) -> i64 {
+        self.half
+    }
+
     /// `P_BITS`: shifts from here on give the same coordinate.
     pub fn p_bits(&self) -> u32 {
         self.p_bits

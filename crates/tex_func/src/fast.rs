@@ -68,6 +68,9 @@ pub struct Fast<'a> {
     /// accumulators and the LOD sum are below 2^51, the mantissas at most 24 bits, and the
     /// reciprocal table's entries below 2^M.
     front8: bool,
+    /// Each plane's A and B coefficients fit i32 (as `coef_bits` <= 32 fields do) and its
+    /// LOD centre is below 2^20: [`Fast::front8`] multiplies them in 32 x 32-bit products.
+    coef32: Vec<bool>,
     /// Each plane's levels as the blocks read them.
     geom: Vec<[Geom32; LEVELS]>,
     k: Consts,
@@ -272,8 +275,18 @@ impl<'a> Fast<'a> {
             && a.s_bits() <= 51
             && a.mant_bits <= 24
             && recip.iter().all(|&r| (r as u64) < 1u64 << a.mant_bits);
+        let fits = |v: i64| v as i32 as i64 == v;
+        let coef32 = programmed
+            .planes
+            .iter()
+            .map(|d| {
+                let p = &d.state;
+                [p.au, p.bu, p.av, p.bv, p.aw, p.bw].into_iter().all(fits) && p.cx2 < 1 << 20 && p.cy2 < 1 << 20
+            })
+            .collect();
         Fast {
             front8,
+            coef32,
             k,
             cfg: *cfg,
             recip,
@@ -589,10 +602,14 @@ impl<'a> Fast<'a> {
         let mut acc_u = [0i64; N];
         let mut acc_v = [0i64; N];
         let mut acc_w = [0i64; N];
+        // The A and B coefficients fit i32 (`coef32`) and x, y 15 bits: 32 x 32-bit products,
+        // exact, and the sums do not wrap below `acc_bits` <= 51.
+        let m32 = |a: i64, x: i64| (a as i32 as i64) * (x as i32 as i64);
         for l in 0..N {
-            acc_u[l] = lin(p.au, p.bu, p.cu, xx[l], yy[l], k.acc_sh);
-            acc_v[l] = lin(p.av, p.bv, p.cv, xx[l], yy[l], k.acc_sh);
-            acc_w[l] = lin(p.aw, p.bw, p.cw, xx[l], yy[l], k.acc_sh);
+            let s = 64 - self.cfg.addr.acc_bits;
+            acc_u[l] = ((m32(p.au, xx[l]) + m32(p.bu, yy[l]) + p.cu) << s) >> s;
+            acc_v[l] = ((m32(p.av, xx[l]) + m32(p.bv, yy[l]) + p.cv) << s) >> s;
+            acc_w[l] = ((m32(p.aw, xx[l]) + m32(p.bw, yy[l]) + p.cw) << s) >> s;
         }
         // S2: W's leading one from its f64 form (`wv` < 2^51).
         let mut e = [0i64; N];
@@ -636,7 +653,7 @@ impl<'a> Fast<'a> {
         if k.nr {
             for l in 0..N {
                 let d = (1u64 << (2 * mm)) - m[l] as u64 * r0[l] as u64;
-                let (dh, dl) = (d >> mm, d & ((1 << mm) - 1));
+                let (dh, dl) = ((d >> mm) as u32 as u64, (d & ((1 << mm) - 1)) as u32 as u64);
                 let a = r0[l] as u64 * dh + ((r0[l] as u64 * dl) >> mm);
                 r[l] = (a >> (mm - 1)) as u32;
             }
@@ -660,9 +677,9 @@ impl<'a> Fast<'a> {
         let mut special = false;
         for (acc, ix, wt) in [(&acc_u, &mut fr.iu, &mut fr.alpha), (&acc_v, &mut fr.iv, &mut fr.beta)] {
             for l in 0..N {
-                let ah = acc[l] >> 24;
-                let al = acc[l] as u64 & ((1 << 24) - 1);
-                let v = ah * r[l] as i64 + ((al * r[l] as u64) >> 24) as i64;
+                let ah = (acc[l] >> 24) as i32 as i64;
+                let al = (acc[l] as u64 & ((1 << 24) - 1)) as u32 as u64;
+                let v = ah * r[l] as i32 as i64 + ((al * r[l] as u64) >> 24) as i64;
                 let n = (sh[l] - 25).clamp(0, 53) as u32;
                 let q = (((v + BIAS) as u64) >> n) as i64 - (BIAS >> n);
                 let vf = c.of_q(q);
@@ -696,7 +713,16 @@ impl<'a> Fast<'a> {
         let geo = &self.geom[plane];
         let a = &self.cfg.addr;
         let mut fr = Front8::default();
-        if self.front8 {
+        if self.front8 && self.coef32[plane] {
+            #[cfg(target_arch = "x86_64")]
+            if AVX2 {
+                // SAFETY: AVX2 is set only by run_avx2, which runs after its features were
+                // detected.
+                unsafe { self.front8_avx2(p, xy, &mut fr) };
+            } else {
+                self.front8(p, xy, &mut fr);
+            }
+            #[cfg(not(target_arch = "x86_64"))]
             self.front8(p, xy, &mut fr);
         } else {
             for l in 0..N {
@@ -804,15 +830,15 @@ impl<'a> Fast<'a> {
         self.run_body::<false>(frags, out)
     }
 
-    /// Whether [`Fast::front8`] (the blocks' stages 1 to 5 across the lanes) equals
-    /// [`Fast::front_lane`] on pixels `xy` of `plane` with its `uv_shift` moved by every
+    /// Whether [`Fast::front8`] (the blocks' stages 1 to 5 across the lanes) and, on a CPU
+    /// with AVX2, `front8_avx2` equal [`Fast::front_lane`] on pixels `xy` of `plane` with its `uv_shift` moved by every
     /// offset in -64..=64, which takes each lane's shift across the vector form's bounds
     /// (a test hook: `Err` names the first difference; a plane or configuration the
     /// vector form does not take agrees trivially).
     #[doc(hidden)]
     pub fn front8_agrees(&self, plane: usize, xy: &[[u32; BLOCK]; 2]) -> Result<(), String> {
         let base = &self.planes[plane].state;
-        if !self.front8 || base.volume {
+        if !self.front8 || !self.coef32[plane] || base.volume {
             return Ok(());
         }
         for du in -64..=64 {
@@ -825,6 +851,15 @@ impl<'a> Fast<'a> {
             }
             if a != b {
                 return Err(format!("uv_shift {}: front8 {a:?}, lane by lane {b:?}", p.uv_shift));
+            }
+            #[cfg(target_arch = "x86_64")]
+            if std::is_x86_feature_detected!("avx2") {
+                let mut v = Front8::default();
+                // SAFETY: AVX2 was just detected.
+                unsafe { self.front8_avx2(&p, xy, &mut v) };
+                if v != b {
+                    return Err(format!("uv_shift {}: front8_avx2 {v:?}, lane by lane {b:?}", p.uv_shift));
+                }
             }
         }
         Ok(())
@@ -856,6 +891,172 @@ impl<'a> Fast<'a> {
                 s.spawn(move || self.run(f, o));
             }
         });
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Fast<'_> {
+    /// [`Fast::front8`] in AVX2 registers, four lanes of i64 a register, step for step the
+    /// same arithmetic (the compiler leaves most of the lane loops scalar: AVX2 has no
+    /// 64-bit multiply, arithmetic shift or min/max, which the steps below build from
+    /// 32 x 32-bit products, logical shifts, compares and blends).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn front8_avx2(&self, p: &PlaneState, xy: &[[u32; BLOCK]; 2], fr: &mut Front8) {
+        use std::arch::x86_64::*;
+        let k = &self.k;
+        let a = &self.cfg.addr;
+        let c = &k.coord;
+        let mm = k.mant_bits as i64;
+        let t = a.log_table_bits as i64;
+        let lf = k.lod_frac as i64;
+        let w = k.weight_bits as i64;
+        let set = _mm256_set1_epi64x;
+        let sllv = |v: __m256i, n: i64| _mm256_sllv_epi64(v, set(n));
+        let srlv = |v: __m256i, n: i64| _mm256_srlv_epi64(v, set(n));
+        // Arithmetic shift right by `n` (0..=63): the logical one with the sign bit's image
+        // subtracted back.
+        let srav = |v: __m256i, n: i64| {
+            let m = set(1i64.wrapping_shl(63 - n as u32));
+            _mm256_sub_epi64(_mm256_xor_si256(srlv(v, n), m), m)
+        };
+        let max = |x: __m256i, y: __m256i| _mm256_blendv_epi8(y, x, _mm256_cmpgt_epi64(x, y));
+        let min = |x: __m256i, y: __m256i| _mm256_blendv_epi8(x, y, _mm256_cmpgt_epi64(x, y));
+        let and = _mm256_and_si256;
+        let add = _mm256_add_epi64;
+        let sub = _mm256_sub_epi64;
+        let exp = set(0x4330_0000_0000_0000);
+        let exp_pd = _mm256_castsi256_pd(exp);
+        let m52 = set((1 << 52) - 1);
+        // The exact f64 form of `z` (0 <= z < 2^52), as bits: exponent 1023 + e, mantissa
+        // the bits below the leading one.
+        let f64bits =
+            |z: __m256i| _mm256_castpd_si256(_mm256_sub_pd(_mm256_castsi256_pd(_mm256_or_si256(z, exp)), exp_pd));
+        let tmask = set((1 << t) - 1);
+        let log2 = self.log2.as_ptr() as *const i32;
+        let recip = self.recip.as_ptr() as *const i32;
+        // Every index below is masked into its table.
+        let gather =
+            |tab: *const i32, idx: __m256i| unsafe { _mm256_cvtepu32_epi64(_mm256_i64gather_epi32::<4>(tab, idx)) };
+        // The low 32 bits of each lane, four i32.
+        let pack = |v: __m256i| {
+            _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(v, _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6)))
+        };
+        let store = |dst: &mut [u32; BLOCK], h: usize, v: __m256i| {
+            // SAFETY: four u32 at h * 4 of an eight-lane array.
+            unsafe { _mm_storeu_si128(dst.as_mut_ptr().add(h * 4) as *mut __m128i, pack(v)) }
+        };
+        let store_i = |dst: &mut [i32; BLOCK], h: usize, v: __m256i| {
+            // SAFETY: as above.
+            unsafe { _mm_storeu_si128(dst.as_mut_ptr().add(h * 4) as *mut __m128i, pack(v)) }
+        };
+        let sbit = set(1i64 << (a.acc_bits - 1));
+        let amask = set(mask64(a.acc_bits) as i64);
+        let one = set(1);
+        let last = set(p.last_level() as i64);
+        let zero = _mm256_setzero_si256();
+        let mut special = [false; BLOCK];
+        for h in 0..2 {
+            // SAFETY: four u32 at h * 4 of an eight-lane array.
+            let ld = |v: &[u32; BLOCK]| unsafe { _mm_loadu_si128(v.as_ptr().add(h * 4) as *const __m128i) };
+            let xm = set(k.xm as i64);
+            let x = and(_mm256_cvtepu32_epi64(ld(&xy[0])), xm);
+            let y = and(_mm256_cvtepu32_epi64(ld(&xy[1])), xm);
+            // Eq. 1 in 32 x 32-bit products, sign-extended from acc_bits.
+            let lin = |ka: i64, kb: i64, kc: i64| {
+                let v = add(add(_mm256_mul_epi32(set(ka), x), _mm256_mul_epi32(set(kb), y)), set(kc));
+                sub(_mm256_xor_si256(and(v, amask), sbit), sbit)
+            };
+            let acc_u = lin(p.au, p.bu, p.cu);
+            let acc_v = lin(p.av, p.bv, p.cv);
+            let acc_w = lin(p.aw, p.bw, p.cw);
+            // S2.
+            let wb = f64bits(max(acc_w, one));
+            let e = sub(_mm256_srli_epi64::<52>(wb), set(1023));
+            let mant = and(wb, m52);
+            let m = srlv(_mm256_or_si256(mant, set(1 << 52)), 53 - mm);
+            let li = and(srlv(mant, 52 - t), tmask);
+            let lw = add(sllv(e, lf), gather(log2, li));
+            let mut lod = sub(set(p.lod_k), add(lw, lw));
+            let r0 = gather(recip, and(srlv(m, k.recip_sh as i64), set(k.recip_mask as i64)));
+            if p.lod_exact {
+                let dx = sub(add(x, x), set(p.cx2 as i64));
+                let dy = sub(add(y, y), set(p.cy2 as i64));
+                let sq = add(_mm256_mul_epi32(dx, dx), _mm256_mul_epi32(dy, dy));
+                let s = and(add(sllv(sq, tex_addr_gen::F4_FRAC_BITS as i64), set(p.f4 as i64)), set(k.s_mask as i64));
+                let sb = f64bits(max(s, one));
+                let es = sub(_mm256_srli_epi64::<52>(sb), set(1023));
+                let ls = and(srlv(and(sb, m52), 52 - t), tmask);
+                lod = add(lod, add(sllv(es, lf), gather(log2, ls)));
+            }
+            // S3.
+            let r = if k.nr {
+                let d = sub(set(1i64 << (2 * mm)), _mm256_mul_epu32(m, r0));
+                let (dh, dl) = (srlv(d, mm), and(d, set((1 << mm) - 1)));
+                let q = add(_mm256_mul_epu32(r0, dh), srlv(_mm256_mul_epu32(r0, dl), mm));
+                srlv(q, mm - 1)
+            } else {
+                r0
+            };
+            let lod_raw = min(max(lod, set(k.lodr_lo)), set(k.lodr_hi));
+            let mag = _mm256_cmpgt_epi64(zero, lod_raw);
+            let fine = _mm256_andnot_si256(mag, min(srlv(lod_raw, lf), last));
+            let coarse = min(add(fine, one), last);
+            let top = _mm256_or_si256(mag, _mm256_cmpgt_epi64(add(fine, one), last));
+            let gamma = _mm256_andnot_si256(top, and(lod_raw, set(k.lod_frac_mask as i64)));
+            let lod_o = and(min(max(lod_raw, set(k.lod_lo)), set(k.lod_hi)), set(k.lod_mask as i64));
+            store(&mut fr.lvl[0], h, fine);
+            store(&mut fr.lvl[1], h, coarse);
+            store(&mut fr.gamma, h, gamma);
+            store(&mut fr.lod, h, lod_o);
+            let shift = add(set(p.uv_shift as i64 - (mm - 1) - w), add(e, fine));
+            let sp = _mm256_or_si256(
+                _mm256_cmpgt_epi64(set(25), shift),
+                _mm256_cmpgt_epi64(shift, set(c.p_bits() as i64 - 1)),
+            );
+            let spm = _mm256_movemask_pd(_mm256_castsi256_pd(sp));
+            for l in 0..4 {
+                special[h * 4 + l] = spm >> l & 1 != 0;
+            }
+            // S4, S5: floor(acc r / 2^24), then >> (s - 25) by a biased logical shift.
+            let n = min(max(sub(shift, set(25)), zero), set(53));
+            let bias = set(1 << 53);
+            let of_q = |q: __m256i| {
+                let v = sub(add(srav(q, 1), and(q, one)), set(c.half()));
+                min(max(v, set(-c.hi() - 1)), set(c.hi()))
+            };
+            let same = _mm256_cmpeq_epi64(fine, coarse);
+            let wm = set(mask64(w as u32) as i64);
+            for (acc, ix, wt) in [(acc_u, 0usize, 0usize), (acc_v, 1, 1)] {
+                let ah = srav(acc, 24);
+                let al = and(acc, set((1 << 24) - 1));
+                let v = add(_mm256_mul_epi32(ah, r), _mm256_srli_epi64::<24>(_mm256_mul_epu32(al, r)));
+                let q = sub(_mm256_srlv_epi64(add(v, bias), n), _mm256_srlv_epi64(bias, n));
+                let vf = of_q(q);
+                let vc = _mm256_blendv_epi8(of_q(srav(q, 1)), vf, same);
+                let (i0, i1) = (srlv(vf, w), srlv(vc, w));
+                let (w0, w1) = (and(vf, wm), and(vc, wm));
+                if ix == 0 {
+                    store_i(&mut fr.iu[0], h, i0);
+                    store_i(&mut fr.iu[1], h, i1);
+                } else {
+                    store_i(&mut fr.iv[0], h, i0);
+                    store_i(&mut fr.iv[1], h, i1);
+                }
+                if wt == 0 {
+                    store(&mut fr.alpha[0], h, w0);
+                    store(&mut fr.alpha[1], h, w1);
+                } else {
+                    store(&mut fr.beta[0], h, w0);
+                    store(&mut fr.beta[1], h, w1);
+                }
+            }
+        }
+        for l in 0..BLOCK {
+            if special[l] {
+                self.front_lane(p, xy[0][l], xy[1][l], l, fr);
+            }
+        }
     }
 }
 
