@@ -154,30 +154,6 @@ fn texel_word(memory: &[tex_texture::Rgbt], addr: u32) -> u32 {
     }
 }
 
-/// [`texel_word`] of eight addresses with one AVX2 gather: the lanes beyond the memory are
-/// masked off and read 0.
-///
-/// # Safety
-/// The CPU must have AVX2, and `memory.len() <= i32::MAX` (the gather's indices are signed;
-/// a masked-off lane is never read).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-unsafe fn gather8(memory: &[tex_texture::Rgbt], addr: &[u32; BLOCK]) -> [u32; BLOCK] {
-    use std::arch::x86_64::*;
-    if memory.is_empty() {
-        return [0; BLOCK];
-    }
-    let a = _mm256_loadu_si256(addr.as_ptr() as *const __m256i);
-    let last = _mm256_set1_epi32((memory.len() - 1) as i32);
-    // addr <= len - 1, unsigned: max(addr, len - 1) is len - 1.
-    let inside = _mm256_cmpeq_epi32(_mm256_max_epu32(a, last), last);
-    let v = _mm256_mask_i32gather_epi32::<4>(_mm256_setzero_si256(), memory.as_ptr() as *const i32, a, inside);
-    let mut o = [0u32; BLOCK];
-    _mm256_storeu_si256(o.as_mut_ptr() as *mut __m256i, v);
-    o
-}
-
 /// Eq. 1's accumulator `a x + b y + c`, its low `64 - sh` bits sign-extended.
 #[inline(always)]
 fn lin(a: i64, b: i64, c: i64, x: i64, y: i64, sh: u32) -> i64 {
@@ -751,24 +727,26 @@ impl<'a> Fast<'a> {
         // The texel reads: an address beyond the memory reads 0.
         let mem = self.memory;
         let mut tx = [[0u32; N]; 8];
-        #[cfg(target_arch = "x86_64")]
-        if AVX2 && mem.len() <= i32::MAX as usize {
+        // (An AVX2 gather here issued fewer instructions but ran slower than these loads;
+        // a block's addresses are checked once, not each.)
+        let mut top = 0;
+        for k in 0..8 {
+            for l in 0..N {
+                top = top.max(addr[k][l]);
+            }
+        }
+        if (top as usize) < mem.len() {
             for k in 0..8 {
-                // SAFETY: AVX2 is set only by run_avx2, which runs after its features were
-                // detected; the memory's length fits the gather's signed indices.
-                tx[k] = unsafe { gather8(mem, &addr[k]) };
+                for l in 0..N {
+                    // SAFETY: every address of the block is below the memory's length.
+                    tx[k][l] = u32::from_le_bytes(unsafe { *mem.get_unchecked(addr[k][l] as usize) });
+                }
             }
         } else {
             for k in 0..8 {
                 for l in 0..N {
                     tx[k][l] = texel_word(mem, addr[k][l]);
                 }
-            }
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        for k in 0..8 {
-            for l in 0..N {
-                tx[k][l] = texel_word(mem, addr[k][l]);
             }
         }
         // The ALU: tri32's steps, a lane a fragment, channel by channel.
