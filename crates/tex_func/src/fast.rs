@@ -12,7 +12,8 @@
 //!   sizes, grid offsets, level bases) is hoisted into [`Fast`] once per scene;
 //! - the linear forms are formed in wrapping 64-bit arithmetic: eq. 1's accumulators wrap at
 //!   `acc_bits <= 62`, so the low 64 bits of the exact sum decide them, and so does every
-//!   later step up to the products `P = acc * r` (kept in `i128`, they need up to 93 bits);
+//!   later step up to the products `P = acc * r` (in `i128`, they need up to 93 bits; the
+//!   level coordinates are taken in i64 once `P >> (s-1)` fits, [`CoordK`]);
 //! - a texel address is the sum of a u part and a v part for every layout (tiled, linear,
 //!   Morton: section 10.3's bit fields of u and v never overlap), so a quad costs two axis
 //!   offsets per axis instead of four whole addresses;
@@ -21,16 +22,23 @@
 //!   (or `+ lod_frac`) and `8 + guard + max(weight, lod_frac) <= 32` is enough (the default
 //!   is 20); wider configurations use [`tex_trilinear::trilinear`] itself. The lanes are
 //!   what the compiler vectorises;
+//! - [`Fast::run`] takes the fragments in blocks of [`BLOCK`] of one plane (windows of 64
+//!   are sorted by plane, since a rasteriser interleaves a pixel's layers): stages 1 to 5
+//!   step by step across the lanes (`Fast::front8`, and `front8_avx2` in AVX2 registers),
+//!   exact where the widths allow, then S5's wraps, S6's address parts, the
+//!   texel reads and the ALU as `u32` lane loops; a lane outside the vector forms' bounds
+//!   goes through the scalar form, and a fragment left out of a block goes alone;
 //! - on x86-64 with AVX2, BMI2 and LZCNT (detected at run time) the loop is compiled for
-//!   them; elsewhere the same code runs on the baseline target. Integer code only, so both
-//!   give the same bits;
+//!   them; elsewhere the same code runs on the baseline target. Integer code only (the f64
+//!   steps are exact conversions), so both give the same bits;
 //! - [`Fast::run_threads`] splits the fragments across threads, each writing its own slice.
 //!
 //! Volume planes (section 15.6) and coordinate fragments (15.10) are not on this path: a
 //! volume plane's fragments go through the reference functions, fragment by fragment, so
 //! the output is always the reference's. The property test
 //! (`crates/tex_func/tests/fast_exact.rs`) holds the two paths equal, every output bit, on
-//! random scenes and configurations.
+//! random scenes and configurations, and [`Fast::front8_agrees`] the vector forms of stages
+//! 1 to 5 to the scalar one across every shift.
 
 // Lane loops index several arrays in step, `for l in 0..N`: the form the vectoriser reads.
 #![allow(clippy::needless_range_loop)]

@@ -413,7 +413,7 @@ fn sample(
 }
 
 /// The mapping unit's cycle model on `inputs` (one a clock, the consumer always ready):
-/// its outputs in order and the cycles it took, for checking against [`map_fixed`].
+/// its outputs in order and the cycles it took, for checking against [`tex_mapping::map_fixed`].
 pub fn run_mapping_unit(cfg: &MapConfig, inputs: &[MapIn]) -> Result<(Vec<[i64; 3]>, u64), String> {
     use tex_mapping::unit::{MappingIn, MappingUnit};
     use tex_sim::Unit;
