@@ -45,7 +45,7 @@
 
 use crate::pipeline::PipeConfig;
 use tex_addr_gen::driver::{DriverPlane, ProgrammedScene};
-use tex_addr_gen::{tables, wrap, AddrOut, CoordK, Layout, LevelGeom, PlaneState, Probe, WrapMode, LEVELS};
+use tex_addr_gen::{tables, wrap, AddrOut, CoordK, Layout, LevelGeom, PlaneState, Probe, WrapMode};
 use tex_scene::Fragment;
 use tex_trilinear::AluConfig;
 
@@ -79,8 +79,6 @@ pub struct Fast<'a> {
     /// Each plane's A and B coefficients fit i32 (as `coef_bits` <= 32 fields do) and its
     /// LOD centre is below 2^20: [`Fast::front8`] multiplies them in 32 x 32-bit products.
     coef32: Vec<bool>,
-    /// Each plane's levels as the blocks read them.
-    geom: Vec<[Geom32; LEVELS]>,
     k: Consts,
 }
 
@@ -113,17 +111,6 @@ pub const BLOCK: usize = 8;
 const WINDOW: usize = 64;
 /// Planes a window looks for blocks of; fragments of further planes go one by one.
 const MAX_PASSES: u32 = 8;
-
-/// A level's addressing constants ([`LevelGeom`]) in `u32`, for the block path.
-#[derive(Clone, Copy, Debug, Default)]
-struct Geom32 {
-    lw: u32,
-    lh: u32,
-    du: u32,
-    dv: u32,
-    base: u32,
-    n: u32,
-}
 
 /// A block's fragments after stage 5's coordinates: per level (0 fine, 1 coarse) the
 /// level, the unwrapped indices and the weights; gamma and the LOD output.
@@ -220,16 +207,6 @@ impl<'a> Fast<'a> {
         let alu = &cfg.alu;
         let lanes32 = 8 + alu.guard_bits + alu.weight_bits.max(alu.lod_frac_bits) <= 32;
         let t = a.tile_bits;
-        let geom: Vec<[Geom32; LEVELS]> = programmed
-            .planes
-            .iter()
-            .map(|d| {
-                std::array::from_fn(|k| {
-                    let g = LevelGeom::of(&d.state, k as u32);
-                    Geom32 { lw: g.lw, lh: g.lh, du: g.du, dv: g.dv, base: g.base as u32, n: g.n }
-                })
-            })
-            .collect();
         // The largest shift of an address part is `lw + t` (tiled v), `2 min(lw, lh)` (Morton).
         let blocks = lanes32
             && a.addr_bits <= 32
@@ -280,7 +257,6 @@ impl<'a> Fast<'a> {
             table: &programmed.class_table,
             lanes32,
             blocks,
-            geom,
         }
     }
 
@@ -694,7 +670,6 @@ impl<'a> Fast<'a> {
     fn block<const AVX2: bool>(&self, plane: usize, xy: &[[u32; BLOCK]; 2], out: &mut [[u32; 4]; BLOCK]) {
         const N: usize = BLOCK;
         let p = &self.planes[plane].state;
-        let geo = &self.geom[plane];
         let a = &self.cfg.addr;
         let mut fr = Front8::default();
         if self.front8 && self.coef32[plane] {
@@ -719,7 +694,7 @@ impl<'a> Fast<'a> {
         let am = mask64(a.addr_bits) as u32;
         let mut addr = [[0u32; N]; 8];
         for k in 0..2 {
-            let g = Lanes::of(geo, &lvl[k]);
+            let g = Lanes::of(p, &lvl[k]);
             let (u0, u1) = wrap_lanes(&iu[k], &g.lw, p.wrap_u);
             let (v0, v1) = wrap_lanes(&iv[k], &g.lh, p.wrap_v);
             let (u0, u1) = (off_u_lanes(&g, t, p.layout, &u0), off_u_lanes(&g, t, p.layout, &u1));
@@ -1103,7 +1078,8 @@ fn wrap_lanes<const N: usize>(i: &[i32; N], lw: &[u32; N], mode: WrapMode) -> ([
     (a, b)
 }
 
-/// A block's level constants, a lane each ([`Geom32`] field by field).
+/// A block's level constants ([`LevelGeom`] in `u32`), a lane each. Formed per block from
+/// the plane, not kept per plane: a mesh scene has tens of thousands of planes.
 struct Lanes {
     lw: [u32; BLOCK],
     lh: [u32; BLOCK],
@@ -1117,31 +1093,31 @@ impl Lanes {
     /// The constants of level `lvl[l]` in lane `l`: one read when the block is on one
     /// level (nearly always), a read a lane otherwise.
     #[inline(always)]
-    fn of(geo: &[Geom32; LEVELS], lvl: &[u32; BLOCK]) -> Lanes {
+    fn of(p: &PlaneState, lvl: &[u32; BLOCK]) -> Lanes {
         let mut one = true;
         for l in 1..BLOCK {
             one &= lvl[l] == lvl[0];
         }
         if one {
-            let g = geo[lvl[0] as usize];
+            let g = LevelGeom::of(p, lvl[0]);
             return Lanes {
                 lw: [g.lw; BLOCK],
                 lh: [g.lh; BLOCK],
                 du: [g.du; BLOCK],
                 dv: [g.dv; BLOCK],
-                base: [g.base; BLOCK],
+                base: [g.base as u32; BLOCK],
                 n: [g.n; BLOCK],
             };
         }
         let mut o =
             Lanes { lw: [0; BLOCK], lh: [0; BLOCK], du: [0; BLOCK], dv: [0; BLOCK], base: [0; BLOCK], n: [0; BLOCK] };
         for l in 0..BLOCK {
-            let g = geo[lvl[l] as usize];
+            let g = LevelGeom::of(p, lvl[l]);
             o.lw[l] = g.lw;
             o.lh[l] = g.lh;
             o.du[l] = g.du;
             o.dv[l] = g.dv;
-            o.base[l] = g.base;
+            o.base[l] = g.base as u32;
             o.n[l] = g.n;
         }
         o
