@@ -457,6 +457,24 @@ impl<'a> Fast<'a> {
     #[inline(always)]
     fn window<const AVX2: bool>(&self, fw: &[Fragment], ow: &mut [[u32; 4]]) {
         let n = fw.len();
+        // A whole window on one planar plane (most of a frame): blocks in order, no sort.
+        let plane = fw[0].plane;
+        let mut one = n == WINDOW;
+        for f in fw {
+            one &= f.plane == plane;
+        }
+        if one && !self.planes[plane as usize].state.volume {
+            for (fb, ob) in fw.chunks_exact(BLOCK).zip(ow.chunks_exact_mut(BLOCK)) {
+                let mut xy = [[0u32; BLOCK]; 2];
+                for l in 0..BLOCK {
+                    xy[0][l] = fb[l].x;
+                    xy[1][l] = fb[l].y;
+                }
+                let ob: &mut [[u32; 4]; BLOCK] = ob.try_into().expect("a block of outputs");
+                self.block::<AVX2>(plane as usize, &xy, ob);
+            }
+            return;
+        }
         // Bit j: fragment j still to do.
         let mut todo: u64 = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
         let mut passes = 0;

@@ -141,10 +141,19 @@ fn arb_case() -> impl Strategy<Value = (PipeConfig, ProgrammedScene, Vec<Fragmen
             // Texel memory: sometimes smaller than the addresses reach (those read 0).
             (0usize..(1 << 16), any::<u64>()),
             (any::<bool>(), any::<u64>()),
-            prop::collection::vec((any::<u16>(), any::<u16>(), any::<u8>()), 1..96),
-            any::<bool>(),
+            prop::collection::vec((any::<u16>(), any::<u16>(), any::<u8>()), 1..160),
+            (any::<bool>(), any::<bool>()),
         )
-            .prop_map(move |(planes, (mem_len, mseed), (table, tseed), px, spans)| {
+            .prop_map(move |(planes, (mem_len, mseed), (table, tseed), px, (spans, dense))| {
+                // Dense: 16-bit addresses into a full 2^16-texel memory, so every read is a
+                // texel and the colours show every address (a sparse memory reads 0 mostly).
+                let mut cfg = cfg;
+                let mem_len = if dense {
+                    cfg.addr.addr_bits = 16;
+                    1 << 16
+                } else {
+                    mem_len
+                };
                 let mut rng = tex_sim::SplitMix64::new(mseed);
                 let memory: Vec<[u8; 4]> = (0..mem_len).map(|_| (rng.next_u64() as u32).to_le_bytes()).collect();
                 let mut rng = tex_sim::SplitMix64::new(tseed);
