@@ -605,9 +605,9 @@ impl CoordK {
         }
         // `(P + 2^(s-1) - 2^(s+W-1)) >> s` is `((P >> (s-1)) + 1) >> 1` less `2^(W-1)` (nested
         // floors; `2^(s+W-1)` is a multiple of `2^s`). When `P >> (s-1)` fits 64 bits (nearly
-        // always) the rest is i64 arithmetic, where the cycle model, the reference and the
-        // fast path spend their time; `(q >> 1) + (q & 1)` is `(q + 1) >> 1` without its
-        // overflow at `i64::MAX`. Beyond 64 bits the result saturates (`val_bits` <= 44).
+        // always) the rest is i64 arithmetic (`of_q`), where the cycle model, the reference
+        // and the fast path spend their time. Beyond 64 bits the result saturates
+        // (`val_bits` <= 44).
         let s = (shift as u32).min(self.p_bits);
         self.of_floor(pw >> (s - 1))
     }
@@ -654,7 +654,8 @@ impl CoordK {
         self.p_bits
     }
 
-    /// The coordinate of `q = P >> (s-1)` when it fits 64 bits.
+    /// The coordinate of `q = P >> (s-1)` when it fits 64 bits: `(q >> 1) + (q & 1)` is
+    /// `(q + 1) >> 1` without its overflow at `i64::MAX`.
     #[inline(always)]
     pub fn of_q(&self, q: i64) -> i64 {
         let v = (q >> 1) + (q & 1) - self.half;
@@ -761,7 +762,7 @@ pub fn s5(cfg: &AddrConfig, p: &PlaneState, d: &S4) -> S5 {
 
 /// Bit interleave of the low 16 bits of `u` (even bits) and `v` (odd bits).
 pub fn interleave(u: u32, v: u32) -> u64 {
-    spread16(u) | spread16(v) << 1
+    spread16(u) as u64 | (spread16(v) as u64) << 1
 }
 
 /// One level's addressing constants, and the address split into a u part and a v part
@@ -782,10 +783,11 @@ pub struct LevelGeom {
     pub n: u32,
 }
 
-/// The low 16 bits of `x` on the even bits of the result (Morton order's one axis).
+/// The low 16 bits of `x` on the even bits of the result (Morton order's one axis). In
+/// `u32`, which the fast path's lane loops vectorise.
 #[inline(always)]
-fn spread16(x: u32) -> u64 {
-    let mut x = x as u64 & 0xffff;
+pub fn spread16(x: u32) -> u32 {
+    let mut x = x & 0xffff;
     x = (x | x << 8) & 0x00ff_00ff;
     x = (x | x << 4) & 0x0f0f_0f0f;
     x = (x | x << 2) & 0x3333_3333;
@@ -816,7 +818,7 @@ impl LevelGeom {
             Layout::Linear => su as u64,
             // Below min(lw, lh) the bits interleave; above it only the longer axis has bits,
             // so the high part `(su | sv) >> n` is the sum of the two axes' high parts.
-            Layout::Morton => spread16(su & mask(self.n) as u32) + (((su >> self.n) as u64) << (2 * self.n)),
+            Layout::Morton => spread16(su & mask(self.n) as u32) as u64 + (((su >> self.n) as u64) << (2 * self.n)),
         }
     }
 
@@ -829,7 +831,9 @@ impl LevelGeom {
                 (((sv >> t) as u64) << (self.lw.saturating_sub(t) + 2 * t)) + (((sv & ((1 << t) - 1)) as u64) << t)
             }
             Layout::Linear => (sv as u64) << self.lw,
-            Layout::Morton => (spread16(sv & mask(self.n) as u32) << 1) + (((sv >> self.n) as u64) << (2 * self.n)),
+            Layout::Morton => {
+                ((spread16(sv & mask(self.n) as u32) as u64) << 1) + (((sv >> self.n) as u64) << (2 * self.n))
+            }
         }
     }
 }

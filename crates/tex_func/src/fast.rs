@@ -45,7 +45,7 @@
 
 use crate::pipeline::PipeConfig;
 use tex_addr_gen::driver::{DriverPlane, ProgrammedScene};
-use tex_addr_gen::{tables, wrap, AddrOut, CoordK, Layout, LevelGeom, PlaneState, Probe, WrapMode};
+use tex_addr_gen::{spread16, tables, wrap, AddrOut, CoordK, Layout, LevelGeom, PlaneState, Probe, WrapMode};
 use tex_scene::Fragment;
 use tex_trilinear::AluConfig;
 
@@ -844,12 +844,6 @@ impl<'a> Fast<'a> {
         Ok(())
     }
 
-    /// Whether the blocks take [`Fast::front8`] (the widths allow it).
-    #[doc(hidden)]
-    pub fn has_front8(&self) -> bool {
-        self.front8
-    }
-
     /// [`Fast::run`] without the AVX2 code, as a machine without it runs (tests compare
     /// both with the reference).
     pub fn run_baseline(&self, frags: &[Fragment], out: &mut [[u32; 4]]) {
@@ -1142,7 +1136,8 @@ impl Lanes {
     }
 }
 
-/// [`LevelGeom::off_u`] lane by lane, modulo 2^32.
+/// [`LevelGeom::off_u`] lane by lane, modulo 2^32: the layout is matched once a block and
+/// each arm is its own lane loop (`off_v_lanes` is the v axis's twin, as `off_v` is).
 #[inline(always)]
 fn off_u_lanes(g: &Lanes, t: u32, layout: Layout, iu: &[u32; BLOCK]) -> [u32; BLOCK] {
     let mut o = [0u32; BLOCK];
@@ -1161,7 +1156,7 @@ fn off_u_lanes(g: &Lanes, t: u32, layout: Layout, iu: &[u32; BLOCK]) -> [u32; BL
         Layout::Morton => {
             for l in 0..BLOCK {
                 let n = g.n[l];
-                o[l] = spread16_32(su[l] & ((1u32 << n) - 1)) + ((su[l] >> n) << (2 * n));
+                o[l] = spread16(su[l] & ((1u32 << n) - 1)) + ((su[l] >> n) << (2 * n));
             }
         }
     }
@@ -1191,21 +1186,11 @@ fn off_v_lanes(g: &Lanes, t: u32, layout: Layout, iv: &[u32; BLOCK]) -> [u32; BL
         Layout::Morton => {
             for l in 0..BLOCK {
                 let n = g.n[l];
-                o[l] = (spread16_32(sv[l] & ((1u32 << n) - 1)) << 1) + ((sv[l] >> n) << (2 * n));
+                o[l] = (spread16(sv[l] & ((1u32 << n) - 1)) << 1) + ((sv[l] >> n) << (2 * n));
             }
         }
     }
     o
-}
-
-/// The low 16 bits of `x` on the even bits (Morton order's one axis), in `u32`.
-#[inline(always)]
-fn spread16_32(x: u32) -> u32 {
-    let mut x = x & 0xffff;
-    x = (x | x << 8) & 0x00ff_00ff;
-    x = (x | x << 4) & 0x0f0f_0f0f;
-    x = (x | x << 2) & 0x3333_3333;
-    (x | x << 1) & 0x5555_5555
 }
 
 /// [`lerp4`] lane by lane (each lane its own weight).
