@@ -469,7 +469,10 @@ pub fn s2(cfg: &AddrConfig, p: &PlaneState, a: &S1) -> S2 {
     tables::with_tables(cfg, |t| s2_with(cfg, t, p, a))
 }
 
-fn s2_with(cfg: &AddrConfig, t: &tables::Tables, p: &PlaneState, a: &S1) -> S2 {
+/// [`s2`] with the tables in hand (`t` built for `cfg`: [`tables::Tables::fits`]).
+#[inline]
+pub fn s2_with(cfg: &AddrConfig, t: &tables::Tables, p: &PlaneState, a: &S1) -> S2 {
+    debug_assert!(t.fits(cfg));
     // W >= 1 fits 64 bits (an i64 accumulator), as does s (S_BITS <= 64).
     let w = a.acc_w.max(1) as u64;
     let e = 63 - w.leading_zeros();
@@ -723,21 +726,20 @@ fn level_quad(cfg: &AddrConfig, p: &PlaneState, level: u32, vu: i64, vv: i64) ->
 /// The fine and the coarse level's quads. The coarse level is the fine one or the next
 /// (or, on a volume, whatever S3 chose), so one wide shift usually serves both
 /// ([`CoordK::level_coord_pair`]).
+#[inline(always)]
 fn level_quads(cfg: &AddrConfig, p: &PlaneState, d: &S4) -> [LevelQuad; 2] {
     let k = CoordK::of(cfg);
     let sf = level_shift(cfg, p, d, d.fine);
-    let coords = |pw: i128| {
-        if d.coarse == d.fine {
-            let v = k.level_coord(pw, sf);
-            (v, v)
-        } else if d.coarse == d.fine + 1 {
-            k.level_coord_pair(pw, sf)
-        } else {
-            (k.level_coord(pw, sf), k.level_coord(pw, level_shift(cfg, p, d, d.coarse)))
-        }
+    // Both axes in each branch: a closure over the axis was left as a call.
+    let ((uf, uc), (vf, vc)) = if d.coarse == d.fine {
+        let (u, v) = (k.level_coord(d.pu, sf), k.level_coord(d.pv, sf));
+        ((u, u), (v, v))
+    } else if d.coarse == d.fine + 1 {
+        (k.level_coord_pair(d.pu, sf), k.level_coord_pair(d.pv, sf))
+    } else {
+        let sc = level_shift(cfg, p, d, d.coarse);
+        ((k.level_coord(d.pu, sf), k.level_coord(d.pu, sc)), (k.level_coord(d.pv, sf), k.level_coord(d.pv, sc)))
     };
-    let (uf, uc) = coords(d.pu);
-    let (vf, vc) = coords(d.pv);
     [level_quad(cfg, p, d.fine, uf, vf), level_quad(cfg, p, d.coarse, uc, vc)]
 }
 
@@ -911,24 +913,37 @@ pub struct AddrOut {
 
 /// Stage 6: the eight addresses.
 pub fn s6(cfg: &AddrConfig, p: &PlaneState, e: &S5) -> AddrOut {
+    if p.volume {
+        return s6_with(cfg, p, e, |_| unreachable!("a volume has no levels"));
+    }
+    s6_with(cfg, p, e, |level| LevelGeom::of(p, level))
+}
+
+/// [`s6`] with each level's [`LevelGeom`] from `geom` (the address generator's unit keeps
+/// every plane's levels, formed when the plane is written; `geom` is not asked on a
+/// volume plane).
+#[inline(always)]
+pub fn s6_with(cfg: &AddrConfig, p: &PlaneState, e: &S5, geom: impl Fn(u32) -> LevelGeom) -> AddrOut {
     let mut addr = [0u32; 8];
     let (t, m) = (cfg.tile_bits, mask(cfg.addr_bits));
-    for (lvl, (level, q)) in [(e.fine, &e.q[0]), (e.coarse, &e.q[1])].into_iter().enumerate() {
-        if p.volume {
+    if p.volume {
+        for (lvl, q) in e.q.iter().enumerate() {
             for dv in 0..2 {
                 for du in 0..2 {
                     addr[lvl * 4 + dv * 2 + du] = voxel_address(cfg, p, q.iu[du], q.iv[dv], e.ir[lvl]);
                 }
             }
-            continue;
         }
+    } else {
         // texel_address of each corner, the level's constants and each axis's part once.
-        let g = LevelGeom::of(p, level);
-        let u = [g.off_u(t, p.layout, q.iu[0]), g.off_u(t, p.layout, q.iu[1])];
-        let v = [g.off_v(t, p.layout, q.iv[0]), g.off_v(t, p.layout, q.iv[1])];
-        for dv in 0..2 {
-            for du in 0..2 {
-                addr[lvl * 4 + dv * 2 + du] = ((g.base + u[du] + v[dv]) & m) as u32;
+        for (lvl, q) in e.q.iter().enumerate() {
+            let g = geom(if lvl == 0 { e.fine } else { e.coarse });
+            let u = [g.off_u(t, p.layout, q.iu[0]), g.off_u(t, p.layout, q.iu[1])];
+            let v = [g.off_v(t, p.layout, q.iv[0]), g.off_v(t, p.layout, q.iv[1])];
+            for dv in 0..2 {
+                for du in 0..2 {
+                    addr[lvl * 4 + dv * 2 + du] = ((g.base + u[du] + v[dv]) & m) as u32;
+                }
             }
         }
     }

@@ -22,11 +22,30 @@ pub fn log2_value(cfg: &AddrConfig, k: u32) -> u32 {
     (x.log2() * 2f64.powi(cfg.lod_frac_bits as i32) + 0.5).floor() as u32
 }
 
-/// Both tables of one configuration, computed once.
-pub(crate) struct Tables {
+/// Both tables of one configuration, computed once. The address generator's unit holds
+/// its own (an `Arc`, so a cloned unit shares it): the thread-local cache below cost the
+/// cycle model about 130 instructions a fragment in the `LocalKey` and `RefCell` checks.
+#[derive(Debug, PartialEq, Eq)]
+pub struct Tables {
     key: (u32, u32, u32, u32),
     pub(crate) recip: Vec<u32>,
     pub(crate) log2: Vec<u32>,
+}
+
+impl Tables {
+    /// The tables of `cfg`.
+    pub fn of(cfg: &AddrConfig) -> Tables {
+        Tables {
+            key: (cfg.mant_bits, cfg.recip_table_bits, cfg.log_table_bits, cfg.lod_frac_bits),
+            recip: (0..1u32 << cfg.recip_table_bits).map(|k| recip_value(cfg, k)).collect(),
+            log2: (0..1u32 << cfg.log_table_bits).map(|k| log2_value(cfg, k)).collect(),
+        }
+    }
+
+    /// Built for `cfg`'s widths.
+    pub fn fits(&self, cfg: &AddrConfig) -> bool {
+        self.key == (cfg.mant_bits, cfg.recip_table_bits, cfg.log_table_bits, cfg.lod_frac_bits)
+    }
 }
 
 thread_local! {
@@ -40,11 +59,7 @@ pub(crate) fn with_tables<R>(cfg: &AddrConfig, f: impl FnOnce(&Tables) -> R) -> 
     TABLES.with(|t| {
         let mut t = t.borrow_mut();
         if t.as_ref().is_none_or(|x| x.key != key) {
-            *t = Some(Tables {
-                key,
-                recip: (0..1u32 << cfg.recip_table_bits).map(|k| recip_value(cfg, k)).collect(),
-                log2: (0..1u32 << cfg.log_table_bits).map(|k| log2_value(cfg, k)).collect(),
-            });
+            *t = Some(Tables::of(cfg));
         }
         f(t.as_ref().expect("just built"))
     })

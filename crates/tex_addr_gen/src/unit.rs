@@ -2,8 +2,8 @@
 //! its configuration port (docs/ARCHITECTURE.md section 10).
 
 use crate::{
-    s1_in, s2, s3, s4, s5, s6, AddrConfig, AddrOut, Coords, Layout, PlaneState, WrapMode, LEVELS, PLANE_WORDS, S1, S2,
-    S3, S4, S5,
+    s1_in, s2_with, s3, s4, s5, s6_with, AddrConfig, AddrOut, Coords, Layout, LevelGeom, PlaneState, WrapMode, LEVELS,
+    PLANE_WORDS, S1, S2, S3, S4, S5,
 };
 use tex_sim::{stage_enables, Bits, PortDef, SplitMix64, Stimulus, Unit};
 
@@ -158,8 +158,12 @@ pub const LATENCY: u64 = 6;
 #[derive(Clone, Debug)]
 pub struct AddrGenUnit {
     cfg: AddrConfig,
+    tables: std::sync::Arc<crate::tables::Tables>,
     words: Vec<[u32; PLANE_WORDS]>,
     table: Vec<PlaneState>,
+    /// Every plane's levels' addressing constants, formed when the plane is written
+    /// (stage 6 would form two a fragment).
+    geom: Vec<[LevelGeom; LEVELS]>,
     st1: Stage<S1>,
     st2: Stage<S2>,
     st3: Stage<S3>,
@@ -174,7 +178,9 @@ impl AddrGenUnit {
         let zero = decode_plane(&cfg, &[0; PLANE_WORDS]);
         AddrGenUnit {
             cfg,
+            tables: std::sync::Arc::new(crate::tables::Tables::of(&cfg)),
             words: vec![[0; PLANE_WORDS]; n],
+            geom: vec![geoms(&zero); n],
             table: vec![zero; n],
             st1: Stage::default(),
             st2: Stage::default(),
@@ -193,6 +199,7 @@ impl AddrGenUnit {
     pub fn load_plane(&mut self, plane: usize, p: &PlaneState) {
         self.words[plane] = encode_plane(p);
         self.table[plane] = decode_plane(&self.cfg, &self.words[plane]);
+        self.geom[plane] = geoms(&self.table[plane]);
     }
 
     fn plane(&self, id: u32) -> &PlaneState {
@@ -244,6 +251,11 @@ impl AddrGenUnit {
             out_ready,
         )
     }
+}
+
+/// [`LevelGeom`] of each level of `p`.
+fn geoms(p: &PlaneState) -> [LevelGeom; LEVELS] {
+    std::array::from_fn(|level| LevelGeom::of(p, level as u32))
 }
 
 fn bits(w: u32, v: i128) -> Bits {
@@ -315,7 +327,9 @@ impl Unit for AddrGenUnit {
         let c = self.cfg;
         if en[5] {
             let s = &self.st5;
-            self.st6 = Stage { valid: s.valid, plane: s.plane, tag: s.tag, d: s6(&c, self.plane(s.plane), &s.d) };
+            let g = &self.geom[(s.plane as usize) & (self.table.len() - 1)];
+            let d = s6_with(&c, self.plane(s.plane), &s.d, |level| g[level as usize & (LEVELS - 1)]);
+            self.st6 = Stage { valid: s.valid, plane: s.plane, tag: s.tag, d };
         }
         if en[4] {
             let s = &self.st4;
@@ -331,7 +345,12 @@ impl Unit for AddrGenUnit {
         }
         if en[1] {
             let s = &self.st1;
-            self.st2 = Stage { valid: s.valid, plane: s.plane, tag: s.tag, d: s2(&c, self.plane(s.plane), &s.d) };
+            self.st2 = Stage {
+                valid: s.valid,
+                plane: s.plane,
+                tag: s.tag,
+                d: s2_with(&c, &self.tables, self.plane(s.plane), &s.d),
+            };
         }
         if en[0] {
             let f = i.frag;
@@ -347,6 +366,7 @@ impl Unit for AddrGenUnit {
             if word < PLANE_WORDS {
                 self.words[plane][word] = i.cfg_data;
                 self.table[plane] = decode_plane(&c, &self.words[plane]);
+                self.geom[plane] = geoms(&self.table[plane]);
             }
         }
     }

@@ -208,25 +208,29 @@ struct SetState {
     tree: Vec<bool>,
 }
 
-/// Per-slot facts of the tag stage's fragment, fixed while it waits.
+/// Per-slot facts of the tag stage's fragment, fixed while it waits. Narrow fields (a line
+/// and a tag of a 32-bit address fit 32 bits): eight of them are written at every edge
+/// that loads the stage.
 #[derive(Clone, Copy, Debug, Default)]
 struct Slot {
     active: bool,
-    leader: usize,
-    line: u64,
+    leader: u8,
+    line: u32,
     /// Set index over both halves: `half * SETS + set`.
-    hs: usize,
-    tag: u64,
+    hs: u32,
+    tag: u32,
     off: u32,
 }
 
-#[derive(Clone, Debug)]
+/// The tag stage's fragment. Its address generator outputs are `ts_data` (the stage's
+/// data registers); what goes into the FIFO is formed when it loads, but for the entry
+/// ids, which wait for the ways.
+#[derive(Clone, Debug, Default)]
 struct TagStage {
-    a: AddrOut,
-    id: u32,
+    entry: FifoEntry,
     slots: [Slot; 8],
     res: [bool; 8],
-    way: [usize; 8],
+    way: [u8; 8],
 }
 
 /// One fragment in the FIFO: what `head_*_o` show while it is the head.
@@ -248,7 +252,7 @@ pub struct Head {
     pub morton: bool,
 }
 
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 struct FifoEntry {
     head: Head,
     leader: u8,
@@ -389,30 +393,47 @@ impl CacheUnit {
         self.fifo.len()
     }
 
-    fn slots_of(&self, a: &AddrOut) -> [Slot; 8] {
-        let set_bits = self.cfg.set_bits;
+    /// Loads the tag stage with `a` (tag `id`), in place: the slots, and the FIFO entry
+    /// but for its ids.
+    fn load(cfg: &CacheUnitConfig, a: &AddrOut, id: u32, t: &mut TagStage) {
+        let set_bits = cfg.set_bits;
         let sets = 1usize << set_bits;
-        let ob = self.cfg.off_bits();
-        let mut s = [Slot::default(); 8];
+        let ob = cfg.off_bits();
+        let tb = cfg.tag_bits;
+        let s = &mut t.slots;
+        let e = &mut t.entry;
+        e.head = Head {
+            alpha_f: a.alpha_f,
+            beta_f: a.beta_f,
+            alpha_c: a.alpha_c,
+            beta_c: a.beta_c,
+            gamma: a.gamma,
+            tag: id | a.lod << tb | (a.contour as u32) << (tb + cfg.lod_bits()),
+            morton: a.layout == Layout::Morton,
+            ..Default::default()
+        };
+        e.leader = 0;
         for k in 0..8 {
             let level = if k < 4 { a.fine } else { a.coarse };
-            let line = (a.addr[k] as u64 & ((1u64 << self.cfg.addr_bits) - 1)) >> ob;
+            let line = ((a.addr[k] as u64 & ((1u64 << cfg.addr_bits) - 1)) >> ob) as u32;
             let half = (level & 1) as usize;
             s[k] = Slot {
                 active: k < 4 || a.gamma != 0,
-                leader: k,
+                leader: k as u8,
                 line,
-                hs: half * sets + (line as usize & (sets - 1)),
+                hs: (half * sets + (line as usize & (sets - 1))) as u32,
                 tag: line >> set_bits,
                 off: a.addr[k] & ((1 << ob) - 1),
             };
             if s[k].active {
                 if let Some(j) = (0..k).find(|&j| s[j].active && s[j].line == line && s[j].hs == s[k].hs) {
-                    s[k].leader = j;
+                    s[k].leader = j as u8;
                 }
             }
+            e.head.off[k] = s[k].off;
+            e.head.active |= (s[k].active as u8) << k;
+            e.leader |= (s[k].active && s[k].leader as usize == k) as u8 * (1 << k);
         }
-        s
     }
 
     fn victim(&self, hs: usize, hit_ways: u32) -> Option<usize> {
@@ -447,10 +468,9 @@ impl CacheUnit {
         }
     }
 
-    fn touch(&mut self, hs: usize, way: usize) {
-        let ways = self.cfg.ways;
-        let st = &mut self.sets[hs];
-        match self.cfg.policy {
+    fn touch(cfg: &CacheUnitConfig, st: &mut SetState, way: usize) {
+        let ways = cfg.ways;
+        match cfg.policy {
             Policy::Lru => {
                 let a = st.age[way];
                 for x in st.age.iter_mut() {
@@ -491,11 +511,12 @@ impl CacheUnit {
         let Some(t) = &self.tag_stage else { return c };
         for k in 0..8 {
             let s = &t.slots[k];
-            if !s.active || s.leader != k || t.res[k] {
+            if !s.active || s.leader as usize != k || t.res[k] {
                 continue;
             }
-            let e = &self.entries[s.hs * ways..(s.hs + 1) * ways];
-            c.hit[k] = e.iter().position(|x| x.valid && x.tag == s.tag).map(|w| w as u8);
+            let hs = s.hs as usize;
+            let e = &self.entries[hs * ways..(hs + 1) * ways];
+            c.hit[k] = e.iter().position(|x| x.valid && x.tag == s.tag as u64).map(|w| w as u8);
             if c.hit[k].is_none() && c.miss.is_none() {
                 c.miss = Some(k as u8);
             }
@@ -504,12 +525,16 @@ impl CacheUnit {
             let hs = t.slots[m].hs;
             let hit_ways =
                 (0..8).filter(|&k| t.slots[k].hs == hs).filter_map(|k| c.hit[k]).fold(0u32, |acc, w| acc | 1 << w);
-            c.victim = self.victim(hs, hit_ways).map(|w| w as u8);
+            c.victim = self.victim(hs as usize, hit_ways).map(|w| w as u8);
         }
         c.alloc = c.victim.is_some() && mem_req_ready;
         c.done = (0..8).all(|k| {
             let s = &t.slots[k];
-            !s.active || s.leader != k || t.res[k] || c.hit[k].is_some() || (c.alloc && c.miss == Some(k as u8))
+            !s.active
+                || s.leader as usize != k
+                || t.res[k]
+                || c.hit[k].is_some()
+                || (c.alloc && c.miss == Some(k as u8))
         });
         c.push = c.done && self.fifo.len() < self.cfg.fifo_depth;
         c
@@ -521,7 +546,7 @@ impl CacheUnit {
         (o.mem_req_line, o.mem_req_id) = match (&self.tag_stage, c.miss, c.victim) {
             (Some(t), Some(m), Some(w)) => {
                 let s = &t.slots[m as usize];
-                (s.line, (s.hs * ways + w as usize) as u32)
+                (s.line as u64, (s.hs as usize * ways + w as usize) as u32)
             }
             _ => (0, 0),
         };
@@ -627,69 +652,54 @@ impl CacheUnit {
         // Tag stage: hits and the allocation, replacement in slot order (a waiting
         // fragment is left untouched).
         let mut free = self.tag_stage.is_none();
-        if let Some(mut t) = if waits { None } else { self.tag_stage.take() } {
+        // In place: the stage is a few hundred bytes, and taking it out and putting it
+        // back copied it twice an edge.
+        let CacheUnit { cfg, tag_stage, entries, sets, shadow, stats, fifo, wr_ptr, .. } = self;
+        if let Some(t) = tag_stage.as_mut().filter(|_| !waits) {
             for k in 0..8 {
                 let s = t.slots[k];
+                let hs = s.hs as usize;
                 let way = match (c.hit[k].map(usize::from), c.alloc && c.miss == Some(k as u8)) {
                     (Some(w), _) => {
-                        self.stats.hits_by_level[(k >= 4) as usize] += 1;
-                        self.shadow.access(s.line);
+                        stats.hits_by_level[(k >= 4) as usize] += 1;
+                        shadow.access(s.line as u64);
                         w
                     }
                     (None, true) => {
                         let w = c.victim.expect("victim") as usize;
-                        let e = &mut self.entries[s.hs * ways + w];
-                        if e.valid && self.cfg.policy == Policy::Fifo {
-                            self.sets[s.hs].ptr = (w + 1) % ways;
+                        let e = &mut entries[hs * ways + w];
+                        if e.valid && cfg.policy == Policy::Fifo {
+                            sets[hs].ptr = (w + 1) % ways;
                         }
-                        e.tag = s.tag;
+                        e.tag = s.tag as u64;
                         e.valid = true;
                         e.filled = false;
-                        e.morton = t.a.layout == Layout::Morton;
-                        match self.shadow.access(s.line) {
-                            Reuse::Cold => self.stats.cold += 1,
-                            Reuse::Capacity => self.stats.capacity += 1,
-                            Reuse::Conflict => self.stats.conflict += 1,
+                        e.morton = t.entry.head.morton;
+                        match shadow.access(s.line as u64) {
+                            Reuse::Cold => stats.cold += 1,
+                            Reuse::Capacity => stats.capacity += 1,
+                            Reuse::Conflict => stats.conflict += 1,
                         }
                         w
                     }
                     _ => continue,
                 };
-                self.stats.refs_by_level[(k >= 4) as usize] += 1;
-                let e = &mut self.entries[s.hs * ways + way];
+                stats.refs_by_level[(k >= 4) as usize] += 1;
+                let e = &mut entries[hs * ways + way];
                 e.refs = e.refs.wrapping_add(1);
-                self.touch(s.hs, way);
+                Self::touch(cfg, &mut sets[hs], way);
                 t.res[k] = true;
-                t.way[k] = way;
+                t.way[k] = way as u8;
             }
             if c.push {
-                let a = &t.a;
-                let tb = self.cfg.tag_bits;
-                let mut e = FifoEntry {
-                    head: Head {
-                        alpha_f: a.alpha_f,
-                        beta_f: a.beta_f,
-                        alpha_c: a.alpha_c,
-                        beta_c: a.beta_c,
-                        gamma: a.gamma,
-                        tag: t.id | a.lod << tb | (a.contour as u32) << (tb + self.cfg.lod_bits()),
-                        morton: a.layout == Layout::Morton,
-                        ..Default::default()
-                    },
-                    leader: 0,
-                };
+                let mut e = t.entry;
                 for k in 0..8 {
                     let s = &t.slots[k];
-                    e.head.id[k] = (s.hs * ways + t.way[s.leader]) as u32;
-                    e.head.off[k] = s.off;
-                    e.head.active |= (s.active as u8) << k;
-                    e.leader |= (s.active && s.leader == k) as u8 * (1 << k);
+                    e.head.id[k] = (s.hs as usize * ways + t.way[s.leader as usize] as usize) as u32;
                 }
-                self.fifo.push_back(e);
-                self.wr_ptr = (self.wr_ptr + 1) % self.cfg.fifo_depth as u32;
+                fifo.push_back(e);
+                *wr_ptr = (*wr_ptr + 1) % cfg.fifo_depth as u32;
                 free = true;
-            } else {
-                self.tag_stage = Some(t);
             }
         }
         if free {
@@ -697,8 +707,12 @@ impl CacheUnit {
             let id = i.id & ((1 << self.cfg.tag_bits) - 1);
             self.ts_data = (a, id);
             if i.in_valid {
-                let slots = self.slots_of(&a);
-                self.tag_stage = Some(TagStage { a, id, slots, res: [false; 8], way: [0; 8] });
+                let t = self.tag_stage.get_or_insert_with(TagStage::default);
+                t.res = [false; 8];
+                t.way = [0; 8];
+                Self::load(&self.cfg, &a, id, t);
+            } else {
+                self.tag_stage = None;
             }
         }
 
@@ -818,7 +832,7 @@ impl CacheUnit {
         v.push(("ts_morton_q".into(), Bits::from_bool(a.layout == Layout::Morton)));
         v.push(("id_q".into(), Bits::from_u64(c.tag_bits, id as u64)));
         v.push(("res_q".into(), packed(8, 1, &|k| t.is_some_and(|t| t.res[k]) as u64)));
-        v.push(("way_q".into(), packed(8, c.way_bits(), &|k| t.map_or(0, |t| t.way[k]) as u64)));
+        v.push(("way_q".into(), packed(8, c.way_bits(), &|k| t.map_or(0, |t| t.way[k] as u64))));
         let sets = &self.sets;
         let wb = c.way_bits();
         match c.policy {
@@ -1243,8 +1257,8 @@ mod tests {
         if let Some(t) = &u.tag_stage {
             for k in 0..8 {
                 let s = &t.slots[k];
-                if s.active && s.leader == k && t.res[k] {
-                    want[s.hs * u.cfg.ways + t.way[k]] += 1;
+                if s.active && s.leader as usize == k && t.res[k] {
+                    want[s.hs as usize * u.cfg.ways + t.way[k] as usize] += 1;
                 }
             }
         }
@@ -1265,7 +1279,7 @@ mod tests {
                 if s.c.alloc {
                     let t = u.tag_stage.as_ref().expect("an allocation has a fragment");
                     let m = s.c.miss.expect("an allocation has a miss") as usize;
-                    let e = &u.entries[t.slots[m].hs * u.cfg.ways + s.c.victim.unwrap() as usize];
+                    let e = &u.entries[t.slots[m].hs as usize * u.cfg.ways + s.c.victim.unwrap() as usize];
                     assert!(!e.valid || e.refs == 0, "{policy:?} cycle {cycle}: a referenced line is replaced");
                     allocs += 1;
                 }
