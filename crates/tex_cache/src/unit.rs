@@ -219,7 +219,6 @@ struct Slot {
     /// Set index over both halves: `half * SETS + set`.
     hs: u32,
     tag: u32,
-    off: u32,
 }
 
 /// The tag stage's fragment. Its address generator outputs are `ts_data` (the stage's
@@ -413,26 +412,30 @@ impl CacheUnit {
             ..Default::default()
         };
         e.leader = 0;
+        // The per-slot arithmetic in lane loops (the compiler vectorises them), then the
+        // leaders in slot order.
+        let am = ((1u64 << cfg.addr_bits) - 1) as u32;
+        let om = (1u32 << ob) - 1;
+        let (hf, hc) = ((a.fine & 1) << set_bits, (a.coarse & 1) << set_bits);
+        let mut line = [0u32; 8];
+        let mut hs = [0u32; 8];
         for k in 0..8 {
-            let level = if k < 4 { a.fine } else { a.coarse };
-            let line = ((a.addr[k] as u64 & ((1u64 << cfg.addr_bits) - 1)) >> ob) as u32;
-            let half = (level & 1) as usize;
-            s[k] = Slot {
-                active: k < 4 || a.gamma != 0,
-                leader: k as u8,
-                line,
-                hs: (half * sets + (line as usize & (sets - 1))) as u32,
-                tag: line >> set_bits,
-                off: a.addr[k] & ((1 << ob) - 1),
-            };
-            if s[k].active {
-                if let Some(j) = (0..k).find(|&j| s[j].active && s[j].line == line && s[j].hs == s[k].hs) {
-                    s[k].leader = j as u8;
+            line[k] = (a.addr[k] & am) >> ob;
+            hs[k] = (if k < 4 { hf } else { hc }) + (line[k] & (sets as u32 - 1));
+        }
+        let coarse = a.gamma != 0;
+        for k in 0..8 {
+            let active = k < 4 || coarse;
+            let mut leader = k as u8;
+            if active {
+                if let Some(j) = (0..k).find(|&j| (j < 4 || coarse) && line[j] == line[k] && hs[j] == hs[k]) {
+                    leader = j as u8;
                 }
             }
-            e.head.off[k] = s[k].off;
-            e.head.active |= (s[k].active as u8) << k;
-            e.leader |= (s[k].active && s[k].leader as usize == k) as u8 * (1 << k);
+            s[k] = Slot { active, leader, line: line[k], hs: hs[k], tag: line[k] >> set_bits };
+            e.head.off[k] = a.addr[k] & om;
+            e.head.active |= (active as u8) << k;
+            e.leader |= (active && leader as usize == k) as u8 * (1 << k);
         }
     }
 
