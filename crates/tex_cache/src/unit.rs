@@ -208,26 +208,19 @@ struct SetState {
     tree: Vec<bool>,
 }
 
-/// Per-slot facts of the tag stage's fragment, fixed while it waits. Narrow fields (a line
-/// and a tag of a 32-bit address fit 32 bits): eight of them are written at every edge
-/// that loads the stage.
-#[derive(Clone, Copy, Debug, Default)]
-struct Slot {
-    active: bool,
-    leader: u8,
-    line: u32,
-    /// Set index over both halves: `half * SETS + set`.
-    hs: u32,
-    tag: u32,
-}
-
 /// The tag stage's fragment. Its address generator outputs are `ts_data` (the stage's
 /// data registers); what goes into the FIFO is formed when it loads, but for the entry
-/// ids, which wait for the ways.
+/// ids, which wait for the ways. Per slot, in arrays (written by lane loops at load):
+/// the line, the set index over both halves (`half * SETS + set`; the tag is the line
+/// above the set bits), the leader (the first active slot of the same line and set),
+/// and whether it is active (bit k), resolved, and its way.
 #[derive(Clone, Debug, Default)]
 struct TagStage {
     entry: FifoEntry,
-    slots: [Slot; 8],
+    line: [u32; 8],
+    hs: [u32; 8],
+    leader: [u8; 8],
+    active: u8,
     res: [bool; 8],
     way: [u8; 8],
 }
@@ -337,9 +330,9 @@ pub struct CacheUnit {
     /// decoder writes 16 texels of each over eight cycles). Not a register of the RTL.
     dec_pal: [[Rgbt; 4]; 2],
     dec_id: usize,
-    /// The eight banks, bank `h * 4 + b`, each `2^bank_addr_bits` entries; `None` = never
+    /// The eight banks end to end, bank `h * 4 + b`, each `2^bank_addr_bits` entries; `None` = never
     /// written since reset (X in the RTL).
-    banks: Vec<Vec<Option<Rgbt>>>,
+    banks: Vec<Option<Rgbt>>,
     /// Bank output registers (`None`: X, read from an entry never written).
     bank_q: [Option<Rgbt>; 8],
     /// The fully-associative LRU shadow of the cache's size that splits misses into 3 Cs.
@@ -375,7 +368,7 @@ impl CacheUnit {
             dec_buf: [0; 16],
             dec_pal: [[[0; 4]; 4]; 2],
             dec_id: 0,
-            banks: vec![vec![None; depth]; 8],
+            banks: vec![None; 8 * depth],
             bank_q: [Some([0; 4]); 8],
             shadow: LruShadow::new(cfg.entries()),
             comb_memo: Default::default(),
@@ -399,7 +392,6 @@ impl CacheUnit {
         let sets = 1usize << set_bits;
         let ob = cfg.off_bits();
         let tb = cfg.tag_bits;
-        let s = &mut t.slots;
         let e = &mut t.entry;
         e.head = Head {
             alpha_f: a.alpha_f,
@@ -417,8 +409,7 @@ impl CacheUnit {
         let am = ((1u64 << cfg.addr_bits) - 1) as u32;
         let om = (1u32 << ob) - 1;
         let (hf, hc) = ((a.fine & 1) << set_bits, (a.coarse & 1) << set_bits);
-        let mut line = [0u32; 8];
-        let mut hs = [0u32; 8];
+        let (line, hs) = (&mut t.line, &mut t.hs);
         for k in 0..8 {
             line[k] = (a.addr[k] & am) >> ob;
             hs[k] = (if k < 4 { hf } else { hc }) + (line[k] & (sets as u32 - 1));
@@ -432,11 +423,12 @@ impl CacheUnit {
                     leader = j as u8;
                 }
             }
-            s[k] = Slot { active, leader, line: line[k], hs: hs[k], tag: line[k] >> set_bits };
+            t.leader[k] = leader;
             e.head.off[k] = a.addr[k] & om;
             e.head.active |= (active as u8) << k;
             e.leader |= (active && leader as usize == k) as u8 * (1 << k);
         }
+        t.active = e.head.active;
     }
 
     fn victim(&self, hs: usize, hit_ways: u32) -> Option<usize> {
@@ -513,28 +505,26 @@ impl CacheUnit {
         let mut c = TagComb::default();
         let Some(t) = &self.tag_stage else { return c };
         for k in 0..8 {
-            let s = &t.slots[k];
-            if !s.active || s.leader as usize != k || t.res[k] {
+            if t.active >> k & 1 == 0 || t.leader[k] as usize != k || t.res[k] {
                 continue;
             }
-            let hs = s.hs as usize;
+            let hs = t.hs[k] as usize;
+            let tag = (t.line[k] >> self.cfg.set_bits) as u64;
             let e = &self.entries[hs * ways..(hs + 1) * ways];
-            c.hit[k] = e.iter().position(|x| x.valid && x.tag == s.tag as u64).map(|w| w as u8);
+            c.hit[k] = e.iter().position(|x| x.valid && x.tag == tag).map(|w| w as u8);
             if c.hit[k].is_none() && c.miss.is_none() {
                 c.miss = Some(k as u8);
             }
         }
         if let Some(m) = c.miss.map(usize::from) {
-            let hs = t.slots[m].hs;
-            let hit_ways =
-                (0..8).filter(|&k| t.slots[k].hs == hs).filter_map(|k| c.hit[k]).fold(0u32, |acc, w| acc | 1 << w);
+            let hs = t.hs[m];
+            let hit_ways = (0..8).filter(|&k| t.hs[k] == hs).filter_map(|k| c.hit[k]).fold(0u32, |acc, w| acc | 1 << w);
             c.victim = self.victim(hs as usize, hit_ways).map(|w| w as u8);
         }
         c.alloc = c.victim.is_some() && mem_req_ready;
         c.done = (0..8).all(|k| {
-            let s = &t.slots[k];
-            !s.active
-                || s.leader as usize != k
+            t.active >> k & 1 == 0
+                || t.leader[k] as usize != k
                 || t.res[k]
                 || c.hit[k].is_some()
                 || (c.alloc && c.miss == Some(k as u8))
@@ -548,8 +538,7 @@ impl CacheUnit {
         let ways = self.cfg.ways;
         (o.mem_req_line, o.mem_req_id) = match (&self.tag_stage, c.miss, c.victim) {
             (Some(t), Some(m), Some(w)) => {
-                let s = &t.slots[m as usize];
-                (s.line as u64, (s.hs as usize * ways + w as usize) as u32)
+                (t.line[m as usize] as u64, (t.hs[m as usize] as usize * ways + w as usize) as u32)
             }
             _ => (0, 0),
         };
@@ -635,7 +624,7 @@ impl CacheUnit {
         if i.rd_en {
             let mask = (1u32 << self.cfg.bank_addr_bits()) - 1;
             for b in 0..8 {
-                self.bank_q[b] = self.banks[b][(i.rd_addr[b] & mask) as usize];
+                self.bank_q[b] = self.banks[(b << self.cfg.bank_addr_bits()) + (i.rd_addr[b] & mask) as usize];
             }
         }
 
@@ -660,12 +649,11 @@ impl CacheUnit {
         let CacheUnit { cfg, tag_stage, entries, sets, shadow, stats, fifo, wr_ptr, .. } = self;
         if let Some(t) = tag_stage.as_mut().filter(|_| !waits) {
             for k in 0..8 {
-                let s = t.slots[k];
-                let hs = s.hs as usize;
+                let (line, hs) = (t.line[k], t.hs[k] as usize);
                 let way = match (c.hit[k].map(usize::from), c.alloc && c.miss == Some(k as u8)) {
                     (Some(w), _) => {
                         stats.hits_by_level[(k >= 4) as usize] += 1;
-                        shadow.access(s.line as u64);
+                        shadow.access(line as u64);
                         w
                     }
                     (None, true) => {
@@ -674,11 +662,11 @@ impl CacheUnit {
                         if e.valid && cfg.policy == Policy::Fifo {
                             sets[hs].ptr = (w + 1) % ways;
                         }
-                        e.tag = s.tag as u64;
+                        e.tag = (line >> cfg.set_bits) as u64;
                         e.valid = true;
                         e.filled = false;
                         e.morton = t.entry.head.morton;
-                        match shadow.access(s.line as u64) {
+                        match shadow.access(line as u64) {
                             Reuse::Cold => stats.cold += 1,
                             Reuse::Capacity => stats.capacity += 1,
                             Reuse::Conflict => stats.conflict += 1,
@@ -697,8 +685,7 @@ impl CacheUnit {
             if c.push {
                 let mut e = t.entry;
                 for k in 0..8 {
-                    let s = &t.slots[k];
-                    e.head.id[k] = (s.hs as usize * ways + t.way[s.leader as usize] as usize) as u32;
+                    e.head.id[k] = (t.hs[k] as usize * ways + t.way[t.leader[k] as usize] as usize) as u32;
                 }
                 fifo.push_back(e);
                 *wr_ptr = (*wr_ptr + 1) % cfg.fifo_depth as u32;
@@ -796,7 +783,7 @@ impl CacheUnit {
         let morton = self.entries[id].morton;
         for (i, t) in texels.iter().enumerate() {
             let b = bank_of(4 * j as u32 + i as u32, morton, self.cfg.tile_bits) as usize;
-            self.banks[half * 4 + b][addr] = Some(*t);
+            self.banks[((half * 4 + b) << self.cfg.bank_addr_bits()) + addr] = Some(*t);
         }
     }
 
@@ -1259,9 +1246,8 @@ mod tests {
         }
         if let Some(t) = &u.tag_stage {
             for k in 0..8 {
-                let s = &t.slots[k];
-                if s.active && s.leader as usize == k && t.res[k] {
-                    want[s.hs as usize * u.cfg.ways + t.way[k] as usize] += 1;
+                if t.active >> k & 1 == 1 && t.leader[k] as usize == k && t.res[k] {
+                    want[t.hs[k] as usize * u.cfg.ways + t.way[k] as usize] += 1;
                 }
             }
         }
@@ -1282,7 +1268,7 @@ mod tests {
                 if s.c.alloc {
                     let t = u.tag_stage.as_ref().expect("an allocation has a fragment");
                     let m = s.c.miss.expect("an allocation has a miss") as usize;
-                    let e = &u.entries[t.slots[m].hs as usize * u.cfg.ways + s.c.victim.unwrap() as usize];
+                    let e = &u.entries[t.hs[m] as usize * u.cfg.ways + s.c.victim.unwrap() as usize];
                     assert!(!e.valid || e.refs == 0, "{policy:?} cycle {cycle}: a referenced line is replaced");
                     allocs += 1;
                 }
