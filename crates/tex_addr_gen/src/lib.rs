@@ -783,6 +783,9 @@ pub struct LevelGeom {
     pub base: u64,
     /// Morton: `min(lw, lh)`.
     pub n: u32,
+    /// `2^lw - 1`, `2^lh - 1` (formed once, not at each of a quad's corners).
+    pub wm: u32,
+    pub hm: u32,
 }
 
 /// The low 16 bits of `x` on the even bits of the result (Morton order's one axis). In
@@ -808,13 +811,15 @@ impl LevelGeom {
             dv: p.d_v.checked_shr(level).unwrap_or(0),
             base: p.level_base[level as usize] as u64,
             n: lw.min(lh),
+            wm: mask(lw) as u32,
+            hm: mask(lh) as u32,
         }
     }
 
     /// The u part of a texel address with `t`-bit tiles.
     #[inline(always)]
     pub fn off_u(&self, t: u32, layout: Layout, iu: u32) -> u64 {
-        let su = iu.wrapping_sub(self.du) & mask(self.lw) as u32;
+        let su = iu.wrapping_sub(self.du) & self.wm;
         match layout {
             Layout::Tiled => (((su >> t) as u64) << (2 * t)) + (su & ((1 << t) - 1)) as u64,
             Layout::Linear => su as u64,
@@ -827,7 +832,7 @@ impl LevelGeom {
     /// The v part of a texel address with `t`-bit tiles.
     #[inline(always)]
     pub fn off_v(&self, t: u32, layout: Layout, iv: u32) -> u64 {
-        let sv = iv.wrapping_sub(self.dv) & mask(self.lh) as u32;
+        let sv = iv.wrapping_sub(self.dv) & self.hm;
         match layout {
             Layout::Tiled => {
                 (((sv >> t) as u64) << (self.lw.saturating_sub(t) + 2 * t)) + (((sv & ((1 << t) - 1)) as u64) << t)
