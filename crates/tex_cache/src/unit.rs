@@ -404,8 +404,9 @@ impl CacheUnit {
             ..Default::default()
         };
         e.leader = 0;
-        // The per-slot arithmetic in lane loops (the compiler vectorises them), then the
-        // leaders in slot order.
+        // The lines and sets slot by slot into the stage's arrays, then the leaders in slot
+        // order (written into the arrays in place: eight slot structs were 60 instructions
+        // a load).
         let am = ((1u64 << cfg.addr_bits) - 1) as u32;
         let om = (1u32 << ob) - 1;
         let (hf, hc) = ((a.fine & 1) << set_bits, (a.coarse & 1) << set_bits);
