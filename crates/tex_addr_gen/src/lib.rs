@@ -393,6 +393,7 @@ pub fn s1(cfg: &AddrConfig, p: &PlaneState, x: u32, y: u32) -> S1 {
 /// Stage 1 of any fragment: a coordinate fragment (section 15.10) loads its u, v, r and
 /// LOD into the accumulators in place of the linear forms (`s` is formed from x, y as
 /// always, and unused).
+#[inline(always)]
 pub fn s1_in(cfg: &AddrConfig, p: &PlaneState, x: u32, y: u32, coord: Option<&Coords>) -> S1 {
     let (x64, y64) = ((x as u64 & mask(cfg.x_bits)) as i64, (y as u64 & mask(cfg.x_bits)) as i64);
     let (x, y) = (x64 as i128, y64 as i128);
@@ -528,6 +529,7 @@ pub fn newton(cfg: &AddrConfig, m: u32, r0: u32) -> u32 {
 }
 
 /// Stage 3: reciprocal refinement and level selection.
+#[inline(always)]
 pub fn s3(cfg: &AddrConfig, p: &PlaneState, b: &S2) -> S3 {
     let r = if cfg.nr_iters == 1 { newton(cfg, b.m, b.r0) } else { b.r0 };
     let l = cfg.lod_frac_bits;
@@ -745,6 +747,7 @@ fn level_quads(cfg: &AddrConfig, p: &PlaneState, d: &S4) -> [LevelQuad; 2] {
 
 /// Stage 5: the paper's four numbers per coordinate (fine and coarse integer and
 /// fraction), wrapped.
+#[inline(always)]
 pub fn s5(cfg: &AddrConfig, p: &PlaneState, d: &S4) -> S5 {
     let q = level_quads(cfg, p, d);
     if !p.volume {

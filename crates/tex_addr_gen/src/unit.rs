@@ -317,11 +317,13 @@ impl Unit for AddrGenUnit {
         debug_assert_eq!(n, self.words.len());
     }
 
+    #[inline(always)]
     fn eval(&self, i: &AddrGenIn) -> AddrGenOut {
         let en = self.enables(i.out_ready);
         AddrGenOut { in_ready: en[0], out_valid: self.st6.valid, out: self.st6.d, tag: self.st6.tag }
     }
 
+    #[inline(always)]
     fn tick(&mut self, i: &AddrGenIn) {
         let en = self.enables(i.out_ready);
         let c = self.cfg;

@@ -297,6 +297,7 @@ impl LruShadow {
         }
     }
 
+    #[inline(always)]
     fn unlink(&mut self, k: u32) {
         let (p, x) = (self.prev[k as usize], self.next[k as usize]);
         if p == NIL {
@@ -323,6 +324,7 @@ impl LruShadow {
     }
 
     /// Records a reference to `line` and says what it would have been.
+    #[inline(always)]
     pub fn access(&mut self, line: u64) -> Reuse {
         let slot = self.map.entry(line).or_insert(NIL - 1);
         let k = *slot;

@@ -569,6 +569,7 @@ impl CacheUnit {
     }
 
     /// [`CacheUnit::settle`] into a composing unit's wires, in place.
+    #[inline(always)]
     pub fn settle_into(&self, mem_req_ready: bool, s: &mut CacheSettled) {
         s.c = match self.comb_memo.get() {
             Some((ready, c)) if ready == mem_req_ready => c,
@@ -588,6 +589,7 @@ impl CacheUnit {
     }
 
     /// The rising edge with `i` applied, `s` settled for `i.mem.req_ready`.
+    #[inline(always)]
     pub fn tick_settled(&mut self, i: &CacheIn, s: &CacheSettled) {
         debug_assert_eq!(s.c.alloc, s.c.victim.is_some() && i.mem.req_ready, "settled for another mem_req_ready");
         let c = s.c;

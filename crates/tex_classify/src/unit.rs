@@ -112,6 +112,7 @@ impl Unit for ClassifyUnit {
         // from zeros once, as zero-X simulation does).
     }
 
+    #[inline(always)]
     fn eval(&self, i: &ClassifyIn) -> ClassifyOut {
         ClassifyOut {
             in_ready: i.out_ready,
@@ -121,6 +122,7 @@ impl Unit for ClassifyUnit {
         }
     }
 
+    #[inline(always)]
     fn tick(&mut self, i: &ClassifyIn) {
         if i.cls_valid {
             self.table.write(i.cls_index, i.cls_data);

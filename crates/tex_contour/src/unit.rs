@@ -107,11 +107,13 @@ impl Unit for ContourUnit {
         self.s2 = S2::default();
     }
 
+    #[inline(always)]
     fn eval(&self, inputs: &ContourIn) -> ContourOut {
         let en = self.enables(inputs.out_ready);
         ContourOut { in_ready: en[0], out_valid: self.s2.valid, rgbt: self.s2.rgbt, tag: self.s2.tag }
     }
 
+    #[inline(always)]
     fn tick(&mut self, inputs: &ContourIn) {
         let en = self.enables(inputs.out_ready);
         if en[1] {

@@ -241,10 +241,12 @@ impl FetchUnit {
     /// `rd_en` (the cache's banks): on a cycle with no round the bank addresses are left
     /// zero instead of formed. A stalled pipeline (its FIFO head waiting for a fill, the
     /// common case of memory-bound traffic) then skips the round's slot decoding.
+    #[inline(always)]
     pub fn settle_into_read_on_rd_en(&self, i: &FetchIn, s: &mut FetchSettled) {
         self.settle_wires(i, s, false);
     }
 
+    #[inline(always)]
     fn settle_wires(&self, i: &FetchIn, s: &mut FetchSettled, all_wires: bool) {
         s.rd = self.round(i, all_wires);
         let rd = &s.rd;
@@ -282,6 +284,7 @@ impl FetchUnit {
     }
 
     /// The rising edge with `i` applied, `s` settled for the same `i`.
+    #[inline(always)]
     pub fn tick_settled(&mut self, i: &FetchIn, s: &FetchSettled) {
         let rd = &s.rd;
         self.stats.backpressure += (i.head_ready && !rd.free) as u64;

@@ -291,6 +291,27 @@ pub struct PipeUnit {
     /// cycle a second time. Every `&mut` method clears the key before the state changes,
     /// so the wires never outlive the state they were settled from.
     memo: std::cell::RefCell<Memo>,
+    /// The clock runs in the copy built for AVX2 and BMI2 (`x86_64_v3`): the CPU has them
+    /// and `set_portable` has not asked for the portable build. The two copies are the
+    /// same source; a test runs both on the same traffic and compares every output.
+    v3: bool,
+}
+
+/// The CPU runs the `x86_64_v3` copy of the clock.
+fn has_v3() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("bmi1")
+            && std::arch::is_x86_feature_detected!("bmi2")
+            && std::arch::is_x86_feature_detected!("lzcnt")
+            && std::arch::is_x86_feature_detected!("popcnt")
+            && std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
 }
 
 impl PipeUnit {
@@ -310,7 +331,20 @@ impl PipeUnit {
             fragments_in: 0,
             fragments: 0,
             memo: std::cell::RefCell::new(Memo { key: None, w: Wires::default() }),
+            v3: has_v3(),
         })
+    }
+
+    /// Runs the clock in the portable build (`true`) or, where the CPU allows, in the one
+    /// built for AVX2 and BMI2 (`false`, the default): a test hook, both give the same
+    /// outputs.
+    pub fn set_portable(&mut self, portable: bool) {
+        self.v3 = !portable && has_v3();
+    }
+
+    /// Whether the clock runs in the copy built for AVX2 and BMI2.
+    pub fn runs_v3(&self) -> bool {
+        self.v3
     }
 
     pub fn config(&self) -> &PipeConfig {
@@ -359,6 +393,16 @@ impl PipeUnit {
 
     /// One cycle: the outputs settled for `i`, then the clock edge.
     pub fn step(&mut self, i: &PipeIn) -> PipeOut {
+        #[cfg(target_arch = "x86_64")]
+        if self.v3 {
+            // SAFETY: `v3` is set only where the CPU has every feature `step_v3` enables.
+            return unsafe { self.step_v3(i) };
+        }
+        self.step_portable(i)
+    }
+
+    #[inline(always)]
+    fn step_portable(&mut self, i: &PipeIn) -> PipeOut {
         let m = self.memo.get_mut();
         m.key = None;
         settle(&self.cfg, &self.u, i, &mut m.w);
@@ -367,6 +411,7 @@ impl PipeUnit {
     }
 
     /// `Unit::eval`: the settled outputs, the wires kept for the `tick` that follows.
+    #[inline(always)]
     pub(crate) fn eval_memo(&self, i: &PipeIn) -> PipeOut {
         let mut m = self.memo.borrow_mut();
         settle(&self.cfg, &self.u, i, &mut m.w);
@@ -375,6 +420,7 @@ impl PipeUnit {
     }
 
     /// `Unit::tick`: the clock edge, with the wires `eval` settled for the same inputs.
+    #[inline(always)]
     pub(crate) fn tick_memo(&mut self, i: &PipeIn) {
         let m = self.memo.get_mut();
         if m.key.take().is_none_or(|k| k != *i) {
@@ -384,6 +430,7 @@ impl PipeUnit {
     }
 
     /// The clock edge of every unit, with the wires settled in the memo for `i`.
+    #[inline(always)]
     fn apply(&mut self, i: &PipeIn) {
         let w = &self.memo.get_mut().w;
         let u = &mut self.u;
@@ -399,11 +446,36 @@ impl PipeUnit {
     }
 }
 
+/// The cycle model built for AVX2 and BMI2: the same functions, inlined into these
+/// (the units' `eval`, `tick`, `settle_into` and `tick_settled` and the stage functions
+/// are `#[inline(always)]` for it), compiled with those features. Where a plain x86-64
+/// build spends its instructions (variable shifts through `cl`, `and` and `not` apart,
+/// leading-zero counts) the `x86_64_v3` one takes one: 9% fewer instructions a cycle on
+/// the default scene. The fast path dispatches the same way (`tex_func::fast`).
+#[cfg(target_arch = "x86_64")]
+impl PipeUnit {
+    #[target_feature(enable = "avx2,bmi1,bmi2,lzcnt,popcnt,fma")]
+    unsafe fn step_v3(&mut self, i: &PipeIn) -> PipeOut {
+        self.step_portable(i)
+    }
+
+    #[target_feature(enable = "avx2,bmi1,bmi2,lzcnt,popcnt,fma")]
+    pub(crate) unsafe fn eval_v3(&self, i: &PipeIn) -> PipeOut {
+        self.eval_memo(i)
+    }
+
+    #[target_feature(enable = "avx2,bmi1,bmi2,lzcnt,popcnt,fma")]
+    pub(crate) unsafe fn tick_v3(&mut self, i: &PipeIn) {
+        self.tick_memo(i)
+    }
+}
+
 /// Settles every wire of the cycle into `w`, back to front: the contour unit's and the
 /// ALU's ready, the cache's registered outputs (head, banks, memory port), the fetch,
 /// then the address generator, whose out_ready is the cache's in_ready. In place: the
 /// wires are a kilobyte, and returning and keeping them by value copied them three times
 /// a cycle.
+#[inline(always)]
 fn settle(cfg: &PipeConfig, u: &Units, i: &PipeIn, w: &mut Wires) {
     // The ALU tag {contour, lod, classify, id}: the contour unit's tag is {classify, id}.
     let tb = cfg.addr.tag_bits + 1;

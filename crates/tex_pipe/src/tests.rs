@@ -111,3 +111,51 @@ fn every_layout_and_line_size_gives_the_functional_pipeline_colours() {
         }
     }
 }
+
+/// The clock's two builds, the portable one and the one for AVX2 and BMI2 that the unit
+/// runs where the CPU has them, are the same source compiled twice: on random traffic
+/// (every layout, TC1 lines, plane rewrites during the run, a stalling memory) they give
+/// the same outputs every cycle, the same registers and the same counters, through both
+/// entry points (`eval` then `tick`, as the co-simulation drives it, and `step`, as `run`
+/// does), each build through each.
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn the_clocks_portable_and_v3_builds_agree_cycle_for_cycle() {
+    use crate::unit::PipeStimulus;
+    use tex_sim::{Stimulus, Unit};
+    let cfg = PipeConfig::default();
+    for (seed, v3_steps) in [(7u64, false), (8, true)] {
+        let mut v3 = PipeUnit::new(cfg).unwrap();
+        assert!(
+            v3.runs_v3(),
+            "this x86-64 CPU lacks one of AVX2, BMI1, BMI2, LZCNT, POPCNT, FMA: the clock's \
+             x86_64_v3 build cannot run here to be compared with the portable one"
+        );
+        let mut port = PipeUnit::new(cfg).unwrap();
+        port.set_portable(true);
+        assert!(!port.runs_v3());
+        let (mut sa, mut sb) = (PipeStimulus::random(cfg, seed), PipeStimulus::random(cfg, seed));
+        for cycle in 0..20_000 {
+            let (ia, ib) = (sa.next(), sb.next());
+            assert_eq!(ia, ib, "seed {seed} cycle {cycle}: the stimuli diverged");
+            let (oa, ob) = if v3_steps {
+                let ob = port.eval(&ib);
+                port.tick(&ib);
+                (v3.step(&ia), ob)
+            } else {
+                let oa = v3.eval(&ia);
+                v3.tick(&ia);
+                (oa, port.step(&ib))
+            };
+            assert_eq!(oa, ob, "seed {seed} cycle {cycle}: outputs");
+            sa.observe(&oa);
+            sb.observe(&ob);
+            if cycle % 997 == 0 {
+                assert_eq!(v3.registers(), port.registers(), "seed {seed} cycle {cycle}: registers");
+            }
+        }
+        let (a, b) = (v3.stats(), port.stats());
+        assert_eq!(format!("{a:?}"), format!("{b:?}"), "seed {seed}: counters");
+        assert!(a.fragments > 500, "seed {seed}: {} fragments", a.fragments);
+    }
+}

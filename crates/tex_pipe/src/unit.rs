@@ -74,10 +74,20 @@ impl Unit for PipeUnit {
     }
 
     fn eval(&self, i: &PipeIn) -> PipeOut {
+        #[cfg(target_arch = "x86_64")]
+        if self.runs_v3() {
+            // SAFETY: `runs_v3` only where the CPU has every feature `eval_v3` enables.
+            return unsafe { self.eval_v3(i) };
+        }
         self.eval_memo(i)
     }
 
     fn tick(&mut self, i: &PipeIn) {
+        #[cfg(target_arch = "x86_64")]
+        if self.runs_v3() {
+            // SAFETY: as in `eval`.
+            return unsafe { self.tick_v3(i) };
+        }
         self.tick_memo(i)
     }
 

@@ -206,6 +206,7 @@ impl Unit for TrilinearUnit {
         self.holds_zero = self.zero_at_reset();
     }
 
+    #[inline(always)]
     fn eval(&self, inputs: &TrilinearIn) -> TrilinearOut {
         let en = self.enables(inputs.out_ready);
         TrilinearOut {
@@ -217,6 +218,7 @@ impl Unit for TrilinearUnit {
         }
     }
 
+    #[inline(always)]
     fn tick(&mut self, inputs: &TrilinearIn) {
         let en = self.enables(inputs.out_ready);
         // Back to front, so each stage reads its predecessor's old value.
