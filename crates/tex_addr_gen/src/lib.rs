@@ -333,6 +333,7 @@ pub fn sext(v: i128, bits: u32) -> i128 {
 }
 
 /// Saturates to the signed `bits`-bit range.
+#[inline(always)]
 pub fn sat(v: i128, bits: u32) -> i128 {
     let hi = (1i128 << (bits - 1)) - 1;
     v.clamp(-hi - 1, hi)
@@ -471,7 +472,7 @@ pub fn s2(cfg: &AddrConfig, p: &PlaneState, a: &S1) -> S2 {
 }
 
 /// [`s2`] with the tables in hand (`t` built for `cfg`: [`tables::Tables::fits`]).
-#[inline]
+#[inline(always)]
 pub fn s2_with(cfg: &AddrConfig, t: &tables::Tables, p: &PlaneState, a: &S1) -> S2 {
     debug_assert!(t.fits(cfg));
     // W >= 1 fits 64 bits (an i64 accumulator), as does s (S_BITS <= 64).

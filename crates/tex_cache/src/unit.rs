@@ -387,6 +387,7 @@ impl CacheUnit {
 
     /// Loads the tag stage with `a` (tag `id`), in place: the slots, and the FIFO entry
     /// but for its ids.
+    #[inline(always)]
     fn load(cfg: &CacheUnitConfig, a: &AddrOut, id: u32, t: &mut TagStage) {
         let set_bits = cfg.set_bits;
         let sets = 1usize << set_bits;
@@ -432,6 +433,7 @@ impl CacheUnit {
         t.active = e.head.active;
     }
 
+    #[inline(always)]
     fn victim(&self, hs: usize, hit_ways: u32) -> Option<usize> {
         let ways = self.cfg.ways;
         let e = &self.entries[hs * ways..(hs + 1) * ways];
@@ -464,6 +466,7 @@ impl CacheUnit {
         }
     }
 
+    #[inline(always)]
     fn touch(cfg: &CacheUnitConfig, st: &mut SetState, way: usize) {
         let ways = cfg.ways;
         match cfg.policy {
@@ -495,12 +498,14 @@ impl CacheUnit {
     }
 
     /// Every leader's line of the head is filled (start of the cycle).
+    #[inline(always)]
     fn head_ready(&self) -> bool {
         self.fifo
             .front()
             .is_some_and(|h| (0..8).all(|k| h.leader & (1 << k) == 0 || self.entries[h.head.id[k] as usize].filled))
     }
 
+    #[inline(always)]
     fn tag_comb(&self, mem_req_ready: bool) -> TagComb {
         let ways = self.cfg.ways;
         let mut c = TagComb::default();
@@ -535,6 +540,7 @@ impl CacheUnit {
     }
 
     /// The outputs for the decisions `c`, written in place (a composing unit's wires).
+    #[inline(always)]
     fn outputs_into(&self, c: &TagComb, o: &mut CacheOut) {
         let ways = self.cfg.ways;
         (o.mem_req_line, o.mem_req_id) = match (&self.tag_stage, c.miss, c.victim) {
@@ -760,6 +766,7 @@ impl CacheUnit {
 
     /// The address generator's outputs as the RTL's input ports hold them (each field
     /// to its port width).
+    #[inline(always)]
     fn masked(&self, a: &AddrOut) -> AddrOut {
         let c = &self.cfg;
         let m = |v: u32, w: u32| if w >= 32 { v } else { v & ((1 << w) - 1) };

@@ -93,6 +93,7 @@ pub struct Stage1 {
 }
 
 /// Stage 1 of eq. 7 (docs/ARCHITECTURE.md section 5).
+#[inline(always)]
 pub fn stage1(cfg: &ContourConfig, t_ext: u32, lod_raw: u32, contour_en: bool) -> Stage1 {
     let lod = cfg.lod_value(lod_raw);
     let active = contour_en && lod < 0;

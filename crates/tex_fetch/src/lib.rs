@@ -172,6 +172,7 @@ impl FetchUnit {
     /// The cycle's round. With `all_wires` false and no round going, only `free` and `go`
     /// are formed: everything else of the round is used only when it goes, but for
     /// `rd_addr_o`, which the fetch's own ports show every cycle.
+    #[inline(always)]
     fn round(&self, i: &FetchIn, all_wires: bool) -> Round {
         let c = &self.cfg;
         let r = &self.r;
