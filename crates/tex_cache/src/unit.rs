@@ -631,9 +631,11 @@ impl CacheUnit {
 
         // Bank reads see the banks before this edge's writes.
         if i.rd_en {
-            let mask = (1u32 << self.cfg.bank_addr_bits()) - 1;
+            let bab = self.cfg.bank_addr_bits();
+            let mask = (1u32 << bab) - 1;
+            let (banks, q) = (&self.banks, &mut self.bank_q);
             for b in 0..8 {
-                self.bank_q[b] = self.banks[(b << self.cfg.bank_addr_bits()) + (i.rd_addr[b] & mask) as usize];
+                q[b] = banks[(b << bab) + (i.rd_addr[b] & mask) as usize];
             }
         }
 
@@ -694,7 +696,7 @@ impl CacheUnit {
             if c.push {
                 let mut e = t.entry;
                 for k in 0..8 {
-                    e.head.id[k] = (t.hs[k] as usize * ways + t.way[t.leader[k] as usize] as usize) as u32;
+                    e.head.id[k] = (t.hs[k] as usize * ways + t.way[t.leader[k] as usize & 7] as usize) as u32;
                 }
                 fifo.push_back(e);
                 *wr_ptr = (*wr_ptr + 1) % cfg.fifo_depth as u32;
