@@ -308,6 +308,9 @@ pub fn bank_of(off: u32, morton: bool, t: u32) -> u32 {
     (((off >> 1) ^ (off >> t & !morton as u32)) & 1) << 1 | (off & 1)
 }
 
+/// A bank entry's mark of having been written (`CacheUnit::banks`).
+const WRITTEN: u64 = 1 << 32;
+
 /// The timed texel cache.
 pub struct CacheUnit {
     cfg: CacheUnitConfig,
@@ -330,11 +333,13 @@ pub struct CacheUnit {
     /// decoder writes 16 texels of each over eight cycles). Not a register of the RTL.
     dec_pal: [[Rgbt; 4]; 2],
     dec_id: usize,
-    /// The eight banks end to end, bank `h * 4 + b`, each `2^bank_addr_bits` entries; `None` = never
-    /// written since reset (X in the RTL).
-    banks: Vec<Option<Rgbt>>,
-    /// Bank output registers (`None`: X, read from an entry never written).
-    bank_q: [Option<Rgbt>; 8],
+    /// The eight banks end to end, bank `h * 4 + b`, each `2^bank_addr_bits` entries; 0 (no
+    /// `WRITTEN`) = never written since reset (X in the RTL).
+    banks: Vec<u64>,
+    /// Bank output registers (`X`: read from an entry never written). A bank entry and
+    /// an output register hold a texel's four bytes, little-endian, in the low 32 bits
+    /// and `WRITTEN` above them (a plain `u64` copy: an `Option<Rgbt>` is five bytes).
+    bank_q: [u64; 8],
     /// The fully-associative LRU shadow of the cache's size that splits misses into 3 Cs.
     shadow: LruShadow,
     /// The tag stage's decisions of the last settle and the `mem_req_ready_i` they were
@@ -368,8 +373,8 @@ impl CacheUnit {
             dec_buf: [0; 16],
             dec_pal: [[[0; 4]; 4]; 2],
             dec_id: 0,
-            banks: vec![None; 8 * depth],
-            bank_q: [Some([0; 4]); 8],
+            banks: vec![0; 8 * depth],
+            bank_q: [WRITTEN; 8],
             shadow: LruShadow::new(cfg.entries()),
             comb_memo: Default::default(),
             stats: CacheStats::default(),
@@ -550,7 +555,7 @@ impl CacheUnit {
             _ => (0, 0),
         };
         for (d, q) in o.bank_data.iter_mut().zip(&self.bank_q) {
-            *d = q.unwrap_or_default();
+            *d = (*q as u32).to_le_bytes();
         }
         o.in_ready = self.tag_stage.is_none() || c.push;
         o.mem_req_valid = c.victim.is_some();
@@ -795,7 +800,7 @@ impl CacheUnit {
         let morton = self.entries[id].morton;
         for (i, t) in texels.iter().enumerate() {
             let b = bank_of(4 * j as u32 + i as u32, morton, self.cfg.tile_bits) as usize;
-            self.banks[((half * 4 + b) << self.cfg.bank_addr_bits()) + addr] = Some(*t);
+            self.banks[((half * 4 + b) << self.cfg.bank_addr_bits()) + addr] = WRITTEN | u32::from_le_bytes(*t) as u64;
         }
     }
 
@@ -861,10 +866,7 @@ impl CacheUnit {
         v.push(("dec_buf_q".into(), buf));
         v.push(("dec_id_q".into(), Bits::from_u64(c.id_bits(), self.dec_id as u64)));
         for (b, q) in self.bank_q.iter().enumerate() {
-            v.push((
-                format!("g_bank[{b}].bank_q"),
-                Bits::from_u64(32, u32::from_le_bytes(q.unwrap_or_default()) as u64),
-            ));
+            v.push((format!("g_bank[{b}].bank_q"), Bits::from_u64(32, *q as u32 as u64)));
         }
         v
     }
@@ -1011,7 +1013,7 @@ impl Unit for CacheUnit {
 
     fn output_care(&self, o: &CacheOut) -> Option<Vec<Bits>> {
         let head_x = !o.head_valid;
-        let bank_x = self.bank_q.iter().any(|q| q.is_none());
+        let bank_x = self.bank_q.iter().any(|q| q & WRITTEN == 0);
         if !head_x && !bank_x {
             return None;
         }
@@ -1033,7 +1035,7 @@ impl Unit for CacheUnit {
             }
         }
         for (b, q) in self.bank_q.iter().enumerate() {
-            if q.is_none() {
+            if q & WRITTEN == 0 {
                 care[17].set_field(32 * b as u32, 32, 0);
             }
         }
