@@ -210,18 +210,17 @@ struct SetState {
 
 /// The tag stage's fragment. Its address generator outputs are `ts_data` (the stage's
 /// data registers); what goes into the FIFO is formed when it loads, but for the entry
-/// ids, which wait for the ways. Per slot, in arrays (written by lane loops at load):
-/// the line, the set index over both halves (`half * SETS + set`; the tag is the line
-/// above the set bits), the leader (the first active slot of the same line and set),
-/// and whether it is active (bit k), resolved, and its way.
+/// ids, which wait for the ways (the entry's `head.active` and `leader` are the stage's
+/// active slots and leaders). Per slot, in arrays: the line, the set index over both
+/// halves (`half * SETS + set`; the tag is the line above the set bits), the leader (the
+/// first active slot of the same line and set), whether it is resolved (bit k), its way.
 #[derive(Clone, Debug, Default)]
 struct TagStage {
     entry: FifoEntry,
     line: [u32; 8],
     hs: [u32; 8],
     leader: [u8; 8],
-    active: u8,
-    res: [bool; 8],
+    res: u8,
     way: [u8; 8],
 }
 
@@ -421,21 +420,22 @@ impl CacheUnit {
             line[k] = (a.addr[k] & am) >> ob;
             hs[k] = (if k < 4 { hf } else { hc }) + (line[k] & (sets as u32 - 1));
         }
-        let coarse = a.gamma != 0;
+        // The active slots are the fine quad's and, with gamma != 0, the coarse one's: a
+        // prefix of 4 or 8. An inactive slot leads itself and is no leader.
+        let n = if a.gamma != 0 { 8 } else { 4 };
         for k in 0..8 {
-            let active = k < 4 || coarse;
-            let mut leader = k as u8;
-            if active {
-                if let Some(j) = (0..k).find(|&j| (j < 4 || coarse) && line[j] == line[k] && hs[j] == hs[k]) {
-                    leader = j as u8;
-                }
-            }
-            t.leader[k] = leader;
+            t.leader[k] = k as u8;
             e.head.off[k] = a.addr[k] & om;
-            e.head.active |= (active as u8) << k;
-            e.leader |= (active && leader as usize == k) as u8 * (1 << k);
         }
-        t.active = e.head.active;
+        for k in 1..n {
+            if let Some(j) = (0..k).find(|&j| line[j] == line[k] && hs[j] == hs[k]) {
+                t.leader[k] = j as u8;
+            }
+        }
+        e.head.active = if n == 8 { 0xff } else { 0x0f };
+        for k in 0..n {
+            e.leader |= ((t.leader[k] as usize == k) as u8) << k;
+        }
     }
 
     #[inline(always)]
@@ -515,8 +515,10 @@ impl CacheUnit {
         let ways = self.cfg.ways;
         let mut c = TagComb::default();
         let Some(t) = &self.tag_stage else { return c };
+        // The leaders still to resolve (a leader is an active slot that leads itself).
+        let open = t.entry.leader & !t.res;
         for k in 0..8 {
-            if t.active >> k & 1 == 0 || t.leader[k] as usize != k || t.res[k] {
+            if open >> k & 1 == 0 {
                 continue;
             }
             let hs = t.hs[k] as usize;
@@ -533,13 +535,7 @@ impl CacheUnit {
             c.victim = self.victim(hs as usize, hit_ways).map(|w| w as u8);
         }
         c.alloc = c.victim.is_some() && mem_req_ready;
-        c.done = (0..8).all(|k| {
-            t.active >> k & 1 == 0
-                || t.leader[k] as usize != k
-                || t.res[k]
-                || c.hit[k].is_some()
-                || (c.alloc && c.miss == Some(k as u8))
-        });
+        c.done = (0..8).all(|k| open >> k & 1 == 0 || c.hit[k].is_some() || (c.alloc && c.miss == Some(k as u8)));
         c.push = c.done && self.fifo.len() < self.cfg.fifo_depth;
         c
     }
@@ -695,7 +691,7 @@ impl CacheUnit {
                 let e = &mut entries[hs * ways + way];
                 e.refs = e.refs.wrapping_add(1);
                 Self::touch(cfg, &mut sets[hs], way);
-                t.res[k] = true;
+                t.res |= 1 << k;
                 t.way[k] = way as u8;
             }
             if c.push {
@@ -714,7 +710,7 @@ impl CacheUnit {
             self.ts_data = (a, id);
             if i.in_valid {
                 let t = self.tag_stage.get_or_insert_with(TagStage::default);
-                t.res = [false; 8];
+                t.res = 0;
                 t.way = [0; 8];
                 Self::load(&self.cfg, &a, id, t);
             } else {
@@ -838,7 +834,7 @@ impl CacheUnit {
         v.push(("contour_q".into(), Bits::from_bool(a.contour)));
         v.push(("ts_morton_q".into(), Bits::from_bool(a.layout == Layout::Morton)));
         v.push(("id_q".into(), Bits::from_u64(c.tag_bits, id as u64)));
-        v.push(("res_q".into(), packed(8, 1, &|k| t.is_some_and(|t| t.res[k]) as u64)));
+        v.push(("res_q".into(), packed(8, 1, &|k| t.is_some_and(|t| t.res >> k & 1 == 1) as u64)));
         v.push(("way_q".into(), packed(8, c.way_bits(), &|k| t.map_or(0, |t| t.way[k] as u64))));
         let sets = &self.sets;
         let wb = c.way_bits();
@@ -1260,7 +1256,7 @@ mod tests {
         }
         if let Some(t) = &u.tag_stage {
             for k in 0..8 {
-                if t.active >> k & 1 == 1 && t.leader[k] as usize == k && t.res[k] {
+                if (t.entry.leader & t.res) >> k & 1 == 1 {
                     want[t.hs[k] as usize * u.cfg.ways + t.way[k] as usize] += 1;
                 }
             }
