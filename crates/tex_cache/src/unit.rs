@@ -408,7 +408,6 @@ impl CacheUnit {
             morton: a.layout == Layout::Morton,
             ..Default::default()
         };
-        e.leader = 0;
         // The lines and sets slot by slot into the stage's arrays, then the leaders in slot
         // order (written into the arrays in place: eight slot structs were 60 instructions
         // a load).
@@ -427,15 +426,14 @@ impl CacheUnit {
             t.leader[k] = k as u8;
             e.head.off[k] = a.addr[k] & om;
         }
+        e.leader = 1;
         for k in 1..n {
-            if let Some(j) = (0..k).find(|&j| line[j] == line[k] && hs[j] == hs[k]) {
-                t.leader[k] = j as u8;
+            match (0..k).find(|&j| line[j] == line[k] && hs[j] == hs[k]) {
+                Some(j) => t.leader[k] = j as u8,
+                None => e.leader |= 1 << k,
             }
         }
         e.head.active = if n == 8 { 0xff } else { 0x0f };
-        for k in 0..n {
-            e.leader |= ((t.leader[k] as usize == k) as u8) << k;
-        }
     }
 
     #[inline(always)]
