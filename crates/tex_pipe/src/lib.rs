@@ -447,11 +447,11 @@ impl PipeUnit {
 }
 
 /// The cycle model built for AVX2 and BMI2: the same functions, inlined into these
-/// (the units' `eval`, `tick`, `settle_into` and `tick_settled` and the stage functions
-/// are `#[inline(always)]` for it), compiled with those features. Where a plain x86-64
-/// build spends its instructions (variable shifts through `cl`, `and` and `not` apart,
-/// leading-zero counts) the `x86_64_v3` one takes one: 9% fewer instructions a cycle on
-/// the default scene. The fast path dispatches the same way (`tex_func::fast`).
+/// (the units' `eval`, `tick`, `settle_into` and `tick_settled`, the stage functions and
+/// the helpers they call are `#[inline(always)]` for it; one left out runs in its
+/// portable build), compiled with those features: 13% fewer instructions a cycle on the
+/// default scene (docs/ARCHITECTURE.md section 11). The fast path dispatches the same way
+/// (`tex_func::fast`).
 #[cfg(target_arch = "x86_64")]
 impl PipeUnit {
     #[target_feature(enable = "avx2,bmi1,bmi2,lzcnt,popcnt,fma")]

@@ -133,7 +133,8 @@ fn the_clocks_portable_and_v3_builds_agree_cycle_for_cycle() {
         );
         let mut port = PipeUnit::new(cfg).unwrap();
         port.set_portable(true);
-        assert!(!port.runs_v3());
+        port.reset();
+        assert!(!port.runs_v3(), "the portable build survives a reset");
         let (mut sa, mut sb) = (PipeStimulus::random(cfg, seed), PipeStimulus::random(cfg, seed));
         for cycle in 0..20_000 {
             let (ia, ib) = (sa.next(), sb.next());

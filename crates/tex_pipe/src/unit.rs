@@ -70,7 +70,10 @@ impl Unit for PipeUnit {
     }
 
     fn reset(&mut self) {
+        // The build the clock runs in (`set_portable`) is not state: it survives a reset.
+        let v3 = self.v3;
         *self = PipeUnit::new(self.cfg).expect("a unit's config stays valid");
+        self.v3 = v3;
     }
 
     fn eval(&self, i: &PipeIn) -> PipeOut {
