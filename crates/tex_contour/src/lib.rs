@@ -109,6 +109,7 @@ pub fn stage1(cfg: &ContourConfig, t_ext: u32, lod_raw: u32, contour_en: bool) -
 }
 
 /// Stage 2 of eq. 7: shift, re-centre, round, clamp. Returns the new T code.
+#[inline(always)]
 pub fn stage2(cfg: &ContourConfig, p: i64, kc: u32) -> u32 {
     let gl = cfg.guard_bits + cfg.lod_frac_bits;
     let tmax = (1i128 << cfg.texel_bits) - 1;
@@ -119,6 +120,7 @@ pub fn stage2(cfg: &ContourConfig, p: i64, kc: u32) -> u32 {
 
 /// The bit-exact unit: `rgbt` with T replaced by eq. 7 when the fragment magnifies a
 /// contour texture, unchanged otherwise.
+#[inline(always)]
 pub fn contour(cfg: &ContourConfig, rgbt: [u32; 4], t_ext: u32, lod_raw: u32, contour_en: bool) -> [u32; 4] {
     let s = stage1(cfg, t_ext, lod_raw, contour_en);
     let mut out = rgbt;
