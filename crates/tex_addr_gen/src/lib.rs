@@ -922,9 +922,6 @@ pub struct AddrOut {
 
 /// Stage 6: the eight addresses.
 pub fn s6(cfg: &AddrConfig, p: &PlaneState, e: &S5) -> AddrOut {
-    if p.volume {
-        return s6_with(cfg, p, e, |_| unreachable!("a volume has no levels"));
-    }
     s6_with(cfg, p, e, |level| LevelGeom::of(p, level))
 }
 
