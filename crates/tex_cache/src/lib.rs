@@ -312,6 +312,7 @@ impl LruShadow {
         }
     }
 
+    #[inline(always)]
     fn push_front(&mut self, k: u32) {
         self.prev[k as usize] = NIL;
         self.next[k as usize] = self.head;
@@ -326,6 +327,24 @@ impl LruShadow {
     /// Records a reference to `line` and says what it would have been.
     #[inline(always)]
     pub fn access(&mut self, line: u64) -> Reuse {
+        self.access_hinted(line, NIL).0
+    }
+
+    /// [`LruShadow::access`] with a guess at the line's node, which the guess saves the
+    /// hash look-up of when it is right (a real cache's entry remembers the node its line
+    /// had: a hit in the real cache is mostly a hit in the shadow, on the same node).
+    /// A node holds exactly the resident line `line[node]`, so a node whose line is `line`
+    /// is the line's node, and the answer is the look-up's, guess or no guess. Returns the
+    /// answer and the line's node now.
+    #[inline(always)]
+    pub fn access_hinted(&mut self, line: u64, hint: u32) -> (Reuse, u32) {
+        if self.line.get(hint as usize) == Some(&line) {
+            if self.head != hint {
+                self.unlink(hint);
+                self.push_front(hint);
+            }
+            return (Reuse::Conflict, hint);
+        }
         let slot = self.map.entry(line).or_insert(NIL - 1);
         let k = *slot;
         if k < NIL - 1 {
@@ -334,7 +353,7 @@ impl LruShadow {
                 self.unlink(k);
                 self.push_front(k);
             }
-            return Reuse::Conflict;
+            return (Reuse::Conflict, k);
         }
         let reuse = if k == NIL { Reuse::Capacity } else { Reuse::Cold };
         let node = if self.line.len() < self.n {
@@ -352,7 +371,7 @@ impl LruShadow {
         };
         self.map.insert(line, node);
         self.push_front(node);
-        reuse
+        (reuse, node)
     }
 }
 
@@ -386,6 +405,30 @@ mod lru_shadow_tests {
                     Some(_) => Reuse::Conflict,
                 };
                 assert_eq!(sh.access(l), want, "size {n}, reference {k} (line {l})");
+            }
+        }
+    }
+
+    /// A guessed node changes nothing the shadow says: right guesses (the node a line
+    /// had at its last reference, as a cache entry remembers it), stale ones and garbage.
+    #[test]
+    fn a_hint_changes_no_answer() {
+        let mut x = 99u64;
+        let mut last = std::collections::HashMap::new();
+        for n in [1, 3, 16, 64] {
+            let (mut plain, mut hinted) = (LruShadow::new(n), LruShadow::new(n));
+            for k in 0..6000u32 {
+                x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                let l = if (x >> 40).is_multiple_of(5) { x >> 50 } else { u64::from(k / 8) + (x >> 60) };
+                let hint = match k % 3 {
+                    0 => last.get(&l).copied().unwrap_or(NIL),
+                    1 => (x >> 20) as u32 % (n as u32 + 2),
+                    _ => NIL,
+                };
+                let (r, node) = hinted.access_hinted(l, hint);
+                assert_eq!(r, plain.access(l), "size {n}, reference {k} (line {l}, hint {hint})");
+                assert_eq!(hinted.line[node as usize], l);
+                last.insert(l, node);
             }
         }
     }

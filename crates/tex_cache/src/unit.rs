@@ -196,6 +196,9 @@ struct Entry {
     /// The line was allocated by a Morton-layout fragment: its fills use the Morton bank
     /// function (section 13.1) and TC1 texel positions (13.8).
     morton: bool,
+    /// The shadow's node of the line when it was last referenced here: a guess that saves
+    /// the shadow its hash look-up (`LruShadow::access_hinted`). Not a register of the RTL.
+    shadow: u32,
 }
 
 #[derive(Clone, Debug)]
@@ -292,7 +295,9 @@ pub struct CacheSettled {
 struct TagComb {
     /// Per slot, the hit way; the first missing slot; the victim way. Bytes, not `usize`:
     /// the decisions are kept from cycle to cycle while a fragment waits.
-    hit: [Option<u8>; 8],
+    hit: [u8; 8],
+    /// The slots that hit (`hit[k]` is meaningful only for these).
+    hits: u8,
     miss: Option<u8>,
     victim: Option<u8>,
     alloc: bool,
@@ -354,7 +359,7 @@ impl CacheUnit {
     pub fn new(cfg: CacheUnitConfig) -> Result<CacheUnit, String> {
         cfg.validate()?;
         let ways = cfg.ways;
-        let entry = Entry { tag: 0, valid: false, filled: false, refs: 0, morton: false };
+        let entry = Entry { tag: 0, valid: false, filled: false, refs: 0, morton: false, shadow: u32::MAX };
         let set = SetState { age: (0..ways as u32).collect(), ptr: 0, tree: vec![false; ways] };
         let depth = 1usize << cfg.bank_addr_bits();
         Ok(CacheUnit {
@@ -515,25 +520,34 @@ impl CacheUnit {
         let Some(t) = &self.tag_stage else { return c };
         // The leaders still to resolve (a leader is an active slot that leads itself).
         let open = t.entry.leader & !t.res;
-        for k in 0..8 {
-            if open >> k & 1 == 0 {
-                continue;
-            }
+        let mut todo = open;
+        while todo != 0 {
+            let k = todo.trailing_zeros() as usize;
+            todo &= todo - 1;
             let hs = t.hs[k] as usize;
             let tag = (t.line[k] >> self.cfg.set_bits) as u64;
             let e = &self.entries[hs * ways..(hs + 1) * ways];
-            c.hit[k] = e.iter().position(|x| x.valid && x.tag == tag).map(|w| w as u8);
-            if c.hit[k].is_none() && c.miss.is_none() {
-                c.miss = Some(k as u8);
+            match e.iter().position(|x| x.valid && x.tag == tag) {
+                Some(w) => {
+                    c.hit[k] = w as u8;
+                    c.hits |= 1 << k;
+                }
+                None if c.miss.is_none() => c.miss = Some(k as u8),
+                None => {}
             }
         }
         if let Some(m) = c.miss.map(usize::from) {
             let hs = t.hs[m];
-            let hit_ways = (0..8).filter(|&k| t.hs[k] == hs).filter_map(|k| c.hit[k]).fold(0u32, |acc, w| acc | 1 << w);
+            let hit_ways =
+                (0..8).filter(|&k| c.hits >> k & 1 != 0 && t.hs[k] == hs).fold(0u32, |acc, k| acc | 1 << c.hit[k]);
             c.victim = self.victim(hs as usize, hit_ways).map(|w| w as u8);
         }
         c.alloc = c.victim.is_some() && mem_req_ready;
-        c.done = (0..8).all(|k| open >> k & 1 == 0 || c.hit[k].is_some() || (c.alloc && c.miss == Some(k as u8)));
+        let allocated = match c.miss {
+            Some(m) if c.alloc => 1u8 << m,
+            _ => 0,
+        };
+        c.done = open & !(c.hits | allocated) == 0;
         c.push = c.done && self.fifo.len() < self.cfg.fifo_depth;
         c
     }
@@ -603,7 +617,7 @@ impl CacheUnit {
         // no fragment leaves or enters the FIFO.
         // The tag stage's fragment resolves no slot and stays (it waits for a victim, the
         // memory queue or FIFO room): the stage is left as it is.
-        let waits = !c.push && !c.alloc && c.hit.iter().all(Option::is_none);
+        let waits = !c.push && !c.alloc && c.hits == 0;
         let comb_holds = match &self.tag_stage {
             None => !i.in_valid,
             Some(_) => !i.pop && waits,
@@ -658,32 +672,42 @@ impl CacheUnit {
         // back copied it twice an edge.
         let CacheUnit { cfg, tag_stage, entries, sets, shadow, stats, fifo, wr_ptr, .. } = self;
         if let Some(t) = tag_stage.as_mut().filter(|_| !waits) {
-            for k in 0..8 {
+            // The slots resolved at this edge: the hits and the allocated miss, in slot
+            // order.
+            let allocated = match c.miss {
+                Some(m) if c.alloc => 1u8 << m,
+                _ => 0,
+            };
+            let mut todo = c.hits | allocated;
+            while todo != 0 {
+                let k = todo.trailing_zeros() as usize;
+                todo &= todo - 1;
                 let (line, hs) = (t.line[k], t.hs[k] as usize);
-                let way = match (c.hit[k].map(usize::from), c.alloc && c.miss == Some(k as u8)) {
-                    (Some(w), _) => {
-                        stats.hits_by_level[(k >= 4) as usize] += 1;
-                        shadow.access(line as u64);
-                        w
+                let way = if c.hits >> k & 1 != 0 {
+                    let w = c.hit[k] as usize;
+                    stats.hits_by_level[(k >= 4) as usize] += 1;
+                    let e = &mut entries[hs * ways + w];
+                    e.shadow = shadow.access_hinted(line as u64, e.shadow).1;
+                    w
+                } else {
+                    // The allocated miss.
+                    let w = c.victim.expect("victim") as usize;
+                    let e = &mut entries[hs * ways + w];
+                    if e.valid && cfg.policy == Policy::Fifo {
+                        sets[hs].ptr = (w + 1) % ways;
                     }
-                    (None, true) => {
-                        let w = c.victim.expect("victim") as usize;
-                        let e = &mut entries[hs * ways + w];
-                        if e.valid && cfg.policy == Policy::Fifo {
-                            sets[hs].ptr = (w + 1) % ways;
-                        }
-                        e.tag = (line >> cfg.set_bits) as u64;
-                        e.valid = true;
-                        e.filled = false;
-                        e.morton = t.entry.head.morton;
-                        match shadow.access(line as u64) {
-                            Reuse::Cold => stats.cold += 1,
-                            Reuse::Capacity => stats.capacity += 1,
-                            Reuse::Conflict => stats.conflict += 1,
-                        }
-                        w
+                    e.tag = (line >> cfg.set_bits) as u64;
+                    e.valid = true;
+                    e.filled = false;
+                    e.morton = t.entry.head.morton;
+                    let (reuse, node) = shadow.access_hinted(line as u64, e.shadow);
+                    e.shadow = node;
+                    match reuse {
+                        Reuse::Cold => stats.cold += 1,
+                        Reuse::Capacity => stats.capacity += 1,
+                        Reuse::Conflict => stats.conflict += 1,
                     }
-                    _ => continue,
+                    w
                 };
                 stats.refs_by_level[(k >= 4) as usize] += 1;
                 let e = &mut entries[hs * ways + way];
