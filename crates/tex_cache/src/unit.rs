@@ -203,8 +203,9 @@ struct Entry {
 
 #[derive(Clone, Debug)]
 struct SetState {
-    /// LRU: age per way, 0 = most recent.
-    age: Vec<u32>,
+    /// LRU: age per way, 0 = most recent; the ways beyond the cache's hold 255, older
+    /// than any, so an update may run over all 16 (one vector compare and add).
+    age: [u8; 16],
     /// FIFO: next way to replace.
     ptr: usize,
     /// PLRU: heap-indexed nodes 1..ways-1; `true` = go right.
@@ -352,6 +353,9 @@ pub struct CacheUnit {
     /// thing every cycle. The clock edge clears it whenever it changes the tag stage, the
     /// tags, the reference counts, the replacement state or the FIFO's length.
     comb_memo: std::cell::Cell<Option<(bool, TagComb)>>,
+    /// The masks of the address, weight, LOD fraction and LOD input ports (`masked`),
+    /// formed once.
+    port_masks: [u32; 4],
     pub stats: CacheStats,
 }
 
@@ -360,7 +364,11 @@ impl CacheUnit {
         cfg.validate()?;
         let ways = cfg.ways;
         let entry = Entry { tag: 0, valid: false, filled: false, refs: 0, morton: false, shadow: u32::MAX };
-        let set = SetState { age: (0..ways as u32).collect(), ptr: 0, tree: vec![false; ways] };
+        let set = SetState {
+            age: std::array::from_fn(|w| if w < ways { w as u8 } else { u8::MAX }),
+            ptr: 0,
+            tree: vec![false; ways],
+        };
         let depth = 1usize << cfg.bank_addr_bits();
         Ok(CacheUnit {
             cfg,
@@ -381,6 +389,13 @@ impl CacheUnit {
             bank_q: [WRITTEN; 8],
             shadow: LruShadow::new(cfg.entries()),
             comb_memo: Default::default(),
+            port_masks: [cfg.addr_bits, cfg.weight_bits, cfg.lod_frac_bits, cfg.lod_bits()].map(|w| {
+                if w >= 32 {
+                    u32::MAX
+                } else {
+                    (1 << w) - 1
+                }
+            }),
             stats: CacheStats::default(),
         })
     }
@@ -432,8 +447,10 @@ impl CacheUnit {
             e.head.off[k] = a.addr[k] & om;
         }
         e.leader = 1;
+        // A slot's line and set in one word: one comparison a pair.
+        let key: [u64; 8] = std::array::from_fn(|k| line[k] as u64 | (hs[k] as u64) << 32);
         for k in 1..n {
-            match (0..k).find(|&j| line[j] == line[k] && hs[j] == hs[k]) {
+            match (0..k).find(|&j| key[j] == key[k]) {
                 Some(j) => t.leader[k] = j as u8,
                 None => e.leader |= 1 << k,
             }
@@ -481,9 +498,7 @@ impl CacheUnit {
             Policy::Lru => {
                 let a = st.age[way];
                 for x in st.age.iter_mut() {
-                    if *x < a {
-                        *x += 1;
-                    }
+                    *x += (*x < a) as u8;
                 }
                 st.age[way] = 0;
             }
@@ -508,9 +523,17 @@ impl CacheUnit {
     /// Every leader's line of the head is filled (start of the cycle).
     #[inline(always)]
     fn head_ready(&self) -> bool {
-        self.fifo
-            .front()
-            .is_some_and(|h| (0..8).all(|k| h.leader & (1 << k) == 0 || self.entries[h.head.id[k] as usize].filled))
+        self.fifo.front().is_some_and(|h| {
+            let mut todo = h.leader;
+            while todo != 0 {
+                let k = todo.trailing_zeros() as usize;
+                todo &= todo - 1;
+                if !self.entries[h.head.id[k] as usize].filled {
+                    return false;
+                }
+            }
+            true
+        })
     }
 
     #[inline(always)]
@@ -655,14 +678,15 @@ impl CacheUnit {
         // The head leaves: its leaders release their lines.
         if i.pop {
             if let Some(h) = self.fifo.pop_front() {
-                for k in 0..8 {
-                    if h.leader & (1 << k) != 0 {
-                        let e = &mut self.entries[h.head.id[k] as usize];
-                        e.refs = e.refs.wrapping_sub(1);
-                    }
+                let mut todo = h.leader;
+                while todo != 0 {
+                    let k = todo.trailing_zeros() as usize;
+                    todo &= todo - 1;
+                    let e = &mut self.entries[h.head.id[k] as usize];
+                    e.refs = e.refs.wrapping_sub(1);
                 }
             }
-            self.rd_ptr = (self.rd_ptr + 1) % self.cfg.fifo_depth as u32;
+            self.rd_ptr = if self.rd_ptr + 1 == self.cfg.fifo_depth as u32 { 0 } else { self.rd_ptr + 1 };
         }
 
         // Tag stage: hits and the allocation, replacement in slot order (a waiting
@@ -722,7 +746,7 @@ impl CacheUnit {
                     e.head.id[k] = (t.hs[k] as usize * ways + t.way[t.leader[k] as usize & 7] as usize) as u32;
                 }
                 fifo.push_back(e);
-                *wr_ptr = (*wr_ptr + 1) % cfg.fifo_depth as u32;
+                *wr_ptr = if *wr_ptr + 1 == cfg.fifo_depth as u32 { 0 } else { *wr_ptr + 1 };
                 free = true;
             }
         }
@@ -793,18 +817,17 @@ impl CacheUnit {
     /// to its port width).
     #[inline(always)]
     fn masked(&self, a: &AddrOut) -> AddrOut {
-        let c = &self.cfg;
-        let m = |v: u32, w: u32| if w >= 32 { v } else { v & ((1 << w) - 1) };
+        let [am, wm, gm, lm] = self.port_masks;
         let mut o = *a;
         for x in o.addr.iter_mut() {
-            *x = m(*x, c.addr_bits);
+            *x &= am;
         }
-        o.alpha_f = m(a.alpha_f, c.weight_bits);
-        o.beta_f = m(a.beta_f, c.weight_bits);
-        o.alpha_c = m(a.alpha_c, c.weight_bits);
-        o.beta_c = m(a.beta_c, c.weight_bits);
-        o.gamma = m(a.gamma, c.lod_frac_bits);
-        o.lod = m(a.lod, c.lod_bits());
+        o.alpha_f &= wm;
+        o.beta_f &= wm;
+        o.alpha_c &= wm;
+        o.beta_c &= wm;
+        o.gamma &= gm;
+        o.lod &= lm;
         o.fine &= 15;
         o.coarse &= 15;
         o
