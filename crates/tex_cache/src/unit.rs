@@ -578,6 +578,28 @@ impl CacheUnit {
     /// The outputs for the decisions `c`, written in place (a composing unit's wires).
     #[inline(always)]
     fn outputs_into(&self, c: &TagComb, o: &mut CacheOut) {
+        self.outputs_but_head_into(c, o);
+        self.head_into(&mut o.head);
+        self.bank_data_into(&mut o.bank_data);
+    }
+
+    /// `bank_data_o`, written in place.
+    #[inline(always)]
+    fn bank_data_into(&self, bank_data: &mut [Rgbt; 8]) {
+        for (d, q) in bank_data.iter_mut().zip(&self.bank_q) {
+            *d = (*q as u32).to_le_bytes();
+        }
+    }
+
+    /// `head_o`, written in place.
+    #[inline(always)]
+    fn head_into(&self, head: &mut Head) {
+        *head = self.fifo.front().map(|e| e.head).unwrap_or_default();
+    }
+
+    /// Every output but `head_o` and `bank_data_o`, written in place.
+    #[inline(always)]
+    fn outputs_but_head_into(&self, c: &TagComb, o: &mut CacheOut) {
         let ways = self.cfg.ways;
         (o.mem_req_line, o.mem_req_id) = match (&self.tag_stage, c.miss, c.victim) {
             (Some(t), Some(m), Some(w)) => {
@@ -585,15 +607,11 @@ impl CacheUnit {
             }
             _ => (0, 0),
         };
-        for (d, q) in o.bank_data.iter_mut().zip(&self.bank_q) {
-            *d = (*q as u32).to_le_bytes();
-        }
         o.in_ready = self.tag_stage.is_none() || c.push;
         o.mem_req_valid = c.victim.is_some();
         o.mem_rsp_ready = self.dec_cnt == 0;
         o.head_valid = !self.fifo.is_empty();
         o.head_ready = self.head_ready();
-        o.head = self.fifo.front().map(|e| e.head).unwrap_or_default();
     }
 
     /// The settled outputs for `i`.
@@ -613,6 +631,30 @@ impl CacheUnit {
     /// [`CacheUnit::settle`] into a composing unit's wires, in place.
     #[inline(always)]
     pub fn settle_into(&self, mem_req_ready: bool, s: &mut CacheSettled) {
+        self.settle_comb(mem_req_ready, s);
+        self.outputs_into(&s.c, &mut s.out);
+    }
+
+    /// [`CacheUnit::settle_into`] with `head_o` and `bank_data_o` written to `head` and
+    /// `bank_data`, their consumer's inputs (the fetch's), and `s.out.head` and
+    /// `s.out.bank_data` left as they were: the head is a hundred bytes, and writing it
+    /// twice a cycle showed in the profile.
+    #[inline(always)]
+    pub fn settle_into_fetch(
+        &self,
+        mem_req_ready: bool,
+        s: &mut CacheSettled,
+        head: &mut Head,
+        bank_data: &mut [Rgbt; 8],
+    ) {
+        self.settle_comb(mem_req_ready, s);
+        self.outputs_but_head_into(&s.c, &mut s.out);
+        self.head_into(head);
+        self.bank_data_into(bank_data);
+    }
+
+    #[inline(always)]
+    fn settle_comb(&self, mem_req_ready: bool, s: &mut CacheSettled) {
         s.c = match self.comb_memo.get() {
             Some((ready, c)) if ready == mem_req_ready => c,
             _ => {
@@ -621,7 +663,6 @@ impl CacheUnit {
                 c
             }
         };
-        self.outputs_into(&s.c, &mut s.out);
     }
 
     /// The rising edge with `i` applied.

@@ -494,11 +494,11 @@ fn settle(cfg: &PipeConfig, u: &Units, i: &PipeIn, w: &mut Wires) {
         out_ready: i.out_ready,
     };
     // The cache's outputs depend on its registers and mem_req_ready_i only.
-    u.cache.settle_into(i.mem.req_ready, &mut w.cs);
+    // Its head and bank outputs straight into the fetch's inputs (`w.cs.out.head` and
+    // `w.cs.out.bank_data` are not written).
+    u.cache.settle_into_fetch(i.mem.req_ready, &mut w.cs, &mut w.fetch.head, &mut w.fetch.bank_data);
     let co = &w.cs.out;
     w.fetch.head_ready = co.head_ready;
-    w.fetch.head = co.head;
-    w.fetch.bank_data = co.bank_data;
     w.fetch.out_ready = t_probe.in_ready;
     // The cache reads rd_addr only while rd_en.
     u.fetch.settle_into_read_on_rd_en(&w.fetch, &mut w.fs);
