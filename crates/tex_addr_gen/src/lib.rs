@@ -339,6 +339,17 @@ pub fn sat(v: i128, bits: u32) -> i128 {
     v.clamp(-hi - 1, hi)
 }
 
+/// [`sat`] of an `i64` (the same value for every `bits >= 1`): a 128-bit clamp is
+/// several times the instructions of a 64-bit one.
+#[inline(always)]
+pub fn sat64(v: i64, bits: u32) -> i64 {
+    if bits >= 64 {
+        return v;
+    }
+    let hi = (1i64 << (bits - 1)) - 1;
+    v.clamp(-hi - 1, hi)
+}
+
 /// Stage 1 output: the three linear forms and the exact-LOD sum.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct S1 {
@@ -498,7 +509,7 @@ pub fn s2_with(cfg: &AddrConfig, t: &tables::Tables, p: &PlaneState, a: &S1) -> 
         m,
         r0,
         p: e as i32 - (mm as i32 - 1),
-        lod_raw: sat(lod as i128, cfg.lodr_bits()) as i64,
+        lod_raw: sat64(lod, cfg.lodr_bits()),
         coord: a.coord,
     }
 }
@@ -540,7 +551,7 @@ pub fn s3(cfg: &AddrConfig, p: &PlaneState, b: &S2) -> S3 {
     let fine = if mag { 0 } else { (int as u64).min(last as u64) as u32 };
     let coarse = (fine + 1).min(last);
     let gamma = if mag || fine >= last { 0 } else { (b.lod_raw as u64 & mask(l)) as u32 };
-    let lod = (sat(b.lod_raw as i128, cfg.lod_bits()) as u64 & mask(cfg.lod_bits())) as u32;
+    let lod = (sat64(b.lod_raw, cfg.lod_bits()) as u64 & mask(cfg.lod_bits())) as u32;
     // A volume has no MIP levels (15.1): u and v are read on level 0; S5 sets the slices.
     let (fine, coarse, gamma, lod) = if p.volume { (0, 0, 0, 0) } else { (fine, coarse, gamma, lod) };
     S3 { acc_u: b.acc_u, acc_v: b.acc_v, acc_r: b.acc_r, r, p: b.p, fine, coarse, gamma, lod, coord: b.coord }

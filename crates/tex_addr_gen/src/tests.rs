@@ -743,3 +743,12 @@ proptest! {
         prop_assert_eq!(split, texel_address(&cfg, &p, level, iu, iv));
     }
 }
+
+proptest! {
+    /// The 64-bit saturation the stages use is the 128-bit one, at every width and at
+    /// the range's edges.
+    #[test]
+    fn sat64_is_sat(v in prop_oneof![any::<i64>(), -70i64..70, Just(i64::MIN), Just(i64::MAX)], bits in 1u32..=70) {
+        prop_assert_eq!(sat64(v, bits) as i128, sat(v as i128, bits.min(127)));
+    }
+}
