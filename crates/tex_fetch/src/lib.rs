@@ -153,6 +153,75 @@ struct Round {
     rd_addr: [u32; 8],
 }
 
+/// The bank round's slot decoding and claims for all eight slots at once, in AVX2: the
+/// slots' banks, bank addresses and halves as eight lanes, and each pending slot's claim
+/// from two lane compares (the slots of its bank, and of its bank and address). A slot is
+/// served when the first pending slot of its bank has its address; the first pending
+/// slot of a bank claims it. Returns `half`, `bank`, `rd_addr`, `served`, as the scalar
+/// loop forms them (the same bits: `tex_pipe`'s portable and AVX2 clocks are compared
+/// cycle for cycle). Not a `#[target_feature]` function, which could not be inlined
+/// always: it is inlined into the pipe's AVX2 clock, and its intrinsics with it.
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn slots_avx2(
+    h: &Head,
+    pending: u8,
+    id_mask: u32,
+    off_mask: u32,
+    sw_bits: u32,
+    ob2: u32,
+    morton: bool,
+    t: u32,
+) -> (u8, [u8; 8], [u32; 8], u8) {
+    use std::arch::x86_64::*;
+    let cnt = |n: u32| _mm_cvtsi32_si128(n as i32);
+    let one = _mm256_set1_epi32(1);
+    let id = _mm256_and_si256(_mm256_loadu_si256(h.id.as_ptr() as *const __m256i), _mm256_set1_epi32(id_mask as i32));
+    let o = _mm256_and_si256(_mm256_loadu_si256(h.off.as_ptr() as *const __m256i), _mm256_set1_epi32(off_mask as i32));
+    let hk = _mm256_and_si256(_mm256_srl_epi32(id, cnt(sw_bits)), one);
+    let ot = if morton { _mm256_setzero_si256() } else { _mm256_srl_epi32(o, cnt(t)) };
+    let b = _mm256_or_si256(
+        _mm256_slli_epi32(_mm256_and_si256(_mm256_xor_si256(_mm256_srli_epi32(o, 1), ot), one), 1),
+        _mm256_and_si256(o, one),
+    );
+    let hb = _mm256_or_si256(_mm256_slli_epi32(hk, 2), b);
+    let swm = _mm256_set1_epi32(((1u32 << sw_bits) - 1) as i32);
+    let baddr = _mm256_or_si256(_mm256_sll_epi32(_mm256_and_si256(id, swm), cnt(ob2)), _mm256_srli_epi32(o, 2));
+    let half = _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_slli_epi32(hk, 31))) as u8;
+    // A bank and its address in one lane (a bank address is at most 20 bits).
+    let key = _mm256_or_si256(hb, _mm256_slli_epi32(baddr, 3));
+    let (mut hbv, mut keyv, mut bav) = ([0u32; 8], [0u32; 8], [0u32; 8]);
+    _mm256_storeu_si256(hbv.as_mut_ptr() as *mut __m256i, hb);
+    _mm256_storeu_si256(keyv.as_mut_ptr() as *mut __m256i, key);
+    _mm256_storeu_si256(bav.as_mut_ptr() as *mut __m256i, baddr);
+    let bank = hbv.map(|x| (x & 3) as u8);
+    let mut rd_addr = [0u32; 8];
+    let mut served = 0u8;
+    let mut todo = pending;
+    while todo != 0 {
+        let k = todo.trailing_zeros() as usize;
+        todo &= todo - 1;
+        let same_bank =
+            _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(hb, _mm256_set1_epi32(hbv[k] as i32)))) as u8
+                & pending;
+        let first = same_bank & same_bank.wrapping_neg();
+        if first == 1 << k {
+            rd_addr[hbv[k] as usize & 7] = bav[k];
+            served |= first;
+        } else {
+            let same =
+                _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(key, _mm256_set1_epi32(keyv[k] as i32))))
+                    as u8;
+            served |= (((same & first) != 0) as u8) << k;
+        }
+    }
+    (half, bank, rd_addr, served)
+}
+
 pub struct FetchUnit {
     cfg: FetchConfig,
     r: Regs,
@@ -173,7 +242,7 @@ impl FetchUnit {
     /// are formed: everything else of the round is used only when it goes, but for
     /// `rd_addr_o`, which the fetch's own ports show every cycle.
     #[inline(always)]
-    fn round(&self, i: &FetchIn, all_wires: bool) -> Round {
+    fn round<const AVX2: bool>(&self, i: &FetchIn, all_wires: bool) -> Round {
         let c = &self.cfg;
         let r = &self.r;
         let h = &i.head;
@@ -186,6 +255,14 @@ impl FetchUnit {
         let sw_bits = c.set_bits + c.way_bits();
         let id_mask = (1u32 << c.id_bits()) - 1;
         let off_mask = (1u32 << c.off_bits()) - 1;
+        #[cfg(target_arch = "x86_64")]
+        if AVX2 {
+            // SAFETY: `AVX2` is set only by callers that run where the CPU has AVX2
+            // (`settle_into_read_on_rd_en_in`).
+            let (half, bank, rd_addr, served) =
+                unsafe { slots_avx2(h, pending, id_mask, off_mask, sw_bits, c.off_bits() - 2, h.morton, c.tile_bits) };
+            return Round { free, go, done: pending & !served == 0, served, half, bank, rd_addr };
+        }
         let mut half = 0u8;
         let mut bank = [0u8; 8];
         let mut rd_addr = [0u32; 8];
@@ -235,7 +312,7 @@ impl FetchUnit {
 
     /// [`FetchUnit::settle`] into a composing unit's wires, in place.
     pub fn settle_into(&self, i: &FetchIn, s: &mut FetchSettled) {
-        self.settle_wires(i, s, true);
+        self.settle_wires::<false>(i, s, true);
     }
 
     /// [`FetchUnit::settle_into`] for a composing unit that reads `rd_addr` only while
@@ -244,12 +321,24 @@ impl FetchUnit {
     /// common case of memory-bound traffic) then skips the round's slot decoding.
     #[inline(always)]
     pub fn settle_into_read_on_rd_en(&self, i: &FetchIn, s: &mut FetchSettled) {
-        self.settle_wires(i, s, false);
+        self.settle_wires::<false>(i, s, false);
+    }
+
+    /// [`FetchUnit::settle_into_read_on_rd_en`], with the round's slots decoded and
+    /// claimed in AVX2 lanes when `AVX2` is set (`slots_avx2`; the same values as the
+    /// scalar loop, which runs otherwise). Meant to be inlined into a function compiled
+    /// with AVX2 (the pipe's `eval_v3`): elsewhere the intrinsics would be calls.
+    ///
+    /// # Safety
+    /// With `AVX2` set, the CPU must have AVX2.
+    #[inline(always)]
+    pub unsafe fn settle_into_read_on_rd_en_in<const AVX2: bool>(&self, i: &FetchIn, s: &mut FetchSettled) {
+        self.settle_wires::<AVX2>(i, s, false);
     }
 
     #[inline(always)]
-    fn settle_wires(&self, i: &FetchIn, s: &mut FetchSettled, all_wires: bool) {
-        s.rd = self.round(i, all_wires);
+    fn settle_wires<const AVX2: bool>(&self, i: &FetchIn, s: &mut FetchSettled, all_wires: bool) {
+        s.rd = self.round::<AVX2>(i, all_wires);
         let rd = &s.rd;
         let r = &self.r;
         let o = &mut s.out;

@@ -398,33 +398,34 @@ impl PipeUnit {
             // SAFETY: `v3` is set only where the CPU has every feature `step_v3` enables.
             return unsafe { self.step_v3(i) };
         }
-        self.step_portable(i)
+        self.step_with::<false>(i)
     }
 
+    /// `step`; with `V3` set the CPU has AVX2 (the callers are the `_v3` functions).
     #[inline(always)]
-    fn step_portable(&mut self, i: &PipeIn) -> PipeOut {
+    fn step_with<const V3: bool>(&mut self, i: &PipeIn) -> PipeOut {
         let m = self.memo.get_mut();
         m.key = None;
-        settle(&self.cfg, &self.u, i, &mut m.w);
+        settle::<V3>(&self.cfg, &self.u, i, &mut m.w);
         self.apply(i);
         self.memo.get_mut().w.out
     }
 
     /// `Unit::eval`: the settled outputs, the wires kept for the `tick` that follows.
     #[inline(always)]
-    pub(crate) fn eval_memo(&self, i: &PipeIn) -> PipeOut {
+    pub(crate) fn eval_memo<const V3: bool>(&self, i: &PipeIn) -> PipeOut {
         let mut m = self.memo.borrow_mut();
-        settle(&self.cfg, &self.u, i, &mut m.w);
+        settle::<V3>(&self.cfg, &self.u, i, &mut m.w);
         m.key = Some(*i);
         m.w.out
     }
 
     /// `Unit::tick`: the clock edge, with the wires `eval` settled for the same inputs.
     #[inline(always)]
-    pub(crate) fn tick_memo(&mut self, i: &PipeIn) {
+    pub(crate) fn tick_memo<const V3: bool>(&mut self, i: &PipeIn) {
         let m = self.memo.get_mut();
         if m.key.take().is_none_or(|k| k != *i) {
-            settle(&self.cfg, &self.u, i, &mut m.w);
+            settle::<V3>(&self.cfg, &self.u, i, &mut m.w);
         }
         self.apply(i);
     }
@@ -456,17 +457,17 @@ impl PipeUnit {
 impl PipeUnit {
     #[target_feature(enable = "avx2,bmi1,bmi2,lzcnt,popcnt,fma")]
     unsafe fn step_v3(&mut self, i: &PipeIn) -> PipeOut {
-        self.step_portable(i)
+        self.step_with::<true>(i)
     }
 
     #[target_feature(enable = "avx2,bmi1,bmi2,lzcnt,popcnt,fma")]
     pub(crate) unsafe fn eval_v3(&self, i: &PipeIn) -> PipeOut {
-        self.eval_memo(i)
+        self.eval_memo::<true>(i)
     }
 
     #[target_feature(enable = "avx2,bmi1,bmi2,lzcnt,popcnt,fma")]
     pub(crate) unsafe fn tick_v3(&mut self, i: &PipeIn) {
-        self.tick_memo(i)
+        self.tick_memo::<true>(i)
     }
 }
 
@@ -476,7 +477,7 @@ impl PipeUnit {
 /// wires are a kilobyte, and returning and keeping them by value copied them three times
 /// a cycle.
 #[inline(always)]
-fn settle(cfg: &PipeConfig, u: &Units, i: &PipeIn, w: &mut Wires) {
+fn settle<const V3: bool>(cfg: &PipeConfig, u: &Units, i: &PipeIn, w: &mut Wires) {
     // The ALU tag {contour, lod, classify, id}: the contour unit's tag is {classify, id}.
     let tb = cfg.addr.tag_bits + 1;
     let lb = cfg.addr.lod_bits();
@@ -501,7 +502,9 @@ fn settle(cfg: &PipeConfig, u: &Units, i: &PipeIn, w: &mut Wires) {
     w.fetch.head_ready = co.head_ready;
     w.fetch.out_ready = t_probe.in_ready;
     // The cache reads rd_addr only while rd_en.
-    u.fetch.settle_into_read_on_rd_en(&w.fetch, &mut w.fs);
+    // SAFETY: `V3` is set only in the `_v3` functions, which run only where the CPU has
+    // every feature they enable, AVX2 among them.
+    unsafe { u.fetch.settle_into_read_on_rd_en_in::<V3>(&w.fetch, &mut w.fs) };
     let fo = &w.fs.out;
     let tri = &mut w.tri;
     tri.in_valid = fo.out_valid;

@@ -82,7 +82,7 @@ impl Unit for PipeUnit {
             // SAFETY: `runs_v3` only where the CPU has every feature `eval_v3` enables.
             return unsafe { self.eval_v3(i) };
         }
-        self.eval_memo(i)
+        self.eval_memo::<false>(i)
     }
 
     fn tick(&mut self, i: &PipeIn) {
@@ -91,7 +91,7 @@ impl Unit for PipeUnit {
             // SAFETY: as in `eval`.
             return unsafe { self.tick_v3(i) };
         }
-        self.tick_memo(i)
+        self.tick_memo::<false>(i)
     }
 
     fn input_ports(&self, i: &PipeIn) -> Vec<Bits> {
