@@ -222,6 +222,26 @@ unsafe fn slots_avx2(
     (half, bank, rd_addr, served)
 }
 
+/// The fetch register's eight texels (`texels_o`) in AVX2: each slot's bank output
+/// register picked by one lane permute (`{half_q[k], bank_q[k]}`), then the held texels
+/// and the inactive slots' zeros blended in, as the scalar loop picks them.
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn texels_avx2(r: &Regs, bank_data: &[Rgbt; 8], out: &mut [Rgbt; 8]) {
+    use std::arch::x86_64::*;
+    let lane_bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+    let has = |m: u8| _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(m as i32), lane_bit), lane_bit);
+    let bank = _mm256_cvtepu8_epi32(_mm_loadl_epi64(r.bank.as_ptr() as *const __m128i));
+    let sel = _mm256_or_si256(_mm256_and_si256(has(r.half), _mm256_set1_epi32(4)), bank);
+    let fresh = _mm256_permutevar8x32_epi32(_mm256_loadu_si256(bank_data.as_ptr() as *const __m256i), sel);
+    let hold = _mm256_loadu_si256(r.hold.as_ptr() as *const __m256i);
+    let v = _mm256_blendv_epi8(hold, fresh, has(r.fresh));
+    _mm256_storeu_si256(out.as_mut_ptr() as *mut __m256i, _mm256_and_si256(v, has(r.active)));
+}
+
 pub struct FetchUnit {
     cfg: FetchConfig,
     r: Regs,
@@ -345,6 +365,12 @@ impl FetchUnit {
         if r.active == 0 {
             // No fragment in the fetch register (most cycles of memory-bound traffic).
             o.texels = [[0; 4]; 8];
+        } else if cfg!(target_arch = "x86_64") && AVX2 {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: as in `round`.
+            unsafe {
+                texels_avx2(r, &i.bank_data, &mut o.texels)
+            };
         } else {
             for k in 0..8 {
                 o.texels[k] = if r.active & (1 << k) == 0 {
