@@ -407,7 +407,7 @@ impl PipeUnit {
         let m = self.memo.get_mut();
         m.key = None;
         settle::<V3>(&self.cfg, &self.u, i, &mut m.w);
-        self.apply(i);
+        self.apply::<V3>(i);
         self.memo.get_mut().w.out
     }
 
@@ -427,19 +427,20 @@ impl PipeUnit {
         if m.key.take().is_none_or(|k| k != *i) {
             settle::<V3>(&self.cfg, &self.u, i, &mut m.w);
         }
-        self.apply(i);
+        self.apply::<V3>(i);
     }
 
     /// The clock edge of every unit, with the wires settled in the memo for `i`.
     #[inline(always)]
-    fn apply(&mut self, i: &PipeIn) {
+    fn apply<const V3: bool>(&mut self, i: &PipeIn) {
         let w = &self.memo.get_mut().w;
         let u = &mut self.u;
         self.cycles += 1;
         self.fragments += (w.out.out_valid && i.out_ready) as u64;
         self.fragments_in += (i.in_valid && w.out.in_ready) as u64;
         u.con.tick(&w.con);
-        u.tri.tick(&w.tri);
+        // SAFETY: as in `settle`.
+        unsafe { u.tri.tick_in::<V3>(&w.tri) };
         u.fetch.tick_settled(&w.fetch, &w.fs);
         u.cache.tick_settled(&w.cache, &w.cs);
         u.ag.tick(&w.ag);

@@ -33,7 +33,8 @@ pub struct TrilinearOut {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 struct S1 {
     valid: bool,
-    row: [u64; 16],
+    /// Values below `2^(T+G)`, `T + G <= 32`: `u32`, as the AVX2 stages keep them.
+    row: [u32; 16],
     beta_f: u32,
     beta_c: u32,
     gamma: u32,
@@ -43,7 +44,7 @@ struct S1 {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 struct S2 {
     valid: bool,
-    lev: [u64; 8],
+    lev: [u32; 8],
     gamma: u32,
     tag: u32,
 }
@@ -68,6 +69,10 @@ pub struct TrilinearUnit {
     /// which on memory-bound traffic is most cycles. Not registers of the RTL.
     zero: (S1, S2, S3),
     holds_zero: [bool; 3],
+    /// `T + G + max(W, L) <= 31`: every lerp, with its rounding constant, fits a `u32`
+    /// lane (`a*2^W + w*(b - a)` is below `2^(T+G+W)`), so the AVX2 stages compute in
+    /// eight 32-bit lanes exactly what the scalar ones compute in `u64`.
+    fits32: bool,
 }
 
 /// Latency in cycles from acceptance to output (the number of stages).
@@ -82,6 +87,7 @@ impl TrilinearUnit {
             s3: S3::default(),
             zero: Default::default(),
             holds_zero: [false; 3],
+            fits32: cfg.texel_bits + cfg.guard_bits + cfg.weight_bits.max(cfg.lod_frac_bits) <= 31,
         };
         u.s1 = u.next_s1(&TrilinearTxn::default(), false);
         u.s2 = u.next_s2();
@@ -103,13 +109,13 @@ impl TrilinearUnit {
 
     #[inline(always)]
     fn next_s1(&self, t: &TrilinearTxn, valid: bool) -> S1 {
-        let mut row = [0u64; 16];
+        let mut row = [0u32; 16];
         for lvl in 0..2 {
             let alpha = if lvl == 0 { t.weights.alpha_f } else { t.weights.alpha_c };
             for c in 0..4 {
                 let r = stage1_rows(&self.cfg, &t.texels[lvl], alpha, c);
-                row[lvl * 8 + c] = r[0];
-                row[(lvl * 2 + 1) * 4 + c] = r[1];
+                row[lvl * 8 + c] = r[0] as u32;
+                row[(lvl * 2 + 1) * 4 + c] = r[1] as u32;
             }
         }
         S1 { valid, row, beta_f: t.weights.beta_f, beta_c: t.weights.beta_c, gamma: t.weights.gamma, tag: t.tag }
@@ -118,12 +124,12 @@ impl TrilinearUnit {
     #[inline(always)]
     fn next_s2(&self) -> S2 {
         let s1 = &self.s1;
-        let mut lev = [0u64; 8];
+        let mut lev = [0u32; 8];
         for lvl in 0..2 {
             let beta = if lvl == 0 { s1.beta_f } else { s1.beta_c };
             for c in 0..4 {
-                let rows = [s1.row[lvl * 8 + c], s1.row[(lvl * 2 + 1) * 4 + c]];
-                lev[lvl * 4 + c] = stage2_level(&self.cfg, rows, beta);
+                let rows = [s1.row[lvl * 8 + c] as u64, s1.row[(lvl * 2 + 1) * 4 + c] as u64];
+                lev[lvl * 4 + c] = stage2_level(&self.cfg, rows, beta) as u32;
             }
         }
         S2 { valid: s1.valid, lev, gamma: s1.gamma, tag: s1.tag }
@@ -135,13 +141,76 @@ impl TrilinearUnit {
         let mut rgbt = [0u32; 4];
         let mut t_ext = 0;
         for (c, out) in rgbt.iter_mut().enumerate() {
-            let (code, ext) = stage3_out(&self.cfg, s2.lev[c], s2.lev[4 + c], s2.gamma);
+            let (code, ext) = stage3_out(&self.cfg, s2.lev[c] as u64, s2.lev[4 + c] as u64, s2.gamma);
             *out = code;
             if c == 3 {
                 t_ext = ext;
             }
         }
         S3 { valid: s2.valid, rgbt, t_ext, tag: s2.tag }
+    }
+
+    #[inline(always)]
+    unsafe fn next_s1_in<const AVX2: bool>(&self, t: &TrilinearTxn, valid: bool) -> S1 {
+        #[cfg(target_arch = "x86_64")]
+        if AVX2 && self.fits32 {
+            return avx2::next_s1(&self.cfg, t, valid);
+        }
+        self.next_s1(t, valid)
+    }
+
+    #[inline(always)]
+    unsafe fn next_s2_in<const AVX2: bool>(&self) -> S2 {
+        #[cfg(target_arch = "x86_64")]
+        if AVX2 && self.fits32 {
+            return avx2::next_s2(&self.cfg, &self.s1);
+        }
+        self.next_s2()
+    }
+
+    #[inline(always)]
+    unsafe fn next_s3_in<const AVX2: bool>(&self) -> S3 {
+        #[cfg(target_arch = "x86_64")]
+        if AVX2 && self.fits32 {
+            return avx2::next_s3(&self.cfg, &self.s2);
+        }
+        self.next_s3()
+    }
+
+    /// `Unit::tick`, with the three stages in AVX2 lanes when `AVX2` is set and the
+    /// widths fit 32 bits (`fits32`; the same bits as the scalar stages, which run
+    /// otherwise). Meant to be inlined into a function compiled with AVX2 (the pipe's
+    /// `tick_v3`).
+    ///
+    /// # Safety
+    /// With `AVX2` set, the CPU must have AVX2.
+    #[inline(always)]
+    pub unsafe fn tick_in<const AVX2: bool>(&mut self, inputs: &TrilinearIn) {
+        let en = self.enables(inputs.out_ready);
+        // Back to front, so each stage reads its predecessor's old value.
+        // A stage whose input is the zero transaction's (or its result) takes the zero
+        // result with the valid bit it is handed.
+        if en[2] {
+            self.s3 =
+                if self.holds_zero[1] { S3 { valid: self.s2.valid, ..self.zero.2 } } else { self.next_s3_in::<AVX2>() };
+            self.holds_zero[2] = self.holds_zero[1];
+        }
+        if en[1] {
+            self.s2 =
+                if self.holds_zero[0] { S2 { valid: self.s1.valid, ..self.zero.1 } } else { self.next_s2_in::<AVX2>() };
+            self.holds_zero[1] = self.holds_zero[0];
+        }
+        if en[0] {
+            // Only a bubble is looked at: a valid fragment is rarely all zeros, and the
+            // comparison would cost every streaming cycle.
+            let zero = !inputs.in_valid && inputs.txn == TrilinearTxn::default();
+            self.s1 = if zero {
+                S1 { valid: inputs.in_valid, ..self.zero.0 }
+            } else {
+                self.next_s1_in::<AVX2>(&inputs.txn, inputs.in_valid)
+            };
+            self.holds_zero[0] = zero;
+        }
     }
 
     fn enables(&self, out_ready: bool) -> [bool; 3] {
@@ -220,29 +289,8 @@ impl Unit for TrilinearUnit {
 
     #[inline(always)]
     fn tick(&mut self, inputs: &TrilinearIn) {
-        let en = self.enables(inputs.out_ready);
-        // Back to front, so each stage reads its predecessor's old value.
-        // A stage whose input is the zero transaction's (or its result) takes the zero
-        // result with the valid bit it is handed.
-        if en[2] {
-            self.s3 = if self.holds_zero[1] { S3 { valid: self.s2.valid, ..self.zero.2 } } else { self.next_s3() };
-            self.holds_zero[2] = self.holds_zero[1];
-        }
-        if en[1] {
-            self.s2 = if self.holds_zero[0] { S2 { valid: self.s1.valid, ..self.zero.1 } } else { self.next_s2() };
-            self.holds_zero[1] = self.holds_zero[0];
-        }
-        if en[0] {
-            // Only a bubble is looked at: a valid fragment is rarely all zeros, and the
-            // comparison would cost every streaming cycle.
-            let zero = !inputs.in_valid && inputs.txn == TrilinearTxn::default();
-            self.s1 = if zero {
-                S1 { valid: inputs.in_valid, ..self.zero.0 }
-            } else {
-                self.next_s1(&inputs.txn, inputs.in_valid)
-            };
-            self.holds_zero[0] = zero;
-        }
+        // SAFETY: without AVX2 no intrinsic runs.
+        unsafe { self.tick_in::<false>(inputs) }
     }
 
     fn input_ports(&self, i: &TrilinearIn) -> Vec<Bits> {
@@ -279,13 +327,13 @@ impl Unit for TrilinearUnit {
         let rgbt: Vec<u64> = self.s3.rgbt.iter().map(|&v| v as u64).collect();
         vec![
             ("s1_valid_q".into(), Bits::from_bool(self.s1.valid)),
-            ("s1_row_q".into(), Self::pack_values(&self.s1.row, e)),
+            ("s1_row_q".into(), Self::pack_values(&self.s1.row.map(u64::from), e)),
             ("s1_beta_f_q".into(), Bits::from_u64(c.weight_bits, self.s1.beta_f as u64)),
             ("s1_beta_c_q".into(), Bits::from_u64(c.weight_bits, self.s1.beta_c as u64)),
             ("s1_gamma_q".into(), Bits::from_u64(c.lod_frac_bits, self.s1.gamma as u64)),
             ("s1_tag_q".into(), Bits::from_u64(c.tag_bits, self.s1.tag as u64)),
             ("s2_valid_q".into(), Bits::from_bool(self.s2.valid)),
-            ("s2_lev_q".into(), Self::pack_values(&self.s2.lev, e)),
+            ("s2_lev_q".into(), Self::pack_values(&self.s2.lev.map(u64::from), e)),
             ("s2_gamma_q".into(), Bits::from_u64(c.lod_frac_bits, self.s2.gamma as u64)),
             ("s2_tag_q".into(), Bits::from_u64(c.tag_bits, self.s2.tag as u64)),
             ("s3_valid_q".into(), Bits::from_bool(self.s3.valid)),
@@ -355,5 +403,96 @@ impl tex_sim::Stimulus<TrilinearUnit> for RandomStimulus {
     }
     fn observe(&mut self, o: &TrilinearOut) {
         self.drv.observe(o.in_ready);
+    }
+}
+
+/// The ALU's stages in eight 32-bit AVX2 lanes (`TrilinearUnit::fits32`): a level's two
+/// rows of four channels are one vector, so stage 1 is two lerps of eight lanes, stage 2
+/// one, stage 3 one of four. Exact: each lerp `a*2^W + w*(b - a)` is formed modulo 2^32
+/// and its true value is in `[0, 2^31)`.
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::{AluConfig, TrilinearTxn, S1, S2, S3};
+    use std::arch::x86_64::*;
+
+    /// `round_shift(a*2^wb + w*(b - a), s)` lane by lane.
+    #[inline(always)]
+    unsafe fn lerp_round(a: __m256i, b: __m256i, w: __m256i, wb: u32, s: u32) -> __m256i {
+        let x = _mm256_add_epi32(
+            _mm256_sll_epi32(a, _mm_cvtsi32_si128(wb as i32)),
+            _mm256_mullo_epi32(w, _mm256_sub_epi32(b, a)),
+        );
+        if s == 0 {
+            x
+        } else {
+            _mm256_srl_epi32(_mm256_add_epi32(x, _mm256_set1_epi32(1 << (s - 1))), _mm_cvtsi32_si128(s as i32))
+        }
+    }
+
+    /// Stage 1: per level, rows 0 and 1 of the four channels from quads `[q0 | q2]` and
+    /// `[q1 | q3]`, into `row[8 * level ..]` in its order.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2; `t`'s texels and weights within their widths.
+    #[inline(always)]
+    pub(super) unsafe fn next_s1(cfg: &AluConfig, t: &TrilinearTxn, valid: bool) -> S1 {
+        let mut row = [0u32; 16];
+        let s = cfg.weight_bits - cfg.guard_bits;
+        for lvl in 0..2 {
+            let q = t.texels[lvl].as_ptr() as *const __m256i;
+            let (y0, y1) = (_mm256_loadu_si256(q), _mm256_loadu_si256(q.add(1)));
+            let a = _mm256_permute2x128_si256(y0, y1, 0x20);
+            let b = _mm256_permute2x128_si256(y0, y1, 0x31);
+            let alpha = if lvl == 0 { t.weights.alpha_f } else { t.weights.alpha_c };
+            let r = lerp_round(a, b, _mm256_set1_epi32(alpha as i32), cfg.weight_bits, s);
+            _mm256_storeu_si256(row.as_mut_ptr().add(8 * lvl) as *mut __m256i, r);
+        }
+        S1 { valid, row, beta_f: t.weights.beta_f, beta_c: t.weights.beta_c, gamma: t.weights.gamma, tag: t.tag }
+    }
+
+    /// Stage 2: both levels' column lerps, `[level 0 | level 1]` of four channels.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[inline(always)]
+    pub(super) unsafe fn next_s2(cfg: &AluConfig, s1: &S1) -> S2 {
+        let p = s1.row.as_ptr() as *const __m256i;
+        let (y0, y1) = (_mm256_loadu_si256(p), _mm256_loadu_si256(p.add(1)));
+        let a = _mm256_permute2x128_si256(y0, y1, 0x20);
+        let b = _mm256_permute2x128_si256(y0, y1, 0x31);
+        let beta = _mm256_setr_epi32(
+            s1.beta_f as i32,
+            s1.beta_f as i32,
+            s1.beta_f as i32,
+            s1.beta_f as i32,
+            s1.beta_c as i32,
+            s1.beta_c as i32,
+            s1.beta_c as i32,
+            s1.beta_c as i32,
+        );
+        let mut lev = [0u32; 8];
+        _mm256_storeu_si256(lev.as_mut_ptr() as *mut __m256i, lerp_round(a, b, beta, cfg.weight_bits, cfg.weight_bits));
+        S2 { valid: s1.valid, lev, gamma: s1.gamma, tag: s1.tag }
+    }
+
+    /// Stage 3: the level lerp of four channels and its two roundings.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[inline(always)]
+    pub(super) unsafe fn next_s3(cfg: &AluConfig, s2: &S2) -> S3 {
+        let p = s2.lev.as_ptr() as *const __m128i;
+        let (f, c) = (_mm_loadu_si128(p), _mm_loadu_si128(p.add(1)));
+        let l = cfg.lod_frac_bits;
+        let x3 = _mm_add_epi32(
+            _mm_sll_epi32(f, _mm_cvtsi32_si128(l as i32)),
+            _mm_mullo_epi32(_mm_set1_epi32(s2.gamma as i32), _mm_sub_epi32(c, f)),
+        );
+        let round =
+            |s: u32| _mm_srl_epi32(_mm_add_epi32(x3, _mm_set1_epi32(1 << (s - 1))), _mm_cvtsi32_si128(s as i32));
+        let (mut rgbt, mut ext) = ([0u32; 4], [0u32; 4]);
+        _mm_storeu_si128(rgbt.as_mut_ptr() as *mut __m128i, round(cfg.guard_bits + l));
+        _mm_storeu_si128(ext.as_mut_ptr() as *mut __m128i, round(l));
+        S3 { valid: s2.valid, rgbt, t_ext: ext[3], tag: s2.tag }
     }
 }
