@@ -245,6 +245,77 @@ impl AddrGenUnit {
         r
     }
 
+    /// `Unit::tick`, with stage 6's addresses in AVX2 lanes when `AVX2` is set (a 2-D
+    /// plane in the tiled or linear layout: `avx2::s6`; the same bits as `s6_with`, which
+    /// runs otherwise). Meant to be inlined into a function compiled with AVX2 (the
+    /// pipe's `tick_v3`).
+    ///
+    /// # Safety
+    /// With `AVX2` set, the CPU must have AVX2.
+    #[inline(always)]
+    pub unsafe fn tick_in<const AVX2: bool>(&mut self, i: &AddrGenIn) {
+        let en = self.enables(i.out_ready);
+        let c = self.cfg;
+        if en[5] {
+            let s = &self.st5;
+            let g = &self.geom[(s.plane as usize) & (self.table.len() - 1)];
+            let p = self.plane(s.plane);
+            #[cfg(target_arch = "x86_64")]
+            let fast = AVX2 && !p.volume && p.layout != Layout::Morton;
+            #[cfg(not(target_arch = "x86_64"))]
+            let fast = false;
+            let d = if fast {
+                #[cfg(target_arch = "x86_64")]
+                {
+                    avx2::s6(&c, p, &s.d, &g[s.d.fine as usize & (LEVELS - 1)], &g[s.d.coarse as usize & (LEVELS - 1)])
+                }
+                #[cfg(not(target_arch = "x86_64"))]
+                unreachable!()
+            } else {
+                s6_with(&c, p, &s.d, |level| g[level as usize & (LEVELS - 1)])
+            };
+            self.st6 = Stage { valid: s.valid, plane: s.plane, tag: s.tag, d };
+        }
+        if en[4] {
+            let s = &self.st4;
+            self.st5 = Stage { valid: s.valid, plane: s.plane, tag: s.tag, d: s5(&c, self.plane(s.plane), &s.d) };
+        }
+        if en[3] {
+            let s = &self.st3;
+            self.st4 = Stage { valid: s.valid, plane: s.plane, tag: s.tag, d: s4(&c, &s.d) };
+        }
+        if en[2] {
+            let s = &self.st2;
+            self.st3 = Stage { valid: s.valid, plane: s.plane, tag: s.tag, d: s3(&c, self.plane(s.plane), &s.d) };
+        }
+        if en[1] {
+            let s = &self.st1;
+            self.st2 = Stage {
+                valid: s.valid,
+                plane: s.plane,
+                tag: s.tag,
+                d: s2_with(&c, &self.tables, self.plane(s.plane), &s.d),
+            };
+        }
+        if en[0] {
+            let f = i.frag;
+            let plane = f.plane & ((1 << c.plane_bits) - 1);
+            let tag = f.tag & ((1u64 << c.tag_bits) - 1) as u32;
+            self.st1 = Stage { valid: i.in_valid, plane, tag, d: s1_in(&c, self.plane(plane), f.x, f.y, f.coords()) };
+        }
+        // The table write lands at the same edge, after every stage has read the old
+        // contents.
+        if i.cfg_valid {
+            let plane = ((i.cfg_addr >> 6) as usize) & (self.words.len() - 1);
+            let word = (i.cfg_addr & 63) as usize;
+            if word < PLANE_WORDS {
+                self.words[plane][word] = i.cfg_data;
+                self.table[plane] = decode_plane(&c, &self.words[plane]);
+                self.geom[plane] = geoms(&self.table[plane]);
+            }
+        }
+    }
+
     fn enables(&self, out_ready: bool) -> [bool; 6] {
         stage_enables(
             [self.st1.valid, self.st2.valid, self.st3.valid, self.st4.valid, self.st5.valid, self.st6.valid],
@@ -325,52 +396,8 @@ impl Unit for AddrGenUnit {
 
     #[inline(always)]
     fn tick(&mut self, i: &AddrGenIn) {
-        let en = self.enables(i.out_ready);
-        let c = self.cfg;
-        if en[5] {
-            let s = &self.st5;
-            let g = &self.geom[(s.plane as usize) & (self.table.len() - 1)];
-            let d = s6_with(&c, self.plane(s.plane), &s.d, |level| g[level as usize & (LEVELS - 1)]);
-            self.st6 = Stage { valid: s.valid, plane: s.plane, tag: s.tag, d };
-        }
-        if en[4] {
-            let s = &self.st4;
-            self.st5 = Stage { valid: s.valid, plane: s.plane, tag: s.tag, d: s5(&c, self.plane(s.plane), &s.d) };
-        }
-        if en[3] {
-            let s = &self.st3;
-            self.st4 = Stage { valid: s.valid, plane: s.plane, tag: s.tag, d: s4(&c, &s.d) };
-        }
-        if en[2] {
-            let s = &self.st2;
-            self.st3 = Stage { valid: s.valid, plane: s.plane, tag: s.tag, d: s3(&c, self.plane(s.plane), &s.d) };
-        }
-        if en[1] {
-            let s = &self.st1;
-            self.st2 = Stage {
-                valid: s.valid,
-                plane: s.plane,
-                tag: s.tag,
-                d: s2_with(&c, &self.tables, self.plane(s.plane), &s.d),
-            };
-        }
-        if en[0] {
-            let f = i.frag;
-            let plane = f.plane & ((1 << c.plane_bits) - 1);
-            let tag = f.tag & ((1u64 << c.tag_bits) - 1) as u32;
-            self.st1 = Stage { valid: i.in_valid, plane, tag, d: s1_in(&c, self.plane(plane), f.x, f.y, f.coords()) };
-        }
-        // The table write lands at the same edge, after every stage has read the old
-        // contents.
-        if i.cfg_valid {
-            let plane = ((i.cfg_addr >> 6) as usize) & (self.words.len() - 1);
-            let word = (i.cfg_addr & 63) as usize;
-            if word < PLANE_WORDS {
-                self.words[plane][word] = i.cfg_data;
-                self.table[plane] = decode_plane(&c, &self.words[plane]);
-                self.geom[plane] = geoms(&self.table[plane]);
-            }
-        }
+        // SAFETY: without AVX2 no intrinsic runs.
+        unsafe { self.tick_in::<false>(i) }
     }
 
     fn input_ports(&self, i: &AddrGenIn) -> Vec<Bits> {
@@ -673,6 +700,98 @@ impl Stimulus<AddrGenUnit> for RandomStimulus {
     fn observe(&mut self, o: &AddrGenOut) {
         if self.cycle > self.program.len() {
             self.drv.observe(o.in_ready);
+        }
+    }
+}
+
+/// Stage 6 in eight 32-bit AVX2 lanes: a level's four axis parts `[u0, u1, v0, v1]`
+/// (`LevelGeom::off_u`, `off_v` of the quad's two columns and rows) in one half of a
+/// vector each, then the eight corner sums. Exact: every address is masked to at most 32
+/// bits, and the lanes form each term's low 32 bits (a shift by 32 or more gives 0,
+/// which is those bits).
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use crate::{AddrConfig, AddrOut, Layout, LevelGeom, PlaneState, S5};
+    use std::arch::x86_64::*;
+
+    /// [`crate::s6_with`] of a 2-D plane in the tiled or linear layout, `gf` and `gc` its
+    /// fine and coarse levels' constants.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[inline(always)]
+    pub(super) unsafe fn s6(cfg: &AddrConfig, p: &PlaneState, e: &S5, gf: &LevelGeom, gc: &LevelGeom) -> AddrOut {
+        let (qf, qc) = (&e.q[0], &e.q[1]);
+        let pair = |a: u32, b: u32| [a, a, b, b];
+        let lanes = |f: [u32; 4], c: [u32; 4]| {
+            _mm256_setr_epi32(
+                f[0] as i32,
+                f[1] as i32,
+                f[2] as i32,
+                f[3] as i32,
+                c[0] as i32,
+                c[1] as i32,
+                c[2] as i32,
+                c[3] as i32,
+            )
+        };
+        let i = lanes([qf.iu[0], qf.iu[1], qf.iv[0], qf.iv[1]], [qc.iu[0], qc.iu[1], qc.iv[0], qc.iv[1]]);
+        let d = lanes(pair(gf.du, gf.dv), pair(gc.du, gc.dv));
+        let m = lanes(pair(gf.wm, gf.hm), pair(gc.wm, gc.hm));
+        // The v parts' row pitch, 0 in the u lanes.
+        let lw = lanes(pair(0, gf.lw), pair(0, gc.lw));
+        let sv = _mm256_and_si256(_mm256_sub_epi32(i, d), m);
+        let off = if p.layout == Layout::Tiled {
+            let t = cfg.tile_bits;
+            let tv = _mm256_set1_epi32(t as i32);
+            // u: `((s >> t) << 2t) + (s & tm)`; v: `((s >> t) << (lw - t + 2t)) + ((s & tm) << t)`,
+            // `lw - t` saturated at 0.
+            let hi = _mm256_add_epi32(
+                _mm256_max_epi32(_mm256_sub_epi32(lw, tv), _mm256_setzero_si256()),
+                _mm256_set1_epi32(2 * t as i32),
+            );
+            let lo = _mm256_setr_epi32(0, 0, t as i32, t as i32, 0, 0, t as i32, t as i32);
+            let tm = _mm256_set1_epi32(((1u32 << t) - 1) as i32);
+            _mm256_add_epi32(
+                _mm256_sllv_epi32(_mm256_srlv_epi32(sv, tv), hi),
+                _mm256_sllv_epi32(_mm256_and_si256(sv, tm), lo),
+            )
+        } else {
+            // Linear: u as it is, v times the row pitch.
+            _mm256_sllv_epi32(sv, lw)
+        };
+        // `[u0 + v0, u1 + v0, u0 + v1, u1 + v1]` per level, plus its base.
+        let u = _mm256_shuffle_epi32(off, 0b01_00_01_00);
+        let v = _mm256_shuffle_epi32(off, 0b11_11_10_10);
+        let base = _mm256_setr_epi32(
+            gf.base as i32,
+            gf.base as i32,
+            gf.base as i32,
+            gf.base as i32,
+            gc.base as i32,
+            gc.base as i32,
+            gc.base as i32,
+            gc.base as i32,
+        );
+        let am = _mm256_set1_epi32((((1u64 << cfg.addr_bits) - 1) as u32) as i32);
+        let mut addr = [0u32; 8];
+        _mm256_storeu_si256(
+            addr.as_mut_ptr() as *mut __m256i,
+            _mm256_and_si256(_mm256_add_epi32(_mm256_add_epi32(u, v), base), am),
+        );
+        AddrOut {
+            addr,
+            alpha_f: qf.alpha,
+            beta_f: qf.beta,
+            alpha_c: qc.alpha,
+            beta_c: qc.beta,
+            gamma: e.gamma,
+            lod: e.lod,
+            fine: e.fine,
+            coarse: e.coarse,
+            contour: p.contour,
+            classify: p.classify,
+            layout: p.layout,
         }
     }
 }

@@ -443,7 +443,8 @@ impl PipeUnit {
         unsafe { u.tri.tick_in::<V3>(&w.tri) };
         u.fetch.tick_settled(&w.fetch, &w.fs);
         u.cache.tick_settled(&w.cache, &w.cs);
-        u.ag.tick(&w.ag);
+        // SAFETY: as in `settle`.
+        unsafe { u.ag.tick_in::<V3>(&w.ag) };
         u.cls.tick(&w.cls);
     }
 }
