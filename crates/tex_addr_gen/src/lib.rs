@@ -695,7 +695,9 @@ pub fn wrap(i: i64, lw: u32, mode: WrapMode) -> u32 {
 }
 
 /// One level's footprint after stage 5: wrapped indices `[i, i+1]` per axis and weights.
+/// In C layout, `iu` then `iv`: the AVX2 stage 6 loads the four as one vector.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[repr(C)]
 pub struct LevelQuad {
     pub iu: [u32; 2],
     pub iv: [u32; 2],
@@ -788,20 +790,33 @@ pub fn interleave(u: u32, v: u32) -> u64 {
 /// two v parts, where four whole addresses recomputed the level's constants four times.
 /// Stage 6 and the fast path use it; `texel_address` is the plain statement of eq. 8, and a
 /// test holds the two equal.
+///
+/// In C layout, `du, dv, wm, hm` then `lw, lh`: the cycle model's AVX2 stage 6 loads
+/// each run as one vector (the offsets are asserted below).
 #[derive(Clone, Copy, Debug)]
+#[repr(C)]
 pub struct LevelGeom {
-    pub lw: u32,
-    pub lh: u32,
     /// `d_u >> level`, `d_v >> level`.
     pub du: u32,
     pub dv: u32,
-    pub base: u64,
-    /// Morton: `min(lw, lh)`.
-    pub n: u32,
     /// `2^lw - 1`, `2^lh - 1` (formed once, not at each of a quad's corners).
     pub wm: u32,
     pub hm: u32,
+    pub lw: u32,
+    pub lh: u32,
+    /// Morton: `min(lw, lh)`.
+    pub n: u32,
+    pub base: u64,
 }
+
+const _: () = {
+    assert!(std::mem::offset_of!(LevelGeom, dv) == 4);
+    assert!(std::mem::offset_of!(LevelGeom, wm) == 8);
+    assert!(std::mem::offset_of!(LevelGeom, hm) == 12);
+    assert!(std::mem::offset_of!(LevelGeom, lw) == 16);
+    assert!(std::mem::offset_of!(LevelGeom, lh) == 20);
+    assert!(std::mem::offset_of!(LevelQuad, iv) == 8);
+};
 
 /// The low 16 bits of `x` on the even bits of the result (Morton order's one axis). In
 /// `u32`, which the fast path's lane loops vectorise.

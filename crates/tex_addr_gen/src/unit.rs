@@ -722,24 +722,22 @@ mod avx2 {
     #[inline(always)]
     pub(super) unsafe fn s6(cfg: &AddrConfig, p: &PlaneState, e: &S5, gf: &LevelGeom, gc: &LevelGeom) -> AddrOut {
         let (qf, qc) = (&e.q[0], &e.q[1]);
-        let pair = |a: u32, b: u32| [a, a, b, b];
-        let lanes = |f: [u32; 4], c: [u32; 4]| {
-            _mm256_setr_epi32(
-                f[0] as i32,
-                f[1] as i32,
-                f[2] as i32,
-                f[3] as i32,
-                c[0] as i32,
-                c[1] as i32,
-                c[2] as i32,
-                c[3] as i32,
-            )
-        };
-        let i = lanes([qf.iu[0], qf.iu[1], qf.iv[0], qf.iv[1]], [qc.iu[0], qc.iu[1], qc.iv[0], qc.iv[1]]);
-        let d = lanes(pair(gf.du, gf.dv), pair(gc.du, gc.dv));
-        let m = lanes(pair(gf.wm, gf.hm), pair(gc.wm, gc.hm));
-        // The v parts' row pitch, 0 in the u lanes.
-        let lw = lanes(pair(0, gf.lw), pair(0, gc.lw));
+        // Each half one level: `[iu0, iu1, iv0, iv1]`, `[du, dv, wm, hm]`, `[lw, lh]` (C
+        // layouts, asserted in the crate).
+        let two = |f: *const u32, c: *const u32| _mm256_loadu2_m128i(c as *const __m128i, f as *const __m128i);
+        let i = two(qf.iu.as_ptr(), qc.iu.as_ptr());
+        let g = two(&gf.du, &gc.du);
+        let d = _mm256_permutevar8x32_epi32(g, _mm256_setr_epi32(0, 0, 1, 1, 4, 4, 5, 5));
+        let m = _mm256_permutevar8x32_epi32(g, _mm256_setr_epi32(2, 2, 3, 3, 6, 6, 7, 7));
+        let wh = _mm256_set_m128i(
+            _mm_loadl_epi64(&gc.lw as *const u32 as *const __m128i),
+            _mm_loadl_epi64(&gf.lw as *const u32 as *const __m128i),
+        );
+        // The v parts' row pitch `lw`, 0 in the u lanes.
+        let lw = _mm256_and_si256(
+            _mm256_permutevar8x32_epi32(wh, _mm256_setr_epi32(0, 0, 0, 0, 4, 4, 4, 4)),
+            _mm256_setr_epi32(0, 0, -1, -1, 0, 0, -1, -1),
+        );
         let sv = _mm256_and_si256(_mm256_sub_epi32(i, d), m);
         let off = if p.layout == Layout::Tiled {
             let t = cfg.tile_bits;
@@ -763,16 +761,7 @@ mod avx2 {
         // `[u0 + v0, u1 + v0, u0 + v1, u1 + v1]` per level, plus its base.
         let u = _mm256_shuffle_epi32(off, 0b01_00_01_00);
         let v = _mm256_shuffle_epi32(off, 0b11_11_10_10);
-        let base = _mm256_setr_epi32(
-            gf.base as i32,
-            gf.base as i32,
-            gf.base as i32,
-            gf.base as i32,
-            gc.base as i32,
-            gc.base as i32,
-            gc.base as i32,
-            gc.base as i32,
-        );
+        let base = _mm256_set_m128i(_mm_set1_epi32(gc.base as i32), _mm_set1_epi32(gf.base as i32));
         let am = _mm256_set1_epi32((((1u64 << cfg.addr_bits) - 1) as u32) as i32);
         let mut addr = [0u32; 8];
         _mm256_storeu_si256(
