@@ -313,6 +313,23 @@ pub fn bank_of(off: u32, morton: bool, t: u32) -> u32 {
     (((off >> 1) ^ (off >> t & !morton as u32)) & 1) << 1 | (off & 1)
 }
 
+/// A pushed entry's ids, `{set, way}` of each slot's leader: `hs[k] << way_bits | way[leader[k]]`,
+/// the ways picked by one byte shuffle.
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn ids_avx2(t: &TagStage, way_bits: u32, id: &mut [u32; 8]) {
+    use std::arch::x86_64::*;
+    let way = _mm_loadl_epi64(t.way.as_ptr() as *const __m128i);
+    let leader = _mm_and_si128(_mm_loadl_epi64(t.leader.as_ptr() as *const __m128i), _mm_set1_epi8(7));
+    let w = _mm256_cvtepu8_epi32(_mm_shuffle_epi8(way, leader));
+    let hs = _mm256_loadu_si256(t.hs.as_ptr() as *const __m256i);
+    let v = _mm256_or_si256(_mm256_sll_epi32(hs, _mm_cvtsi32_si128(way_bits as i32)), w);
+    _mm256_storeu_si256(id.as_mut_ptr() as *mut __m256i, v);
+}
+
 /// A bank entry's mark of having been written (`CacheUnit::banks`).
 const WRITTEN: u64 = 1 << 32;
 
@@ -674,6 +691,18 @@ impl CacheUnit {
     /// The rising edge with `i` applied, `s` settled for `i.mem.req_ready`.
     #[inline(always)]
     pub fn tick_settled(&mut self, i: &CacheIn, s: &CacheSettled) {
+        // SAFETY: without AVX2 no intrinsic runs.
+        unsafe { self.tick_settled_in::<false>(i, s) }
+    }
+
+    /// [`CacheUnit::tick_settled`], with a pushed entry's ids formed in AVX2 lanes when
+    /// `AVX2` is set (`ids_avx2`; the same values as the scalar loop). Meant to be inlined
+    /// into a function compiled with AVX2 (the pipe's `tick_v3`).
+    ///
+    /// # Safety
+    /// With `AVX2` set, the CPU must have AVX2.
+    #[inline(always)]
+    pub unsafe fn tick_settled_in<const AVX2: bool>(&mut self, i: &CacheIn, s: &CacheSettled) {
         debug_assert_eq!(s.c.alloc, s.c.victim.is_some() && i.mem.req_ready, "settled for another mem_req_ready");
         let c = s.c;
         // Whether this edge leaves every input of the tag stage's decisions as it was: an
@@ -783,8 +812,14 @@ impl CacheUnit {
             }
             if c.push {
                 let mut e = t.entry;
-                for k in 0..8 {
-                    e.head.id[k] = (t.hs[k] as usize * ways + t.way[t.leader[k] as usize & 7] as usize) as u32;
+                #[cfg(target_arch = "x86_64")]
+                if AVX2 {
+                    ids_avx2(t, cfg.way_bits(), &mut e.head.id);
+                }
+                if !(cfg!(target_arch = "x86_64") && AVX2) {
+                    for k in 0..8 {
+                        e.head.id[k] = (t.hs[k] as usize * ways + t.way[t.leader[k] as usize & 7] as usize) as u32;
+                    }
                 }
                 fifo.push_back(e);
                 *wr_ptr = if *wr_ptr + 1 == cfg.fifo_depth as u32 { 0 } else { *wr_ptr + 1 };

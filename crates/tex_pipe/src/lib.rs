@@ -442,7 +442,8 @@ impl PipeUnit {
         // SAFETY: as in `settle`.
         unsafe { u.tri.tick_in::<V3>(&w.tri) };
         u.fetch.tick_settled(&w.fetch, &w.fs);
-        u.cache.tick_settled(&w.cache, &w.cs);
+        // SAFETY: as in `settle`.
+        unsafe { u.cache.tick_settled_in::<V3>(&w.cache, &w.cs) };
         // SAFETY: as in `settle`.
         unsafe { u.ag.tick_in::<V3>(&w.ag) };
         u.cls.tick(&w.cls);
