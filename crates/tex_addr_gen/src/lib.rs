@@ -744,6 +744,14 @@ fn level_quad(cfg: &AddrConfig, p: &PlaneState, level: u32, vu: i64, vv: i64) ->
 /// ([`CoordK::level_coord_pair`]).
 #[inline(always)]
 fn level_quads(cfg: &AddrConfig, p: &PlaneState, d: &S4) -> [LevelQuad; 2] {
+    let ((uf, uc), (vf, vc)) = level_coords(cfg, p, d);
+    [level_quad(cfg, p, d.fine, uf, vf), level_quad(cfg, p, d.coarse, uc, vc)]
+}
+
+/// The fine and the coarse level's coordinates, `((u_fine, u_coarse), (v_fine,
+/// v_coarse))` in units of `2^-W` texels: what [`s5`] wraps.
+#[inline(always)]
+pub fn level_coords(cfg: &AddrConfig, p: &PlaneState, d: &S4) -> ((i64, i64), (i64, i64)) {
     let k = CoordK::of(cfg);
     let sf = level_shift(cfg, p, d, d.fine);
     // Both axes in each branch: a closure over the axis was left as a call.
@@ -756,7 +764,7 @@ fn level_quads(cfg: &AddrConfig, p: &PlaneState, d: &S4) -> [LevelQuad; 2] {
         let sc = level_shift(cfg, p, d, d.coarse);
         ((k.level_coord(d.pu, sf), k.level_coord(d.pu, sc)), (k.level_coord(d.pv, sf), k.level_coord(d.pv, sc)))
     };
-    [level_quad(cfg, p, d.fine, uf, vf), level_quad(cfg, p, d.coarse, uc, vc)]
+    ((uf, uc), (vf, vc))
 }
 
 /// Stage 5: the paper's four numbers per coordinate (fine and coarse integer and

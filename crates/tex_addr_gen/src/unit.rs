@@ -278,7 +278,12 @@ impl AddrGenUnit {
         }
         if en[4] {
             let s = &self.st4;
-            self.st5 = Stage { valid: s.valid, plane: s.plane, tag: s.tag, d: s5(&c, self.plane(s.plane), &s.d) };
+            let p = self.plane(s.plane);
+            #[cfg(target_arch = "x86_64")]
+            let d = if AVX2 && !p.volume { avx2::s5(&c, p, &s.d) } else { s5(&c, p, &s.d) };
+            #[cfg(not(target_arch = "x86_64"))]
+            let d = s5(&c, p, &s.d);
+            self.st5 = Stage { valid: s.valid, plane: s.plane, tag: s.tag, d };
         }
         if en[3] {
             let s = &self.st3;
@@ -711,8 +716,62 @@ impl Stimulus<AddrGenUnit> for RandomStimulus {
 /// which is those bits).
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
-    use crate::{AddrConfig, AddrOut, Layout, LevelGeom, PlaneState, S5};
+    use crate::{level_coords, AddrConfig, AddrOut, Layout, LevelGeom, LevelQuad, PlaneState, WrapMode, S4, S5};
     use std::arch::x86_64::*;
+
+    /// [`crate::s5`] of a 2-D plane: the eight wraps (`[u, u+1, v, v+1]` of each level) in
+    /// 32-bit lanes, every mode formed and the plane's picked per lane. Exact: the repeat
+    /// and mirror wraps read only an index's low 16 bits, which its low 32 keep, and the
+    /// clamp reads only where the index lies against `[0, 2^lw)`, which an index clamped
+    /// to `[-1, 2^30]` keeps.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[inline(always)]
+    pub(super) unsafe fn s5(cfg: &AddrConfig, p: &PlaneState, d: &S4) -> S5 {
+        let ((uf, uc), (vf, vc)) = level_coords(cfg, p, d);
+        let w = cfg.weight_bits;
+        let (mu, mv) = (p.wrap_u, p.wrap_v);
+        let lane = |i: i64, mode: WrapMode| (if mode == WrapMode::Clamp { i.clamp(-1, 1 << 30) } else { i }) as i32;
+        let (iuf, ivf, iuc, ivc) = (uf >> w, vf >> w, uc >> w, vc >> w);
+        let x = _mm256_setr_epi32(
+            lane(iuf, mu),
+            lane(iuf + 1, mu),
+            lane(ivf, mv),
+            lane(ivf + 1, mv),
+            lane(iuc, mu),
+            lane(iuc + 1, mu),
+            lane(ivc, mv),
+            lane(ivc + 1, mv),
+        );
+        let (lwf, lhf) = (p.log2_w.saturating_sub(d.fine), p.log2_h.saturating_sub(d.fine));
+        let (lwc, lhc) = (p.log2_w.saturating_sub(d.coarse), p.log2_h.saturating_sub(d.coarse));
+        let lw = _mm256_setr_epi32(
+            lwf as i32, lwf as i32, lhf as i32, lhf as i32, lwc as i32, lwc as i32, lhc as i32, lhc as i32,
+        );
+        let one = _mm256_set1_epi32(1);
+        let size = _mm256_sllv_epi32(one, lw);
+        let top = _mm256_sub_epi32(size, one);
+        let repeat = _mm256_and_si256(x, top);
+        let top2 = _mm256_sub_epi32(_mm256_add_epi32(size, size), one);
+        let m = _mm256_and_si256(x, top2);
+        let mirror = _mm256_blendv_epi8(m, _mm256_sub_epi32(top2, m), _mm256_cmpgt_epi32(m, top));
+        let clamp = _mm256_min_epi32(_mm256_max_epi32(x, _mm256_setzero_si256()), top);
+        let is = |mode: WrapMode| {
+            let (a, b) = (-((mu == mode) as i32), -((mv == mode) as i32));
+            _mm256_setr_epi32(a, a, b, b, a, a, b, b)
+        };
+        let r =
+            _mm256_blendv_epi8(_mm256_blendv_epi8(clamp, mirror, is(WrapMode::Mirror)), repeat, is(WrapMode::Repeat));
+        let mut a = [0u32; 8];
+        _mm256_storeu_si256(a.as_mut_ptr() as *mut __m256i, r);
+        let frac = |v: i64| (v as u64 & ((1u64 << w) - 1)) as u32;
+        let q = [
+            LevelQuad { iu: [a[0], a[1]], iv: [a[2], a[3]], alpha: frac(uf), beta: frac(vf) },
+            LevelQuad { iu: [a[4], a[5]], iv: [a[6], a[7]], alpha: frac(uc), beta: frac(vc) },
+        ];
+        S5 { fine: d.fine, coarse: d.coarse, gamma: d.gamma, lod: d.lod, q, ir: [0, 0] }
+    }
 
     /// [`crate::s6_with`] of a 2-D plane in the tiled or linear layout, `gf` and `gc` its
     /// fine and coarse levels' constants.
