@@ -987,6 +987,12 @@ pub fn s6_with(cfg: &AddrConfig, p: &PlaneState, e: &S5, geom: impl Fn(u32) -> L
             }
         }
     }
+    s6_out(p, e, addr)
+}
+
+/// Stage 6's outputs for addresses `addr`: the rest is carried from stage 5 and the plane.
+#[inline(always)]
+pub fn s6_out(p: &PlaneState, e: &S5, addr: [u32; 8]) -> AddrOut {
     AddrOut {
         addr,
         alpha_f: e.q[0].alpha,

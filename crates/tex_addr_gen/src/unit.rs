@@ -716,7 +716,9 @@ impl Stimulus<AddrGenUnit> for RandomStimulus {
 /// which is those bits).
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
-    use crate::{level_coords, AddrConfig, AddrOut, Layout, LevelGeom, LevelQuad, PlaneState, WrapMode, S4, S5};
+    use crate::{
+        level_coords, s6_out, AddrConfig, AddrOut, Layout, LevelGeom, LevelQuad, PlaneState, WrapMode, S4, S5,
+    };
     use std::arch::x86_64::*;
 
     /// [`crate::s5`] of a 2-D plane: the eight wraps (`[u, u+1, v, v+1]` of each level) in
@@ -827,19 +829,6 @@ mod avx2 {
             addr.as_mut_ptr() as *mut __m256i,
             _mm256_and_si256(_mm256_add_epi32(_mm256_add_epi32(u, v), base), am),
         );
-        AddrOut {
-            addr,
-            alpha_f: qf.alpha,
-            beta_f: qf.beta,
-            alpha_c: qc.alpha,
-            beta_c: qc.beta,
-            gamma: e.gamma,
-            lod: e.lod,
-            fine: e.fine,
-            coarse: e.coarse,
-            contour: p.contour,
-            classify: p.classify,
-            layout: p.layout,
-        }
+        s6_out(p, e, addr)
     }
 }
