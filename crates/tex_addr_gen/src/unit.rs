@@ -260,20 +260,15 @@ impl AddrGenUnit {
             let s = &self.st5;
             let g = &self.geom[(s.plane as usize) & (self.table.len() - 1)];
             let p = self.plane(s.plane);
+            let geom = |level: u32| g[level as usize & (LEVELS - 1)];
             #[cfg(target_arch = "x86_64")]
-            let fast = AVX2 && !p.volume && p.layout != Layout::Morton;
-            #[cfg(not(target_arch = "x86_64"))]
-            let fast = false;
-            let d = if fast {
-                #[cfg(target_arch = "x86_64")]
-                {
-                    avx2::s6(&c, p, &s.d, &g[s.d.fine as usize & (LEVELS - 1)], &g[s.d.coarse as usize & (LEVELS - 1)])
-                }
-                #[cfg(not(target_arch = "x86_64"))]
-                unreachable!()
+            let d = if AVX2 && !p.volume && p.layout != Layout::Morton {
+                avx2::s6(&c, p, &s.d, &geom(s.d.fine), &geom(s.d.coarse))
             } else {
-                s6_with(&c, p, &s.d, |level| g[level as usize & (LEVELS - 1)])
+                s6_with(&c, p, &s.d, geom)
             };
+            #[cfg(not(target_arch = "x86_64"))]
+            let d = s6_with(&c, p, &s.d, geom);
             self.st6 = Stage { valid: s.valid, plane: s.plane, tag: s.tag, d };
         }
         if en[4] {

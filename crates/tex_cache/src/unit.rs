@@ -595,7 +595,7 @@ impl CacheUnit {
     /// The outputs for the decisions `c`, written in place (a composing unit's wires).
     #[inline(always)]
     fn outputs_into(&self, c: &TagComb, o: &mut CacheOut) {
-        self.outputs_but_head_into(c, o);
+        self.outputs_but_fetch_ports_into(c, o);
         self.head_into(&mut o.head);
         self.bank_data_into(&mut o.bank_data);
     }
@@ -616,7 +616,7 @@ impl CacheUnit {
 
     /// Every output but `head_o` and `bank_data_o`, written in place.
     #[inline(always)]
-    fn outputs_but_head_into(&self, c: &TagComb, o: &mut CacheOut) {
+    fn outputs_but_fetch_ports_into(&self, c: &TagComb, o: &mut CacheOut) {
         let ways = self.cfg.ways;
         (o.mem_req_line, o.mem_req_id) = match (&self.tag_stage, c.miss, c.victim) {
             (Some(t), Some(m), Some(w)) => {
@@ -665,7 +665,7 @@ impl CacheUnit {
         bank_data: &mut [Rgbt; 8],
     ) {
         self.settle_comb(mem_req_ready, s);
-        self.outputs_but_head_into(&s.c, &mut s.out);
+        self.outputs_but_fetch_ports_into(&s.c, &mut s.out);
         self.head_into(head);
         self.bank_data_into(bank_data);
     }
@@ -812,11 +812,10 @@ impl CacheUnit {
             }
             if c.push {
                 let mut e = t.entry;
-                #[cfg(target_arch = "x86_64")]
-                if AVX2 {
+                if cfg!(target_arch = "x86_64") && AVX2 {
+                    #[cfg(target_arch = "x86_64")]
                     ids_avx2(t, cfg.way_bits(), &mut e.head.id);
-                }
-                if !(cfg!(target_arch = "x86_64") && AVX2) {
+                } else {
                     for k in 0..8 {
                         e.head.id[k] = (t.hs[k] as usize * ways + t.way[t.leader[k] as usize & 7] as usize) as u32;
                     }

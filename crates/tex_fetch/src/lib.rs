@@ -278,7 +278,7 @@ impl FetchUnit {
         #[cfg(target_arch = "x86_64")]
         if AVX2 {
             // SAFETY: `AVX2` is set only by callers that run where the CPU has AVX2
-            // (`settle_into_read_on_rd_en_in`).
+            // (`settle_into_read_on_rd_en`).
             let (half, bank, rd_addr, served) =
                 unsafe { slots_avx2(h, pending, id_mask, off_mask, sw_bits, c.off_bits() - 2, h.morton, c.tile_bits) };
             return Round { free, go, done: pending & !served == 0, served, half, bank, rd_addr };
@@ -338,21 +338,16 @@ impl FetchUnit {
     /// [`FetchUnit::settle_into`] for a composing unit that reads `rd_addr` only while
     /// `rd_en` (the cache's banks): on a cycle with no round the bank addresses are left
     /// zero instead of formed. A stalled pipeline (its FIFO head waiting for a fill, the
-    /// common case of memory-bound traffic) then skips the round's slot decoding.
-    #[inline(always)]
-    pub fn settle_into_read_on_rd_en(&self, i: &FetchIn, s: &mut FetchSettled) {
-        self.settle_wires::<false>(i, s, false);
-    }
-
-    /// [`FetchUnit::settle_into_read_on_rd_en`], with the round's slots decoded and
-    /// claimed in AVX2 lanes when `AVX2` is set (`slots_avx2`; the same values as the
-    /// scalar loop, which runs otherwise). Meant to be inlined into a function compiled
-    /// with AVX2 (the pipe's `eval_v3`): elsewhere the intrinsics would be calls.
+    /// common case of memory-bound traffic) then skips the round's slot decoding. With
+    /// `AVX2` set, the round's slots are decoded and claimed and the texels picked in
+    /// AVX2 lanes (`slots_avx2`, `texels_avx2`; the same values as the scalar loops, which
+    /// run otherwise); it is meant to be inlined into a function compiled with AVX2 (the
+    /// pipe's `eval_v3`), as elsewhere the intrinsics would be calls.
     ///
     /// # Safety
     /// With `AVX2` set, the CPU must have AVX2.
     #[inline(always)]
-    pub unsafe fn settle_into_read_on_rd_en_in<const AVX2: bool>(&self, i: &FetchIn, s: &mut FetchSettled) {
+    pub unsafe fn settle_into_read_on_rd_en<const AVX2: bool>(&self, i: &FetchIn, s: &mut FetchSettled) {
         self.settle_wires::<AVX2>(i, s, false);
     }
 

@@ -507,7 +507,7 @@ fn settle<const V3: bool>(cfg: &PipeConfig, u: &Units, i: &PipeIn, w: &mut Wires
     // The cache reads rd_addr only while rd_en.
     // SAFETY: `V3` is set only in the `_v3` functions, which run only where the CPU has
     // every feature they enable, AVX2 among them.
-    unsafe { u.fetch.settle_into_read_on_rd_en_in::<V3>(&w.fetch, &mut w.fs) };
+    unsafe { u.fetch.settle_into_read_on_rd_en::<V3>(&w.fetch, &mut w.fs) };
     let fo = &w.fs.out;
     let tri = &mut w.tri;
     tri.in_valid = fo.out_valid;
