@@ -38,6 +38,20 @@ echo "test.sh: $(verilator --version | head -1); $(iverilog -V 2>&1 | head -1); 
 # our miss counts against, in the git-ignored venv data/pycachesim (a no-op once there).
 bash tools/fetch_pycachesim.sh || { echo "test.sh: pycachesim could not be installed (see the line above)" >&2; exit 1; }
 
+# Disk: a clean run's target directory peaks at about PEAK_GIB GiB. Incremental caches only help a
+# rebuild after an edit, and cost gigabytes here, so the suite builds without them. A disk too
+# small fails now, with the figures, not in a linker an hour in.
+export CARGO_INCREMENTAL="${CARGO_INCREMENTAL:-0}"
+target_dir="${CARGO_TARGET_DIR:-target}"
+mkdir -p "$target_dir"
+need_kib=$((NEED_GIB * 1024 * 1024))
+used_kib=$(du -sk "$target_dir" | awk '{print $1}')
+free_kib=$(df -Pk "$target_dir" | awk 'NR == 2 {print $4}')
+if [ $((free_kib + used_kib)) -lt "$need_kib" ]; then
+  echo "test.sh: $target_dir: $((free_kib / 1048576)) GiB free and $((used_kib / 1048576)) GiB already built; a clean run needs about NEED_GIB GiB: free some disk" >&2
+  exit 1
+fi
+
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets --quiet -- -D warnings
 bash tools/lint.sh
