@@ -44,11 +44,12 @@ bash tools/fetch_pycachesim.sh || { echo "test.sh: pycachesim could not be insta
 export CARGO_INCREMENTAL="${CARGO_INCREMENTAL:-0}"
 target_dir="${CARGO_TARGET_DIR:-target}"
 mkdir -p "$target_dir"
-need_kib=$((NEED_GIB * 1024 * 1024))
+need_gib=8
+need_kib=$((need_gib * 1024 * 1024))
 used_kib=$(du -sk "$target_dir" | awk '{print $1}')
 free_kib=$(df -Pk "$target_dir" | awk 'NR == 2 {print $4}')
 if [ $((free_kib + used_kib)) -lt "$need_kib" ]; then
-  echo "test.sh: $target_dir: $((free_kib / 1048576)) GiB free and $((used_kib / 1048576)) GiB already built; a clean run needs about NEED_GIB GiB: free some disk" >&2
+  echo "test.sh: $target_dir: $((free_kib / 1048576)) GiB free and $((used_kib / 1048576)) GiB already built; a clean run needs about $need_gib GiB: free some disk" >&2
   exit 1
 fi
 
