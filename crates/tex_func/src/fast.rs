@@ -72,6 +72,10 @@ pub struct Fast<'a> {
     /// ALU lane by lane ([`Fast::block`]): the ALU fits `u32` lanes and every shift of a
     /// texel address part is below 32, so `u32` arithmetic gives the address's low 32 bits.
     blocks: bool,
+    /// The blocks' ALU runs as 16-bit multiply-adds on AVX2 (`alu_madd`): a weight and its
+    /// complement fit i16 (`weight_bits`, `lod_frac_bits` <= 14) and so does a filtered
+    /// channel with its guard bits (`255 * 2^guard` < 2^15).
+    madd: bool,
     /// The blocks run stages 1 to 5 step by step across the lanes ([`Fast::front8`]): the
     /// accumulators and the LOD sum are below 2^51, the mantissas at most 24 bits, and the
     /// reciprocal table's entries below 2^M.
@@ -245,7 +249,9 @@ impl<'a> Fast<'a> {
                 [p.au, p.bu, p.av, p.bv, p.aw, p.bw].into_iter().all(fits) && p.cx2 < 1 << 20 && p.cy2 < 1 << 20
             })
             .collect();
+        let madd = lanes32 && alu.weight_bits <= 14 && alu.lod_frac_bits <= 14 && alu.guard_bits <= 7;
         Fast {
+            madd,
             front8,
             coef32,
             k,
@@ -750,6 +756,20 @@ impl<'a> Fast<'a> {
                 }
             }
         }
+        // The ALU: on AVX2, a lerp is one multiply-add of 16-bit pairs (`alu_madd`).
+        #[cfg(target_arch = "x86_64")]
+        if AVX2 && self.madd {
+            let mut t_ext = [0u32; N];
+            // SAFETY: AVX2 is set only by run_avx2, which runs after its features were
+            // detected; `madd` holds alu_madd's width bounds.
+            unsafe { alu_madd(&self.cfg.alu, &tx, &alpha, &beta, &gamma, p.contour, out, &mut t_ext) };
+            if p.contour || p.classify {
+                for l in 0..N {
+                    out[l] = self.finish(p, out[l], t_ext[l], lod[l]);
+                }
+            }
+            return;
+        }
         // The ALU: tri32's steps, a lane a fragment, channel by channel.
         let alu = &self.cfg.alu;
         let wb = alu.weight_bits;
@@ -773,17 +793,23 @@ impl<'a> Fast<'a> {
             rgbt[c] = round_lanes(x3, alu.guard_bits + lf);
         }
         for l in 0..N {
-            let mut o = [rgbt[0][l], rgbt[1][l], rgbt[2][l], rgbt[3][l]];
-            if p.contour {
-                o = tex_contour::contour(&self.cfg.contour, o, t_ext[l], lod[l], true);
-            }
-            if p.classify {
-                if let Some(&e) = self.table.get(o[0] as usize) {
-                    o = [e & 0xff, (e >> 8) & 0xff, (e >> 16) & 0xff, e >> 24];
-                }
-            }
-            out[l] = o;
+            out[l] = self.finish(p, [rgbt[0][l], rgbt[1][l], rgbt[2][l], rgbt[3][l]], t_ext[l], lod[l]);
         }
+    }
+
+    /// The ALU's RGBT `o` of a fragment of `p` through the contour unit and the
+    /// classification table, where the plane has them.
+    #[inline(always)]
+    fn finish(&self, p: &PlaneState, mut o: [u32; 4], t_ext: u32, lod: u32) -> [u32; 4] {
+        if p.contour {
+            o = tex_contour::contour(&self.cfg.contour, o, t_ext, lod, true);
+        }
+        if p.classify {
+            if let Some(&e) = self.table.get(o[0] as usize) {
+                o = [e & 0xff, (e >> 8) & 0xff, (e >> 16) & 0xff, e >> 24];
+            }
+        }
+        o
     }
 
     /// # Safety
@@ -1029,6 +1055,100 @@ impl Fast<'_> {
             if special[l] {
                 self.front_lane(p, xy[0][l], xy[1][l], l, fr);
             }
+        }
+    }
+}
+
+/// The blocks' ALU in AVX2 registers: [`tri32`]'s bits for eight fragments, each lerp
+/// `a 2^b + w (b' - a)` formed as `a (2^b - w) + b' w`, the same integer, by one
+/// `vpmaddwd` of the pair `(a, b')` and the pair `(2^b - w, w)` in 16-bit halves. A
+/// register holds the four channels of two fragments (`j` and `j + 4`, as the byte
+/// unpacks leave them), which is `out`'s own layout, so the results are stored whole.
+///
+/// Exact under `Fast::madd`: the weights and their complements are at most 2^14, the
+/// texels and the rounded level values at most `255 * 2^guard` < 2^15, so every pair is
+/// an i16, and every sum is below `255 * 2^(guard + max(weight, lod_frac))` < 2^31.
+///
+/// # Safety
+/// The CPU must have AVX2; the caller is compiled for it (`run_avx2`).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn alu_madd(
+    alu: &AluConfig,
+    tx: &[[u32; BLOCK]; 8],
+    alpha: &[[u32; BLOCK]; 2],
+    beta: &[[u32; BLOCK]; 2],
+    gamma: &[u32; BLOCK],
+    contour: bool,
+    out: &mut [[u32; 4]; BLOCK],
+    t_ext: &mut [u32; BLOCK],
+) {
+    use std::arch::x86_64::*;
+    let zero = _mm256_setzero_si256();
+    let ld = |v: &[u32; BLOCK]| _mm256_loadu_si256(v.as_ptr() as *const __m256i);
+    // `round_s` on u32 lanes: `(x + 2^s / 2) >> s`.
+    let round = |x: __m256i, s: u32| {
+        _mm256_srl_epi32(_mm256_add_epi32(x, _mm256_set1_epi32(((1u32 << s) >> 1) as i32)), _mm_cvtsi32_si128(s as i32))
+    };
+    // Each fragment's pair `(2^b - w, w)`, then fragment j's (and j + 4's) in all four
+    // channels of register j.
+    let weights = |w: __m256i, b: u32| {
+        let pw = _mm256_or_si256(_mm256_slli_epi32::<16>(w), _mm256_sub_epi32(_mm256_set1_epi32(1 << b), w));
+        [
+            _mm256_shuffle_epi32::<0x00>(pw),
+            _mm256_shuffle_epi32::<0x55>(pw),
+            _mm256_shuffle_epi32::<0xaa>(pw),
+            _mm256_shuffle_epi32::<0xff>(pw),
+        ]
+    };
+    // The texels of two corners as 16-bit pairs, register j for fragments j and j + 4.
+    let pairs = |t0: __m256i, t1: __m256i| {
+        let lo = _mm256_unpacklo_epi8(t0, t1);
+        let hi = _mm256_unpackhi_epi8(t0, t1);
+        [
+            _mm256_unpacklo_epi8(lo, zero),
+            _mm256_unpackhi_epi8(lo, zero),
+            _mm256_unpacklo_epi8(hi, zero),
+            _mm256_unpackhi_epi8(hi, zero),
+        ]
+    };
+    // Two rounded values (< 2^15) as the pair `(a, b)`.
+    let join = |a: __m256i, b: __m256i| _mm256_or_si256(a, _mm256_slli_epi32::<16>(b));
+    let wb = alu.weight_bits;
+    let s1 = wb - alu.guard_bits;
+    let lf = alu.lod_frac_bits;
+    let mut lev = [[zero; 4]; 2];
+    for k in 0..2 {
+        let wa = weights(ld(&alpha[k]), wb);
+        let wbt = weights(ld(&beta[k]), wb);
+        let top = pairs(ld(&tx[4 * k]), ld(&tx[4 * k + 1]));
+        let bot = pairs(ld(&tx[4 * k + 2]), ld(&tx[4 * k + 3]));
+        for j in 0..4 {
+            let r0 = round(_mm256_madd_epi16(top[j], wa[j]), s1);
+            let r1 = round(_mm256_madd_epi16(bot[j], wa[j]), s1);
+            lev[k][j] = round(_mm256_madd_epi16(join(r0, r1), wbt[j]), wb);
+        }
+    }
+    let wg = weights(ld(gamma), lf);
+    let o = out.as_mut_ptr() as *mut __m128i;
+    let mut te = [[0u32; 4]; BLOCK];
+    let te_p = te.as_mut_ptr() as *mut __m128i;
+    for j in 0..4 {
+        let x3 = _mm256_madd_epi16(join(lev[0][j], lev[1][j]), wg[j]);
+        let c = round(x3, alu.guard_bits + lf);
+        // SAFETY: fragments j and j + 4 of eight.
+        _mm_storeu_si128(o.add(j), _mm256_castsi256_si128(c));
+        _mm_storeu_si128(o.add(j + 4), _mm256_extracti128_si256::<1>(c));
+        if contour {
+            let t = round(x3, lf);
+            _mm_storeu_si128(te_p.add(j), _mm256_castsi256_si128(t));
+            _mm_storeu_si128(te_p.add(j + 4), _mm256_extracti128_si256::<1>(t));
+        }
+    }
+    if contour {
+        for l in 0..BLOCK {
+            t_ext[l] = te[l][3];
         }
     }
 }
