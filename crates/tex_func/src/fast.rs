@@ -129,6 +129,12 @@ struct Front8 {
     lod: [u32; BLOCK],
 }
 
+/// A window's blocks of pixels and their fronts ([`Fast::fronts`]).
+struct Scratch {
+    xy: [[[u32; BLOCK]; 2]; WINDOW / BLOCK],
+    fr: [Front8; WINDOW / BLOCK],
+}
+
 /// A planar fragment after stages 1 to 4 ([`Fast::front`]).
 #[derive(Clone, Copy, Debug)]
 struct Front {
@@ -452,8 +458,11 @@ impl<'a> Fast<'a> {
             }
             return;
         }
+        // A window's blocks and their fronts, written before they are read: scratch kept
+        // across windows, not zeroed for each.
+        let mut sc = Scratch { xy: [[[0; BLOCK]; 2]; WINDOW / BLOCK], fr: [Front8::default(); WINDOW / BLOCK] };
         for (fw, ow) in frags.chunks(WINDOW).zip(out.chunks_mut(WINDOW)) {
-            self.window::<AVX2>(fw, ow);
+            self.window::<AVX2>(fw, ow, &mut sc);
         }
     }
 
@@ -461,7 +470,7 @@ impl<'a> Fast<'a> {
     /// rasteriser interleaves the layers of a pixel, so a run of one plane is often shorter
     /// than a block), what is left one by one.
     #[inline(always)]
-    fn window<const AVX2: bool>(&self, fw: &[Fragment], ow: &mut [[u32; 4]]) {
+    fn window<const AVX2: bool>(&self, fw: &[Fragment], ow: &mut [[u32; 4]], sc: &mut Scratch) {
         let n = fw.len();
         // A whole window on one planar plane (most of a frame): blocks in order, no sort.
         let plane = fw[0].plane;
@@ -469,15 +478,19 @@ impl<'a> Fast<'a> {
         for f in fw {
             one &= f.plane == plane;
         }
-        if one && !self.planes[plane as usize].state.volume {
-            for (fb, ob) in fw.chunks_exact(BLOCK).zip(ow.chunks_exact_mut(BLOCK)) {
-                let mut xy = [[0u32; BLOCK]; 2];
+        let p = &self.planes[plane as usize].state;
+        if one && !p.volume {
+            let Scratch { xy, fr } = sc;
+            for (fb, b) in fw.chunks_exact(BLOCK).zip(xy.iter_mut()) {
                 for l in 0..BLOCK {
-                    xy[0][l] = fb[l].x;
-                    xy[1][l] = fb[l].y;
+                    b[0][l] = fb[l].x;
+                    b[1][l] = fb[l].y;
                 }
+            }
+            self.fronts::<AVX2>(plane as usize, &xy[..], &mut fr[..]);
+            for (f, ob) in fr.iter().zip(ow.chunks_exact_mut(BLOCK)) {
                 let ob: &mut [[u32; 4]; BLOCK] = ob.try_into().expect("a block of outputs");
-                self.block::<AVX2>(plane as usize, &xy, ob);
+                self.back::<AVX2>(p, f, ob);
             }
             return;
         }
@@ -502,18 +515,25 @@ impl<'a> Fast<'a> {
                 }
             }
             // Whole blocks; a short tail stays for the fragment-by-fragment pass.
-            for b in idx[..m - m % BLOCK].chunks_exact(BLOCK) {
-                let mut xy = [[0u32; BLOCK]; 2];
-                for l in 0..BLOCK {
-                    let f = &fw[b[l] as usize];
-                    xy[0][l] = f.x;
-                    xy[1][l] = f.y;
-                    todo &= !(1u64 << b[l]);
+            let nb = m / BLOCK;
+            if nb > 0 {
+                let Scratch { xy, fr } = &mut *sc;
+                for (b, bx) in idx[..nb * BLOCK].chunks_exact(BLOCK).zip(xy.iter_mut()) {
+                    for l in 0..BLOCK {
+                        let f = &fw[b[l] as usize];
+                        bx[0][l] = f.x;
+                        bx[1][l] = f.y;
+                        todo &= !(1u64 << b[l]);
+                    }
                 }
-                let mut o = [[0u32; 4]; BLOCK];
-                self.block::<AVX2>(plane as usize, &xy, &mut o);
-                for l in 0..BLOCK {
-                    ow[b[l] as usize] = o[l];
+                self.fronts::<AVX2>(plane as usize, &xy[..nb], &mut fr[..nb]);
+                let p = &self.planes[plane as usize].state;
+                for (b, f) in idx[..nb * BLOCK].chunks_exact(BLOCK).zip(fr.iter()) {
+                    let mut o = [[0u32; 4]; BLOCK];
+                    self.back::<AVX2>(p, f, &mut o);
+                    for l in 0..BLOCK {
+                        ow[b[l] as usize] = o[l];
+                    }
                 }
             }
             if m % BLOCK != 0 {
@@ -568,7 +588,7 @@ impl<'a> Fast<'a> {
     /// `floor(P / 2^24)`, so a lane whose `s - 1` is below 24 (or whose shift saturates)
     /// is recomputed by `front_lane`.
     #[inline(always)]
-    fn front8(&self, p: &PlaneState, xy: &[[u32; BLOCK]; 2], fr: &mut Front8) {
+    fn front8(&self, p: &PlaneState, xy: &[[u32; BLOCK]; 2], fr: &mut Front8) -> u8 {
         const N: usize = BLOCK;
         const EXP: u64 = 0x4330_0000_0000_0000; // 2^52 as an f64
         const M52: u64 = (1 << 52) - 1;
@@ -658,7 +678,6 @@ impl<'a> Fast<'a> {
         let c = &k.coord;
         let w = k.weight_bits;
         let wm = mask64(w) as u32;
-        let mut special = false;
         for (acc, ix, wt) in [(&acc_u, &mut fr.iu, &mut fr.alpha), (&acc_v, &mut fr.iv, &mut fr.beta)] {
             for l in 0..N {
                 let ah = (acc[l] >> 24) as i32 as i64;
@@ -674,45 +693,66 @@ impl<'a> Fast<'a> {
                 wt[1][l] = vc as u32 & wm;
             }
         }
+        let mut special = 0u8;
         for l in 0..N {
-            special |= sh[l] < 25 || sh[l] as u32 >= c.p_bits();
+            special |= ((sh[l] < 25 || sh[l] as u32 >= c.p_bits()) as u8) << l;
         }
-        if special {
-            for l in 0..N {
-                if sh[l] < 25 || sh[l] as u32 >= c.p_bits() {
-                    self.front_lane(p, xy[0][l], xy[1][l], l, fr);
+        special
+    }
+
+    /// Stages 1 to 5 of blocks `xy` of `plane` into `fr`: across the lanes where the widths
+    /// allow ([`Fast::front8`], `front8_avx2`), the lanes these leave out and every lane
+    /// otherwise by [`Fast::front_lane`].
+    #[inline(always)]
+    fn fronts<const AVX2: bool>(&self, plane: usize, xy: &[[[u32; BLOCK]; 2]], fr: &mut [Front8]) {
+        let p = &self.planes[plane].state;
+        if !(self.front8 && self.coef32[plane]) {
+            for (b, f) in xy.iter().zip(fr.iter_mut()) {
+                for l in 0..BLOCK {
+                    self.front_lane(p, b[0][l], b[1][l], l, f);
                 }
             }
+            return;
+        }
+        let mut special = 0u64;
+        #[cfg(target_arch = "x86_64")]
+        if AVX2 {
+            // SAFETY: AVX2 is set only by run_avx2, which runs after its features were
+            // detected.
+            special = unsafe { self.front8_avx2(p, xy, fr) };
+        }
+        if !AVX2 || cfg!(not(target_arch = "x86_64")) {
+            for (b, (x, f)) in xy.iter().zip(fr.iter_mut()).enumerate() {
+                special |= (self.front8(p, x, f) as u64) << (BLOCK * b);
+            }
+        }
+        if special != 0 {
+            self.front_lanes(p, xy, fr, special);
         }
     }
 
-    /// [`BLOCK`] fragments of one planar `plane` into `out`: stages 1 to 4 fragment by
-    /// fragment, then the levels' wraps and addresses, the texel reads and the ALU lane by
-    /// lane (`u32` lanes, which the compiler vectorises), then the contour unit and the
-    /// classification table fragment by fragment. The same bits as [`Self::sample`].
-    #[inline(always)]
-    fn block<const AVX2: bool>(&self, plane: usize, xy: &[[u32; BLOCK]; 2], out: &mut [[u32; 4]; BLOCK]) {
-        const N: usize = BLOCK;
-        let p = &self.planes[plane].state;
-        let a = &self.cfg.addr;
-        let mut fr = Front8::default();
-        if self.front8 && self.coef32[plane] {
-            #[cfg(target_arch = "x86_64")]
-            if AVX2 {
-                // SAFETY: AVX2 is set only by run_avx2, which runs after its features were
-                // detected.
-                unsafe { self.front8_avx2(p, xy, &mut fr) };
-            } else {
-                self.front8(p, xy, &mut fr);
-            }
-            #[cfg(not(target_arch = "x86_64"))]
-            self.front8(p, xy, &mut fr);
-        } else {
-            for l in 0..N {
-                self.front_lane(p, xy[0][l], xy[1][l], l, &mut fr);
-            }
+    /// [`Fast::front_lane`] of the lanes set in `special` (bit `BLOCK * b + l`: block b's
+    /// lane l): a shift outside the vector forms' bounds, rare.
+    #[cold]
+    #[inline(never)]
+    fn front_lanes(&self, p: &PlaneState, xy: &[[[u32; BLOCK]; 2]], fr: &mut [Front8], mut special: u64) {
+        while special != 0 {
+            let j = special.trailing_zeros() as usize;
+            special &= special - 1;
+            let (b, l) = (j / BLOCK, j % BLOCK);
+            self.front_lane(p, xy[b][0][l], xy[b][1][l], l, &mut fr[b]);
         }
-        let Front8 { lvl, iu, iv, alpha, beta, gamma, lod } = fr;
+    }
+
+    /// [`BLOCK`] fragments of one planar plane `p` after stages 1 to 5 (`fr`, [`Fast::fronts`])
+    /// into `out`: the levels' wraps and addresses, the texel reads and the ALU lane by
+    /// lane (`u32` lanes, which the compiler vectorises, or `alu_madd`), then the contour unit
+    /// and the classification table fragment by fragment. The same bits as [`Self::sample`].
+    #[inline(always)]
+    fn back<const AVX2: bool>(&self, p: &PlaneState, fr: &Front8, out: &mut [[u32; 4]; BLOCK]) {
+        const N: usize = BLOCK;
+        let a = &self.cfg.addr;
+        let Front8 { lvl, iu, iv, alpha, beta, gamma, lod } = *fr;
         // S5's wraps and S6's addresses, lane by lane.
         let t = a.tile_bits;
         let am = mask64(a.addr_bits) as u32;
@@ -849,7 +889,8 @@ impl<'a> Fast<'a> {
         for du in -64..=64 {
             let p = PlaneState { uv_shift: base.uv_shift.wrapping_add(du), ..base.clone() };
             let mut a = Front8::default();
-            self.front8(&p, xy, &mut a);
+            let special = self.front8(&p, xy, &mut a);
+            self.front_lanes(&p, &[*xy], std::slice::from_mut(&mut a), special as u64);
             let mut b = Front8::default();
             for l in 0..BLOCK {
                 self.front_lane(&p, xy[0][l], xy[1][l], l, &mut b);
@@ -861,7 +902,8 @@ impl<'a> Fast<'a> {
             if std::is_x86_feature_detected!("avx2") {
                 let mut v = Front8::default();
                 // SAFETY: AVX2 was just detected.
-                unsafe { self.front8_avx2(&p, xy, &mut v) };
+                let special = unsafe { self.front8_avx2(&p, &[*xy], std::slice::from_mut(&mut v)) };
+                self.front_lanes(&p, &[*xy], std::slice::from_mut(&mut v), special);
                 if v != b {
                     return Err(format!("uv_shift {}: front8_avx2 {v:?}, lane by lane {b:?}", p.uv_shift));
                 }
@@ -901,7 +943,7 @@ impl Fast<'_> {
     /// 32 x 32-bit products, logical shifts, compares and blends).
     #[target_feature(enable = "avx2")]
     #[inline]
-    fn front8_avx2(&self, p: &PlaneState, xy: &[[u32; BLOCK]; 2], fr: &mut Front8) {
+    fn front8_avx2(&self, p: &PlaneState, xys: &[[[u32; BLOCK]; 2]], frs: &mut [Front8]) -> u64 {
         use std::arch::x86_64::*;
         let k = &self.k;
         let a = &self.cfg.addr;
@@ -954,108 +996,104 @@ impl Fast<'_> {
         let one = set(1);
         let last = set(p.last_level() as i64);
         let zero = _mm256_setzero_si256();
-        let mut special = [false; BLOCK];
-        for h in 0..2 {
-            // SAFETY: four u32 at h * 4 of an eight-lane array.
-            let ld = |v: &[u32; BLOCK]| unsafe { _mm_loadu_si128(v.as_ptr().add(h * 4) as *const __m128i) };
-            let xm = set(k.xm as i64);
-            let x = and(_mm256_cvtepu32_epi64(ld(&xy[0])), xm);
-            let y = and(_mm256_cvtepu32_epi64(ld(&xy[1])), xm);
-            // Eq. 1 in 32 x 32-bit products, sign-extended from acc_bits.
-            let lin = |ka: i64, kb: i64, kc: i64| {
-                let v = add(add(_mm256_mul_epi32(set(ka), x), _mm256_mul_epi32(set(kb), y)), set(kc));
-                sub(_mm256_xor_si256(and(v, amask), sbit), sbit)
-            };
-            let acc_u = lin(p.au, p.bu, p.cu);
-            let acc_v = lin(p.av, p.bv, p.cv);
-            let acc_w = lin(p.aw, p.bw, p.cw);
-            // S2.
-            let wb = f64bits(max(acc_w, one));
-            let e = sub(_mm256_srli_epi64::<52>(wb), set(1023));
-            let mant = and(wb, m52);
-            let m = srlv(_mm256_or_si256(mant, set(1 << 52)), 53 - mm);
-            let li = and(srlv(mant, 52 - t), tmask);
-            let lw = add(sllv(e, lf), gather(log2, li));
-            let mut lod = sub(set(p.lod_k), add(lw, lw));
-            let r0 = gather(recip, and(srlv(m, k.recip_sh as i64), set(k.recip_mask as i64)));
-            if p.lod_exact {
-                let dx = sub(add(x, x), set(p.cx2 as i64));
-                let dy = sub(add(y, y), set(p.cy2 as i64));
-                let sq = add(_mm256_mul_epi32(dx, dx), _mm256_mul_epi32(dy, dy));
-                let s = and(add(sllv(sq, tex_addr_gen::F4_FRAC_BITS as i64), set(p.f4 as i64)), set(k.s_mask as i64));
-                let sb = f64bits(max(s, one));
-                let es = sub(_mm256_srli_epi64::<52>(sb), set(1023));
-                let ls = and(srlv(and(sb, m52), 52 - t), tmask);
-                lod = add(lod, add(sllv(es, lf), gather(log2, ls)));
-            }
-            // S3.
-            let r = if k.nr {
-                let d = sub(set(1i64 << (2 * mm)), _mm256_mul_epu32(m, r0));
-                let (dh, dl) = (srlv(d, mm), and(d, set((1 << mm) - 1)));
-                let q = add(_mm256_mul_epu32(r0, dh), srlv(_mm256_mul_epu32(r0, dl), mm));
-                srlv(q, mm - 1)
-            } else {
-                r0
-            };
-            let lod_raw = min(max(lod, set(k.lodr_lo)), set(k.lodr_hi));
-            let mag = _mm256_cmpgt_epi64(zero, lod_raw);
-            let fine = _mm256_andnot_si256(mag, min(srlv(lod_raw, lf), last));
-            let coarse = min(add(fine, one), last);
-            let top = _mm256_or_si256(mag, _mm256_cmpgt_epi64(add(fine, one), last));
-            let gamma = _mm256_andnot_si256(top, and(lod_raw, set(k.lod_frac_mask as i64)));
-            let lod_o = and(min(max(lod_raw, set(k.lod_lo)), set(k.lod_hi)), set(k.lod_mask as i64));
-            store(&mut fr.lvl[0], h, fine);
-            store(&mut fr.lvl[1], h, coarse);
-            store(&mut fr.gamma, h, gamma);
-            store(&mut fr.lod, h, lod_o);
-            let shift = add(set(p.uv_shift as i64 - (mm - 1) - w), add(e, fine));
-            let sp = _mm256_or_si256(
-                _mm256_cmpgt_epi64(set(25), shift),
-                _mm256_cmpgt_epi64(shift, set(c.p_bits() as i64 - 1)),
-            );
-            let spm = _mm256_movemask_pd(_mm256_castsi256_pd(sp));
-            for l in 0..4 {
-                special[h * 4 + l] = spm >> l & 1 != 0;
-            }
-            // S4, S5: floor(acc r / 2^24), then >> (s - 25) by a biased logical shift.
-            let n = min(max(sub(shift, set(25)), zero), set(53));
-            let bias = set(1 << 53);
-            let of_q = |q: __m256i| {
-                let v = sub(add(srav(q, 1), and(q, one)), set(c.half()));
-                min(max(v, set(-c.hi() - 1)), set(c.hi()))
-            };
-            let same = _mm256_cmpeq_epi64(fine, coarse);
-            let wm = set(mask64(w as u32) as i64);
-            for (acc, ix, wt) in [(acc_u, 0usize, 0usize), (acc_v, 1, 1)] {
-                let ah = srav(acc, 24);
-                let al = and(acc, set((1 << 24) - 1));
-                let v = add(_mm256_mul_epi32(ah, r), _mm256_srli_epi64::<24>(_mm256_mul_epu32(al, r)));
-                let q = sub(_mm256_srlv_epi64(add(v, bias), n), _mm256_srlv_epi64(bias, n));
-                let vf = of_q(q);
-                let vc = _mm256_blendv_epi8(of_q(srav(q, 1)), vf, same);
-                let (i0, i1) = (srlv(vf, w), srlv(vc, w));
-                let (w0, w1) = (and(vf, wm), and(vc, wm));
-                if ix == 0 {
-                    store_i(&mut fr.iu[0], h, i0);
-                    store_i(&mut fr.iu[1], h, i1);
-                } else {
-                    store_i(&mut fr.iv[0], h, i0);
-                    store_i(&mut fr.iv[1], h, i1);
+        let mut special = 0u64;
+        for (b, (xy, fr)) in xys.iter().zip(frs.iter_mut()).enumerate() {
+            for h in 0..2 {
+                // SAFETY: four u32 at h * 4 of an eight-lane array.
+                let ld = |v: &[u32; BLOCK]| unsafe { _mm_loadu_si128(v.as_ptr().add(h * 4) as *const __m128i) };
+                let xm = set(k.xm as i64);
+                let x = and(_mm256_cvtepu32_epi64(ld(&xy[0])), xm);
+                let y = and(_mm256_cvtepu32_epi64(ld(&xy[1])), xm);
+                // Eq. 1 in 32 x 32-bit products, sign-extended from acc_bits.
+                let lin = |ka: i64, kb: i64, kc: i64| {
+                    let v = add(add(_mm256_mul_epi32(set(ka), x), _mm256_mul_epi32(set(kb), y)), set(kc));
+                    sub(_mm256_xor_si256(and(v, amask), sbit), sbit)
+                };
+                let acc_u = lin(p.au, p.bu, p.cu);
+                let acc_v = lin(p.av, p.bv, p.cv);
+                let acc_w = lin(p.aw, p.bw, p.cw);
+                // S2.
+                let wb = f64bits(max(acc_w, one));
+                let e = sub(_mm256_srli_epi64::<52>(wb), set(1023));
+                let mant = and(wb, m52);
+                let m = srlv(_mm256_or_si256(mant, set(1 << 52)), 53 - mm);
+                let li = and(srlv(mant, 52 - t), tmask);
+                let lw = add(sllv(e, lf), gather(log2, li));
+                let mut lod = sub(set(p.lod_k), add(lw, lw));
+                let r0 = gather(recip, and(srlv(m, k.recip_sh as i64), set(k.recip_mask as i64)));
+                if p.lod_exact {
+                    let dx = sub(add(x, x), set(p.cx2 as i64));
+                    let dy = sub(add(y, y), set(p.cy2 as i64));
+                    let sq = add(_mm256_mul_epi32(dx, dx), _mm256_mul_epi32(dy, dy));
+                    let s =
+                        and(add(sllv(sq, tex_addr_gen::F4_FRAC_BITS as i64), set(p.f4 as i64)), set(k.s_mask as i64));
+                    let sb = f64bits(max(s, one));
+                    let es = sub(_mm256_srli_epi64::<52>(sb), set(1023));
+                    let ls = and(srlv(and(sb, m52), 52 - t), tmask);
+                    lod = add(lod, add(sllv(es, lf), gather(log2, ls)));
                 }
-                if wt == 0 {
-                    store(&mut fr.alpha[0], h, w0);
-                    store(&mut fr.alpha[1], h, w1);
+                // S3.
+                let r = if k.nr {
+                    let d = sub(set(1i64 << (2 * mm)), _mm256_mul_epu32(m, r0));
+                    let (dh, dl) = (srlv(d, mm), and(d, set((1 << mm) - 1)));
+                    let q = add(_mm256_mul_epu32(r0, dh), srlv(_mm256_mul_epu32(r0, dl), mm));
+                    srlv(q, mm - 1)
                 } else {
-                    store(&mut fr.beta[0], h, w0);
-                    store(&mut fr.beta[1], h, w1);
+                    r0
+                };
+                let lod_raw = min(max(lod, set(k.lodr_lo)), set(k.lodr_hi));
+                let mag = _mm256_cmpgt_epi64(zero, lod_raw);
+                let fine = _mm256_andnot_si256(mag, min(srlv(lod_raw, lf), last));
+                let coarse = min(add(fine, one), last);
+                let top = _mm256_or_si256(mag, _mm256_cmpgt_epi64(add(fine, one), last));
+                let gamma = _mm256_andnot_si256(top, and(lod_raw, set(k.lod_frac_mask as i64)));
+                let lod_o = and(min(max(lod_raw, set(k.lod_lo)), set(k.lod_hi)), set(k.lod_mask as i64));
+                store(&mut fr.lvl[0], h, fine);
+                store(&mut fr.lvl[1], h, coarse);
+                store(&mut fr.gamma, h, gamma);
+                store(&mut fr.lod, h, lod_o);
+                let shift = add(set(p.uv_shift as i64 - (mm - 1) - w), add(e, fine));
+                let sp = _mm256_or_si256(
+                    _mm256_cmpgt_epi64(set(25), shift),
+                    _mm256_cmpgt_epi64(shift, set(c.p_bits() as i64 - 1)),
+                );
+                special |= (_mm256_movemask_pd(_mm256_castsi256_pd(sp)) as u64) << (BLOCK * b + 4 * h);
+                // S4, S5: floor(acc r / 2^24), then >> (s - 25) by a biased logical shift.
+                let n = min(max(sub(shift, set(25)), zero), set(53));
+                let bias = set(1 << 53);
+                let of_q = |q: __m256i| {
+                    let v = sub(add(srav(q, 1), and(q, one)), set(c.half()));
+                    min(max(v, set(-c.hi() - 1)), set(c.hi()))
+                };
+                let same = _mm256_cmpeq_epi64(fine, coarse);
+                let wm = set(mask64(w as u32) as i64);
+                for (acc, ix, wt) in [(acc_u, 0usize, 0usize), (acc_v, 1, 1)] {
+                    let ah = srav(acc, 24);
+                    let al = and(acc, set((1 << 24) - 1));
+                    let v = add(_mm256_mul_epi32(ah, r), _mm256_srli_epi64::<24>(_mm256_mul_epu32(al, r)));
+                    let q = sub(_mm256_srlv_epi64(add(v, bias), n), _mm256_srlv_epi64(bias, n));
+                    let vf = of_q(q);
+                    let vc = _mm256_blendv_epi8(of_q(srav(q, 1)), vf, same);
+                    let (i0, i1) = (srlv(vf, w), srlv(vc, w));
+                    let (w0, w1) = (and(vf, wm), and(vc, wm));
+                    if ix == 0 {
+                        store_i(&mut fr.iu[0], h, i0);
+                        store_i(&mut fr.iu[1], h, i1);
+                    } else {
+                        store_i(&mut fr.iv[0], h, i0);
+                        store_i(&mut fr.iv[1], h, i1);
+                    }
+                    if wt == 0 {
+                        store(&mut fr.alpha[0], h, w0);
+                        store(&mut fr.alpha[1], h, w1);
+                    } else {
+                        store(&mut fr.beta[0], h, w0);
+                        store(&mut fr.beta[1], h, w1);
+                    }
                 }
             }
         }
-        for l in 0..BLOCK {
-            if special[l] {
-                self.front_lane(p, xy[0][l], xy[1][l], l, fr);
-            }
-        }
+        special
     }
 }
 
