@@ -751,6 +751,13 @@ impl<'a> Fast<'a> {
     #[inline(always)]
     fn back<const AVX2: bool>(&self, p: &PlaneState, fr: &Front8, out: &mut [[u32; 4]; BLOCK]) {
         const N: usize = BLOCK;
+        #[cfg(target_arch = "x86_64")]
+        if AVX2 && self.madd {
+            // SAFETY: AVX2 is set only by run_avx2, which runs after its features were
+            // detected; `madd` holds alu_madd's width bounds.
+            unsafe { self.back_avx2(p, fr, out) };
+            return;
+        }
         let a = &self.cfg.addr;
         let Front8 { lvl, iu, iv, alpha, beta, gamma, lod } = *fr;
         // S5's wraps and S6's addresses, lane by lane.
@@ -795,20 +802,6 @@ impl<'a> Fast<'a> {
                     tx[k][l] = texel_word(mem, addr[k][l]);
                 }
             }
-        }
-        // The ALU: on AVX2, a lerp is one multiply-add of 16-bit pairs (`alu_madd`).
-        #[cfg(target_arch = "x86_64")]
-        if AVX2 && self.madd {
-            let mut t_ext = [0u32; N];
-            // SAFETY: AVX2 is set only by run_avx2, which runs after its features were
-            // detected; `madd` holds alu_madd's width bounds.
-            unsafe { alu_madd(&self.cfg.alu, &tx, &alpha, &beta, &gamma, p.contour, out, &mut t_ext) };
-            if p.contour || p.classify {
-                for l in 0..N {
-                    out[l] = self.finish(p, out[l], t_ext[l], lod[l]);
-                }
-            }
-            return;
         }
         // The ALU: tri32's steps, a lane a fragment, channel by channel.
         let alu = &self.cfg.alu;
@@ -937,6 +930,153 @@ impl<'a> Fast<'a> {
 
 #[cfg(target_arch = "x86_64")]
 impl Fast<'_> {
+    /// [`Fast::back`] in AVX2 registers, a lane a fragment: stage 5's wraps and stage 6's
+    /// address parts as `wrap_lanes`, `off_u_lanes` and `off_v_lanes` form them (every
+    /// mode and layout in `u32` lanes, exact as there), the texel reads inserted straight
+    /// into registers, then [`alu_madd`].
+    ///
+    /// # Safety
+    /// The CPU must have AVX2; `self.madd` must hold.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn back_avx2(&self, p: &PlaneState, fr: &Front8, out: &mut [[u32; 4]; BLOCK]) {
+        use std::arch::x86_64::*;
+        let a = &self.cfg.addr;
+        let t = a.tile_bits as i32;
+        let ld = |v: &[u32; BLOCK]| _mm256_loadu_si256(v.as_ptr() as *const __m256i);
+        let ldi = |v: &[i32; BLOCK]| _mm256_loadu_si256(v.as_ptr() as *const __m256i);
+        let set = _mm256_set1_epi32;
+        let (add, sub, and) = (_mm256_add_epi32, _mm256_sub_epi32, _mm256_and_si256);
+        let one = set(1);
+        let zero = _mm256_setzero_si256();
+        // `2^n - 1` lane by lane (n < 32).
+        let ones = |n: __m256i| sub(_mm256_sllv_epi32(one, n), one);
+        let wrap = |i: __m256i, lw: __m256i, mode: WrapMode| match mode {
+            WrapMode::Repeat => {
+                let m = ones(lw);
+                (and(i, m), and(add(i, one), m))
+            }
+            WrapMode::Mirror => {
+                let s = _mm256_sllv_epi32(one, lw);
+                let m2 = sub(add(s, s), one);
+                let fold = |x: __m256i| {
+                    let x = and(x, m2);
+                    // x >= s, both below 2^31.
+                    _mm256_blendv_epi8(x, sub(m2, x), _mm256_cmpgt_epi32(x, sub(s, one)))
+                };
+                (fold(i), fold(add(i, one)))
+            }
+            WrapMode::Clamp => {
+                let s1 = sub(_mm256_sllv_epi32(one, lw), one);
+                let lo = _mm256_min_epi32(_mm256_max_epi32(i, zero), s1);
+                let hi = add(_mm256_min_epi32(_mm256_max_epi32(i, set(-1)), sub(s1, one)), one);
+                (lo, hi)
+            }
+        };
+        let spread = |x: __m256i| {
+            let x = and(x, set(0xffff));
+            let x = and(_mm256_or_si256(x, _mm256_slli_epi32::<8>(x)), set(0x00ff_00ff));
+            let x = and(_mm256_or_si256(x, _mm256_slli_epi32::<4>(x)), set(0x0f0f_0f0f));
+            let x = and(_mm256_or_si256(x, _mm256_slli_epi32::<2>(x)), set(0x3333_3333));
+            and(_mm256_or_si256(x, _mm256_slli_epi32::<1>(x)), set(0x5555_5555))
+        };
+        let tm = set((1 << t) - 1);
+        let tv = _mm_cvtsi32_si128(t);
+        let t2 = _mm_cvtsi32_si128(2 * t);
+        let am = set(mask64(a.addr_bits) as u32 as i32);
+        let bases = p.level_base.as_ptr() as *const i32;
+        let mut addr = [zero; 8];
+        for k in 0..2 {
+            // The level's geometry, LevelGeom::of lane by lane (levels below LEVELS).
+            let lvl = ld(&fr.lvl[k]);
+            let lw = _mm256_max_epi32(sub(set(p.log2_w as i32), lvl), zero);
+            let lh = _mm256_max_epi32(sub(set(p.log2_h as i32), lvl), zero);
+            let du = _mm256_srlv_epi32(set(p.d_u as i32), lvl);
+            let dv = _mm256_srlv_epi32(set(p.d_v as i32), lvl);
+            let base = _mm256_i32gather_epi32::<4>(bases, lvl);
+            let n = _mm256_min_epi32(lw, lh);
+            let (u0, u1) = wrap(ldi(&fr.iu[k]), lw, p.wrap_u);
+            let (v0, v1) = wrap(ldi(&fr.iv[k]), lh, p.wrap_v);
+            let (mw, mh) = (ones(lw), ones(lh));
+            let off_u = |iu: __m256i| {
+                let su = and(sub(iu, du), mw);
+                match p.layout {
+                    Layout::Tiled => add(_mm256_sll_epi32(_mm256_srl_epi32(su, tv), t2), and(su, tm)),
+                    Layout::Linear => su,
+                    Layout::Morton => {
+                        add(spread(and(su, ones(n))), _mm256_sllv_epi32(_mm256_srlv_epi32(su, n), add(n, n)))
+                    }
+                }
+            };
+            let off_v = |iv: __m256i| {
+                let sv = and(sub(iv, dv), mh);
+                match p.layout {
+                    Layout::Tiled => {
+                        let sh = add(_mm256_max_epi32(sub(lw, set(t)), zero), set(2 * t));
+                        add(_mm256_sllv_epi32(_mm256_srl_epi32(sv, tv), sh), _mm256_sll_epi32(and(sv, tm), tv))
+                    }
+                    Layout::Linear => _mm256_sllv_epi32(sv, lw),
+                    Layout::Morton => add(
+                        _mm256_slli_epi32::<1>(spread(and(sv, ones(n)))),
+                        _mm256_sllv_epi32(_mm256_srlv_epi32(sv, n), add(n, n)),
+                    ),
+                }
+            };
+            let (u0, u1, v0, v1) = (off_u(u0), off_u(u1), off_v(v0), off_v(v1));
+            let (r0, r1) = (add(base, v0), add(base, v1));
+            addr[4 * k] = and(add(r0, u0), am);
+            addr[4 * k + 1] = and(add(r0, u1), am);
+            addr[4 * k + 2] = and(add(r1, u0), am);
+            addr[4 * k + 3] = and(add(r1, u1), am);
+        }
+        // The texel reads: an address beyond the memory reads 0.
+        let mem = self.memory;
+        let mut top = addr[0];
+        for v in &addr[1..] {
+            top = _mm256_max_epu32(top, *v);
+        }
+        let top = _mm_max_epu32(_mm256_castsi256_si128(top), _mm256_extracti128_si256::<1>(top));
+        let top = _mm_max_epu32(top, _mm_shuffle_epi32::<0x4e>(top));
+        let top = _mm_max_epu32(top, _mm_shuffle_epi32::<0xb1>(top));
+        let mut tx = [zero; 8];
+        let mut ix = [0u32; BLOCK];
+        if (_mm_cvtsi128_si32(top) as u32 as usize) < mem.len() {
+            let m = mem.as_ptr() as *const i32;
+            for k in 0..8 {
+                _mm256_storeu_si256(ix.as_mut_ptr() as *mut __m256i, addr[k]);
+                // SAFETY: every address of the block is below the memory's length; a
+                // texel is four bytes, read unaligned.
+                let rd = |l: usize| m.add(ix[l] as usize).read_unaligned();
+                let lo = _mm_cvtsi32_si128(rd(0));
+                let lo = _mm_insert_epi32::<1>(lo, rd(1));
+                let lo = _mm_insert_epi32::<2>(lo, rd(2));
+                let lo = _mm_insert_epi32::<3>(lo, rd(3));
+                let hi = _mm_cvtsi32_si128(rd(4));
+                let hi = _mm_insert_epi32::<1>(hi, rd(5));
+                let hi = _mm_insert_epi32::<2>(hi, rd(6));
+                let hi = _mm_insert_epi32::<3>(hi, rd(7));
+                tx[k] = _mm256_inserti128_si256::<1>(_mm256_castsi128_si256(lo), hi);
+            }
+        } else {
+            for k in 0..8 {
+                _mm256_storeu_si256(ix.as_mut_ptr() as *mut __m256i, addr[k]);
+                let mut w = [0u32; BLOCK];
+                for l in 0..BLOCK {
+                    w[l] = texel_word(mem, ix[l]);
+                }
+                tx[k] = ld(&w);
+            }
+        }
+        let mut t_ext = [0u32; BLOCK];
+        let ab = [ld(&fr.alpha[0]), ld(&fr.alpha[1]), ld(&fr.beta[0]), ld(&fr.beta[1])];
+        alu_madd(&self.cfg.alu, &tx, &ab, ld(&fr.gamma), p.contour, out, &mut t_ext);
+        if p.contour || p.classify {
+            for l in 0..BLOCK {
+                out[l] = self.finish(p, out[l], t_ext[l], fr.lod[l]);
+            }
+        }
+    }
+
     /// [`Fast::front8`] in AVX2 registers, four lanes of i64 a register, step for step the
     /// same arithmetic (the compiler leaves most of the lane loops scalar: AVX2 has no
     /// 64-bit multiply, arithmetic shift or min/max, which the steps below build from
@@ -1114,17 +1254,15 @@ impl Fast<'_> {
 #[allow(clippy::too_many_arguments)]
 unsafe fn alu_madd(
     alu: &AluConfig,
-    tx: &[[u32; BLOCK]; 8],
-    alpha: &[[u32; BLOCK]; 2],
-    beta: &[[u32; BLOCK]; 2],
-    gamma: &[u32; BLOCK],
+    tx: &[std::arch::x86_64::__m256i; 8],
+    ab: &[std::arch::x86_64::__m256i; 4],
+    gamma: std::arch::x86_64::__m256i,
     contour: bool,
     out: &mut [[u32; 4]; BLOCK],
     t_ext: &mut [u32; BLOCK],
 ) {
     use std::arch::x86_64::*;
     let zero = _mm256_setzero_si256();
-    let ld = |v: &[u32; BLOCK]| _mm256_loadu_si256(v.as_ptr() as *const __m256i);
     // `round_s` on u32 lanes: `(x + 2^s / 2) >> s`.
     let round = |x: __m256i, s: u32| {
         _mm256_srl_epi32(_mm256_add_epi32(x, _mm256_set1_epi32(((1u32 << s) >> 1) as i32)), _mm_cvtsi32_si128(s as i32))
@@ -1158,17 +1296,17 @@ unsafe fn alu_madd(
     let lf = alu.lod_frac_bits;
     let mut lev = [[zero; 4]; 2];
     for k in 0..2 {
-        let wa = weights(ld(&alpha[k]), wb);
-        let wbt = weights(ld(&beta[k]), wb);
-        let top = pairs(ld(&tx[4 * k]), ld(&tx[4 * k + 1]));
-        let bot = pairs(ld(&tx[4 * k + 2]), ld(&tx[4 * k + 3]));
+        let wa = weights(ab[k], wb);
+        let wbt = weights(ab[2 + k], wb);
+        let top = pairs(tx[4 * k], tx[4 * k + 1]);
+        let bot = pairs(tx[4 * k + 2], tx[4 * k + 3]);
         for j in 0..4 {
             let r0 = round(_mm256_madd_epi16(top[j], wa[j]), s1);
             let r1 = round(_mm256_madd_epi16(bot[j], wa[j]), s1);
             lev[k][j] = round(_mm256_madd_epi16(join(r0, r1), wbt[j]), wb);
         }
     }
-    let wg = weights(ld(gamma), lf);
+    let wg = weights(gamma, lf);
     let o = out.as_mut_ptr() as *mut __m128i;
     let mut te = [[0u32; 4]; BLOCK];
     let te_p = te.as_mut_ptr() as *mut __m128i;
