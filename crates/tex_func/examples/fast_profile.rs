@@ -3,7 +3,8 @@
 //! `valgrind --tool=callgrind --toggle-collect='*run_avx2*'` of it counts the instructions
 //! of the path alone (docs/ARCHITECTURE.md section 11, "The fast functional path").
 //!
-//! `cargo run --release -p tex_func --example fast_profile -- scenes/default.json 3`
+//! `cargo run --release -p tex_func --example fast_profile -- scenes/default.json 3` (it also
+//! prints the runs' samples a second, for alternated runs against another build).
 use std::hash::{Hash, Hasher};
 
 fn main() {
@@ -30,10 +31,15 @@ fn main() {
     let fast = tex_func::fast::Fast::new(&cfg, &pipe.programmed);
     let mut out = vec![[0u32; 4]; pipe.fragments.len()];
     let mut h = std::collections::hash_map::DefaultHasher::new();
+    let t0 = std::time::Instant::now();
     for _ in 0..reps {
         fast.run(&pipe.fragments, &mut out);
     }
+    let secs = t0.elapsed().as_secs_f64();
     // Every run gives the same colours: one hash, outside the runs the profile differences.
     out.hash(&mut h);
     println!("{} fragments, {reps} runs, hash {:016x}", pipe.fragments.len(), h.finish());
+    // Wall time is for alternated runs against another build (a benchmark, not a test):
+    // `tmu bench --units functional` is the reported figure.
+    println!("{:.2} M samples/s on one thread", (pipe.fragments.len() * reps) as f64 / secs / 1e6);
 }

@@ -514,33 +514,28 @@ impl<'a> Fast<'a> {
                     m += 1;
                 }
             }
-            // Whole blocks; a short tail stays for the fragment-by-fragment pass.
-            let nb = m / BLOCK;
-            if nb > 0 {
-                let Scratch { xy, fr } = &mut *sc;
-                for (b, bx) in idx[..nb * BLOCK].chunks_exact(BLOCK).zip(xy.iter_mut()) {
-                    for l in 0..BLOCK {
-                        let f = &fw[b[l] as usize];
-                        bx[0][l] = f.x;
-                        bx[1][l] = f.y;
-                        todo &= !(1u64 << b[l]);
-                    }
-                }
-                self.fronts::<AVX2>(plane as usize, &xy[..nb], &mut fr[..nb]);
-                let p = &self.planes[plane as usize].state;
-                for (b, f) in idx[..nb * BLOCK].chunks_exact(BLOCK).zip(fr.iter()) {
-                    let mut o = [[0u32; 4]; BLOCK];
-                    self.back::<AVX2>(p, f, &mut o);
-                    for l in 0..BLOCK {
-                        ow[b[l] as usize] = o[l];
-                    }
+            // Blocks; the last one's lanes beyond `m` repeat the plane's first fragment,
+            // which gives that fragment's colour again.
+            let nb = m.div_ceil(BLOCK);
+            for j in m..nb * BLOCK {
+                idx[j] = idx[0];
+            }
+            let Scratch { xy, fr } = &mut *sc;
+            for (b, bx) in idx[..nb * BLOCK].chunks_exact(BLOCK).zip(xy.iter_mut()) {
+                for l in 0..BLOCK {
+                    let f = &fw[b[l] as usize];
+                    bx[0][l] = f.x;
+                    bx[1][l] = f.y;
+                    todo &= !(1u64 << b[l]);
                 }
             }
-            if m % BLOCK != 0 {
-                // The tail: one by one now, so the next pass finds the next plane.
-                for &j in &idx[m - m % BLOCK..m] {
-                    ow[j as usize] = self.sample(&fw[j as usize]);
-                    todo &= !(1u64 << j);
+            self.fronts::<AVX2>(plane as usize, &xy[..nb], &mut fr[..nb]);
+            let p = &self.planes[plane as usize].state;
+            for (b, f) in idx[..nb * BLOCK].chunks_exact(BLOCK).zip(fr.iter()) {
+                let mut o = [[0u32; 4]; BLOCK];
+                self.back::<AVX2>(p, f, &mut o);
+                for l in 0..BLOCK {
+                    ow[b[l] as usize] = o[l];
                 }
             }
         }
