@@ -111,6 +111,20 @@ pub fn stage1(cfg: &ContourConfig, t_ext: u32, lod_raw: u32, contour_en: bool) -
 /// Stage 2 of eq. 7: shift, re-centre, round, clamp. Returns the new T code.
 #[inline(always)]
 pub fn stage2(cfg: &ContourConfig, p: i64, kc: u32) -> u32 {
+    // `p` is a signed `p_bits` value and `kc <= kmax`: the shifted sum is below
+    // 2^(p_bits + kmax), so where that is at most 2^61 (the defaults: 2^39) i64 is exact.
+    if cfg.p_bits() + cfg.kmax() <= 61 {
+        let gl = cfg.guard_bits + cfg.lod_frac_bits;
+        let tmax = (1i64 << cfg.texel_bits) - 1;
+        let y = ((p << kc) + (tmax << gl) + (1i64 << gl)) >> (gl + 1);
+        return y.clamp(0, tmax) as u32;
+    }
+    stage2_wide(cfg, p, kc)
+}
+
+/// [`stage2`] in i128, exact for every width [`ContourConfig::validate`] accepts.
+#[inline(always)]
+fn stage2_wide(cfg: &ContourConfig, p: i64, kc: u32) -> u32 {
     let gl = cfg.guard_bits + cfg.lod_frac_bits;
     let tmax = (1i128 << cfg.texel_bits) - 1;
     let q = (p as i128) << kc;

@@ -63,6 +63,23 @@ fn eq7_slope_error_against_eq5_is_the_documented_6_1_percent() {
     assert!((d7 / d5 - 1.0 - worst).abs() < 1e-9);
 }
 
+#[test]
+fn stage2_in_i64_is_the_i128_form_on_every_default_t() {
+    // Every extended T at every shift, with fractions that include the rounding ties
+    // (g' = 0) and the extremes: random inputs meet a tie once in 2^15.
+    let c = cfg();
+    let l = c.lod_frac_bits;
+    for k in 0..=c.kmax() + 1 {
+        for g in [0u32, 1, 1 << (l - 1), (1 << l) - 1] {
+            let lod = (-(((k << l) + g) as i64)) as u32 & ((1 << c.lod_bits()) - 1);
+            for t in 0..=(255u32 << c.guard_bits) {
+                let s = stage1(&c, t, lod, true);
+                assert_eq!(stage2(&c, s.p, s.kc), stage2_wide(&c, s.p, s.kc), "t_ext {t}, lod code {lod}");
+            }
+        }
+    }
+}
+
 proptest! {
     #[test]
     fn fixed_point_is_eq7_rounded_once(t_ext in 0u32..=4080, lod_256 in -4096i64..0) {
@@ -89,6 +106,16 @@ proptest! {
         let a = contour(&c, [0; 4], t_ext, lod_code(&c, weak), true)[3] as i64;
         let b = contour(&c, [0; 4], t_ext, lod_code(&c, strong), true)[3] as i64;
         if t_ext >= 2040 { prop_assert!(b >= a); } else { prop_assert!(b <= a); }
+    }
+
+    #[test]
+    fn stage2_in_i64_is_the_i128_form(t in any::<u32>(), lod in any::<u32>(), edge in any::<bool>()) {
+        // The defaults, and the widest widths the i64 form takes (p_bits + kmax = 61), on
+        // any extended T and any LOD code: the same code as the i128 form.
+        let c = if edge { ContourConfig { texel_bits: 12, guard_bits: 10, lod_frac_bits: 12, ..cfg() } } else { cfg() };
+        prop_assert_eq!(c.p_bits() + c.kmax(), if edge { 61 } else { 39 });
+        let s = stage1(&c, t % ((((1u32 << c.texel_bits) - 1) << c.guard_bits) + 1), lod, true);
+        prop_assert_eq!(stage2(&c, s.p, s.kc), stage2_wide(&c, s.p, s.kc));
     }
 
     #[test]
