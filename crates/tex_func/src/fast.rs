@@ -213,7 +213,7 @@ impl<'a> Fast<'a> {
     pub fn new(cfg: &PipeConfig, programmed: &'a ProgrammedScene) -> Fast<'a> {
         let a = &cfg.addr;
         let recip: Vec<u32> = (0..1u32 << a.recip_table_bits).map(|k| tables::recip_entry(a, k)).collect();
-        let log2 = (0..1u32 << a.log_table_bits).map(|k| tables::log2_entry(a, k)).collect();
+        let log2: Vec<u32> = (0..1u32 << a.log_table_bits).map(|k| tables::log2_entry(a, k)).collect();
         let alu = &cfg.alu;
         let lanes32 = 8 + alu.guard_bits + alu.weight_bits.max(alu.lod_frac_bits) <= 32;
         let t = a.tile_bits;
@@ -245,14 +245,21 @@ impl<'a> Fast<'a> {
             && a.acc_bits <= 51
             && a.s_bits() <= 51
             && a.mant_bits <= 24
-            && recip.iter().all(|&r| (r as u64) < 1u64 << a.mant_bits);
+            && recip.iter().all(|&r| (r as u64) < 1u64 << a.mant_bits)
+            && log2.iter().all(|&l| l < 1 << 24)
+            && a.lod_frac_bits <= 16
+            && lodr <= 31
+            && lb <= 31;
         let fits = |v: i64| v as i32 as i64 == v;
         let coef32 = programmed
             .planes
             .iter()
             .map(|d| {
                 let p = &d.state;
-                [p.au, p.bu, p.av, p.bv, p.aw, p.bw].into_iter().all(fits) && p.cx2 < 1 << 20 && p.cy2 < 1 << 20
+                [p.au, p.bu, p.av, p.bv, p.aw, p.bw].into_iter().all(fits)
+                    && p.cx2 < 1 << 20
+                    && p.cy2 < 1 << 20
+                    && p.lod_k.unsigned_abs() < 1 << 30
             })
             .collect();
         let madd = lanes32 && alu.weight_bits <= 14 && alu.lod_frac_bits <= 14 && alu.guard_bits <= 7;
@@ -1072,10 +1079,13 @@ impl Fast<'_> {
         }
     }
 
-    /// [`Fast::front8`] in AVX2 registers, four lanes of i64 a register, step for step the
-    /// same arithmetic (the compiler leaves most of the lane loops scalar: AVX2 has no
-    /// 64-bit multiply, arithmetic shift or min/max, which the steps below build from
-    /// 32 x 32-bit products, logical shifts, compares and blends).
+    /// [`Fast::front8`] in AVX2 registers, step for step the same arithmetic, for blocks
+    /// `xys` of one plane (the constants formed once). The 64-bit steps (eq. 1, the
+    /// normalisation, Newton-Raphson, the products and the level coordinates) run in four
+    /// lanes of i64 a register, built from 32 x 32-bit products, logical shifts, compares
+    /// and blends (AVX2 has no 64-bit multiply, arithmetic shift or min/max); the LOD and
+    /// the levels in eight lanes of i32, where `coef32` and `front8` bound them below
+    /// 2^31. Returns the lanes `front_lanes` must redo (bit `BLOCK * b + l`).
     #[target_feature(enable = "avx2")]
     #[inline]
     fn front8_avx2(&self, p: &PlaneState, xys: &[[[u32; BLOCK]; 2]], frs: &mut [Front8]) -> u64 {
@@ -1085,9 +1095,9 @@ impl Fast<'_> {
         let c = &k.coord;
         let mm = k.mant_bits as i64;
         let t = a.log_table_bits as i64;
-        let lf = k.lod_frac as i64;
         let w = k.weight_bits as i64;
         let set = _mm256_set1_epi64x;
+        let set32 = _mm256_set1_epi32;
         let sllv = |v: __m256i, n: i64| _mm256_sllv_epi64(v, set(n));
         let srlv = |v: __m256i, n: i64| _mm256_srlv_epi64(v, set(n));
         // Arithmetic shift right by `n` (0..=63): the logical one with the sign bit's image
@@ -1111,28 +1121,36 @@ impl Fast<'_> {
         let tmask = set((1 << t) - 1);
         let log2 = self.log2.as_ptr() as *const i32;
         let recip = self.recip.as_ptr() as *const i32;
-        // Every index below is masked into its table.
-        let gather =
-            |tab: *const i32, idx: __m256i| unsafe { _mm256_cvtepu32_epi64(_mm256_i64gather_epi32::<4>(tab, idx)) };
-        // The low 32 bits of each lane, four i32.
-        let pack = |v: __m256i| {
-            _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(v, _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6)))
+        // Two registers of four i64 lanes as one of eight i32 lanes (each lane's low half).
+        let pack2 = |lo: __m256i, hi: __m256i| {
+            let s = _mm256_shuffle_ps::<0x88>(_mm256_castsi256_ps(lo), _mm256_castsi256_ps(hi));
+            _mm256_permute4x64_epi64::<0xd8>(_mm256_castps_si256(s))
         };
-        let store = |dst: &mut [u32; BLOCK], h: usize, v: __m256i| {
-            // SAFETY: four u32 at h * 4 of an eight-lane array.
-            unsafe { _mm_storeu_si128(dst.as_mut_ptr().add(h * 4) as *mut __m128i, pack(v)) }
+        let halves = |v: __m256i| [_mm256_castsi256_si128(v), _mm256_extracti128_si256::<1>(v)];
+        let st = |dst: &mut [u32; BLOCK], v: __m256i| {
+            // SAFETY: eight u32.
+            unsafe { _mm256_storeu_si256(dst.as_mut_ptr() as *mut __m256i, v) }
         };
-        let store_i = |dst: &mut [i32; BLOCK], h: usize, v: __m256i| {
-            // SAFETY: as above.
-            unsafe { _mm_storeu_si128(dst.as_mut_ptr().add(h * 4) as *mut __m128i, pack(v)) }
+        let st_i = |dst: &mut [i32; BLOCK], v: __m256i| {
+            // SAFETY: eight i32.
+            unsafe { _mm256_storeu_si256(dst.as_mut_ptr() as *mut __m256i, v) }
         };
         let sbit = set(1i64 << (a.acc_bits - 1));
         let amask = set(mask64(a.acc_bits) as i64);
         let one = set(1);
-        let last = set(p.last_level() as i64);
         let zero = _mm256_setzero_si256();
+        let lf = _mm_cvtsi32_si128(k.lod_frac as i32);
+        let last = set32(p.last_level() as i32);
+        let bias = set(1 << 53);
+        let of_q = |q: __m256i| {
+            let v = sub(add(srav(q, 1), and(q, one)), set(c.half()));
+            min(max(v, set(-c.hi() - 1)), set(c.hi()))
+        };
+        let wm = set(mask64(w as u32) as i64);
         let mut special = 0u64;
         for (b, (xy, fr)) in xys.iter().zip(frs.iter_mut()).enumerate() {
+            let (mut acc_u, mut acc_v, mut r) = ([zero; 2], [zero; 2], [zero; 2]);
+            let (mut e, mut li, mut es, mut ls) = ([zero; 2], [zero; 2], [zero; 2], [zero; 2]);
             for h in 0..2 {
                 // SAFETY: four u32 at h * 4 of an eight-lane array.
                 let ld = |v: &[u32; BLOCK]| unsafe { _mm_loadu_si128(v.as_ptr().add(h * 4) as *const __m128i) };
@@ -1144,18 +1162,18 @@ impl Fast<'_> {
                     let v = add(add(_mm256_mul_epi32(set(ka), x), _mm256_mul_epi32(set(kb), y)), set(kc));
                     sub(_mm256_xor_si256(and(v, amask), sbit), sbit)
                 };
-                let acc_u = lin(p.au, p.bu, p.cu);
-                let acc_v = lin(p.av, p.bv, p.cv);
+                acc_u[h] = lin(p.au, p.bu, p.cu);
+                acc_v[h] = lin(p.av, p.bv, p.cv);
                 let acc_w = lin(p.aw, p.bw, p.cw);
-                // S2.
+                // S2: the leading one, the mantissa's top M bits, the log2 index.
                 let wb = f64bits(max(acc_w, one));
-                let e = sub(_mm256_srli_epi64::<52>(wb), set(1023));
+                e[h] = sub(_mm256_srli_epi64::<52>(wb), set(1023));
                 let mant = and(wb, m52);
                 let m = srlv(_mm256_or_si256(mant, set(1 << 52)), 53 - mm);
-                let li = and(srlv(mant, 52 - t), tmask);
-                let lw = add(sllv(e, lf), gather(log2, li));
-                let mut lod = sub(set(p.lod_k), add(lw, lw));
-                let r0 = gather(recip, and(srlv(m, k.recip_sh as i64), set(k.recip_mask as i64)));
+                li[h] = and(srlv(mant, 52 - t), tmask);
+                let ri = and(srlv(m, k.recip_sh as i64), set(k.recip_mask as i64));
+                // SAFETY: the index is masked into the reciprocal table.
+                let r0 = _mm256_cvtepu32_epi64(unsafe { _mm256_i64gather_epi32::<4>(recip, ri) });
                 if p.lod_exact {
                     let dx = sub(add(x, x), set(p.cx2 as i64));
                     let dy = sub(add(y, y), set(p.cy2 as i64));
@@ -1163,12 +1181,11 @@ impl Fast<'_> {
                     let s =
                         and(add(sllv(sq, tex_addr_gen::F4_FRAC_BITS as i64), set(p.f4 as i64)), set(k.s_mask as i64));
                     let sb = f64bits(max(s, one));
-                    let es = sub(_mm256_srli_epi64::<52>(sb), set(1023));
-                    let ls = and(srlv(and(sb, m52), 52 - t), tmask);
-                    lod = add(lod, add(sllv(es, lf), gather(log2, ls)));
+                    es[h] = sub(_mm256_srli_epi64::<52>(sb), set(1023));
+                    ls[h] = and(srlv(and(sb, m52), 52 - t), tmask);
                 }
-                // S3.
-                let r = if k.nr {
+                // S3: Newton-Raphson.
+                r[h] = if k.nr {
                     let d = sub(set(1i64 << (2 * mm)), _mm256_mul_epu32(m, r0));
                     let (dh, dl) = (srlv(d, mm), and(d, set((1 << mm) - 1)));
                     let q = add(_mm256_mul_epu32(r0, dh), srlv(_mm256_mul_epu32(r0, dl), mm));
@@ -1176,56 +1193,61 @@ impl Fast<'_> {
                 } else {
                     r0
                 };
-                let lod_raw = min(max(lod, set(k.lodr_lo)), set(k.lodr_hi));
-                let mag = _mm256_cmpgt_epi64(zero, lod_raw);
-                let fine = _mm256_andnot_si256(mag, min(srlv(lod_raw, lf), last));
-                let coarse = min(add(fine, one), last);
-                let top = _mm256_or_si256(mag, _mm256_cmpgt_epi64(add(fine, one), last));
-                let gamma = _mm256_andnot_si256(top, and(lod_raw, set(k.lod_frac_mask as i64)));
-                let lod_o = and(min(max(lod_raw, set(k.lod_lo)), set(k.lod_hi)), set(k.lod_mask as i64));
-                store(&mut fr.lvl[0], h, fine);
-                store(&mut fr.lvl[1], h, coarse);
-                store(&mut fr.gamma, h, gamma);
-                store(&mut fr.lod, h, lod_o);
-                let shift = add(set(p.uv_shift as i64 - (mm - 1) - w), add(e, fine));
-                let sp = _mm256_or_si256(
-                    _mm256_cmpgt_epi64(set(25), shift),
-                    _mm256_cmpgt_epi64(shift, set(c.p_bits() as i64 - 1)),
-                );
-                special |= (_mm256_movemask_pd(_mm256_castsi256_pd(sp)) as u64) << (BLOCK * b + 4 * h);
-                // S4, S5: floor(acc r / 2^24), then >> (s - 25) by a biased logical shift.
-                let n = min(max(sub(shift, set(25)), zero), set(53));
-                let bias = set(1 << 53);
-                let of_q = |q: __m256i| {
-                    let v = sub(add(srav(q, 1), and(q, one)), set(c.half()));
-                    min(max(v, set(-c.hi() - 1)), set(c.hi()))
-                };
-                let same = _mm256_cmpeq_epi64(fine, coarse);
-                let wm = set(mask64(w as u32) as i64);
-                for (acc, ix, wt) in [(acc_u, 0usize, 0usize), (acc_v, 1, 1)] {
-                    let ah = srav(acc, 24);
-                    let al = and(acc, set((1 << 24) - 1));
-                    let v = add(_mm256_mul_epi32(ah, r), _mm256_srli_epi64::<24>(_mm256_mul_epu32(al, r)));
-                    let q = sub(_mm256_srlv_epi64(add(v, bias), n), _mm256_srlv_epi64(bias, n));
+            }
+            // The LOD and the levels, eight lanes of i32.
+            let e32 = pack2(e[0], e[1]);
+            // SAFETY: the indices are masked into the log2 table.
+            let lg = unsafe { _mm256_i32gather_epi32::<4>(log2, pack2(li[0], li[1])) };
+            let lw = _mm256_add_epi32(_mm256_sll_epi32(e32, lf), lg);
+            let mut lod = _mm256_sub_epi32(set32(p.lod_k as i32), _mm256_add_epi32(lw, lw));
+            if p.lod_exact {
+                // SAFETY: as above.
+                let lg = unsafe { _mm256_i32gather_epi32::<4>(log2, pack2(ls[0], ls[1])) };
+                lod = _mm256_add_epi32(lod, _mm256_add_epi32(_mm256_sll_epi32(pack2(es[0], es[1]), lf), lg));
+            }
+            let clamp32 = |v: __m256i, lo: i64, hi: i64| {
+                _mm256_min_epi32(_mm256_max_epi32(v, set32(lo as i32)), set32(hi as i32))
+            };
+            let lod_raw = clamp32(lod, k.lodr_lo, k.lodr_hi);
+            let mag = _mm256_cmpgt_epi32(_mm256_setzero_si256(), lod_raw);
+            let fine = _mm256_andnot_si256(mag, _mm256_min_epi32(_mm256_sra_epi32(lod_raw, lf), last));
+            let fine1 = _mm256_add_epi32(fine, set32(1));
+            let coarse = _mm256_min_epi32(fine1, last);
+            let top = _mm256_or_si256(mag, _mm256_cmpgt_epi32(fine1, last));
+            st(&mut fr.lvl[0], fine);
+            st(&mut fr.lvl[1], coarse);
+            st(&mut fr.gamma, _mm256_andnot_si256(top, and(lod_raw, set32(k.lod_frac_mask as i32))));
+            st(&mut fr.lod, and(clamp32(lod_raw, k.lod_lo, k.lod_hi), set32(k.lod_mask as i32)));
+            let shift = _mm256_add_epi32(set32(p.uv_shift - (mm as i32 - 1) - w as i32), _mm256_add_epi32(e32, fine));
+            let sp = _mm256_or_si256(
+                _mm256_cmpgt_epi32(set32(25), shift),
+                _mm256_cmpgt_epi32(shift, set32(c.p_bits() as i32 - 1)),
+            );
+            special |= (_mm256_movemask_ps(_mm256_castsi256_ps(sp)) as u32 as u64) << (BLOCK * b);
+            // S4, S5: floor(acc r / 2^24), then >> (s - 25) by a biased logical shift.
+            let n = halves(_mm256_min_epi32(_mm256_max_epi32(_mm256_sub_epi32(shift, set32(25)), zero), set32(53)));
+            let n = [_mm256_cvtepu32_epi64(n[0]), _mm256_cvtepu32_epi64(n[1])];
+            let same = halves(_mm256_cmpeq_epi32(fine, coarse));
+            let same = [_mm256_cvtepi32_epi64(same[0]), _mm256_cvtepi32_epi64(same[1])];
+            for (axis, acc) in [acc_u, acc_v].iter().enumerate() {
+                let (mut i0, mut i1, mut w0, mut w1) = ([zero; 2], [zero; 2], [zero; 2], [zero; 2]);
+                for h in 0..2 {
+                    // `acc >> 24` (|acc| < 2^51): the product reads only the low 32 bits,
+                    // which the logical shift has too.
+                    let ah = _mm256_srli_epi64::<24>(acc[h]);
+                    let al = and(acc[h], set((1 << 24) - 1));
+                    let v = add(_mm256_mul_epi32(ah, r[h]), _mm256_srli_epi64::<24>(_mm256_mul_epu32(al, r[h])));
+                    let q = sub(_mm256_srlv_epi64(add(v, bias), n[h]), _mm256_srlv_epi64(bias, n[h]));
                     let vf = of_q(q);
-                    let vc = _mm256_blendv_epi8(of_q(srav(q, 1)), vf, same);
-                    let (i0, i1) = (srlv(vf, w), srlv(vc, w));
-                    let (w0, w1) = (and(vf, wm), and(vc, wm));
-                    if ix == 0 {
-                        store_i(&mut fr.iu[0], h, i0);
-                        store_i(&mut fr.iu[1], h, i1);
-                    } else {
-                        store_i(&mut fr.iv[0], h, i0);
-                        store_i(&mut fr.iv[1], h, i1);
-                    }
-                    if wt == 0 {
-                        store(&mut fr.alpha[0], h, w0);
-                        store(&mut fr.alpha[1], h, w1);
-                    } else {
-                        store(&mut fr.beta[0], h, w0);
-                        store(&mut fr.beta[1], h, w1);
-                    }
+                    let vc = _mm256_blendv_epi8(of_q(srav(q, 1)), vf, same[h]);
+                    (i0[h], i1[h]) = (srlv(vf, w), srlv(vc, w));
+                    (w0[h], w1[h]) = (and(vf, wm), and(vc, wm));
                 }
+                let (ix, wt) = if axis == 0 { (&mut fr.iu, &mut fr.alpha) } else { (&mut fr.iv, &mut fr.beta) };
+                st_i(&mut ix[0], pack2(i0[0], i0[1]));
+                st_i(&mut ix[1], pack2(i1[0], i1[1]));
+                st(&mut wt[0], pack2(w0[0], w0[1]));
+                st(&mut wt[1], pack2(w1[0], w1[1]));
             }
         }
         special
