@@ -72,10 +72,10 @@ pub struct Fast<'a> {
     /// ALU lane by lane ([`Fast::block`]): the ALU fits `u32` lanes and every shift of a
     /// texel address part is below 32, so `u32` arithmetic gives the address's low 32 bits.
     blocks: bool,
-    /// The blocks' ALU runs as 16-bit multiply-adds on AVX2 (`alu_madd`): a weight and its
-    /// complement fit i16 (`weight_bits`, `lod_frac_bits` <= 14) and so does a filtered
-    /// channel with its guard bits (`255 * 2^guard` < 2^15).
-    madd: bool,
+    /// The blocks' back end runs in AVX2 registers (`back_avx2`), its ALU in 16-bit lanes
+    /// (`alu16`): `weight_bits` and `lod_frac_bits` at most 15 and `guard_bits` 1 to 6, the
+    /// bounds under which `alu16`'s products are exact.
+    alu16: bool,
     /// The blocks run stages 1 to 5 step by step across the lanes ([`Fast::front8`]): the
     /// accumulators and the LOD sum are below 2^51, the mantissas at most 24 bits, and the
     /// reciprocal table's entries below 2^M.
@@ -262,9 +262,12 @@ impl<'a> Fast<'a> {
                     && p.lod_k.unsigned_abs() < 1 << 30
             })
             .collect();
-        let madd = lanes32 && alu.weight_bits <= 14 && alu.lod_frac_bits <= 14 && alu.guard_bits <= 7;
+        let alu16 = lanes32
+            && alu.weight_bits <= 15
+            && (1..=15).contains(&alu.lod_frac_bits)
+            && (1..=6).contains(&alu.guard_bits);
         Fast {
-            madd,
+            alu16,
             front8,
             coef32,
             k,
@@ -748,15 +751,15 @@ impl<'a> Fast<'a> {
 
     /// [`BLOCK`] fragments of one planar plane `p` after stages 1 to 5 (`fr`, [`Fast::fronts`])
     /// into `out`: the levels' wraps and addresses, the texel reads and the ALU lane by
-    /// lane (`u32` lanes, which the compiler vectorises, or `alu_madd`), then the contour unit
+    /// lane (`u32` lanes, which the compiler vectorises, or `back_avx2`), then the contour unit
     /// and the classification table fragment by fragment. The same bits as [`Self::sample`].
     #[inline(always)]
     fn back<const AVX2: bool>(&self, p: &PlaneState, fr: &Front8, out: &mut [[u32; 4]; BLOCK]) {
         const N: usize = BLOCK;
         #[cfg(target_arch = "x86_64")]
-        if AVX2 && self.madd {
+        if AVX2 && self.alu16 {
             // SAFETY: AVX2 is set only by run_avx2, which runs after its features were
-            // detected; `madd` holds alu_madd's width bounds.
+            // detected; `alu16` holds alu16's width bounds.
             unsafe { self.back_avx2(p, fr, out) };
             return;
         }
@@ -935,10 +938,10 @@ impl Fast<'_> {
     /// [`Fast::back`] in AVX2 registers, a lane a fragment: stage 5's wraps and stage 6's
     /// address parts as `wrap_lanes`, `off_u_lanes` and `off_v_lanes` form them (every
     /// mode and layout in `u32` lanes, exact as there), the texel reads inserted straight
-    /// into registers, then [`alu_madd`].
+    /// into registers, then [`alu16`].
     ///
     /// # Safety
-    /// The CPU must have AVX2; `self.madd` must hold.
+    /// The CPU must have AVX2; `self.alu16` must hold.
     #[target_feature(enable = "avx2")]
     #[inline]
     unsafe fn back_avx2(&self, p: &PlaneState, fr: &Front8, out: &mut [[u32; 4]; BLOCK]) {
@@ -1071,7 +1074,7 @@ impl Fast<'_> {
         }
         let mut t_ext = [0u32; BLOCK];
         let ab = [ld(&fr.alpha[0]), ld(&fr.alpha[1]), ld(&fr.beta[0]), ld(&fr.beta[1])];
-        alu_madd(&self.cfg.alu, &tx, &ab, ld(&fr.gamma), p.contour, out, &mut t_ext);
+        alu16(&self.cfg.alu, &tx, &ab, ld(&fr.gamma), p.contour, out, &mut t_ext);
         if p.contour || p.classify {
             for l in 0..BLOCK {
                 out[l] = self.finish(p, out[l], t_ext[l], fr.lod[l]);
@@ -1254,22 +1257,33 @@ impl Fast<'_> {
     }
 }
 
-/// The blocks' ALU in AVX2 registers: [`tri32`]'s bits for eight fragments, each lerp
-/// `a 2^b + w (b' - a)` formed as `a (2^b - w) + b' w`, the same integer, by one
-/// `vpmaddwd` of the pair `(a, b')` and the pair `(2^b - w, w)` in 16-bit halves. A
-/// register holds the four channels of two fragments (`j` and `j + 4`, as the byte
-/// unpacks leave them), which is `out`'s own layout, so the results are stored whole.
+/// The blocks' ALU in AVX2 registers: [`tri32`]'s bits for eight fragments, in 16-bit
+/// lanes, four fragments' four channels a register (fragments 0, 1, 4, 5 and 2, 3, 6, 7,
+/// as the byte unpacks leave them). Each rounded lerp is one `vpmulhrs` (`(x y + 2^14)
+/// >> 15`) of a difference and a weight, both scaled into i16 so that the product is the
+/// lerp's term at the rounding's scale:
 ///
-/// Exact under `Fast::madd`: the weights and their complements are at most 2^14, the
-/// texels and the rounded level values at most `255 * 2^guard` < 2^15, so every pair is
-/// an i16, and every sum is below `255 * 2^(guard + max(weight, lod_frac))` < 2^31.
+/// - a level's rows: `round_s1(a 2^W + alpha (b - a))` with `s1 = W - G` is
+///   `a 2^G + round_s1(alpha (b - a))`, and `round_s1(X) = mulhrs((b - a) 2^G, alpha
+///   2^(15-W))` since the product is `X 2^(15 - s1)`;
+/// - between the rows: `r0 + round_W(beta (r1 - r0))`, `mulhrs(r1 - r0, beta 2^(15-W))`;
+/// - between the levels, `x3 = f 2^L + gamma (c - f)`: the colour `round_{G+L}(x3)` is
+///   `(f + 2^(G-1) + floor(gamma (c - f) / 2^L)) >> G` (nested floors), the floor one
+///   `vpmulhw` (`(x y) >> 16`) of `2 (c - f)` and `gamma 2^(15-L)`; the contour unit's
+///   `round_L(x3)` is `f + mulhrs(c - f, gamma 2^(15-L))` (the contour unit acts only
+///   when magnifying, where gamma is 0 and this is `f` whatever its rounding, so no test
+///   can see a wrong one here: it is the reference's form regardless).
+///
+/// Exact under `Fast::alu16`: a difference times its scale is at most `255 * 2^(G+1)` <=
+/// 2^15 - 1 (G <= 6), a weight times its scale below 2^15, so no operand or result leaves
+/// i16 and no product saturates (the weights are non-negative).
 ///
 /// # Safety
-/// The CPU must have AVX2; the caller is compiled for it (`run_avx2`).
+/// The CPU must have AVX2; the caller is compiled for it (`back_avx2`).
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-unsafe fn alu_madd(
+unsafe fn alu16(
     alu: &AluConfig,
     tx: &[std::arch::x86_64::__m256i; 8],
     ab: &[std::arch::x86_64::__m256i; 4],
@@ -1280,68 +1294,55 @@ unsafe fn alu_madd(
 ) {
     use std::arch::x86_64::*;
     let zero = _mm256_setzero_si256();
-    // `round_s` on u32 lanes: `(x + 2^s / 2) >> s`.
-    let round = |x: __m256i, s: u32| {
-        _mm256_srl_epi32(_mm256_add_epi32(x, _mm256_set1_epi32(((1u32 << s) >> 1) as i32)), _mm_cvtsi32_si128(s as i32))
+    let g = _mm_cvtsi32_si128(alu.guard_bits as i32);
+    // A fragment's weight (the low word of its lane) in the four words of its texel.
+    #[rustfmt::skip]
+    let rep = [
+        _mm256_setr_epi8(0, 1, 0, 1, 0, 1, 0, 1, 4, 5, 4, 5, 4, 5, 4, 5,
+                         0, 1, 0, 1, 0, 1, 0, 1, 4, 5, 4, 5, 4, 5, 4, 5),
+        _mm256_setr_epi8(8, 9, 8, 9, 8, 9, 8, 9, 12, 13, 12, 13, 12, 13, 12, 13,
+                         8, 9, 8, 9, 8, 9, 8, 9, 12, 13, 12, 13, 12, 13, 12, 13),
+    ];
+    let spread = |w: __m256i, k: u32| {
+        let w = _mm256_sll_epi32(w, _mm_cvtsi32_si128(k as i32));
+        [_mm256_shuffle_epi8(w, rep[0]), _mm256_shuffle_epi8(w, rep[1])]
     };
-    // Each fragment's pair `(2^b - w, w)`, then fragment j's (and j + 4's) in all four
-    // channels of register j.
-    let weights = |w: __m256i, b: u32| {
-        let pw = _mm256_or_si256(_mm256_slli_epi32::<16>(w), _mm256_sub_epi32(_mm256_set1_epi32(1 << b), w));
-        [
-            _mm256_shuffle_epi32::<0x00>(pw),
-            _mm256_shuffle_epi32::<0x55>(pw),
-            _mm256_shuffle_epi32::<0xaa>(pw),
-            _mm256_shuffle_epi32::<0xff>(pw),
-        ]
-    };
-    // The texels of two corners as 16-bit pairs, register j for fragments j and j + 4.
-    let pairs = |t0: __m256i, t1: __m256i| {
-        let lo = _mm256_unpacklo_epi8(t0, t1);
-        let hi = _mm256_unpackhi_epi8(t0, t1);
-        [
-            _mm256_unpacklo_epi8(lo, zero),
-            _mm256_unpackhi_epi8(lo, zero),
-            _mm256_unpacklo_epi8(hi, zero),
-            _mm256_unpackhi_epi8(hi, zero),
-        ]
-    };
-    // Two rounded values (< 2^15) as the pair `(a, b)`.
-    let join = |a: __m256i, b: __m256i| _mm256_or_si256(a, _mm256_slli_epi32::<16>(b));
-    let wb = alu.weight_bits;
-    let s1 = wb - alu.guard_bits;
-    let lf = alu.lod_frac_bits;
-    let mut lev = [[zero; 4]; 2];
+    let words = |t: __m256i| [_mm256_unpacklo_epi8(t, zero), _mm256_unpackhi_epi8(t, zero)];
+    let ws = 15 - alu.weight_bits;
+    let mut lev = [[zero; 2]; 2];
     for k in 0..2 {
-        let wa = weights(ab[k], wb);
-        let wbt = weights(ab[2 + k], wb);
-        let top = pairs(tx[4 * k], tx[4 * k + 1]);
-        let bot = pairs(tx[4 * k + 2], tx[4 * k + 3]);
-        for j in 0..4 {
-            let r0 = round(_mm256_madd_epi16(top[j], wa[j]), s1);
-            let r1 = round(_mm256_madd_epi16(bot[j], wa[j]), s1);
-            lev[k][j] = round(_mm256_madd_epi16(join(r0, r1), wbt[j]), wb);
+        let wa = spread(ab[k], ws);
+        let wbt = spread(ab[2 + k], ws);
+        let q = [words(tx[4 * k]), words(tx[4 * k + 1]), words(tx[4 * k + 2]), words(tx[4 * k + 3])];
+        for h in 0..2 {
+            let row = |a: __m256i, b: __m256i| {
+                let d = _mm256_sll_epi16(_mm256_sub_epi16(b, a), g);
+                _mm256_add_epi16(_mm256_sll_epi16(a, g), _mm256_mulhrs_epi16(d, wa[h]))
+            };
+            let (r0, r1) = (row(q[0][h], q[1][h]), row(q[2][h], q[3][h]));
+            lev[k][h] = _mm256_add_epi16(r0, _mm256_mulhrs_epi16(_mm256_sub_epi16(r1, r0), wbt[h]));
         }
     }
-    let wg = weights(gamma, lf);
+    let wg = spread(gamma, 15 - alu.lod_frac_bits);
+    let half = _mm256_set1_epi16(1 << (alu.guard_bits - 1));
     let o = out.as_mut_ptr() as *mut __m128i;
-    let mut te = [[0u32; 4]; BLOCK];
-    let te_p = te.as_mut_ptr() as *mut __m128i;
-    for j in 0..4 {
-        let x3 = _mm256_madd_epi16(join(lev[0][j], lev[1][j]), wg[j]);
-        let c = round(x3, alu.guard_bits + lf);
-        // SAFETY: fragments j and j + 4 of eight.
-        _mm_storeu_si128(o.add(j), _mm256_castsi256_si128(c));
-        _mm_storeu_si128(o.add(j + 4), _mm256_extracti128_si256::<1>(c));
+    for h in 0..2 {
+        let (f, d) = (lev[0][h], _mm256_sub_epi16(lev[1][h], lev[0][h]));
+        let fl = _mm256_mulhi_epi16(_mm256_add_epi16(d, d), wg[h]);
+        let col = _mm256_srl_epi16(_mm256_add_epi16(_mm256_add_epi16(f, half), fl), g);
+        let (lo, hi) = (_mm256_unpacklo_epi16(col, zero), _mm256_unpackhi_epi16(col, zero));
+        // SAFETY: fragments 2h, 2h + 1, 2h + 4 and 2h + 5 of eight.
+        _mm_storeu_si128(o.add(2 * h), _mm256_castsi256_si128(lo));
+        _mm_storeu_si128(o.add(2 * h + 4), _mm256_extracti128_si256::<1>(lo));
+        _mm_storeu_si128(o.add(2 * h + 1), _mm256_castsi256_si128(hi));
+        _mm_storeu_si128(o.add(2 * h + 5), _mm256_extracti128_si256::<1>(hi));
         if contour {
-            let t = round(x3, lf);
-            _mm_storeu_si128(te_p.add(j), _mm256_castsi256_si128(t));
-            _mm_storeu_si128(te_p.add(j + 4), _mm256_extracti128_si256::<1>(t));
-        }
-    }
-    if contour {
-        for l in 0..BLOCK {
-            t_ext[l] = te[l][3];
+            // T (word 3 of a fragment's four) of the same four fragments.
+            let te = _mm256_add_epi16(f, _mm256_mulhrs_epi16(d, wg[h]));
+            t_ext[2 * h] = _mm256_extract_epi16::<3>(te) as u16 as u32;
+            t_ext[2 * h + 1] = _mm256_extract_epi16::<7>(te) as u16 as u32;
+            t_ext[2 * h + 4] = _mm256_extract_epi16::<11>(te) as u16 as u32;
+            t_ext[2 * h + 5] = _mm256_extract_epi16::<15>(te) as u16 as u32;
         }
     }
 }
