@@ -990,8 +990,12 @@ impl Fast<'_> {
         let t2 = _mm_cvtsi32_si128(2 * t);
         let am = set(mask64(a.addr_bits) as u32 as i32);
         let bases = p.level_base.as_ptr() as *const i32;
+        // With gamma 0 in every lane the coarse level's texels are weighted by 0: its
+        // addresses, reads and lerps are skipped (a magnified or last-level block).
+        let gamma = ld(&fr.gamma);
+        let levels = if _mm256_testz_si256(gamma, gamma) != 0 { 1 } else { 2 };
         let mut addr = [zero; 8];
-        for k in 0..2 {
+        for k in 0..levels {
             // The level's geometry, LevelGeom::of lane by lane (levels below LEVELS).
             let lvl = ld(&fr.lvl[k]);
             let lw = _mm256_max_epi32(sub(set(p.log2_w as i32), lvl), zero);
@@ -1037,7 +1041,7 @@ impl Fast<'_> {
         // The texel reads: an address beyond the memory reads 0.
         let mem = self.memory;
         let mut top = addr[0];
-        for v in &addr[1..] {
+        for v in &addr[1..4 * levels] {
             top = _mm256_max_epu32(top, *v);
         }
         let top = _mm_max_epu32(_mm256_castsi256_si128(top), _mm256_extracti128_si256::<1>(top));
@@ -1047,7 +1051,7 @@ impl Fast<'_> {
         let mut ix = [0u32; BLOCK];
         if (_mm_cvtsi128_si32(top) as u32 as usize) < mem.len() {
             let m = mem.as_ptr() as *const i32;
-            for k in 0..8 {
+            for k in 0..4 * levels {
                 _mm256_storeu_si256(ix.as_mut_ptr() as *mut __m256i, addr[k]);
                 // SAFETY: every address of the block is below the memory's length; a
                 // texel is four bytes, read unaligned.
@@ -1063,7 +1067,7 @@ impl Fast<'_> {
                 tx[k] = _mm256_inserti128_si256::<1>(_mm256_castsi128_si256(lo), hi);
             }
         } else {
-            for k in 0..8 {
+            for k in 0..4 * levels {
                 _mm256_storeu_si256(ix.as_mut_ptr() as *mut __m256i, addr[k]);
                 let mut w = [0u32; BLOCK];
                 for l in 0..BLOCK {
@@ -1074,7 +1078,7 @@ impl Fast<'_> {
         }
         let mut t_ext = [0u32; BLOCK];
         let ab = [ld(&fr.alpha[0]), ld(&fr.alpha[1]), ld(&fr.beta[0]), ld(&fr.beta[1])];
-        alu16(&self.cfg.alu, &tx, &ab, ld(&fr.gamma), p.contour, out, &mut t_ext);
+        alu16(&self.cfg.alu, &tx, &ab, gamma, levels, p.contour, out, &mut t_ext);
         if p.contour || p.classify {
             for l in 0..BLOCK {
                 out[l] = self.finish(p, out[l], t_ext[l], fr.lod[l]);
@@ -1279,7 +1283,9 @@ impl Fast<'_> {
 /// i16 and no product saturates (the weights are non-negative).
 ///
 /// # Safety
-/// The CPU must have AVX2; the caller is compiled for it (`back_avx2`).
+/// The CPU must have AVX2; the caller is compiled for it (`back_avx2`). `levels` is 1
+/// only when every lane's gamma is 0, and then `tx[4..]` and `ab`'s coarse halves are not
+/// read.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
@@ -1288,6 +1294,7 @@ unsafe fn alu16(
     tx: &[std::arch::x86_64::__m256i; 8],
     ab: &[std::arch::x86_64::__m256i; 4],
     gamma: std::arch::x86_64::__m256i,
+    levels: usize,
     contour: bool,
     out: &mut [[u32; 4]; BLOCK],
     t_ext: &mut [u32; BLOCK],
@@ -1310,7 +1317,7 @@ unsafe fn alu16(
     let words = |t: __m256i| [_mm256_unpacklo_epi8(t, zero), _mm256_unpackhi_epi8(t, zero)];
     let ws = 15 - alu.weight_bits;
     let mut lev = [[zero; 2]; 2];
-    for k in 0..2 {
+    for k in 0..levels {
         let wa = spread(ab[k], ws);
         let wbt = spread(ab[2 + k], ws);
         let q = [words(tx[4 * k]), words(tx[4 * k + 1]), words(tx[4 * k + 2]), words(tx[4 * k + 3])];
@@ -1322,6 +1329,10 @@ unsafe fn alu16(
             let (r0, r1) = (row(q[0][h], q[1][h]), row(q[2][h], q[3][h]));
             lev[k][h] = _mm256_add_epi16(r0, _mm256_mulhrs_epi16(_mm256_sub_epi16(r1, r0), wbt[h]));
         }
+    }
+    if levels == 1 {
+        // gamma is 0: the coarse level's value is never read (c - f is taken as 0).
+        lev[1] = lev[0];
     }
     let wg = spread(gamma, 15 - alu.lod_frac_bits);
     let half = _mm256_set1_epi16(1 << (alu.guard_bits - 1));
