@@ -1156,51 +1156,62 @@ impl Fast<'_> {
         let wm = set(mask64(w as u32) as i64);
         let mut special = 0u64;
         for (b, (xy, fr)) in xys.iter().zip(frs.iter_mut()).enumerate() {
-            let (mut acc_u, mut acc_v, mut r) = ([zero; 2], [zero; 2], [zero; 2]);
-            let (mut e, mut li, mut es, mut ls) = ([zero; 2], [zero; 2], [zero; 2], [zero; 2]);
-            for h in 0..2 {
-                // SAFETY: four u32 at h * 4 of an eight-lane array.
-                let ld = |v: &[u32; BLOCK]| unsafe { _mm_loadu_si128(v.as_ptr().add(h * 4) as *const __m128i) };
-                let xm = set(k.xm as i64);
-                let x = and(_mm256_cvtepu32_epi64(ld(&xy[0])), xm);
-                let y = and(_mm256_cvtepu32_epi64(ld(&xy[1])), xm);
-                // Eq. 1 in 32 x 32-bit products, sign-extended from acc_bits.
-                let lin = |ka: i64, kb: i64, kc: i64| {
-                    let v = add(add(_mm256_mul_epi32(set(ka), x), _mm256_mul_epi32(set(kb), y)), set(kc));
-                    sub(_mm256_xor_si256(and(v, amask), sbit), sbit)
-                };
-                acc_u[h] = lin(p.au, p.bu, p.cu);
-                acc_v[h] = lin(p.av, p.bv, p.cv);
-                let acc_w = lin(p.aw, p.bw, p.cw);
-                // S2: the leading one, the mantissa's top M bits, the log2 index.
-                let wb = f64bits(max(acc_w, one));
-                e[h] = sub(_mm256_srli_epi64::<52>(wb), set(1023));
-                let mant = and(wb, m52);
-                let m = srlv(_mm256_or_si256(mant, set(1 << 52)), 53 - mm);
-                li[h] = and(srlv(mant, 52 - t), tmask);
-                let ri = and(srlv(m, k.recip_sh as i64), set(k.recip_mask as i64));
-                // SAFETY: the index is masked into the reciprocal table.
-                let r0 = _mm256_cvtepu32_epi64(unsafe { _mm256_i64gather_epi32::<4>(recip, ri) });
-                if p.lod_exact {
-                    let dx = sub(add(x, x), set(p.cx2 as i64));
-                    let dy = sub(add(y, y), set(p.cy2 as i64));
-                    let sq = add(_mm256_mul_epi32(dx, dx), _mm256_mul_epi32(dy, dy));
-                    let s =
-                        and(add(sllv(sq, tex_addr_gen::F4_FRAC_BITS as i64), set(p.f4 as i64)), set(k.s_mask as i64));
-                    let sb = f64bits(max(s, one));
-                    es[h] = sub(_mm256_srli_epi64::<52>(sb), set(1023));
-                    ls[h] = and(srlv(and(sb, m52), 52 - t), tmask);
-                }
-                // S3: Newton-Raphson.
-                r[h] = if k.nr {
-                    let d = sub(set(1i64 << (2 * mm)), _mm256_mul_epu32(m, r0));
-                    let (dh, dl) = (srlv(d, mm), and(d, set((1 << mm) - 1)));
-                    let q = add(_mm256_mul_epu32(r0, dh), srlv(_mm256_mul_epu32(r0, dl), mm));
-                    srlv(q, mm - 1)
-                } else {
-                    r0
-                };
+            // One half-block's four lanes: acc_u, acc_v, r, e, the log2 index, and the exact
+            // LOD's exponent and index.
+            // (A macro, not a closure: called twice, a closure was left as a call.)
+            macro_rules! half {
+                ($h:expr) => {{
+                    let h: usize = $h;
+                    // SAFETY: four u32 at h * 4 of an eight-lane array.
+                    let ld = |v: &[u32; BLOCK]| unsafe { _mm_loadu_si128(v.as_ptr().add(h * 4) as *const __m128i) };
+                    let xm = set(k.xm as i64);
+                    let x = and(_mm256_cvtepu32_epi64(ld(&xy[0])), xm);
+                    let y = and(_mm256_cvtepu32_epi64(ld(&xy[1])), xm);
+                    // Eq. 1 in 32 x 32-bit products, sign-extended from acc_bits.
+                    let lin = |ka: i64, kb: i64, kc: i64| {
+                        let v = add(add(_mm256_mul_epi32(set(ka), x), _mm256_mul_epi32(set(kb), y)), set(kc));
+                        sub(_mm256_xor_si256(and(v, amask), sbit), sbit)
+                    };
+                    let acc_u = lin(p.au, p.bu, p.cu);
+                    let acc_v = lin(p.av, p.bv, p.cv);
+                    let acc_w = lin(p.aw, p.bw, p.cw);
+                    // S2: the leading one, the mantissa's top M bits, the log2 index.
+                    let wb = f64bits(max(acc_w, one));
+                    let e = sub(_mm256_srli_epi64::<52>(wb), set(1023));
+                    let mant = and(wb, m52);
+                    let m = srlv(_mm256_or_si256(mant, set(1 << 52)), 53 - mm);
+                    let li = and(srlv(mant, 52 - t), tmask);
+                    let ri = and(srlv(m, k.recip_sh as i64), set(k.recip_mask as i64));
+                    // SAFETY: the index is masked into the reciprocal table.
+                    let r0 = _mm256_cvtepu32_epi64(unsafe { _mm256_i64gather_epi32::<4>(recip, ri) });
+                    let (mut es, mut ls) = (zero, zero);
+                    if p.lod_exact {
+                        let dx = sub(add(x, x), set(p.cx2 as i64));
+                        let dy = sub(add(y, y), set(p.cy2 as i64));
+                        let sq = add(_mm256_mul_epi32(dx, dx), _mm256_mul_epi32(dy, dy));
+                        let s = and(
+                            add(sllv(sq, tex_addr_gen::F4_FRAC_BITS as i64), set(p.f4 as i64)),
+                            set(k.s_mask as i64),
+                        );
+                        let sb = f64bits(max(s, one));
+                        es = sub(_mm256_srli_epi64::<52>(sb), set(1023));
+                        ls = and(srlv(and(sb, m52), 52 - t), tmask);
+                    }
+                    // S3: Newton-Raphson.
+                    let r = if k.nr {
+                        let d = sub(set(1i64 << (2 * mm)), _mm256_mul_epu32(m, r0));
+                        let (dh, dl) = (srlv(d, mm), and(d, set((1 << mm) - 1)));
+                        let q = add(_mm256_mul_epu32(r0, dh), srlv(_mm256_mul_epu32(r0, dl), mm));
+                        srlv(q, mm - 1)
+                    } else {
+                        r0
+                    };
+                    [acc_u, acc_v, r, e, li, es, ls]
+                }};
             }
+            let (h0, h1) = (half!(0), half!(1));
+            let (acc_u, acc_v, r) = ([h0[0], h1[0]], [h0[1], h1[1]], [h0[2], h1[2]]);
+            let (e, li, es, ls) = ([h0[3], h1[3]], [h0[4], h1[4]], [h0[5], h1[5]], [h0[6], h1[6]]);
             // The LOD and the levels, eight lanes of i32.
             let e32 = pack2(e[0], e[1]);
             // SAFETY: the indices are masked into the log2 table.
@@ -1237,19 +1248,23 @@ impl Fast<'_> {
             let same = halves(_mm256_cmpeq_epi32(fine, coarse));
             let same = [_mm256_cvtepi32_epi64(same[0]), _mm256_cvtepi32_epi64(same[1])];
             for (axis, acc) in [acc_u, acc_v].iter().enumerate() {
-                let (mut i0, mut i1, mut w0, mut w1) = ([zero; 2], [zero; 2], [zero; 2], [zero; 2]);
-                for h in 0..2 {
-                    // `acc >> 24` (|acc| < 2^51): the product reads only the low 32 bits,
-                    // which the logical shift has too.
-                    let ah = _mm256_srli_epi64::<24>(acc[h]);
-                    let al = and(acc[h], set((1 << 24) - 1));
-                    let v = add(_mm256_mul_epi32(ah, r[h]), _mm256_srli_epi64::<24>(_mm256_mul_epu32(al, r[h])));
-                    let q = sub(_mm256_srlv_epi64(add(v, bias), n[h]), _mm256_srlv_epi64(bias, n[h]));
-                    let vf = of_q(q);
-                    let vc = _mm256_blendv_epi8(of_q(srav(q, 1)), vf, same[h]);
-                    (i0[h], i1[h]) = (srlv(vf, w), srlv(vc, w));
-                    (w0[h], w1[h]) = (and(vf, wm), and(vc, wm));
+                // A half-block's fine and coarse indices and weights.
+                macro_rules! coords {
+                    ($h:expr) => {{
+                        let h: usize = $h;
+                        // `acc >> 24` (|acc| < 2^51): the product reads only the low 32 bits,
+                        // which the logical shift has too.
+                        let ah = _mm256_srli_epi64::<24>(acc[h]);
+                        let al = and(acc[h], set((1 << 24) - 1));
+                        let v = add(_mm256_mul_epi32(ah, r[h]), _mm256_srli_epi64::<24>(_mm256_mul_epu32(al, r[h])));
+                        let q = sub(_mm256_srlv_epi64(add(v, bias), n[h]), _mm256_srlv_epi64(bias, n[h]));
+                        let vf = of_q(q);
+                        let vc = _mm256_blendv_epi8(of_q(srav(q, 1)), vf, same[h]);
+                        [srlv(vf, w), srlv(vc, w), and(vf, wm), and(vc, wm)]
+                    }};
                 }
+                let (c0, c1) = (coords!(0), coords!(1));
+                let (i0, i1, w0, w1) = ([c0[0], c1[0]], [c0[1], c1[1]], [c0[2], c1[2]], [c0[3], c1[3]]);
                 let (ix, wt) = if axis == 0 { (&mut fr.iu, &mut fr.alpha) } else { (&mut fr.iv, &mut fr.beta) };
                 st_i(&mut ix[0], pack2(i0[0], i0[1]));
                 st_i(&mut ix[1], pack2(i1[0], i1[1]));
