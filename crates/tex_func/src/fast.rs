@@ -994,91 +994,100 @@ impl Fast<'_> {
         // addresses, reads and lerps are skipped (a magnified or last-level block).
         let gamma = ld(&fr.gamma);
         let levels = if _mm256_testz_si256(gamma, gamma) != 0 { 1 } else { 2 };
-        let mut addr = [zero; 8];
-        for k in 0..levels {
-            // The level's geometry, LevelGeom::of lane by lane (levels below LEVELS).
-            let lvl = ld(&fr.lvl[k]);
-            let lw = _mm256_max_epi32(sub(set(p.log2_w as i32), lvl), zero);
-            let lh = _mm256_max_epi32(sub(set(p.log2_h as i32), lvl), zero);
-            let du = _mm256_srlv_epi32(set(p.d_u as i32), lvl);
-            let dv = _mm256_srlv_epi32(set(p.d_v as i32), lvl);
-            let base = _mm256_i32gather_epi32::<4>(bases, lvl);
-            let n = _mm256_min_epi32(lw, lh);
-            let (u0, u1) = wrap(ldi(&fr.iu[k]), lw, p.wrap_u);
-            let (v0, v1) = wrap(ldi(&fr.iv[k]), lh, p.wrap_v);
-            let (mw, mh) = (ones(lw), ones(lh));
-            let off_u = |iu: __m256i| {
-                let su = and(sub(iu, du), mw);
-                match p.layout {
-                    Layout::Tiled => add(_mm256_sll_epi32(_mm256_srl_epi32(su, tv), t2), and(su, tm)),
-                    Layout::Linear => su,
-                    Layout::Morton => {
-                        add(spread(and(su, ones(n))), _mm256_sllv_epi32(_mm256_srlv_epi32(su, n), add(n, n)))
+        // A level's four addresses, then its four texel registers. (Macros, not a loop over
+        // arrays: a loop kept them zeroed in memory.)
+        macro_rules! addrs {
+            ($k:expr) => {{
+                let k: usize = $k;
+                // The level's geometry, LevelGeom::of lane by lane (levels below LEVELS).
+                let lvl = ld(&fr.lvl[k]);
+                let lw = _mm256_max_epi32(sub(set(p.log2_w as i32), lvl), zero);
+                let lh = _mm256_max_epi32(sub(set(p.log2_h as i32), lvl), zero);
+                let du = _mm256_srlv_epi32(set(p.d_u as i32), lvl);
+                let dv = _mm256_srlv_epi32(set(p.d_v as i32), lvl);
+                let base = _mm256_i32gather_epi32::<4>(bases, lvl);
+                let n = _mm256_min_epi32(lw, lh);
+                let (u0, u1) = wrap(ldi(&fr.iu[k]), lw, p.wrap_u);
+                let (v0, v1) = wrap(ldi(&fr.iv[k]), lh, p.wrap_v);
+                let (mw, mh) = (ones(lw), ones(lh));
+                let off_u = |iu: __m256i| {
+                    let su = and(sub(iu, du), mw);
+                    match p.layout {
+                        Layout::Tiled => add(_mm256_sll_epi32(_mm256_srl_epi32(su, tv), t2), and(su, tm)),
+                        Layout::Linear => su,
+                        Layout::Morton => {
+                            add(spread(and(su, ones(n))), _mm256_sllv_epi32(_mm256_srlv_epi32(su, n), add(n, n)))
+                        }
                     }
-                }
-            };
-            let off_v = |iv: __m256i| {
-                let sv = and(sub(iv, dv), mh);
-                match p.layout {
-                    Layout::Tiled => {
-                        let sh = add(_mm256_max_epi32(sub(lw, set(t)), zero), set(2 * t));
-                        add(_mm256_sllv_epi32(_mm256_srl_epi32(sv, tv), sh), _mm256_sll_epi32(and(sv, tm), tv))
+                };
+                let off_v = |iv: __m256i| {
+                    let sv = and(sub(iv, dv), mh);
+                    match p.layout {
+                        Layout::Tiled => {
+                            let sh = add(_mm256_max_epi32(sub(lw, set(t)), zero), set(2 * t));
+                            add(_mm256_sllv_epi32(_mm256_srl_epi32(sv, tv), sh), _mm256_sll_epi32(and(sv, tm), tv))
+                        }
+                        Layout::Linear => _mm256_sllv_epi32(sv, lw),
+                        Layout::Morton => add(
+                            _mm256_slli_epi32::<1>(spread(and(sv, ones(n)))),
+                            _mm256_sllv_epi32(_mm256_srlv_epi32(sv, n), add(n, n)),
+                        ),
                     }
-                    Layout::Linear => _mm256_sllv_epi32(sv, lw),
-                    Layout::Morton => add(
-                        _mm256_slli_epi32::<1>(spread(and(sv, ones(n)))),
-                        _mm256_sllv_epi32(_mm256_srlv_epi32(sv, n), add(n, n)),
-                    ),
-                }
-            };
-            let (u0, u1, v0, v1) = (off_u(u0), off_u(u1), off_v(v0), off_v(v1));
-            let (r0, r1) = (add(base, v0), add(base, v1));
-            addr[4 * k] = and(add(r0, u0), am);
-            addr[4 * k + 1] = and(add(r0, u1), am);
-            addr[4 * k + 2] = and(add(r1, u0), am);
-            addr[4 * k + 3] = and(add(r1, u1), am);
+                };
+                let (u0, u1, v0, v1) = (off_u(u0), off_u(u1), off_v(v0), off_v(v1));
+                let (r0, r1) = (add(base, v0), add(base, v1));
+                [and(add(r0, u0), am), and(add(r0, u1), am), and(add(r1, u0), am), and(add(r1, u1), am)]
+            }};
         }
         // The texel reads: an address beyond the memory reads 0.
         let mem = self.memory;
-        let mut top = addr[0];
-        for v in &addr[1..4 * levels] {
-            top = _mm256_max_epu32(top, *v);
-        }
-        let top = _mm_max_epu32(_mm256_castsi256_si128(top), _mm256_extracti128_si256::<1>(top));
-        let top = _mm_max_epu32(top, _mm_shuffle_epi32::<0x4e>(top));
-        let top = _mm_max_epu32(top, _mm_shuffle_epi32::<0xb1>(top));
-        let mut tx = [zero; 8];
-        let mut ix = [0u32; BLOCK];
-        if (_mm_cvtsi128_si32(top) as u32 as usize) < mem.len() {
-            let m = mem.as_ptr() as *const i32;
-            for k in 0..4 * levels {
-                _mm256_storeu_si256(ix.as_mut_ptr() as *mut __m256i, addr[k]);
-                // SAFETY: every address of the block is below the memory's length; a
-                // texel is four bytes, read unaligned.
-                let rd = |l: usize| m.add(ix[l] as usize).read_unaligned();
-                let lo = _mm_cvtsi32_si128(rd(0));
-                let lo = _mm_insert_epi32::<1>(lo, rd(1));
-                let lo = _mm_insert_epi32::<2>(lo, rd(2));
-                let lo = _mm_insert_epi32::<3>(lo, rd(3));
-                let hi = _mm_cvtsi32_si128(rd(4));
-                let hi = _mm_insert_epi32::<1>(hi, rd(5));
-                let hi = _mm_insert_epi32::<2>(hi, rd(6));
-                let hi = _mm_insert_epi32::<3>(hi, rd(7));
-                tx[k] = _mm256_inserti128_si256::<1>(_mm256_castsi128_si256(lo), hi);
-            }
-        } else {
-            for k in 0..4 * levels {
-                _mm256_storeu_si256(ix.as_mut_ptr() as *mut __m256i, addr[k]);
-                let mut w = [0u32; BLOCK];
-                for l in 0..BLOCK {
-                    w[l] = texel_word(mem, ix[l]);
+        macro_rules! reads {
+            ($a:expr) => {{
+                let a: [__m256i; 4] = $a;
+                let top = _mm256_max_epu32(_mm256_max_epu32(a[0], a[1]), _mm256_max_epu32(a[2], a[3]));
+                let top = _mm_max_epu32(_mm256_castsi256_si128(top), _mm256_extracti128_si256::<1>(top));
+                let top = _mm_max_epu32(top, _mm_shuffle_epi32::<0x4e>(top));
+                let top = _mm_max_epu32(top, _mm_shuffle_epi32::<0xb1>(top));
+                let mut ix = [0u32; BLOCK];
+                if (_mm_cvtsi128_si32(top) as u32 as usize) < mem.len() {
+                    let m = mem.as_ptr() as *const i32;
+                    macro_rules! read8 {
+                        ($v:expr) => {{
+                            _mm256_storeu_si256(ix.as_mut_ptr() as *mut __m256i, $v);
+                            // SAFETY: every address of the level is below the memory's
+                            // length; a texel is four bytes, read unaligned.
+                            let rd = |l: usize| m.add(ix[l] as usize).read_unaligned();
+                            let lo = _mm_cvtsi32_si128(rd(0));
+                            let lo = _mm_insert_epi32::<1>(lo, rd(1));
+                            let lo = _mm_insert_epi32::<2>(lo, rd(2));
+                            let lo = _mm_insert_epi32::<3>(lo, rd(3));
+                            let hi = _mm_cvtsi32_si128(rd(4));
+                            let hi = _mm_insert_epi32::<1>(hi, rd(5));
+                            let hi = _mm_insert_epi32::<2>(hi, rd(6));
+                            let hi = _mm_insert_epi32::<3>(hi, rd(7));
+                            _mm256_inserti128_si256::<1>(_mm256_castsi128_si256(lo), hi)
+                        }};
+                    }
+                    [read8!(a[0]), read8!(a[1]), read8!(a[2]), read8!(a[3])]
+                } else {
+                    let mut t = [zero; 4];
+                    for (t, v) in t.iter_mut().zip(a) {
+                        _mm256_storeu_si256(ix.as_mut_ptr() as *mut __m256i, v);
+                        let mut w = [0u32; BLOCK];
+                        for l in 0..BLOCK {
+                            w[l] = texel_word(mem, ix[l]);
+                        }
+                        *t = ld(&w);
+                    }
+                    t
                 }
-                tx[k] = ld(&w);
-            }
+            }};
         }
+        let fine = reads!(addrs!(0));
+        let coarse = if levels == 2 { reads!(addrs!(1)) } else { fine };
         let mut t_ext = [0u32; BLOCK];
         let ab = [ld(&fr.alpha[0]), ld(&fr.alpha[1]), ld(&fr.beta[0]), ld(&fr.beta[1])];
-        alu16(&self.cfg.alu, &tx, &ab, gamma, levels, p.contour, out, &mut t_ext);
+        alu16(&self.cfg.alu, [&fine, &coarse], &ab, gamma, levels, p.contour, out, &mut t_ext);
         if p.contour || p.classify {
             for l in 0..BLOCK {
                 out[l] = self.finish(p, out[l], t_ext[l], fr.lod[l]);
@@ -1278,9 +1287,9 @@ impl Fast<'_> {
 
 /// The blocks' ALU in AVX2 registers: [`tri32`]'s bits for eight fragments, in 16-bit
 /// lanes, four fragments' four channels a register (fragments 0, 1, 4, 5 and 2, 3, 6, 7,
-/// as the byte unpacks leave them). Each rounded lerp is one `vpmulhrs` (`(x y + 2^14)
-/// >> 15`) of a difference and a weight, both scaled into i16 so that the product is the
-/// lerp's term at the rounding's scale:
+/// as the byte unpacks leave them). Each rounded lerp is one `vpmulhrs`
+/// (`(x y + 2^14) >> 15`) of a difference and a weight, both scaled into i16 so that the
+/// product is the lerp's term at the rounding's scale:
 ///
 /// - a level's rows: `round_s1(a 2^W + alpha (b - a))` with `s1 = W - G` is
 ///   `a 2^G + round_s1(alpha (b - a))`, and `round_s1(X) = mulhrs((b - a) 2^G, alpha
@@ -1302,11 +1311,12 @@ impl Fast<'_> {
 /// only when every lane's gamma is 0, and then `tx[4..]` and `ab`'s coarse halves are not
 /// read.
 #[cfg(target_arch = "x86_64")]
-#[inline(always)]
+#[target_feature(enable = "avx2")]
+#[inline]
 #[allow(clippy::too_many_arguments)]
 unsafe fn alu16(
     alu: &AluConfig,
-    tx: &[std::arch::x86_64::__m256i; 8],
+    tx: [&[std::arch::x86_64::__m256i; 4]; 2],
     ab: &[std::arch::x86_64::__m256i; 4],
     gamma: std::arch::x86_64::__m256i,
     levels: usize,
@@ -1331,24 +1341,27 @@ unsafe fn alu16(
     };
     let words = |t: __m256i| [_mm256_unpacklo_epi8(t, zero), _mm256_unpackhi_epi8(t, zero)];
     let ws = 15 - alu.weight_bits;
-    let mut lev = [[zero; 2]; 2];
-    for k in 0..levels {
-        let wa = spread(ab[k], ws);
-        let wbt = spread(ab[2 + k], ws);
-        let q = [words(tx[4 * k]), words(tx[4 * k + 1]), words(tx[4 * k + 2]), words(tx[4 * k + 3])];
-        for h in 0..2 {
-            let row = |a: __m256i, b: __m256i| {
+    // Level k's bilinear value, two registers of four fragments.
+    macro_rules! level {
+        ($k:expr) => {{
+            let k: usize = $k;
+            let wa = spread(ab[k], ws);
+            let wbt = spread(ab[2 + k], ws);
+            let q = [words(tx[k][0]), words(tx[k][1]), words(tx[k][2]), words(tx[k][3])];
+            let row = |a: __m256i, b: __m256i, h: usize| {
                 let d = _mm256_sll_epi16(_mm256_sub_epi16(b, a), g);
                 _mm256_add_epi16(_mm256_sll_epi16(a, g), _mm256_mulhrs_epi16(d, wa[h]))
             };
-            let (r0, r1) = (row(q[0][h], q[1][h]), row(q[2][h], q[3][h]));
-            lev[k][h] = _mm256_add_epi16(r0, _mm256_mulhrs_epi16(_mm256_sub_epi16(r1, r0), wbt[h]));
-        }
+            let bil = |h: usize| {
+                let (r0, r1) = (row(q[0][h], q[1][h], h), row(q[2][h], q[3][h], h));
+                _mm256_add_epi16(r0, _mm256_mulhrs_epi16(_mm256_sub_epi16(r1, r0), wbt[h]))
+            };
+            [bil(0), bil(1)]
+        }};
     }
-    if levels == 1 {
-        // gamma is 0: the coarse level's value is never read (c - f is taken as 0).
-        lev[1] = lev[0];
-    }
+    let f = level!(0);
+    // With gamma 0 the coarse level's value is never needed (c - f is taken as 0).
+    let lev = [f, if levels == 2 { level!(1) } else { f }];
     let wg = spread(gamma, 15 - alu.lod_frac_bits);
     let half = _mm256_set1_epi16(1 << (alu.guard_bits - 1));
     let o = out.as_mut_ptr() as *mut __m128i;
