@@ -23,11 +23,14 @@
 //!   is 20); wider configurations use [`tex_trilinear::trilinear`] itself. The lanes are
 //!   what the compiler vectorises;
 //! - [`Fast::run`] takes the fragments in blocks of [`BLOCK`] of one plane (windows of 64
-//!   are sorted by plane, since a rasteriser interleaves a pixel's layers): stages 1 to 5
-//!   step by step across the lanes (`Fast::front8`, and `front8_avx2` in AVX2 registers),
-//!   exact where the widths allow, then S5's wraps, S6's address parts, the
-//!   texel reads and the ALU as `u32` lane loops; a lane outside the vector forms' bounds
-//!   goes through the scalar form, and a fragment left out of a block goes alone;
+//!   are sorted by plane, since a rasteriser interleaves a pixel's layers; a plane's short
+//!   tail is a block padded with a repeat of its first fragment): stages 1 to 5 for a
+//!   window's blocks at once (`Fast::fronts`: `Fast::front8` across the lanes, and
+//!   `front8_avx2` in AVX2 registers), exact where the widths allow, then per block S5's
+//!   wraps, S6's address parts, the texel reads and the ALU (`Fast::back`: `u32` lane
+//!   loops, or on AVX2 `back_avx2`, its ALU in 16-bit lanes, `alu16`, and the coarse level
+//!   skipped where gamma is 0 in every lane); a lane outside the vector forms' bounds goes
+//!   through the scalar form, and a fragment left out of the sort goes alone;
 //! - on x86-64 with AVX2, BMI2 and LZCNT (detected at run time) the loop is compiled for
 //!   them; elsewhere the same code runs on the baseline target. Integer code only (the f64
 //!   steps are exact conversions), so both give the same bits;
@@ -69,7 +72,7 @@ pub struct Fast<'a> {
     /// The ALU's channels fit `u32` lanes.
     lanes32: bool,
     /// Blocks of [`BLOCK`] fragments of one plane run stages 5 and 6, the texel reads and the
-    /// ALU lane by lane ([`Fast::block`]): the ALU fits `u32` lanes and every shift of a
+    /// ALU lane by lane ([`Fast::back`]): the ALU fits `u32` lanes and every shift of a
     /// texel address part is below 32, so `u32` arithmetic gives the address's low 32 bits.
     blocks: bool,
     /// The blocks' back end runs in AVX2 registers (`back_avx2`), its ALU in 16-bit lanes
