@@ -509,6 +509,11 @@ impl<'a> Fast<'a> {
         }
         // Bit j: fragment j still to do.
         let mut todo: u64 = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
+        // The window's planes, compared a pass at a time as one bit mask.
+        let mut pl = [0u16; WINDOW];
+        for (p, f) in pl.iter_mut().zip(fw) {
+            *p = f.plane;
+        }
         let mut passes = 0;
         while todo != 0 && passes < MAX_PASSES {
             passes += 1;
@@ -516,16 +521,17 @@ impl<'a> Fast<'a> {
             if self.planes[plane as usize].state.volume {
                 break;
             }
+            let mut on = 0u64;
+            for j in 0..WINDOW {
+                on |= ((pl[j] == plane) as u64) << j;
+            }
             let mut idx = [0u8; WINDOW];
             let mut m = 0;
-            let mut rest = todo;
+            let mut rest = todo & on;
             while rest != 0 {
-                let j = rest.trailing_zeros() as usize;
+                idx[m] = rest.trailing_zeros() as u8;
                 rest &= rest - 1;
-                if fw[j].plane == plane {
-                    idx[m] = j as u8;
-                    m += 1;
-                }
+                m += 1;
             }
             // Blocks; the last one's lanes beyond `m` repeat the plane's first fragment,
             // which gives that fragment's colour again.
