@@ -283,7 +283,81 @@ fn bench_in(scene: &Path, cycles: usize, repeats: usize, units: &[&str], tmp: &P
         f1 / r1,
         fnn / rn
     );
+    match llvmpipe_speed(tmp, threads, repeats) {
+        Ok((renderer, l1, ln)) => {
+            println!(
+                "  Mesa {renderer}, GL_LINEAR_MIPMAP_LINEAR, one sample a pixel of a 2048x2048 receding plane (tools/llvmpipe_bench): {l1:.2} M/s on 1 thread, {ln:.2} M/s on {threads}"
+            );
+            println!(
+                "  fast / llvmpipe: {:.2}x on 1 thread, {:.2}x on {threads} (llvmpipe samples in its own f32 and 8-bit arithmetic, not these widths)",
+                f1 / l1,
+                fnn / ln
+            );
+        }
+        Err(why) => println!("  Mesa llvmpipe: not measured: {why}"),
+    }
     Ok(())
+}
+
+/// Mesa llvmpipe's trilinear samples per second (millions) on 1 and `threads` threads,
+/// medians of `repeats` runs of `tools/llvmpipe_bench/llvmpipe_bench.c` (built here with
+/// the system C compiler against EGL and GLES 3), and its GL_RENDERER. Err says why it
+/// could not run.
+fn llvmpipe_speed(tmp: &Path, threads: usize, repeats: usize) -> Result<(String, f64, f64), String> {
+    let src = tmp.join("llvmpipe_bench.c");
+    let exe = tmp.join("llvmpipe_bench");
+    std::fs::write(&src, include_str!("../../../tools/llvmpipe_bench/llvmpipe_bench.c"))
+        .map_err(|e| format!("{}: {e}", src.display()))?;
+    let cc = std::process::Command::new("cc")
+        .args(["-O2", "-o"])
+        .arg(&exe)
+        .arg(&src)
+        .args(["-lEGL", "-lGLESv2"])
+        .output()
+        .map_err(|e| format!("cannot run cc: {e}"))?;
+    if !cc.status.success() {
+        let err = String::from_utf8_lossy(&cc.stderr);
+        let first = err.lines().find(|l| l.contains("error")).unwrap_or("cc failed").trim().to_string();
+        return Err(format!(
+            "{first} (Debian: apt-get install -y libegl-dev libgles-dev libegl-mesa0 libgl1-mesa-dri)"
+        ));
+    }
+    let mut renderer = String::new();
+    let mut rate = |t: usize| -> Result<f64, String> {
+        let mut v = Vec::new();
+        for _ in 0..repeats {
+            let o = std::process::Command::new(&exe)
+                .args(["2048", "2048", "20"])
+                .env("GALLIUM_DRIVER", "llvmpipe")
+                // 0: rasterise on the calling thread, one thread in all (1 would add a
+                // worker thread beside it).
+                .env("LP_NUM_THREADS", if t == 1 { "0".to_string() } else { t.to_string() })
+                .output()
+                .map_err(|e| format!("cannot run {}: {e}", exe.display()))?;
+            let out = String::from_utf8_lossy(&o.stdout);
+            if !o.status.success() {
+                return Err(String::from_utf8_lossy(&o.stderr).trim().to_string());
+            }
+            for l in out.lines() {
+                if let Some(r) = l.strip_prefix("renderer ") {
+                    renderer = r.to_string();
+                }
+                if let Some(r) = l.strip_prefix("samples_per_s ") {
+                    v.push(r.parse::<f64>().map_err(|e| format!("llvmpipe_bench printed {r:?}: {e}"))? / 1e6);
+                }
+            }
+        }
+        if v.len() != repeats {
+            return Err("llvmpipe_bench printed no rate".into());
+        }
+        Ok(median(v))
+    };
+    let l1 = rate(1)?;
+    let ln = rate(threads)?;
+    if !renderer.starts_with("llvmpipe") {
+        return Err(format!("the GL renderer is {renderer:?}, not llvmpipe"));
+    }
+    Ok((renderer, l1, ln))
 }
 
 /// One frame size of `tmu bench-frames`: medians over the repeats.
