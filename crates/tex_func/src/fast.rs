@@ -926,17 +926,25 @@ impl<'a> Fast<'a> {
         self.run_body::<false>(frags, out)
     }
 
-    /// [`Fast::run`] on `threads` threads, each on its own contiguous share.
+    /// [`Fast::run`] on `threads` threads, which take chunks of 4096 fragments in turn
+    /// from a shared queue (a frame's cost is uneven: contiguous halves of the default
+    /// scene differ by a quarter).
     pub fn run_threads(&self, frags: &[Fragment], out: &mut [[u32; 4]], threads: usize) {
         assert_eq!(frags.len(), out.len(), "one output per fragment");
+        const CHUNK: usize = 4096;
         let threads = threads.max(1);
-        if threads == 1 || frags.len() < 4096 {
+        if threads == 1 || frags.len() < CHUNK {
             return self.run(frags, out);
         }
-        let per = frags.len().div_ceil(threads);
+        let queue = std::sync::Mutex::new(frags.chunks(CHUNK).zip(out.chunks_mut(CHUNK)));
+        let next = || queue.lock().unwrap_or_else(|e| e.into_inner()).next();
         std::thread::scope(|s| {
-            for (f, o) in frags.chunks(per).zip(out.chunks_mut(per)) {
-                s.spawn(move || self.run(f, o));
+            for _ in 0..threads {
+                s.spawn(|| {
+                    while let Some((f, o)) = next() {
+                        self.run(f, o);
+                    }
+                });
             }
         });
     }
