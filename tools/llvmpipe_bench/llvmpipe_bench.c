@@ -133,8 +133,13 @@ int main(int argc, char **argv) {
     for (int i = 0; i < 2; i++) glDrawArrays(GL_TRIANGLES, 0, 3);
     glReadPixels(0, 0, 1, 1, GL_RGBA, GL_UNSIGNED_BYTE, probe);
     double t0 = now();
-    for (int i = 0; i < frames; i++) glDrawArrays(GL_TRIANGLES, 0, 3);
-    glReadPixels(0, 0, 1, 1, GL_RGBA, GL_UNSIGNED_BYTE, probe);
+    for (int i = 0; i < frames; i++) {
+        glDrawArrays(GL_TRIANGLES, 0, 3);
+        /* Each frame finished before the next: within one scene llvmpipe drops a tile's
+         * earlier commands once an opaque triangle covers it, so frames drawn back to back
+         * would be shaded once. */
+        glReadPixels(0, 0, 1, 1, GL_RGBA, GL_UNSIGNED_BYTE, probe);
+    }
     double t = now() - t0;
     if (glGetError() != GL_NO_ERROR) fail("a GL call failed");
     printf("renderer %s\n", (const char *)glGetString(GL_RENDERER));
