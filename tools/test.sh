@@ -38,13 +38,15 @@ echo "test.sh: $(verilator --version | head -1); $(iverilog -V 2>&1 | head -1); 
 # our miss counts against, in the git-ignored venv data/pycachesim (a no-op once there).
 bash tools/fetch_pycachesim.sh || { echo "test.sh: pycachesim could not be installed (see the line above)" >&2; exit 1; }
 
-# Disk: a clean run's target directory peaks at about PEAK_GIB GiB. Incremental caches only help a
-# rebuild after an edit, and cost gigabytes here, so the suite builds without them. A disk too
-# small fails now, with the figures, not in a linker an hour in.
+# Disk: a clean run's target directory peaks at 2.6 GiB (line tables only, no incremental
+# caches; with full debug info and incremental builds a fresh clone took 7.1 to 7.5 GiB after
+# the suite, and a CI run ran out of disk). Incremental caches only help a rebuild after an
+# edit, so the suite builds without them. A disk too small fails now, with the figures, not
+# in a linker an hour in.
 export CARGO_INCREMENTAL="${CARGO_INCREMENTAL:-0}"
 target_dir="${CARGO_TARGET_DIR:-target}"
 mkdir -p "$target_dir"
-need_gib=8
+need_gib=4
 need_kib=$((need_gib * 1024 * 1024))
 used_kib=$(du -sk "$target_dir" | awk '{print $1}')
 free_kib=$(df -Pk "$target_dir" | awk 'NR == 2 {print $4}')
