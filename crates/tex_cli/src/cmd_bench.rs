@@ -9,7 +9,9 @@
 //! - The functional bit-exact pipeline on a scene, its reference path (the stage
 //!   functions) and its fast path (`tex_func::fast`) on the same fragments: trilinear
 //!   samples per second on one thread and on all cores, and their ratio; the two outputs
-//!   must be equal every repeat, or this fails.
+//!   must be equal every repeat, or this fails; and Mesa llvmpipe's trilinear sampling
+//!   rate on 1 and all threads (`tools/llvmpipe_bench`, built here with `cc` against EGL
+//!   and GLES 3), with the fast path's ratio to it, or a line saying why it could not run.
 //!
 //! Every figure is the median of `repeats` runs: the machines are shared and noisy.
 

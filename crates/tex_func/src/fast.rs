@@ -80,11 +80,13 @@ pub struct Fast<'a> {
     /// bounds under which `alu16`'s products are exact.
     alu16: bool,
     /// The blocks run stages 1 to 5 step by step across the lanes ([`Fast::front8`]): the
-    /// accumulators and the LOD sum are below 2^51, the mantissas at most 24 bits, and the
-    /// reciprocal table's entries below 2^M.
+    /// accumulators and the LOD sum are below 2^51, the mantissas at most 24 bits, the
+    /// reciprocal table's entries below 2^M; and, for `front8_avx2`'s i32 LOD lanes, the
+    /// log2 entries below 2^24, at most 16 LOD fraction bits and LOD widths of at most 31.
     front8: bool,
     /// Each plane's A and B coefficients fit i32 (as `coef_bits` <= 32 fields do) and its
-    /// LOD centre is below 2^20: [`Fast::front8`] multiplies them in 32 x 32-bit products.
+    /// LOD centre is below 2^20: [`Fast::front8`] multiplies them in 32 x 32-bit products;
+    /// and its `lod_k` is below 2^30, so that `front8_avx2`'s LOD sum stays below 2^31.
     coef32: Vec<bool>,
     k: Consts,
 }
@@ -1324,9 +1326,8 @@ impl Fast<'_> {
 /// i16 and no product saturates (the weights are non-negative).
 ///
 /// # Safety
-/// The CPU must have AVX2; the caller is compiled for it (`back_avx2`). `levels` is 1
-/// only when every lane's gamma is 0, and then `tx[4..]` and `ab`'s coarse halves are not
-/// read.
+/// The CPU must have AVX2. `levels` is 1 only when every lane's gamma is 0, and then
+/// `tx[1]` and `ab`'s coarse halves are not read.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
