@@ -82,12 +82,16 @@ pub struct Fast<'a> {
     /// The blocks run stages 1 to 5 step by step across the lanes ([`Fast::front8`]): the
     /// accumulators and the LOD sum are below 2^51, the mantissas at most 24 bits, the
     /// reciprocal table's entries below 2^M; and, for `front8_avx2`'s i32 LOD lanes, the
-    /// log2 entries below 2^24, at most 16 LOD fraction bits and LOD widths of at most 31.
+    /// log2 entries below 2^24, at most 16 LOD fraction bits and LOD widths of at most 31,
+    /// and at most 28 weight bits (its coordinates' bias).
     front8: bool,
     /// Each plane's A and B coefficients fit i32 (as `coef_bits` <= 32 fields do) and its
     /// LOD centre is below 2^20: [`Fast::front8`] multiplies them in 32 x 32-bit products;
     /// and its `lod_k` is below 2^30, so that `front8_avx2`'s LOD sum stays below 2^31.
     coef32: Vec<bool>,
+    /// Each plane's eq. 1 sums stay inside `acc_bits` (signed) at every `x, y` below
+    /// `2^x_bits`: `front8_avx2` skips their sign extension.
+    nowrap: Vec<bool>,
     k: Consts,
 }
 
@@ -254,7 +258,8 @@ impl<'a> Fast<'a> {
             && log2.iter().all(|&l| l < 1 << 24)
             && a.lod_frac_bits <= 16
             && lodr <= 31
-            && lb <= 31;
+            && lb <= 31
+            && a.weight_bits <= 28;
         let fits = |v: i64| v as i32 as i64 == v;
         let coef32 = programmed
             .planes
@@ -267,6 +272,18 @@ impl<'a> Fast<'a> {
                     && p.lod_k.unsigned_abs() < 1 << 30
             })
             .collect();
+        let nowrap = programmed
+            .planes
+            .iter()
+            .map(|d| {
+                let p = &d.state;
+                let xm = mask64(a.x_bits) as i128;
+                let sum = |ka: i64, kb: i64, kc: i64| {
+                    (ka as i128).abs() * xm + (kb as i128).abs() * xm + (kc as i128).abs() < 1i128 << (a.acc_bits - 1)
+                };
+                sum(p.au, p.bu, p.cu) && sum(p.av, p.bv, p.cv) && sum(p.aw, p.bw, p.cw)
+            })
+            .collect();
         let alu16 = lanes32
             && alu.weight_bits <= 15
             && (1..=15).contains(&alu.lod_frac_bits)
@@ -275,6 +292,7 @@ impl<'a> Fast<'a> {
             alu16,
             front8,
             coef32,
+            nowrap,
             k,
             cfg: *cfg,
             recip,
@@ -735,7 +753,7 @@ impl<'a> Fast<'a> {
         if AVX2 {
             // SAFETY: AVX2 is set only by run_avx2, which runs after its features were
             // detected.
-            special = unsafe { self.front8_avx2(p, xy, fr) };
+            special = unsafe { self.front8_avx2(p, self.nowrap[plane], xy, fr) };
         }
         if !AVX2 || cfg!(not(target_arch = "x86_64")) {
             for (b, (x, f)) in xy.iter().zip(fr.iter_mut()).enumerate() {
@@ -909,12 +927,18 @@ impl<'a> Fast<'a> {
             }
             #[cfg(target_arch = "x86_64")]
             if std::is_x86_feature_detected!("avx2") {
-                let mut v = Front8::default();
-                // SAFETY: AVX2 was just detected.
-                let special = unsafe { self.front8_avx2(&p, &[*xy], std::slice::from_mut(&mut v)) };
-                self.front_lanes(&p, &[*xy], std::slice::from_mut(&mut v), special);
-                if v != b {
-                    return Err(format!("uv_shift {}: front8_avx2 {v:?}, lane by lane {b:?}", p.uv_shift));
+                // The sign extension is always right; skipping it, where the plane allows.
+                for nowrap in [false, self.nowrap[plane]] {
+                    let mut v = Front8::default();
+                    // SAFETY: AVX2 was just detected.
+                    let special = unsafe { self.front8_avx2(&p, nowrap, &[*xy], std::slice::from_mut(&mut v)) };
+                    self.front_lanes(&p, &[*xy], std::slice::from_mut(&mut v), special);
+                    if v != b {
+                        return Err(format!(
+                            "uv_shift {} (nowrap {nowrap}): front8_avx2 {v:?}, lane by lane {b:?}",
+                            p.uv_shift
+                        ));
+                    }
                 }
             }
         }
@@ -1123,7 +1147,7 @@ impl Fast<'_> {
     /// 2^31. Returns the lanes `front_lanes` must redo (bit `BLOCK * b + l`).
     #[target_feature(enable = "avx2")]
     #[inline]
-    fn front8_avx2(&self, p: &PlaneState, xys: &[[[u32; BLOCK]; 2]], frs: &mut [Front8]) -> u64 {
+    fn front8_avx2(&self, p: &PlaneState, nowrap: bool, xys: &[[[u32; BLOCK]; 2]], frs: &mut [Front8]) -> u64 {
         use std::arch::x86_64::*;
         let k = &self.k;
         let a = &self.cfg.addr;
@@ -1135,14 +1159,7 @@ impl Fast<'_> {
         let set32 = _mm256_set1_epi32;
         let sllv = |v: __m256i, n: i64| _mm256_sllv_epi64(v, set(n));
         let srlv = |v: __m256i, n: i64| _mm256_srlv_epi64(v, set(n));
-        // Arithmetic shift right by `n` (0..=63): the logical one with the sign bit's image
-        // subtracted back.
-        let srav = |v: __m256i, n: i64| {
-            let m = set(1i64.wrapping_shl(63 - n as u32));
-            _mm256_sub_epi64(_mm256_xor_si256(srlv(v, n), m), m)
-        };
         let max = |x: __m256i, y: __m256i| _mm256_blendv_epi8(y, x, _mm256_cmpgt_epi64(x, y));
-        let min = |x: __m256i, y: __m256i| _mm256_blendv_epi8(x, y, _mm256_cmpgt_epi64(x, y));
         let and = _mm256_and_si256;
         let add = _mm256_add_epi64;
         let sub = _mm256_sub_epi64;
@@ -1177,10 +1194,18 @@ impl Fast<'_> {
         let lf = _mm_cvtsi32_si128(k.lod_frac as i32);
         let last = set32(p.last_level() as i32);
         let bias = set(1 << 53);
-        let of_q = |q: __m256i| {
-            let v = sub(add(srav(q, 1), and(q, one)), set(c.half()));
-            min(max(v, set(-c.hi() - 1)), set(c.hi()))
-        };
+        // `CoordK::of_q` on `q + 2^62` (positive: |q| < 2^52), by logical shifts:
+        // `(q >> 1) + (q & 1) - half` is `(q + 1 - 2 half) >> 1`, the bias leaves it as
+        // `2^61` (`2^60` for the coarse level's `q >> 1`). The bias is a multiple of
+        // `2^(W+32)` (W <= 28): an index's low 32 bits and the weight do not see it. A lane
+        // whose fine coordinate leaves `val_bits` (where `of_q` clamps) goes to
+        // `front_lanes`; the coarse one, `q >> 1` rounded the same way, lies between the
+        // fine one and `-half` and needs no clamp either.
+        let k62 = set(1 << 62);
+        let rnd = set(1 - 2 * c.half());
+        let vb = a.val_bits();
+        let in_range = set((1i64 << (vb - 1)).wrapping_sub(1 << 61));
+        let vbc = _mm_cvtsi32_si128(vb as i32);
         let wm = set(mask64(w as u32) as i64);
         let mut special = 0u64;
         for (b, (xy, fr)) in xys.iter().zip(frs.iter_mut()).enumerate() {
@@ -1198,7 +1223,11 @@ impl Fast<'_> {
                     // Eq. 1 in 32 x 32-bit products, sign-extended from acc_bits.
                     let lin = |ka: i64, kb: i64, kc: i64| {
                         let v = add(add(_mm256_mul_epi32(set(ka), x), _mm256_mul_epi32(set(kb), y)), set(kc));
-                        sub(_mm256_xor_si256(and(v, amask), sbit), sbit)
+                        if nowrap {
+                            v
+                        } else {
+                            sub(_mm256_xor_si256(and(v, amask), sbit), sbit)
+                        }
                     };
                     let acc_u = lin(p.au, p.bu, p.cu);
                     let acc_v = lin(p.av, p.bv, p.cv);
@@ -1275,6 +1304,10 @@ impl Fast<'_> {
             let n = [_mm256_cvtepu32_epi64(n[0]), _mm256_cvtepu32_epi64(n[1])];
             let same = halves(_mm256_cmpeq_epi32(fine, coarse));
             let same = [_mm256_cvtepi32_epi64(same[0]), _mm256_cvtepi32_epi64(same[1])];
+            // `q + 2^62` is `floor((v + 2^53) / 2^n) - 2^(53 - n) + 2^62`.
+            let kb = [sub(k62, _mm256_srlv_epi64(bias, n[0])), sub(k62, _mm256_srlv_epi64(bias, n[1]))];
+            // A lane's coordinates outside `val_bits`, bits above it set.
+            let mut oor = [zero; 2];
             for (axis, acc) in [acc_u, acc_v].iter().enumerate() {
                 // A half-block's fine and coarse indices and weights.
                 macro_rules! coords {
@@ -1285,9 +1318,11 @@ impl Fast<'_> {
                         let ah = _mm256_srli_epi64::<24>(acc[h]);
                         let al = and(acc[h], set((1 << 24) - 1));
                         let v = add(_mm256_mul_epi32(ah, r[h]), _mm256_srli_epi64::<24>(_mm256_mul_epu32(al, r[h])));
-                        let q = sub(_mm256_srlv_epi64(add(v, bias), n[h]), _mm256_srlv_epi64(bias, n[h]));
-                        let vf = of_q(q);
-                        let vc = _mm256_blendv_epi8(of_q(srav(q, 1)), vf, same[h]);
+                        let q = add(_mm256_srlv_epi64(add(v, bias), n[h]), kb[h]);
+                        let vf = _mm256_srli_epi64::<1>(add(q, rnd));
+                        oor[h] = _mm256_or_si256(oor[h], _mm256_srl_epi64(add(vf, in_range), vbc));
+                        let q2 = _mm256_srli_epi64::<1>(q);
+                        let vc = _mm256_blendv_epi8(_mm256_srli_epi64::<1>(add(q2, rnd)), vf, same[h]);
                         [srlv(vf, w), srlv(vc, w), and(vf, wm), and(vc, wm)]
                     }};
                 }
@@ -1298,6 +1333,10 @@ impl Fast<'_> {
                 st_i(&mut ix[1], pack2(i1[0], i1[1]));
                 st(&mut wt[0], pack2(w0[0], w0[1]));
                 st(&mut wt[1], pack2(w1[0], w1[1]));
+            }
+            for (h, o) in oor.iter().enumerate() {
+                let ok = _mm256_movemask_pd(_mm256_castsi256_pd(_mm256_cmpeq_epi64(*o, zero))) as u64;
+                special |= (!ok & 15) << (BLOCK * b + 4 * h);
             }
         }
         special
