@@ -97,7 +97,7 @@ fn unit_speed<U: Unit, S: Stimulus<U>>(
     Ok(Speeds { model: cycles as f64 / model_s, harness: cycles as f64 / median(rtl_t), native: nat, checksum })
 }
 
-pub fn bench(scene: &Path, cycles: usize, repeats: usize, units: &str) -> Result<()> {
+pub fn bench(scene: &Path, like: &Path, cycles: usize, repeats: usize, units: &str) -> Result<()> {
     crate::cmd_units::check_cycles(cycles as u64, true)?;
     let units: Vec<&str> = units.split(',').map(str::trim).collect();
     if let Some(u) = units.iter().find(|u| !BENCH_UNITS.contains(u)) {
@@ -106,12 +106,12 @@ pub fn bench(scene: &Path, cycles: usize, repeats: usize, units: &str) -> Result
     let repeats = repeats.max(1);
     let tmp = std::env::temp_dir().join(format!("tmu_bench_{}", std::process::id()));
     std::fs::create_dir_all(&tmp).map_err(|e| anyhow!("{}: {e}", tmp.display()))?;
-    let r = bench_in(scene, cycles, repeats, &units, &tmp);
+    let r = bench_in(scene, like, cycles, repeats, &units, &tmp);
     let _ = std::fs::remove_dir_all(&tmp);
     r
 }
 
-fn bench_in(scene: &Path, cycles: usize, repeats: usize, units: &[&str], tmp: &Path) -> Result<()> {
+fn bench_in(scene: &Path, like: &Path, cycles: usize, repeats: usize, units: &[&str], tmp: &Path) -> Result<()> {
     let version = tex_cosim::verilator_version()?;
     let want = |u: &str| units.contains(&u);
     let mut rows: Vec<(&str, Speeds)> = Vec::new();
@@ -221,6 +221,67 @@ fn bench_in(scene: &Path, cycles: usize, repeats: usize, units: &[&str], tmp: &P
         return Ok(());
     }
 
+    let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    let d = functional_speeds(scene, repeats, threads)?;
+    println!(
+        "\nfunctional bit-exact pipeline (address generator + texel memory + trilinear ALU + contour unit), {}: {} fragments, median of {repeats}:",
+        scene.display(),
+        d.fragments
+    );
+    d.print(threads);
+    // llvmpipe's own workload, drawn by this pipeline: the like-for-like ratio.
+    let l = functional_speeds(like, repeats, threads)?;
+    println!(
+        "\nthe same on {} (llvmpipe's workload: a 2048x2048 frame of a receding plane, a mipmapped 1024x1024 texture, trilinear): {} fragments:",
+        like.display(),
+        l.fragments
+    );
+    l.print(threads);
+    match llvmpipe_speed(tmp, threads, repeats) {
+        Ok((renderer, l1, ln)) => {
+            println!(
+                "  Mesa {renderer}, GL_LINEAR_MIPMAP_LINEAR, one sample a pixel of a 2048x2048 receding plane (tools/llvmpipe_bench): {l1:.2} M/s on 1 thread, {ln:.2} M/s on {threads}"
+            );
+            println!(
+                "  fast / llvmpipe, the same workload ({}): {:.2}x on 1 thread, {:.2}x on {threads}; with the fast path on {}: {:.2}x, {:.2}x (llvmpipe samples in its own f32 and 8-bit arithmetic, not these widths)",
+                like.display(),
+                l.fast.0 / l1,
+                l.fast.1 / ln,
+                scene.display(),
+                d.fast.0 / l1,
+                d.fast.1 / ln
+            );
+        }
+        Err(why) => println!("  Mesa llvmpipe: not measured: {why}"),
+    }
+    Ok(())
+}
+
+/// The functional pipeline's reference and fast paths on one scene's fragments: samples
+/// per second (millions) on 1 and `threads` threads, medians of `repeats`.
+struct FuncSpeeds {
+    fragments: usize,
+    reference: (f64, f64),
+    fast: (f64, f64),
+}
+
+impl FuncSpeeds {
+    fn print(&self, threads: usize) {
+        let ((r1, rn), (f1, fnn)) = (self.reference, self.fast);
+        println!("{:>22} {:>16} {:>16} {:>8}", "path", "1 thread M/s", format!("{threads} threads M/s"), "scaling");
+        println!("{:>22} {r1:>16.2} {rn:>16.2} {:>7.2}x", "reference (stages)", rn / r1);
+        println!("{:>22} {f1:>16.2} {fnn:>16.2} {:>7.2}x", "fast (tex_func::fast)", fnn / f1);
+        println!(
+            "  fast / reference: {:.2}x on 1 thread, {:.2}x on {threads}; outputs equal bit for bit, every repeat",
+            f1 / r1,
+            fnn / rn
+        );
+    }
+}
+
+/// Times both paths on `scene`'s fragments, one after the other each repeat; fails unless
+/// their outputs are equal every repeat.
+fn functional_speeds(scene: &Path, repeats: usize, threads: usize) -> Result<FuncSpeeds> {
     let s = tex_scene::Scene::load(scene)?;
     let cfg = tex_func::pipeline::PipeConfig::default();
     let cfg = tex_func::pipeline::PipeConfig { addr: cfg.addr.fitted_to(s.scene.planes.len()), ..cfg };
@@ -237,7 +298,6 @@ fn bench_in(scene: &Path, cycles: usize, repeats: usize, units: &[&str], tmp: &P
         }
     };
     let fast = tex_func::fast::Fast::new(&cfg, &pipe.programmed);
-    let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
     let mut want = vec![[0u32; 4]; frags.len()];
     let mut got = vec![[0u32; 4]; frags.len()];
     // Times [reference 1 thread, reference all, fast 1 thread, fast all].
@@ -272,33 +332,7 @@ fn bench_in(scene: &Path, cycles: usize, repeats: usize, units: &[&str], tmp: &P
     std::hint::black_box(&got);
     let n = frags.len() as f64;
     let [r1, rn, f1, fnn] = t.map(|v| n / median(v) / 1e6);
-    println!(
-        "\nfunctional bit-exact pipeline (address generator + texel memory + trilinear ALU + contour unit), {}: {} fragments, median of {repeats}:",
-        scene.display(),
-        frags.len()
-    );
-    println!("{:>22} {:>16} {:>16} {:>8}", "path", "1 thread M/s", format!("{threads} threads M/s"), "scaling");
-    println!("{:>22} {r1:>16.2} {rn:>16.2} {:>7.2}x", "reference (stages)", rn / r1);
-    println!("{:>22} {f1:>16.2} {fnn:>16.2} {:>7.2}x", "fast (tex_func::fast)", fnn / f1);
-    println!(
-        "  fast / reference: {:.2}x on 1 thread, {:.2}x on {threads}; outputs equal bit for bit, every repeat",
-        f1 / r1,
-        fnn / rn
-    );
-    match llvmpipe_speed(tmp, threads, repeats) {
-        Ok((renderer, l1, ln)) => {
-            println!(
-                "  Mesa {renderer}, GL_LINEAR_MIPMAP_LINEAR, one sample a pixel of a 2048x2048 receding plane (tools/llvmpipe_bench): {l1:.2} M/s on 1 thread, {ln:.2} M/s on {threads}"
-            );
-            println!(
-                "  fast / llvmpipe: {:.2}x on 1 thread, {:.2}x on {threads} (llvmpipe samples in its own f32 and 8-bit arithmetic, not these widths)",
-                f1 / l1,
-                fnn / ln
-            );
-        }
-        Err(why) => println!("  Mesa llvmpipe: not measured: {why}"),
-    }
-    Ok(())
+    Ok(FuncSpeeds { fragments: frags.len(), reference: (r1, rn), fast: (f1, fnn) })
 }
 
 /// Mesa llvmpipe's trilinear samples per second (millions) on 1 and `threads` threads,

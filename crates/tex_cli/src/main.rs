@@ -252,6 +252,10 @@ enum Cmd {
         /// Comma-separated subset of addr_gen, trilinear, contour, pipe, functional.
         #[arg(long, default_value = "addr_gen,trilinear,contour,pipe,functional")]
         units: String,
+        /// The functional pipeline also runs on this scene, llvmpipe's bench workload drawn
+        /// as a scene, for the like-for-like ratio to Mesa llvmpipe.
+        #[arg(long, default_value = "scenes/bench/llvmpipe_plane.json")]
+        like_llvmpipe: PathBuf,
     },
     /// Peak memory (RSS) and time of `tmu run` (or render) on a scene at growing frame
     /// sizes, each in its own process: memory flat, time linear in the pixels.
@@ -413,7 +417,9 @@ fn main() {
         Cmd::Merge { shards, table: TableOut { csv, json, plots } } => {
             cmd_sweep::merge(&shards, &cmd_sweep::Outputs { out: None, csv, json, plots })
         }
-        Cmd::Bench { scene, cycles, repeats, units } => cmd_bench::bench(&scene, cycles, repeats, &units),
+        Cmd::Bench { scene, cycles, repeats, units, like_llvmpipe } => {
+            cmd_bench::bench(&scene, &like_llvmpipe, cycles, repeats, &units)
+        }
         Cmd::BenchFrames { scene, sizes, command, repeats } => {
             cmd_bench::frames(&scene, &sizes, &command, repeats).map(|_| ())
         }
