@@ -92,6 +92,9 @@ pub struct Fast<'a> {
     /// Each plane's eq. 1 sums stay inside `acc_bits` (signed) at every `x, y` below
     /// `2^x_bits`: `front8_avx2` skips their sign extension.
     nowrap: Vec<bool>,
+    /// Every texel address each plane's levels can form lies below both the memory's length
+    /// and `2^addr_bits`: `back_avx2` reads with no mask and no bound check.
+    inside: Vec<bool>,
     k: Consts,
 }
 
@@ -156,6 +159,24 @@ struct Front {
     pv: i128,
     /// Section 10.5's shift of level 0.
     sh: i32,
+}
+
+/// The largest texel address, before the `addr_bits` mask, that a planar plane's levels
+/// form: the offsets grow with su and sv in every layout, so a level's is at
+/// `su = 2^lw - 1`, `sv = 2^lh - 1`.
+fn plane_top(p: &PlaneState, a: &tex_addr_gen::AddrConfig) -> u64 {
+    (0..=p.last_level()).map(|l| level_top(&LevelGeom::of(p, l), a.tile_bits, p.layout)).max().unwrap_or(0)
+}
+
+/// The largest address of one level, [`plane_top`]'s term.
+fn level_top(g: &LevelGeom, t: u32, layout: Layout) -> u64 {
+    g.base + g.off_u(t, layout, g.wm.wrapping_add(g.du) & g.wm) + g.off_v(t, layout, g.hm.wrapping_add(g.dv) & g.hm)
+}
+
+/// [`Fast::inside`] of one plane: a planar plane whose every address is below both the
+/// memory's `len` and `2^addr_bits` (so the mask is the identity and every read is in).
+fn plane_inside(p: &PlaneState, a: &tex_addr_gen::AddrConfig, len: usize) -> bool {
+    !p.volume && plane_top(p, a) < (len as u64).min(1u64 << a.addr_bits.min(63))
 }
 
 /// The texel at `addr` as one little-endian word (R in the low byte); beyond the
@@ -284,6 +305,7 @@ impl<'a> Fast<'a> {
                 sum(p.au, p.bu, p.cu) && sum(p.av, p.bv, p.cv) && sum(p.aw, p.bw, p.cw)
             })
             .collect();
+        let inside = programmed.planes.iter().map(|d| plane_inside(&d.state, a, programmed.memory.len())).collect();
         let alu16 = lanes32
             && alu.weight_bits <= 15
             && (1..=15).contains(&alu.lod_frac_bits)
@@ -293,6 +315,7 @@ impl<'a> Fast<'a> {
             front8,
             coef32,
             nowrap,
+            inside,
             k,
             cfg: *cfg,
             recip,
@@ -523,7 +546,7 @@ impl<'a> Fast<'a> {
             self.fronts::<AVX2>(plane as usize, &xy[..], &mut fr[..]);
             for (f, ob) in fr.iter().zip(ow.chunks_exact_mut(BLOCK)) {
                 let ob: &mut [[u32; 4]; BLOCK] = ob.try_into().expect("a block of outputs");
-                self.back::<AVX2>(p, f, ob);
+                self.back::<AVX2>(p, self.inside[plane as usize], f, ob);
             }
             return;
         }
@@ -572,7 +595,7 @@ impl<'a> Fast<'a> {
             let p = &self.planes[plane as usize].state;
             for (b, f) in idx[..nb * BLOCK].chunks_exact(BLOCK).zip(fr.iter()) {
                 let mut o = [[0u32; 4]; BLOCK];
-                self.back::<AVX2>(p, f, &mut o);
+                self.back::<AVX2>(p, self.inside[plane as usize], f, &mut o);
                 for l in 0..BLOCK {
                     ow[b[l] as usize] = o[l];
                 }
@@ -783,13 +806,13 @@ impl<'a> Fast<'a> {
     /// lane (`u32` lanes, which the compiler vectorises, or `back_avx2`), then the contour unit
     /// and the classification table fragment by fragment. The same bits as [`Self::sample`].
     #[inline(always)]
-    fn back<const AVX2: bool>(&self, p: &PlaneState, fr: &Front8, out: &mut [[u32; 4]; BLOCK]) {
+    fn back<const AVX2: bool>(&self, p: &PlaneState, inside: bool, fr: &Front8, out: &mut [[u32; 4]; BLOCK]) {
         const N: usize = BLOCK;
         #[cfg(target_arch = "x86_64")]
         if AVX2 && self.alu16 {
             // SAFETY: AVX2 is set only by run_avx2, which runs after its features were
             // detected; `alu16` holds alu16's width bounds.
-            unsafe { self.back_avx2(p, fr, out) };
+            unsafe { self.back_avx2(p, inside, fr, out) };
             return;
         }
         let a = &self.cfg.addr;
@@ -984,10 +1007,11 @@ impl Fast<'_> {
     /// into registers, then [`alu16`].
     ///
     /// # Safety
-    /// The CPU must have AVX2; `self.alu16` must hold.
+    /// The CPU must have AVX2; `self.alu16` must hold; `inside` is set only when
+    /// `Fast::inside` holds for plane `p` (every address it forms is in the memory).
     #[target_feature(enable = "avx2")]
     #[inline]
-    unsafe fn back_avx2(&self, p: &PlaneState, fr: &Front8, out: &mut [[u32; 4]; BLOCK]) {
+    unsafe fn back_avx2(&self, p: &PlaneState, inside: bool, fr: &Front8, out: &mut [[u32; 4]; BLOCK]) {
         use std::arch::x86_64::*;
         let a = &self.cfg.addr;
         let t = a.tile_bits as i32;
@@ -1079,7 +1103,11 @@ impl Fast<'_> {
                 };
                 let (u0, u1, v0, v1) = (off_u(u0), off_u(u1), off_v(v0), off_v(v1));
                 let (r0, r1) = (add(base, v0), add(base, v1));
-                [and(add(r0, u0), am), and(add(r0, u1), am), and(add(r1, u0), am), and(add(r1, u1), am)]
+                if inside {
+                    [add(r0, u0), add(r0, u1), add(r1, u0), add(r1, u1)]
+                } else {
+                    [and(add(r0, u0), am), and(add(r0, u1), am), and(add(r1, u0), am), and(add(r1, u1), am)]
+                }
             }};
         }
         // The texel reads: an address beyond the memory reads 0.
@@ -1087,12 +1115,15 @@ impl Fast<'_> {
         macro_rules! reads {
             ($a:expr) => {{
                 let a: [__m256i; 4] = $a;
-                let top = _mm256_max_epu32(_mm256_max_epu32(a[0], a[1]), _mm256_max_epu32(a[2], a[3]));
-                let top = _mm_max_epu32(_mm256_castsi256_si128(top), _mm256_extracti128_si256::<1>(top));
-                let top = _mm_max_epu32(top, _mm_shuffle_epi32::<0x4e>(top));
-                let top = _mm_max_epu32(top, _mm_shuffle_epi32::<0xb1>(top));
                 let mut ix = [0u32; BLOCK];
-                if (_mm_cvtsi128_si32(top) as u32 as usize) < mem.len() {
+                let fits = inside || {
+                    let top = _mm256_max_epu32(_mm256_max_epu32(a[0], a[1]), _mm256_max_epu32(a[2], a[3]));
+                    let top = _mm_max_epu32(_mm256_castsi256_si128(top), _mm256_extracti128_si256::<1>(top));
+                    let top = _mm_max_epu32(top, _mm_shuffle_epi32::<0x4e>(top));
+                    let top = _mm_max_epu32(top, _mm_shuffle_epi32::<0xb1>(top));
+                    (_mm_cvtsi128_si32(top) as u32 as usize) < mem.len()
+                };
+                if fits {
                     let m = mem.as_ptr() as *const i32;
                     macro_rules! read8 {
                         ($v:expr) => {{
@@ -1633,5 +1664,62 @@ fn round_lanes<const N: usize>(x: [u32; N], s: u32) -> [u32; N] {
             *v = (*v + (1 << (s - 1))) >> s;
         }
         o
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn plane(lw: u32, lh: u32, du: u32, dv: u32, layout: Layout, base: u32) -> PlaneState {
+        let mut p = PlaneState { log2_w: lw, log2_h: lh, d_u: du, d_v: dv, layout, ..PlaneState::default() };
+        let mut b = base;
+        for l in 0..=p.last_level() {
+            p.level_base[l as usize] = b;
+            b += 1 << (lw.saturating_sub(l) + lh.saturating_sub(l) + 2 * 3);
+        }
+        p
+    }
+
+    proptest! {
+        /// `level_top` is the largest address of the level's every texel, in each layout,
+        /// and `plane_top` the largest of the levels'.
+        #[test]
+        fn plane_top_is_the_largest_address(
+            lw in 0u32..7, lh in 0u32..7, du in any::<u32>(), dv in any::<u32>(),
+            layout in prop_oneof![Just(Layout::Tiled), Just(Layout::Linear), Just(Layout::Morton)],
+            base in 0u32..1000,
+        ) {
+            let a = tex_addr_gen::AddrConfig::default();
+            let p = plane(lw, lh, du, dv, layout, base);
+            let mut top = 0;
+            for l in 0..=p.last_level() {
+                let g = LevelGeom::of(&p, l);
+                let mut level = 0;
+                for u in 0..=g.wm {
+                    for v in 0..=g.hm {
+                        level = level.max(g.base + g.off_u(a.tile_bits, layout, u) + g.off_v(a.tile_bits, layout, v));
+                    }
+                }
+                prop_assert_eq!(level_top(&g, a.tile_bits, layout), level, "level {}", l);
+                top = top.max(level);
+            }
+            prop_assert_eq!(plane_top(&p, &a), top);
+        }
+    }
+
+    /// A plane is inside a memory one texel longer than its top address, not one of exactly
+    /// that length, nor past `2^addr_bits`; a volume plane never.
+    #[test]
+    fn inside_stops_at_the_last_texel() {
+        let a = tex_addr_gen::AddrConfig::default();
+        let p = plane(4, 3, 5, 9, Layout::Tiled, 100);
+        let top = plane_top(&p, &a) as usize;
+        assert!(plane_inside(&p, &a, top + 1));
+        assert!(!plane_inside(&p, &a, top));
+        let narrow = tex_addr_gen::AddrConfig { addr_bits: (top as u64).ilog2(), ..a };
+        assert!(!plane_inside(&p, &narrow, usize::MAX));
+        assert!(!plane_inside(&PlaneState { volume: true, ..p }, &a, usize::MAX));
     }
 }
