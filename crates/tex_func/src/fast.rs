@@ -147,6 +147,45 @@ struct Scratch {
     fr: [Front8; WINDOW / BLOCK],
 }
 
+/// Where a window's blocks take their pixels from: arrays of x and y, or (a window all on
+/// one plane, in order) the fragments themselves, whose x and y `front8_avx2` loads as one
+/// 64-bit word where they are adjacent ([`XY_PAIR`]).
+#[derive(Clone, Copy)]
+enum Src<'s> {
+    Xy(&'s [[[u32; BLOCK]; 2]]),
+    Frags(&'s [Fragment]),
+}
+
+impl Src<'_> {
+    /// Block `b`'s x and y lanes.
+    #[inline(always)]
+    fn block(&self, b: usize) -> [[u32; BLOCK]; 2] {
+        match self {
+            Src::Xy(xy) => xy[b],
+            Src::Frags(f) => {
+                let mut o = [[0; BLOCK]; 2];
+                for l in 0..BLOCK {
+                    o[0][l] = f[BLOCK * b + l].x;
+                    o[1][l] = f[BLOCK * b + l].y;
+                }
+                o
+            }
+        }
+    }
+
+    /// Lane `l` of block `b`.
+    #[inline(always)]
+    fn at(&self, b: usize, l: usize) -> (u32, u32) {
+        match self {
+            Src::Xy(xy) => (xy[b][0][l], xy[b][1][l]),
+            Src::Frags(f) => (f[BLOCK * b + l].x, f[BLOCK * b + l].y),
+        }
+    }
+}
+
+/// A fragment's y follows its x in memory, so that one 64-bit load reads both.
+const XY_PAIR: bool = std::mem::offset_of!(Fragment, y) == std::mem::offset_of!(Fragment, x) + 4;
+
 /// A planar fragment after stages 1 to 4 ([`Fast::front`]).
 #[derive(Clone, Copy, Debug)]
 struct Front {
@@ -537,13 +576,18 @@ impl<'a> Fast<'a> {
         let p = &self.planes[plane as usize].state;
         if one && !p.volume {
             let Scratch { xy, fr } = sc;
-            for (fb, b) in fw.chunks_exact(BLOCK).zip(xy.iter_mut()) {
-                for l in 0..BLOCK {
-                    b[0][l] = fb[l].x;
-                    b[1][l] = fb[l].y;
+            let src = if AVX2 && XY_PAIR {
+                Src::Frags(fw)
+            } else {
+                for (fb, b) in fw.chunks_exact(BLOCK).zip(xy.iter_mut()) {
+                    for l in 0..BLOCK {
+                        b[0][l] = fb[l].x;
+                        b[1][l] = fb[l].y;
+                    }
                 }
-            }
-            self.fronts::<AVX2>(plane as usize, &xy[..], &mut fr[..]);
+                Src::Xy(&xy[..])
+            };
+            self.fronts::<AVX2>(plane as usize, src, &mut fr[..]);
             for (f, ob) in fr.iter().zip(ow.chunks_exact_mut(BLOCK)) {
                 let ob: &mut [[u32; 4]; BLOCK] = ob.try_into().expect("a block of outputs");
                 self.back::<AVX2>(p, self.inside[plane as usize], f, ob);
@@ -591,7 +635,7 @@ impl<'a> Fast<'a> {
                     todo &= !(1u64 << b[l]);
                 }
             }
-            self.fronts::<AVX2>(plane as usize, &xy[..nb], &mut fr[..nb]);
+            self.fronts::<AVX2>(plane as usize, Src::Xy(&xy[..nb]), &mut fr[..nb]);
             let p = &self.planes[plane as usize].state;
             for (b, f) in idx[..nb * BLOCK].chunks_exact(BLOCK).zip(fr.iter()) {
                 let mut o = [[0u32; 4]; BLOCK];
@@ -761,12 +805,13 @@ impl<'a> Fast<'a> {
     /// allow ([`Fast::front8`], `front8_avx2`), the lanes these leave out and every lane
     /// otherwise by [`Fast::front_lane`].
     #[inline(always)]
-    fn fronts<const AVX2: bool>(&self, plane: usize, xy: &[[[u32; BLOCK]; 2]], fr: &mut [Front8]) {
+    fn fronts<const AVX2: bool>(&self, plane: usize, src: Src, fr: &mut [Front8]) {
         let p = &self.planes[plane].state;
         if !(self.front8 && self.coef32[plane]) {
-            for (b, f) in xy.iter().zip(fr.iter_mut()) {
+            for (b, f) in fr.iter_mut().enumerate() {
+                let xy = src.block(b);
                 for l in 0..BLOCK {
-                    self.front_lane(p, b[0][l], b[1][l], l, f);
+                    self.front_lane(p, xy[0][l], xy[1][l], l, f);
                 }
             }
             return;
@@ -775,16 +820,16 @@ impl<'a> Fast<'a> {
         #[cfg(target_arch = "x86_64")]
         if AVX2 {
             // SAFETY: AVX2 is set only by run_avx2, which runs after its features were
-            // detected.
-            special = unsafe { self.front8_avx2(p, self.nowrap[plane], xy, fr) };
+            // detected; a `Src::Frags` comes from a whole window (`fr.len()` blocks).
+            special = unsafe { self.front8_avx2(p, self.nowrap[plane], src, fr) };
         }
         if !AVX2 || cfg!(not(target_arch = "x86_64")) {
-            for (b, (x, f)) in xy.iter().zip(fr.iter_mut()).enumerate() {
-                special |= (self.front8(p, x, f) as u64) << (BLOCK * b);
+            for (b, f) in fr.iter_mut().enumerate() {
+                special |= (self.front8(p, &src.block(b), f) as u64) << (BLOCK * b);
             }
         }
         if special != 0 {
-            self.front_lanes(p, xy, fr, special);
+            self.front_lanes(p, src, fr, special);
         }
     }
 
@@ -792,12 +837,13 @@ impl<'a> Fast<'a> {
     /// lane l): a shift outside the vector forms' bounds, rare.
     #[cold]
     #[inline(never)]
-    fn front_lanes(&self, p: &PlaneState, xy: &[[[u32; BLOCK]; 2]], fr: &mut [Front8], mut special: u64) {
+    fn front_lanes(&self, p: &PlaneState, src: Src, fr: &mut [Front8], mut special: u64) {
         while special != 0 {
             let j = special.trailing_zeros() as usize;
             special &= special - 1;
             let (b, l) = (j / BLOCK, j % BLOCK);
-            self.front_lane(p, xy[b][0][l], xy[b][1][l], l, &mut fr[b]);
+            let (x, y) = src.at(b, l);
+            self.front_lane(p, x, y, l, &mut fr[b]);
         }
     }
 
@@ -940,7 +986,7 @@ impl<'a> Fast<'a> {
             let p = PlaneState { uv_shift: base.uv_shift.wrapping_add(du), ..base.clone() };
             let mut a = Front8::default();
             let special = self.front8(&p, xy, &mut a);
-            self.front_lanes(&p, &[*xy], std::slice::from_mut(&mut a), special as u64);
+            self.front_lanes(&p, Src::Xy(&[*xy]), std::slice::from_mut(&mut a), special as u64);
             let mut b = Front8::default();
             for l in 0..BLOCK {
                 self.front_lane(&p, xy[0][l], xy[1][l], l, &mut b);
@@ -954,8 +1000,9 @@ impl<'a> Fast<'a> {
                 for nowrap in [false, self.nowrap[plane]] {
                     let mut v = Front8::default();
                     // SAFETY: AVX2 was just detected.
-                    let special = unsafe { self.front8_avx2(&p, nowrap, &[*xy], std::slice::from_mut(&mut v)) };
-                    self.front_lanes(&p, &[*xy], std::slice::from_mut(&mut v), special);
+                    let special =
+                        unsafe { self.front8_avx2(&p, nowrap, Src::Xy(&[*xy]), std::slice::from_mut(&mut v)) };
+                    self.front_lanes(&p, Src::Xy(&[*xy]), std::slice::from_mut(&mut v), special);
                     if v != b {
                         return Err(format!(
                             "uv_shift {} (nowrap {nowrap}): front8_avx2 {v:?}, lane by lane {b:?}",
@@ -1178,7 +1225,7 @@ impl Fast<'_> {
     /// 2^31. Returns the lanes `front_lanes` must redo (bit `BLOCK * b + l`).
     #[target_feature(enable = "avx2")]
     #[inline]
-    fn front8_avx2(&self, p: &PlaneState, nowrap: bool, xys: &[[[u32; BLOCK]; 2]], frs: &mut [Front8]) -> u64 {
+    fn front8_avx2(&self, p: &PlaneState, nowrap: bool, src: Src, frs: &mut [Front8]) -> u64 {
         use std::arch::x86_64::*;
         let k = &self.k;
         let a = &self.cfg.addr;
@@ -1239,18 +1286,42 @@ impl Fast<'_> {
         let vbc = _mm_cvtsi32_si128(vb as i32);
         let wm = set(mask64(w as u32) as i64);
         let mut special = 0u64;
-        for (b, (xy, fr)) in xys.iter().zip(frs.iter_mut()).enumerate() {
+        match src {
+            Src::Xy(xy) => assert!(xy.len() >= frs.len()),
+            Src::Frags(f) => assert!(XY_PAIR && f.len() >= BLOCK * frs.len()),
+        }
+        // x < 2^32: the mask also clears a pair's y from its x.
+        let xm = set((k.xm & 0xffff_ffff) as i64);
+        for (b, fr) in frs.iter_mut().enumerate() {
             // One half-block's four lanes: acc_u, acc_v, r, e, the log2 index, and the exact
             // LOD's exponent and index.
             // (A macro, not a closure: called twice, a closure was left as a call.)
             macro_rules! half {
                 ($h:expr) => {{
                     let h: usize = $h;
-                    // SAFETY: four u32 at h * 4 of an eight-lane array.
-                    let ld = |v: &[u32; BLOCK]| unsafe { _mm_loadu_si128(v.as_ptr().add(h * 4) as *const __m128i) };
-                    let xm = set(k.xm as i64);
-                    let x = and(_mm256_cvtepu32_epi64(ld(&xy[0])), xm);
-                    let y = and(_mm256_cvtepu32_epi64(ld(&xy[1])), xm);
+                    let (x, y) = match src {
+                        Src::Xy(xys) => {
+                            // SAFETY: four u32 at h * 4 of an eight-lane array.
+                            let ld =
+                                |v: &[u32; BLOCK]| unsafe { _mm_loadu_si128(v.as_ptr().add(h * 4) as *const __m128i) };
+                            (
+                                and(_mm256_cvtepu32_epi64(ld(&xys[b][0])), xm),
+                                and(_mm256_cvtepu32_epi64(ld(&xys[b][1])), xm),
+                            )
+                        }
+                        Src::Frags(fs) => {
+                            // SAFETY: fragments BLOCK b + 4 h .. + 4 exist (asserted above);
+                            // each one's x and y are 8 adjacent bytes (XY_PAIR), read unaligned.
+                            let q = |i: usize| unsafe {
+                                (std::ptr::addr_of!(fs.get_unchecked(BLOCK * b + 4 * h + i).x) as *const i64)
+                                    .read_unaligned()
+                            };
+                            let lo = _mm_insert_epi64::<1>(_mm_cvtsi64_si128(q(0)), q(1));
+                            let hi = _mm_insert_epi64::<1>(_mm_cvtsi64_si128(q(2)), q(3));
+                            let v = _mm256_inserti128_si256::<1>(_mm256_castsi128_si256(lo), hi);
+                            (and(v, xm), and(_mm256_srli_epi64::<32>(v), xm))
+                        }
+                    };
                     // Eq. 1 in 32 x 32-bit products, sign-extended from acc_bits.
                     let lin = |ka: i64, kb: i64, kc: i64| {
                         let v = add(add(_mm256_mul_epi32(set(ka), x), _mm256_mul_epi32(set(kb), y)), set(kc));
