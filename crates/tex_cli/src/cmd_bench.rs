@@ -112,8 +112,13 @@ pub fn bench(scene: &Path, like: &Path, cycles: usize, repeats: usize, units: &s
 }
 
 fn bench_in(scene: &Path, like: &Path, cycles: usize, repeats: usize, units: &[&str], tmp: &Path) -> Result<()> {
-    let version = tex_cosim::verilator_version()?;
     let want = |u: &str| units.contains(&u);
+    if want("functional") {
+        // Both scenes load before anything is timed: a bad one fails at once, by name.
+        tex_scene::Scene::load(scene)?;
+        tex_scene::Scene::load(like)?;
+    }
+    let version = tex_cosim::verilator_version()?;
     let mut rows: Vec<(&str, Speeds)> = Vec::new();
     if want("addr_gen") {
         let c = tex_addr_gen::AddrConfig::default();

@@ -191,6 +191,10 @@ fn bench_replays_the_same_inputs_in_a_verilator_o3_main() {
     assert!(out.contains("model/best"), "{out}");
     assert!(out.contains("contour: replay checksum ") && out.contains("= Verilator -O3 C++ main (1t)"), "{out}");
     fails_with(&tmu(&["bench", "--units", "contour,nosuch", "--cycles", "10"]), &["--units", "nosuch"]);
+    fails_with(
+        &tmu(&["bench", "--units", "functional", "--like-llvmpipe", "scenes/bench/nosuch.json"]),
+        &["scenes/bench/nosuch.json", "cannot read"],
+    );
 }
 
 #[test]
