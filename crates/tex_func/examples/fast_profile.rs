@@ -4,13 +4,16 @@
 //! of the path alone (docs/ARCHITECTURE.md section 11, "The fast functional path").
 //!
 //! `cargo run --release -p tex_func --example fast_profile -- scenes/default.json 3` (it also
-//! prints the runs' samples a second, for alternated runs against another build).
+//! prints the runs' samples a second, for alternated runs against another build; a third
+//! argument runs that many threads through `Fast::run_threads`).
 use std::hash::{Hash, Hasher};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let path = args.get(1).map(String::as_str).unwrap_or("scenes/default.json");
     let reps: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(1);
+    // Optional third argument: threads, through `Fast::run_threads`.
+    let threads: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1);
     let s = match tex_scene::Scene::load(std::path::Path::new(path)) {
         Ok(s) => s,
         Err(e) => {
@@ -33,7 +36,11 @@ fn main() {
     let mut h = std::collections::hash_map::DefaultHasher::new();
     let t0 = std::time::Instant::now();
     for _ in 0..reps {
-        fast.run(&pipe.fragments, &mut out);
+        if threads > 1 {
+            fast.run_threads(&pipe.fragments, &mut out, threads);
+        } else {
+            fast.run(&pipe.fragments, &mut out);
+        }
     }
     let secs = t0.elapsed().as_secs_f64();
     // Every run gives the same colours: one hash, outside the runs the profile differences.
@@ -41,5 +48,6 @@ fn main() {
     println!("{} fragments, {reps} runs, hash {:016x}", pipe.fragments.len(), h.finish());
     // Wall time is for alternated runs against another build (a benchmark, not a test):
     // `tmu bench --units functional` is the reported figure.
-    println!("{:.2} M samples/s on one thread", (pipe.fragments.len() * reps) as f64 / secs / 1e6);
+    let on = if threads > 1 { format!("{threads} threads") } else { "one thread".into() };
+    println!("{:.2} M samples/s on {on}", (pipe.fragments.len() * reps) as f64 / secs / 1e6);
 }
