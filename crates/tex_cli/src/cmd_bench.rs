@@ -113,11 +113,9 @@ pub fn bench(scene: &Path, like: &Path, cycles: usize, repeats: usize, units: &s
 
 fn bench_in(scene: &Path, like: &Path, cycles: usize, repeats: usize, units: &[&str], tmp: &Path) -> Result<()> {
     let want = |u: &str| units.contains(&u);
-    if want("functional") {
-        // Both scenes load before anything is timed: a bad one fails at once, by name.
-        tex_scene::Scene::load(scene)?;
-        tex_scene::Scene::load(like)?;
-    }
+    // Both functional scenes load before anything is timed: a bad one fails at once, by name.
+    let loaded =
+        if want("functional") { Some((tex_scene::Scene::load(scene)?, tex_scene::Scene::load(like)?)) } else { None };
     let version = tex_cosim::verilator_version()?;
     let mut rows: Vec<(&str, Speeds)> = Vec::new();
     if want("addr_gen") {
@@ -222,12 +220,11 @@ fn bench_in(scene: &Path, like: &Path, cycles: usize, repeats: usize, units: &[&
             );
         }
     }
-    if !want("functional") {
+    let Some((main_scene, like_scene)) = loaded else {
         return Ok(());
-    }
-
+    };
     let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
-    let d = functional_speeds(scene, repeats, threads)?;
+    let d = functional_speeds(scene, &main_scene, repeats, threads)?;
     println!(
         "\nfunctional bit-exact pipeline (address generator + texel memory + trilinear ALU + contour unit), {}: {} fragments, median of {repeats}:",
         scene.display(),
@@ -235,9 +232,9 @@ fn bench_in(scene: &Path, like: &Path, cycles: usize, repeats: usize, units: &[&
     );
     d.print(threads);
     // llvmpipe's own workload, drawn by this pipeline: the like-for-like ratio.
-    let l = functional_speeds(like, repeats, threads)?;
+    let l = functional_speeds(like, &like_scene, repeats, threads)?;
     println!(
-        "\nthe same on {} (llvmpipe's workload: a 2048x2048 frame of a receding plane, a mipmapped 1024x1024 texture, trilinear): {} fragments:",
+        "\nthe same on {}, the scene for the like-for-like ratio to llvmpipe (--like-llvmpipe): {} fragments:",
         like.display(),
         l.fragments
     );
@@ -284,13 +281,12 @@ impl FuncSpeeds {
     }
 }
 
-/// Times both paths on `scene`'s fragments, one after the other each repeat; fails unless
-/// their outputs are equal every repeat.
-fn functional_speeds(scene: &Path, repeats: usize, threads: usize) -> Result<FuncSpeeds> {
-    let s = tex_scene::Scene::load(scene)?;
+/// Times both paths on the fragments of `s` (loaded from `scene`), one after the other
+/// each repeat; fails unless their outputs are equal every repeat.
+fn functional_speeds(scene: &Path, s: &tex_scene::LoadedScene, repeats: usize, threads: usize) -> Result<FuncSpeeds> {
     let cfg = tex_func::pipeline::PipeConfig::default();
     let cfg = tex_func::pipeline::PipeConfig { addr: cfg.addr.fitted_to(s.scene.planes.len()), ..cfg };
-    let pipe = tex_func::pipeline::render(&s, &cfg).map_err(|e| anyhow!("{}: {e}", scene.display()))?;
+    let pipe = tex_func::pipeline::render(s, &cfg).map_err(|e| anyhow!("{}: {e}", scene.display()))?;
     let frags = &pipe.fragments;
     let planes: Vec<&tex_addr_gen::PlaneState> = pipe.programmed.planes.iter().map(|p| &p.state).collect();
     let mem = &pipe.programmed.memory;

@@ -1743,14 +1743,11 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
+    /// A plane whose levels the driver places at `base` (`level_layout`).
     fn plane(lw: u32, lh: u32, du: u32, dv: u32, layout: Layout, base: u32) -> PlaneState {
-        let mut p = PlaneState { log2_w: lw, log2_h: lh, d_u: du, d_v: dv, layout, ..PlaneState::default() };
-        let mut b = base;
-        for l in 0..=p.last_level() {
-            p.level_base[l as usize] = b;
-            b += 1 << (lw.saturating_sub(l) + lh.saturating_sub(l) + 2 * 3);
-        }
-        p
+        let a = tex_addr_gen::AddrConfig::default();
+        let (level_base, _) = tex_addr_gen::driver::level_layout(&a, lw, lh, layout, base as u64);
+        PlaneState { log2_w: lw, log2_h: lh, d_u: du, d_v: dv, layout, level_base, ..PlaneState::default() }
     }
 
     proptest! {
