@@ -263,6 +263,8 @@ fn bench_in(scene: &Path, like: &Path, cycles: usize, repeats: usize, units: &[&
 /// per second (millions) on 1 and `threads` threads, medians of `repeats`.
 struct FuncSpeeds {
     fragments: usize,
+    /// The fast path's back-to-back calls a timing, after one untimed.
+    batch: usize,
     reference: (f64, f64),
     fast: (f64, f64),
 }
@@ -278,11 +280,17 @@ impl FuncSpeeds {
             f1 / r1,
             fnn / rn
         );
+        println!(
+            "  (the fast path: each timing {} back-to-back call{} after one untimed, as llvmpipe_bench draws its frames)",
+            self.batch,
+            if self.batch == 1 { "" } else { "s" }
+        );
     }
 }
 
 /// Times both paths on the fragments of `s` (loaded from `scene`), one after the other
-/// each repeat; fails unless their outputs are equal every repeat.
+/// each repeat (the fast path in batches of back-to-back calls); fails unless their outputs
+/// are equal every repeat.
 fn functional_speeds(scene: &Path, s: &tex_scene::LoadedScene, repeats: usize, threads: usize) -> Result<FuncSpeeds> {
     let cfg = tex_func::pipeline::PipeConfig::default();
     let cfg = tex_func::pipeline::PipeConfig { addr: cfg.addr.fitted_to(s.scene.planes.len()), ..cfg };
@@ -301,7 +309,12 @@ fn functional_speeds(scene: &Path, s: &tex_scene::LoadedScene, repeats: usize, t
     let fast = tex_func::fast::Fast::new(&cfg, &pipe.programmed);
     let mut want = vec![[0u32; 4]; frags.len()];
     let mut got = vec![[0u32; 4]; frags.len()];
-    // Times [reference 1 thread, reference all, fast 1 thread, fast all].
+    // Times [reference 1 thread, reference all, fast 1 thread, fast all]. The fast path runs
+    // one untimed call, then back-to-back calls of at least 2^22 samples in all, as
+    // llvmpipe_bench draws its frames: on this host a core idle for a few milliseconds can
+    // take a millisecond to wake, a default-scene call's whole time on two threads
+    // (docs/ARCHITECTURE.md section 11, "Threads").
+    let batch = (1usize << 22).div_ceil(frags.len().max(1)).min(1 << 12);
     let mut t: [Vec<f64>; 4] = Default::default();
     for _ in 0..repeats {
         let t0 = Instant::now();
@@ -316,16 +329,22 @@ fn functional_speeds(scene: &Path, s: &tex_scene::LoadedScene, repeats: usize, t
         });
         t[1].push(t0.elapsed().as_secs_f64());
         got.fill([0; 4]);
-        let t0 = Instant::now();
         fast.run(frags, &mut got);
-        t[2].push(t0.elapsed().as_secs_f64());
+        let t0 = Instant::now();
+        for _ in 0..batch {
+            fast.run(frags, &mut got);
+        }
+        t[2].push(t0.elapsed().as_secs_f64() / batch as f64);
         if got != want {
             bail!("{}: the fast path differs from the reference path (1 thread)", scene.display());
         }
         got.fill([0; 4]);
-        let t0 = Instant::now();
         fast.run_threads(frags, &mut got, threads);
-        t[3].push(t0.elapsed().as_secs_f64());
+        let t0 = Instant::now();
+        for _ in 0..batch {
+            fast.run_threads(frags, &mut got, threads);
+        }
+        t[3].push(t0.elapsed().as_secs_f64() / batch as f64);
         if got != want {
             bail!("{}: the fast path differs from the reference path ({threads} threads)", scene.display());
         }
@@ -333,7 +352,7 @@ fn functional_speeds(scene: &Path, s: &tex_scene::LoadedScene, repeats: usize, t
     std::hint::black_box(&got);
     let n = frags.len() as f64;
     let [r1, rn, f1, fnn] = t.map(|v| n / median(v) / 1e6);
-    Ok(FuncSpeeds { fragments: frags.len(), reference: (r1, rn), fast: (f1, fnn) })
+    Ok(FuncSpeeds { fragments: frags.len(), batch, reference: (r1, rn), fast: (f1, fnn) })
 }
 
 /// Mesa llvmpipe's trilinear samples per second (millions) on 1 and `threads` threads,

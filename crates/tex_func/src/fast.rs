@@ -1022,28 +1022,55 @@ impl<'a> Fast<'a> {
         self.run_body::<false>(frags, out)
     }
 
-    /// [`Fast::run`] on `threads` threads, which take chunks of 4096 fragments in turn
+    /// [`Fast::run`] on `threads` threads of a persistent pool, which take chunks in order
     /// from a shared queue (a frame's cost is uneven: contiguous halves of the default
-    /// scene differ by a quarter).
+    /// scene differ by a quarter). The pool's threads live across calls: spawning them for
+    /// each call, and waking an idle pool by handing it one job to split, each cost a
+    /// short frame about a tenth of its time or all of its second thread (docs/ARCHITECTURE.md
+    /// section 11, "Threads"). Should no pool be built (the system refuses the threads),
+    /// the call runs on this thread: the same colours, slower.
     pub fn run_threads(&self, frags: &[Fragment], out: &mut [[u32; 4]], threads: usize) {
         assert_eq!(frags.len(), out.len(), "one output per fragment");
-        const CHUNK: usize = 4096;
         let threads = threads.max(1);
-        if threads == 1 || frags.len() < CHUNK {
+        let pool = if threads == 1 || frags.len() < CHUNK_MIN { None } else { pool(threads) };
+        let Some(pool) = pool else {
             return self.run(frags, out);
-        }
-        let queue = std::sync::Mutex::new(frags.chunks(CHUNK).zip(out.chunks_mut(CHUNK)));
+        };
+        let chunk = chunk_len(frags.len(), threads);
+        let queue = std::sync::Mutex::new(frags.chunks(chunk).zip(out.chunks_mut(chunk)));
         let next = || queue.lock().unwrap_or_else(|e| e.into_inner()).next();
-        std::thread::scope(|s| {
-            for _ in 0..threads {
-                s.spawn(|| {
-                    while let Some((f, o)) = next() {
-                        self.run(f, o);
-                    }
-                });
+        // Every thread of the pool woken at once, each taking chunks until none is left.
+        pool.broadcast(|_| {
+            while let Some((f, o)) = next() {
+                self.run(f, o);
             }
         });
     }
+}
+
+/// The smallest chunk [`Fast::run_threads`] hands a thread, a multiple of [`WINDOW`].
+const CHUNK_MIN: usize = 4096;
+
+/// About eight chunks a thread, in whole multiples of [`CHUNK_MIN`] and at most 64 of them:
+/// few and long enough that each thread walks long runs of rows (on llvmpipe's 2048x2048
+/// workload 262,144-fragment chunks ran 7% faster than 4096 ones), and enough that the
+/// last chunk taken leaves the other threads little to wait for.
+fn chunk_len(n: usize, threads: usize) -> usize {
+    (n / (threads * 8)).clamp(CHUNK_MIN, 64 * CHUNK_MIN) / CHUNK_MIN * CHUNK_MIN
+}
+
+/// A persistent pool of `threads` threads, built on the first call for that count and
+/// kept for the process.
+fn pool(threads: usize) -> Option<std::sync::Arc<rayon::ThreadPool>> {
+    use std::sync::{Arc, Mutex};
+    static POOLS: Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>> = Mutex::new(Vec::new());
+    let mut pools = POOLS.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, p)) = pools.iter().find(|(n, _)| *n == threads) {
+        return Some(p.clone());
+    }
+    let p = Arc::new(rayon::ThreadPoolBuilder::new().num_threads(threads).build().ok()?);
+    pools.push((threads, p.clone()));
+    Some(p)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -1748,6 +1775,22 @@ mod tests {
         let a = tex_addr_gen::AddrConfig::default();
         let (level_base, _) = tex_addr_gen::driver::level_layout(&a, lw, lh, layout, base as u64);
         PlaneState { log2_w: lw, log2_h: lh, d_u: du, d_v: dv, layout, level_base, ..PlaneState::default() }
+    }
+
+    /// Chunks are whole windows, eight or so a thread, within their bounds.
+    #[test]
+    fn chunks_are_whole_windows_within_bounds() {
+        for n in [0, 1, 4095, 4096, 287_384, 4_194_304, 1 << 30] {
+            for threads in [2, 3, 8] {
+                let c = chunk_len(n, threads);
+                assert!(c.is_multiple_of(WINDOW) && (CHUNK_MIN..=64 * CHUNK_MIN).contains(&c), "{n} {threads}: {c}");
+                if (CHUNK_MIN * threads * 8..64 * CHUNK_MIN * threads * 8).contains(&n) {
+                    assert!(n.div_ceil(c) >= threads * 8 && n.div_ceil(c) < threads * 16, "{n} {threads}: {c}");
+                }
+            }
+        }
+        assert_eq!(chunk_len(287_384, 2), 16_384);
+        assert_eq!(chunk_len(4_194_304, 2), 262_144);
     }
 
     proptest! {

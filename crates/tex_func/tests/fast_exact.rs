@@ -261,6 +261,10 @@ fn fast_path_is_the_reference_on_every_bundled_scene() {
             let mut got = vec![[0u32; 4]; pipe.fragments.len()];
             fast.run_threads(&pipe.fragments, &mut got, 2);
             assert_eq!(pipe.rgbt, got, "{}: pipeline::render is the fast path", path.display());
+            // A second pool, of an odd count, splits the frame into other chunks.
+            let mut got3 = vec![[0u32; 4]; pipe.fragments.len()];
+            fast.run_threads(&pipe.fragments, &mut got3, 3);
+            assert_eq!(got3, got, "{}: 3 threads", path.display());
             let mut base = vec![[0u32; 4]; pipe.fragments.len()];
             fast.run_baseline(&pipe.fragments, &mut base);
             assert_eq!(base, got, "{}: the baseline build is the AVX2 one", path.display());
