@@ -78,13 +78,23 @@ pub fn fidelity(scene_path: &Path, repeats: usize, err: &Row) -> Result<()> {
     let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
     let mut colours = vec![[0u32; 4]; frags.len()];
     let (mut t1, mut tn) = (Vec::new(), Vec::new());
+    // One untimed call, then back-to-back calls of at least 2^22 samples, as `tmu bench`
+    // times this path (a pool idle for milliseconds can be slow to wake: docs section 11,
+    // "Threads").
+    let batch = (1usize << 22).div_ceil(frags.len()).min(1 << 12);
     for _ in 0..repeats {
-        let t0 = Instant::now();
         fast.run(&frags, &mut colours);
-        t1.push(t0.elapsed().as_secs_f64());
         let t0 = Instant::now();
+        for _ in 0..batch {
+            fast.run(&frags, &mut colours);
+        }
+        t1.push(t0.elapsed().as_secs_f64() / batch as f64);
         fast.run_threads(&frags, &mut colours, threads);
-        tn.push(t0.elapsed().as_secs_f64());
+        let t0 = Instant::now();
+        for _ in 0..batch {
+            fast.run_threads(&frags, &mut colours, threads);
+        }
+        tn.push(t0.elapsed().as_secs_f64() / batch as f64);
     }
     levels.push(Level {
         name: "functional",
