@@ -296,6 +296,9 @@ fn functional_speeds(scene: &Path, s: &tex_scene::LoadedScene, repeats: usize, t
     let cfg = tex_func::pipeline::PipeConfig { addr: cfg.addr.fitted_to(s.scene.planes.len()), ..cfg };
     let pipe = tex_func::pipeline::render(s, &cfg).map_err(|e| anyhow!("{}: {e}", scene.display()))?;
     let frags = &pipe.fragments;
+    if frags.is_empty() {
+        bail!("{}: no fragments on screen: the functional pipeline has nothing to time", scene.display());
+    }
     let planes: Vec<&tex_addr_gen::PlaneState> = pipe.programmed.planes.iter().map(|p| &p.state).collect();
     let mem = &pipe.programmed.memory;
     let table = &pipe.programmed.class_table;

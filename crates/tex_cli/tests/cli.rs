@@ -195,6 +195,13 @@ fn bench_replays_the_same_inputs_in_a_verilator_o3_main() {
         &tmu(&["bench", "--units", "functional", "--like-llvmpipe", "scenes/bench/nosuch.json"]),
         &["scenes/bench/nosuch.json", "cannot read"],
     );
+    // A 1x1 camera on the default scene sees only the floor's horizon: no fragments, so no
+    // rate (it printed 0.00x against llvmpipe before).
+    let tiny =
+        default_scene().replacen("\"width\": 640", "\"width\": 1", 1).replacen("\"height\": 480", "\"height\": 1", 1);
+    let p = scratch("bench_empty").join("tiny.json");
+    std::fs::write(&p, tiny).unwrap();
+    fails_with(&tmu(&["bench", "--units", "functional", p.to_str().unwrap()]), &["tiny.json", "no fragments"]);
 }
 
 #[test]
