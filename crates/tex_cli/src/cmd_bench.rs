@@ -315,7 +315,7 @@ fn functional_speeds(scene: &Path, s: &tex_scene::LoadedScene, repeats: usize, t
     // Times [reference 1 thread, reference all, fast 1 thread, fast all]. The fast path runs
     // one untimed call, then back-to-back calls of at least 2^22 samples in all, as
     // llvmpipe_bench draws its frames: on this host a core idle for a few milliseconds can
-    // take a millisecond to wake, a default-scene call's whole time on two threads
+    // take milliseconds to wake, longer than a default-scene call on two threads
     // (docs/ARCHITECTURE.md section 11, "Threads").
     let batch = (1usize << 22).div_ceil(frags.len().max(1)).min(1 << 12);
     let mut t: [Vec<f64>; 4] = Default::default();

@@ -1024,11 +1024,12 @@ impl<'a> Fast<'a> {
 
     /// [`Fast::run`] on `threads` threads of a persistent pool, which take chunks in order
     /// from a shared queue (a frame's cost is uneven: contiguous halves of the default
-    /// scene differ by a quarter). The pool's threads live across calls: spawning them for
-    /// each call, and waking an idle pool by handing it one job to split, each cost a
-    /// short frame about a tenth of its time or all of its second thread (docs/ARCHITECTURE.md
-    /// section 11, "Threads"). Should no pool be built (the system refuses the threads),
-    /// the call runs on this thread: the same colours, slower.
+    /// scene differ by a quarter). The pool's threads live across calls, and `broadcast`
+    /// wakes each of them: spawning threads for every call cost a 1.4 ms frame about a
+    /// tenth of its time, and handing an idle pool one job to split left its second thread
+    /// idle for the whole frame (docs/ARCHITECTURE.md section 11, "Threads"). Should no
+    /// pool be built (the system refuses the threads), the call runs on this thread: the
+    /// same colours, slower.
     pub fn run_threads(&self, frags: &[Fragment], out: &mut [[u32; 4]], threads: usize) {
         assert_eq!(frags.len(), out.len(), "one output per fragment");
         let threads = threads.max(1);
