@@ -161,16 +161,90 @@ fn the_error_falls_with_the_iterations() {
     }
 }
 
+/// Bounds on the cylinder's U (turns) and W errors at a point whose quantised `(X, Y)` has
+/// radius at least `r`, summed from the vectoring CORDIC's error terms. They are derived,
+/// not sampled: the property test below draws new points every run, and sampled maxima
+/// (3.5e-7 and 3.2e-7 here before) were exceeded twice (its regression file). The sampled
+/// figure is `cylindrical_and_spherical_meet_their_bounds`'s, on fixed points.
+///
+/// - U: the angle left after N steps, at most the last step's `atan(2^-(N-1))`; the N
+///   angle constants, each rounded to nearest (half an F-bit LSB); N - 1 floor shifts of
+///   `x` and `y` (step 0's are exact), each moving the vector by under `sqrt 2` LSB and so
+///   its angle by under `sqrt 2 2^-F / r` radians (the steps never shorten the vector);
+///   the output's rounding to `out_frac` bits, half its LSB.
+/// - W: the gain constant's own rounding, `|round(2^g / K) - 2^g / K| 2^-g` times `K r`;
+///   the same N - 1 shifts, under `sqrt 2` LSB each on the vector's length, grown by at
+///   most K over the later steps and divided by K again; `x` is the length times the cosine
+///   of the angle left, `r (1 - cos t) <= r t^2 / 2`; the radius's floor (an F-bit LSB)
+///   and the output's rounding.
+///
+/// Both add `2^-40` for the f64 reference's own rounding.
+fn cylinder_bounds(c: &MapConfig, r: f64) -> [f64; 2] {
+    let (n, f) = (c.iters as f64, 2f64.powi(-(c.frac() as i32)));
+    let half_out = 2f64.powi(-(c.out_frac as i32 + 1));
+    let k: f64 = (0..c.iters).map(|i| (1.0 + 4f64.powi(-(i as i32))).sqrt()).product();
+    let g = 2f64.powi(c.gain_bits as i32);
+    let shifts = (n - 1.0) * std::f64::consts::SQRT_2 * f;
+    let u = 2f64.powi(-(c.iters as i32 - 1)).atan() / std::f64::consts::TAU
+        + n * f / 2.0
+        + shifts / (std::f64::consts::TAU * r)
+        + half_out;
+    let left = 2f64.powi(-(c.iters as i32 - 1)).atan();
+    let w = k * r * (inv_gain(c) as f64 - g / k).abs() / g
+        + shifts * k * (inv_gain(c) as f64 / g)
+        + r * left * left / 2.0
+        + f
+        + half_out;
+    [u, w].map(|b| b + 2f64.powi(-40))
+}
+
+#[test]
+fn cylinder_bounds_hold_and_are_near_the_errors() {
+    // Dense points at the extremes of the property test's range: every error within its
+    // bound, and the worst within 2.5x of it (a bound loose enough to pass a unit with a
+    // step fewer is no bound: N = 19 gives U errors up to 6.4e-7 at r = 5.45, against
+    // N = 20's bound of 4.1e-7 there, and the test checks that it is caught).
+    let c = cfg();
+    let mut rng = tex_sim::SplitMix64::new(21);
+    let mut worst = [0.0f64; 2];
+    for (lo, hi) in [(0.0625, 0.07), (1.0, 1.1), (5.4, 5.5)] {
+        for _ in 0..20_000 {
+            let a = rng.unit_f64() * std::f64::consts::TAU;
+            let r = lo + rng.unit_f64() * (hi - lo);
+            let e = errors(&c, Mapping::Cylindrical, [r * a.cos(), r * a.sin(), 0.5]);
+            let b = cylinder_bounds(&c, r - 2f64.powi(-19));
+            for (w, (e, b)) in worst.iter_mut().zip([(e[0], b[0]), (e[2], b[1])]) {
+                assert!(e <= b, "r {r}, a {a}: {e:e} > {b:e}");
+                *w = w.max(e / b);
+            }
+        }
+    }
+    println!("worst error / bound: U {:.3}, W {:.3}", worst[0], worst[1]);
+    assert!(worst.iter().all(|&w| w > 0.4), "{worst:?}");
+    let fewer = MapConfig { iters: c.iters - 1, ..c };
+    let worst_fewer = (0..2000)
+        .map(|j| {
+            let a = j as f64 / 2000.0 * std::f64::consts::TAU;
+            errors(&fewer, Mapping::Cylindrical, [5.45 * a.cos(), 5.45 * a.sin(), 0.0])[0]
+        })
+        .fold(0.0, f64::max);
+    let b = cylinder_bounds(&c, 5.45 - 2f64.powi(-19))[0];
+    println!("N - 1 steps at r 5.45: U error {worst_fewer:e}, the N-step bound {b:e}");
+    assert!(worst_fewer > b, "N - 1 steps: {worst_fewer:e} within {b:e}");
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(2000))]
 
-    /// On a cylinder of radius >= 1/16 the turn is within the bound and a constant
-    /// V along the axis is exact.
+    /// On a cylinder of radius >= 1/16 the turn and the radius are within their derived
+    /// bounds and a constant V along the axis is exact.
     #[test]
     fn cylinder_error_is_bounded(a in 0.0f64..std::f64::consts::TAU, r in 0.0625f64..5.5, z in -7.0f64..7.0) {
         let c = cfg();
         let e = errors(&c, Mapping::Cylindrical, [r * a.cos(), r * a.sin(), z]);
-        prop_assert!(e[0] <= 3.5e-7 && e[1] == 0.0 && e[2] <= 3.2e-7, "{e:?}");
+        // The quantised radius is within 2^-19 of r (each coordinate rounds to 2^-20).
+        let [bu, bw] = cylinder_bounds(&c, r - 2f64.powi(-19));
+        prop_assert!(e[0] <= bu && e[1] == 0.0 && e[2] <= bw, "{e:?} against {bu:e}, {bw:e}");
     }
 }
 
