@@ -164,8 +164,9 @@ fn the_error_falls_with_the_iterations() {
 /// Bounds on the cylinder's U (turns) and W errors at a point whose quantised `(X, Y)` has
 /// radius at least `r`, summed from the vectoring CORDIC's error terms. They are derived,
 /// not sampled: the property test below draws new points every run, and sampled maxima
-/// (3.5e-7 and 3.2e-7 here before) were exceeded twice (its regression file). The sampled
-/// figure is `cylindrical_and_spherical_meet_their_bounds`'s, on fixed points.
+/// (3.5e-7 and 3.2e-7 here before) were exceeded in a CI run (3.54e-7 at r = 0.169, the
+/// seed in the regression file). The sampled figure is
+/// `cylindrical_and_spherical_meet_their_bounds`'s, on fixed points.
 ///
 /// - U: the angle left after N steps, at most the last step's `atan(2^-(N-1))`; the N
 ///   angle constants, each rounded to nearest (half an F-bit LSB); N - 1 floor shifts of
