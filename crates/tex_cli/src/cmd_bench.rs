@@ -21,6 +21,26 @@ use std::time::Instant;
 use tex_cosim::RtlModel;
 use tex_sim::{Dir, Stimulus, Unit};
 
+/// The fast path's back-to-back calls a timing on `n` fragments: at least 2^22 samples in
+/// all, at most 4096 calls.
+pub(crate) fn fast_batch(n: usize) -> usize {
+    (1usize << 22).div_ceil(n.max(1)).min(1 << 12)
+}
+
+/// Seconds a call of `call` on `n` fragments: one untimed call, then [`fast_batch`] calls
+/// back to back, as llvmpipe_bench draws its frames. On this host a core idle for a few
+/// milliseconds can take milliseconds to wake, longer than a default-scene call on two
+/// threads (docs/ARCHITECTURE.md section 11, "Threads").
+pub(crate) fn time_fast(n: usize, mut call: impl FnMut()) -> f64 {
+    call();
+    let batch = fast_batch(n);
+    let t0 = Instant::now();
+    for _ in 0..batch {
+        call();
+    }
+    t0.elapsed().as_secs_f64() / batch as f64
+}
+
 pub(crate) fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
     v[v.len() / 2]
@@ -312,12 +332,8 @@ fn functional_speeds(scene: &Path, s: &tex_scene::LoadedScene, repeats: usize, t
     let fast = tex_func::fast::Fast::new(&cfg, &pipe.programmed);
     let mut want = vec![[0u32; 4]; frags.len()];
     let mut got = vec![[0u32; 4]; frags.len()];
-    // Times [reference 1 thread, reference all, fast 1 thread, fast all]. The fast path runs
-    // one untimed call, then back-to-back calls of at least 2^22 samples in all, as
-    // llvmpipe_bench draws its frames: on this host a core idle for a few milliseconds can
-    // take milliseconds to wake, longer than a default-scene call on two threads
-    // (docs/ARCHITECTURE.md section 11, "Threads").
-    let batch = (1usize << 22).div_ceil(frags.len().max(1)).min(1 << 12);
+    // Times [reference 1 thread, reference all, fast 1 thread, fast all]; the fast path's
+    // by `time_fast`.
     let mut t: [Vec<f64>; 4] = Default::default();
     for _ in 0..repeats {
         let t0 = Instant::now();
@@ -332,22 +348,12 @@ fn functional_speeds(scene: &Path, s: &tex_scene::LoadedScene, repeats: usize, t
         });
         t[1].push(t0.elapsed().as_secs_f64());
         got.fill([0; 4]);
-        fast.run(frags, &mut got);
-        let t0 = Instant::now();
-        for _ in 0..batch {
-            fast.run(frags, &mut got);
-        }
-        t[2].push(t0.elapsed().as_secs_f64() / batch as f64);
+        t[2].push(time_fast(frags.len(), || fast.run(frags, &mut got)));
         if got != want {
             bail!("{}: the fast path differs from the reference path (1 thread)", scene.display());
         }
         got.fill([0; 4]);
-        fast.run_threads(frags, &mut got, threads);
-        let t0 = Instant::now();
-        for _ in 0..batch {
-            fast.run_threads(frags, &mut got, threads);
-        }
-        t[3].push(t0.elapsed().as_secs_f64() / batch as f64);
+        t[3].push(time_fast(frags.len(), || fast.run_threads(frags, &mut got, threads)));
         if got != want {
             bail!("{}: the fast path differs from the reference path ({threads} threads)", scene.display());
         }
@@ -355,7 +361,7 @@ fn functional_speeds(scene: &Path, s: &tex_scene::LoadedScene, repeats: usize, t
     std::hint::black_box(&got);
     let n = frags.len() as f64;
     let [r1, rn, f1, fnn] = t.map(|v| n / median(v) / 1e6);
-    Ok(FuncSpeeds { fragments: frags.len(), batch, reference: (r1, rn), fast: (f1, fnn) })
+    Ok(FuncSpeeds { fragments: frags.len(), batch: fast_batch(frags.len()), reference: (r1, rn), fast: (f1, fnn) })
 }
 
 /// Mesa llvmpipe's trilinear samples per second (millions) on 1 and `threads` threads,

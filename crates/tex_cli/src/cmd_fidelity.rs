@@ -10,7 +10,7 @@
 //! program's checksum of every cycle's outputs equals the model's, every repeat, or the
 //! command fails. So they share one error, the default row of the tradeoffs table.
 
-use crate::cmd_bench::{median, native_speeds, time_model};
+use crate::cmd_bench::{median, native_speeds, time_fast, time_model};
 use anyhow::{anyhow, bail, Result};
 use std::path::Path;
 use std::time::Instant;
@@ -78,23 +78,10 @@ pub fn fidelity(scene_path: &Path, repeats: usize, err: &Row) -> Result<()> {
     let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
     let mut colours = vec![[0u32; 4]; frags.len()];
     let (mut t1, mut tn) = (Vec::new(), Vec::new());
-    // One untimed call, then back-to-back calls of at least 2^22 samples, as `tmu bench`
-    // times this path (a pool idle for milliseconds can be slow to wake: docs section 11,
-    // "Threads").
-    let batch = (1usize << 22).div_ceil(frags.len()).min(1 << 12);
+    // Timed as `tmu bench` times this path (`time_fast`).
     for _ in 0..repeats {
-        fast.run(&frags, &mut colours);
-        let t0 = Instant::now();
-        for _ in 0..batch {
-            fast.run(&frags, &mut colours);
-        }
-        t1.push(t0.elapsed().as_secs_f64() / batch as f64);
-        fast.run_threads(&frags, &mut colours, threads);
-        let t0 = Instant::now();
-        for _ in 0..batch {
-            fast.run_threads(&frags, &mut colours, threads);
-        }
-        tn.push(t0.elapsed().as_secs_f64() / batch as f64);
+        t1.push(time_fast(frags.len(), || fast.run(&frags, &mut colours)));
+        tn.push(time_fast(frags.len(), || fast.run_threads(&frags, &mut colours, threads)));
     }
     levels.push(Level {
         name: "functional",

@@ -105,10 +105,14 @@ pub fn atan_entry(cfg: &MapConfig, i: u32) -> i64 {
     (t * 2f64.powi(cfg.frac() as i32)).round() as i64
 }
 
-/// `round(2^gain_bits / K_N)`, `K_N = prod_{i<N} sqrt(1 + 2^-2i)`: the gain correction.
+/// `K_N = prod_{i<N} sqrt(1 + 2^-2i)`: how much N vectoring steps lengthen a vector.
+pub fn cordic_gain(cfg: &MapConfig) -> f64 {
+    (0..cfg.iters).map(|i| (1.0 + 4f64.powi(-(i as i32))).sqrt()).product()
+}
+
+/// `round(2^gain_bits / K_N)` ([`cordic_gain`]): the gain correction.
 pub fn inv_gain(cfg: &MapConfig) -> i64 {
-    let k: f64 = (0..cfg.iters).map(|i| (1.0 + 4f64.powi(-(i as i32))).sqrt()).product();
-    (2f64.powi(cfg.gain_bits as i32) / k).round() as i64
+    (2f64.powi(cfg.gain_bits as i32) / cordic_gain(cfg)).round() as i64
 }
 
 /// Index bits of the ROM's two tables: iterations 0..63, `N` 1..63.

@@ -183,14 +183,12 @@ fn the_error_falls_with_the_iterations() {
 fn cylinder_bounds(c: &MapConfig, r: f64) -> [f64; 2] {
     let (n, f) = (c.iters as f64, 2f64.powi(-(c.frac() as i32)));
     let half_out = 2f64.powi(-(c.out_frac as i32 + 1));
-    let k: f64 = (0..c.iters).map(|i| (1.0 + 4f64.powi(-(i as i32))).sqrt()).product();
+    let k = cordic_gain(c);
     let g = 2f64.powi(c.gain_bits as i32);
     let shifts = (n - 1.0) * std::f64::consts::SQRT_2 * f;
-    let u = 2f64.powi(-(c.iters as i32 - 1)).atan() / std::f64::consts::TAU
-        + n * f / 2.0
-        + shifts / (std::f64::consts::TAU * r)
-        + half_out;
+    // The angle left after the last step (radians).
     let left = 2f64.powi(-(c.iters as i32 - 1)).atan();
+    let u = left / std::f64::consts::TAU + n * f / 2.0 + shifts / (std::f64::consts::TAU * r) + half_out;
     let w = k * r * (inv_gain(c) as f64 - g / k).abs() / g
         + shifts * k * (inv_gain(c) as f64 / g)
         + r * left * left / 2.0
