@@ -28,9 +28,10 @@ pub(crate) fn fast_batch(n: usize) -> usize {
 }
 
 /// Seconds a call of `call` on `n` fragments: one untimed call, then [`fast_batch`] calls
-/// back to back, as llvmpipe_bench draws its frames. On this host a core idle for a few
-/// milliseconds can take milliseconds to wake, longer than a default-scene call on two
-/// threads (docs/ARCHITECTURE.md section 11, "Threads").
+/// back to back, as llvmpipe_bench draws its frames. Timed one call at a time, two threads
+/// on the default scene measured little faster than one; on this host a sleeping thread
+/// sometimes takes milliseconds to run once signalled, longer than such a call
+/// (`tools/wake_latency`; docs/ARCHITECTURE.md section 11, "Threads").
 pub(crate) fn time_fast(n: usize, mut call: impl FnMut()) -> f64 {
     call();
     let batch = fast_batch(n);

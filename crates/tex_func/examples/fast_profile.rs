@@ -5,7 +5,9 @@
 //!
 //! `cargo run --release -p tex_func --example fast_profile -- scenes/default.json 3` (it also
 //! prints the runs' samples a second, for alternated runs against another build; a third
-//! argument runs that many threads through `Fast::run_threads`).
+//! argument runs that many threads through `Fast::run_threads`; a fourth, `PAUSE_MS`,
+//! sleeps that long before each run and prints the median run's time instead, which is how
+//! an idle thread pool wakes: docs/ARCHITECTURE.md section 11, "Threads").
 use std::hash::{Hash, Hasher};
 
 fn main() {
@@ -14,6 +16,8 @@ fn main() {
     let reps: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(1);
     // Optional third argument: threads, through `Fast::run_threads`.
     let threads: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1);
+    // Optional fourth argument: a pause in milliseconds before each run.
+    let pause: Option<u64> = args.get(4).and_then(|s| s.parse().ok());
     let s = match tex_scene::Scene::load(std::path::Path::new(path)) {
         Ok(s) => s,
         Err(e) => {
@@ -34,13 +38,35 @@ fn main() {
     let fast = tex_func::fast::Fast::new(&cfg, &pipe.programmed);
     let mut out = vec![[0u32; 4]; pipe.fragments.len()];
     let mut h = std::collections::hash_map::DefaultHasher::new();
+    let run = |out: &mut [[u32; 4]]| {
+        if threads > 1 {
+            fast.run_threads(&pipe.fragments, out, threads);
+        } else {
+            fast.run(&pipe.fragments, out);
+        }
+    };
+    if let Some(ms) = pause {
+        let mut t: Vec<f64> = (0..reps.max(1))
+            .map(|_| {
+                std::thread::sleep(std::time::Duration::from_millis(ms));
+                let t0 = std::time::Instant::now();
+                run(&mut out);
+                t0.elapsed().as_secs_f64()
+            })
+            .collect();
+        t.sort_by(f64::total_cmp);
+        out.hash(&mut h);
+        println!("{} fragments, hash {:016x}", pipe.fragments.len(), h.finish());
+        println!(
+            "median run {:.3} ms after a {ms} ms pause, {} runs, {threads} thread(s)",
+            t[t.len() / 2] * 1e3,
+            t.len()
+        );
+        return;
+    }
     let t0 = std::time::Instant::now();
     for _ in 0..reps {
-        if threads > 1 {
-            fast.run_threads(&pipe.fragments, &mut out, threads);
-        } else {
-            fast.run(&pipe.fragments, &mut out);
-        }
+        run(&mut out);
     }
     let secs = t0.elapsed().as_secs_f64();
     // Every run gives the same colours: one hash, outside the runs the profile differences.

@@ -197,28 +197,33 @@ fn cylinder_bounds(c: &MapConfig, r: f64) -> [f64; 2] {
     [u, w].map(|b| b + 2f64.powi(-40))
 }
 
+/// The bounds over 3 million points of the property test's range, half of them at radii
+/// below 0.1125, where U's bound is loosest relative to the errors: every error within its
+/// bound, and the worst within 2.5x of it, since a bound loose enough to pass a unit with a
+/// step fewer is no bound (N = 19 gives U errors up to 6.4e-7 at r = 5.45, against N = 20's
+/// bound of 4.1e-7 there, and this test checks that it is caught). Prints the worst error
+/// over its bound (docs section 16.4: `cargo test --release -p tex_mapping --
+/// --nocapture cylinder_bounds`).
 #[test]
 fn cylinder_bounds_hold_and_are_near_the_errors() {
-    // Dense points at the extremes of the property test's range: every error within its
-    // bound, and the worst within 2.5x of it (a bound loose enough to pass a unit with a
-    // step fewer is no bound: N = 19 gives U errors up to 6.4e-7 at r = 5.45, against
-    // N = 20's bound of 4.1e-7 there, and the test checks that it is caught).
     let c = cfg();
-    let mut rng = tex_sim::SplitMix64::new(21);
+    let mut rng = tex_sim::SplitMix64::new(99);
     let mut worst = [0.0f64; 2];
-    for (lo, hi) in [(0.0625, 0.07), (1.0, 1.1), (5.4, 5.5)] {
-        for _ in 0..20_000 {
-            let a = rng.unit_f64() * std::f64::consts::TAU;
-            let r = lo + rng.unit_f64() * (hi - lo);
-            let e = errors(&c, Mapping::Cylindrical, [r * a.cos(), r * a.sin(), 0.5]);
-            let b = cylinder_bounds(&c, r - 2f64.powi(-19));
-            for (w, (e, b)) in worst.iter_mut().zip([(e[0], b[0]), (e[2], b[1])]) {
-                assert!(e <= b, "r {r}, a {a}: {e:e} > {b:e}");
-                *w = w.max(e / b);
-            }
-        }
+    for k in 0..3_000_000 {
+        let a = rng.unit_f64() * std::f64::consts::TAU;
+        let r = 0.0625 + rng.unit_f64() * if k % 2 == 0 { 0.05 } else { 5.4375 };
+        let z = (rng.unit_f64() - 0.5) * 14.0;
+        let e = errors(&c, Mapping::Cylindrical, [r * a.cos(), r * a.sin(), z]);
+        let b = cylinder_bounds(&c, r - 2f64.powi(-19));
+        assert!(e[0] <= b[0] && e[2] <= b[1], "r {r}, a {a}, z {z}: {e:?} against {b:?}");
+        worst[0] = worst[0].max(e[0] / b[0]);
+        worst[1] = worst[1].max(e[2] / b[1]);
     }
-    println!("worst error / bound: U {:.3}, W {:.3}", worst[0], worst[1]);
+    for r in [0.0625, 1.0, 5.5] {
+        let [u, w] = cylinder_bounds(&c, r - 2f64.powi(-19));
+        println!("bounds at r {r}: U {u:.3e} turn, W {w:.3e}");
+    }
+    println!("worst error / bound over 3 million points: U {:.3}, W {:.3}", worst[0], worst[1]);
     assert!(worst.iter().all(|&w| w > 0.4), "{worst:?}");
     let fewer = MapConfig { iters: c.iters - 1, ..c };
     let worst_fewer = (0..2000)
